@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.10)
+project(kinect_vo)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra)
+
+find_package(catkin REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d)
+find_package(Eigen3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/setup.py)
+  catkin_python_setup()
+endif()
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES kinect_vo_core
+  DEPENDS OpenCV
+)
+
+include_directories(include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
+
+# ROS-free core: everything the visual odometry computes.
+add_library(kinect_vo_core
+  src/core/camera_model.cpp
+  src/core/contrast.cpp
+  src/core/depth_mask.cpp
+  src/core/features.cpp
+  src/core/landmark_map.cpp
+  src/core/matching.cpp
+  src/core/point_cloud.cpp
+  src/core/rgbd_frame.cpp
+  src/core/rigid_ransac.cpp
+  src/core/static_gate.cpp
+  src/core/tum_dataset.cpp
+  src/core/visual_odometry.cpp
+  src/core/vo_config.cpp
+)
+target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp)
+
+add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
+target_link_libraries(kinect_vo_offline kinect_vo_core)
+
+# The offline tools go on PATH through devel/setup.bash (catkin adds devel/lib to PATH only for
+# CATKIN_GLOBAL_BIN_DESTINATION), so install them there.
+set_target_properties(kinect_vo_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_BIN_DESTINATION})
+
+install(TARGETS kinect_vo_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS kinect_vo_offline RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/kinect_vo_evaluate)
+  catkin_install_python(PROGRAMS scripts/kinect_vo_evaluate DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+endif()
+
+if(CATKIN_ENABLE_TESTING)
+  file(GLOB CORE_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/*Test.cpp)
+  catkin_add_gtest(kinect_vo_core_tests ${CORE_TESTS} test/core/test_main.cpp)
+  if(TARGET kinect_vo_core_tests)
+    target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+  endif()
+endif()
+
+if(CATKIN_ENABLE_TESTING)
+  # The evaluation tool's tests (pure Python, no ROS).
+  catkin_run_tests_target(pytest evaluate pytest-evaluate.xml
+    COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/python --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-evaluate.xml"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()

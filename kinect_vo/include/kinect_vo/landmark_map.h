@@ -1,0 +1,81 @@
+#pragma once
+// Two of the three map accumulators (METHOD.md 11.11): the landmark cloud with descriptors and the pose
+// vector with per-pose landmark references; plus extraction of the local model that frames are matched to.
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+namespace kinect_vo {
+
+/// A 3D feature in the world (first camera) frame.
+struct Landmark {
+  Eigen::Vector3f position = Eigen::Vector3f::Zero();  ///< mean of all observations [m]
+  int observations = 0;   ///< observations merged into `position` [-]
+  int seen = 0;           ///< frames whose local model offered it for matching [-]
+  int matched = 0;        ///< frames that matched it as a RANSAC inlier [-]
+  int last_frame = -1;    ///< index of the pose that last observed it [-]
+};
+
+/// A camera pose in the world frame and the landmarks observed from it (for later graph optimisation).
+struct PoseRecord {
+  double stamp = 0.0;                                          ///< [s]
+  Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();  ///< camera optical frame in world [m]
+  std::vector<int> landmark_ids;                               ///< landmarks observed from this pose
+};
+
+/// The landmarks a frame is matched against: the ones observed from the last few poses.
+struct LocalModel {
+  std::vector<int> landmark_ids;         ///< index into the landmark map, one per row
+  std::vector<Eigen::Vector3f> points;   ///< world position [m]
+  cv::Mat descriptors;                   ///< one row per landmark (a copy; the map may grow meanwhile)
+  int frames_used = 0;                   ///< poses the model was drawn from [-]
+
+  std::size_t size() const { return landmark_ids.size(); }
+};
+
+struct LocalModelParams {
+  /// Poses the local model is drawn from [-]: 1 is frame-to-frame; the thesis's real-time limit is 17.
+  int frames = 17;
+  /// Take every stride-th of the recent poses [-]: 17 poses with stride 2 span the last 33-35 frames.
+  int stride = 2;
+};
+
+/// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.
+class LandmarkMap {
+ public:
+  /// Adds a pose that observed the given features: each feature either updates the landmark it was matched
+  /// to (`matched_landmark[i] >= 0`; position merged by running mean, descriptor replaced by the latest) or
+  /// becomes a new landmark. `points_camera` [m] are in the camera frame of `world_T_camera`.
+  /// A landmark matched by two features of one frame takes the first; the second becomes a new landmark.
+  /// Returns the index of the new pose.
+  int addPose(double stamp, const Eigen::Isometry3d& world_T_camera, const std::vector<Eigen::Vector3f>& points_camera,
+              const cv::Mat& descriptors, const std::vector<int>& matched_landmark);
+
+  /// Builds the local model from the last `params.frames` poses taken every `params.stride`-th; each
+  /// landmark appears once however many of those poses observed it. Counts `seen` for each.
+  void extractLocalModel(const LocalModelParams& params, LocalModel& model);
+
+  void clear();
+
+  std::size_t landmarkCount() const { return landmarks_.size(); }
+  std::size_t poseCount() const { return poses_.size(); }
+  const std::vector<Landmark>& landmarks() const { return landmarks_; }
+  const std::vector<PoseRecord>& poses() const { return poses_; }
+  /// All descriptors, row i belongs to landmark i.
+  const cv::Mat& descriptors() const { return descriptors_; }
+
+ private:
+  std::vector<Landmark> landmarks_;
+  std::vector<Eigen::Vector3d> position_sums_;  // keeps the running mean exact over many observations
+  cv::Mat descriptors_;
+  std::vector<PoseRecord> poses_;
+  std::vector<int> last_model_stamp_;  // per landmark: extraction that last included it (dedup marker)
+  int extraction_counter_ = 0;
+  std::vector<int> updated_in_frame_;  // per landmark: pose index that last updated it
+};
+
+}  // namespace kinect_vo

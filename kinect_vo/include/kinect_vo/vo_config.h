@@ -1,0 +1,49 @@
+#pragma once
+// Every setting of the visual odometry in one place, the named configurations, and YAML loading.
+
+#include <string>
+
+#include "kinect_vo/contrast.h"
+#include "kinect_vo/depth_mask.h"
+#include "kinect_vo/features.h"
+#include "kinect_vo/landmark_map.h"
+#include "kinect_vo/matching.h"
+#include "kinect_vo/rigid_ransac.h"
+#include "kinect_vo/static_gate.h"
+
+namespace kinect_vo {
+
+struct VoConfig {
+  std::string name = "thesis";   ///< named configuration this was built from
+  DepthMaskParams mask;
+  ContrastParams contrast;
+  FeatureParams features;
+  MatchParams matching;
+  RansacParams ransac;
+  LocalModelParams local_model;
+  StaticGateParams gate;
+
+  /// The thesis's method as written (METHOD.md): CLAHE on, ORB 500, Hamming 35, RANSAC base 7 / 100 mm /
+  /// 60..1000 iterations with the running-mean stop, local model of 17 poses with stride 2, static gating.
+  static VoConfig thesis();
+  /// What kinect_vo runs when nothing is asked for.
+  static VoConfig defaults();
+  /// A named configuration ("thesis", "default"); returns false for an unknown name.
+  static bool byName(const std::string& name, VoConfig& config);
+
+  /// The distance filter actually applied [bits] (the detector's default when matching.max_distance < 0).
+  int effectiveMaxDistance() const;
+
+  /// Empty when consistent, otherwise what is wrong (e.g. base_size < 3, min > max depth).
+  std::string validate() const;
+};
+
+/// Loads a YAML file: an optional `base: <name>` picks the named configuration, then nested keys override
+/// it (`features: {max_features: 1000}`, `ransac: {inlier_threshold: 0.05}` ...; see config/thesis.yaml).
+/// Unknown keys are errors, so a typo never passes silently. Returns an empty string on success.
+std::string loadVoConfig(const std::string& path, VoConfig& config);
+
+/// The effective configuration as YAML text, in the same schema loadVoConfig reads.
+std::string toYaml(const VoConfig& config);
+
+}  // namespace kinect_vo

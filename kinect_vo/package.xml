@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>kinect_vo</name>
+  <version>0.1.0</version>
+  <description>
+    Feature-based RGB-D visual odometry for a Kinect v1 (depth crop mask, CLAHE on L, ORB, distance-filtered
+    matching, modified RANSAC on 3D-3D correspondences, frame-to-local-model matching, static gating):
+    a ROS-free core library, an offline runner and an evaluation tool.
+  </description>
+  <maintainer email="dev@kinect-vo.invalid">kinect_vo developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>python3-catkin-pkg</build_depend>
+
+  <depend>libopencv-dev</depend>
+  <depend>eigen</depend>
+  <depend>yaml-cpp</depend>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>gtest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>

@@ -1,0 +1,84 @@
+#include "kinect_vo/landmark_map.h"
+
+#include <algorithm>
+
+namespace kinect_vo {
+
+int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
+                         const std::vector<Eigen::Vector3f>& points_camera, const cv::Mat& descriptors,
+                         const std::vector<int>& matched_landmark) {
+  const int pose_index = static_cast<int>(poses_.size());
+  PoseRecord record;
+  record.stamp = stamp;
+  record.world_T_camera = world_T_camera;
+  record.landmark_ids.reserve(points_camera.size());
+  const Eigen::Matrix3f r = world_T_camera.linear().cast<float>();
+  const Eigen::Vector3f t = world_T_camera.translation().cast<float>();
+
+  for (std::size_t i = 0; i < points_camera.size(); ++i) {
+    const Eigen::Vector3f world = r * points_camera[i] + t;
+    int id = i < matched_landmark.size() ? matched_landmark[i] : -1;
+    if (id >= 0 && id < static_cast<int>(landmarks_.size()) && updated_in_frame_[id] != pose_index) {
+      Landmark& landmark = landmarks_[id];
+      position_sums_[id] += world.cast<double>();
+      ++landmark.observations;
+      ++landmark.matched;
+      landmark.position = (position_sums_[id] / landmark.observations).cast<float>();
+      landmark.last_frame = pose_index;
+      descriptors.row(static_cast<int>(i)).copyTo(descriptors_.row(id));
+    } else {
+      id = static_cast<int>(landmarks_.size());
+      Landmark landmark;
+      landmark.position = world;
+      landmark.observations = 1;
+      landmark.last_frame = pose_index;
+      landmarks_.push_back(landmark);
+      position_sums_.push_back(world.cast<double>());
+      descriptors_.push_back(descriptors.row(static_cast<int>(i)));
+      last_model_stamp_.push_back(-1);
+      updated_in_frame_.push_back(-1);
+    }
+    updated_in_frame_[id] = pose_index;
+    record.landmark_ids.push_back(id);
+  }
+  poses_.push_back(std::move(record));
+  return pose_index;
+}
+
+void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& model) {
+  model.landmark_ids.clear();
+  model.points.clear();
+  model.frames_used = 0;
+  ++extraction_counter_;
+  const int frames = std::max(1, params.frames), stride = std::max(1, params.stride);
+  for (int k = 0, p = static_cast<int>(poses_.size()) - 1; k < frames && p >= 0; ++k, p -= stride) {
+    ++model.frames_used;
+    for (int id : poses_[p].landmark_ids) {
+      if (last_model_stamp_[id] == extraction_counter_) continue;  // already in this model
+      last_model_stamp_[id] = extraction_counter_;
+      model.landmark_ids.push_back(id);
+    }
+  }
+  // Oldest landmarks first keeps the model's row order stable between frames.
+  std::sort(model.landmark_ids.begin(), model.landmark_ids.end());
+  model.descriptors.create(static_cast<int>(model.landmark_ids.size()), descriptors_.cols, CV_8U);
+  model.points.reserve(model.landmark_ids.size());
+  for (std::size_t k = 0; k < model.landmark_ids.size(); ++k) {
+    const int id = model.landmark_ids[k];
+    ++landmarks_[id].seen;
+    model.points.push_back(landmarks_[id].position);
+    descriptors_.row(id).copyTo(model.descriptors.row(static_cast<int>(k)));
+  }
+}
+
+void LandmarkMap::clear() {
+  landmarks_.clear();
+  position_sums_.clear();
+  descriptors_.release();
+  poses_.clear();
+  last_model_stamp_.clear();
+  updated_in_frame_.clear();
+  extraction_counter_ = 0;
+}
+
+}  // namespace kinect_vo

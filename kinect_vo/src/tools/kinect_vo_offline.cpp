@@ -1,0 +1,323 @@
+// kinect_vo_offline: runs the visual odometry over a TUM-format RGB-D directory without ROS and writes
+// trajectory.txt (TUM format), frames.csv (one row per frame) and summary.json into the output directory.
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "kinect_vo/tum_dataset.h"
+#include "kinect_vo/visual_odometry.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using kinect_vo::FrameResult;
+
+const char* const kUsage =
+    "usage: kinect_vo_offline --dataset DIR --out DIR [options]\n"
+    "  --dataset DIR     TUM-format directory: associations.txt, rgb/, depth/, dataset.yaml\n"
+    "  --out DIR         output directory (created): trajectory.txt, frames.csv, summary.json\n"
+    "  --config YAML     configuration file (see config/*.yaml); default: the 'default' configuration\n"
+    "  --preset NAME     named configuration instead of a file: default | thesis\n"
+    "  --seed N          RANSAC random seed (overrides the configuration)\n"
+    "  --frames N        process at most N frames\n"
+    "  --preload         decode every frame before timing starts (measures the VO alone)\n"
+    "  --threads N       OpenCV worker threads (default: all cores)\n"
+    "  --quiet           no progress bar\n";
+
+struct Options {
+  std::string dataset, out, config, preset;
+  long seed = -1;
+  long max_frames = -1;
+  int threads = -1;
+  bool preload = false;
+  bool quiet = false;
+};
+
+bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string& into) {
+      if (i + 1 >= argc) {
+        error = a + " needs a value";
+        return false;
+      }
+      into = argv[++i];
+      return true;
+    };
+    std::string v;
+    try {
+      if (a == "--dataset") { if (!value(o.dataset)) return false; }
+      else if (a == "--out") { if (!value(o.out)) return false; }
+      else if (a == "--config") { if (!value(o.config)) return false; }
+      else if (a == "--preset") { if (!value(o.preset)) return false; }
+      else if (a == "--seed") { if (!value(v)) return false; o.seed = std::stol(v); }
+      else if (a == "--frames") { if (!value(v)) return false; o.max_frames = std::stol(v); }
+      else if (a == "--threads") { if (!value(v)) return false; o.threads = std::stoi(v); }
+      else if (a == "--preload") o.preload = true;
+      else if (a == "--quiet") o.quiet = true;
+      else if (a == "-h" || a == "--help") { error = "help"; return false; }
+      else { error = "unknown option " + a; return false; }
+    } catch (const std::exception&) {
+      error = a + " needs a number, got '" + v + "'";
+      return false;
+    }
+  }
+  if (o.dataset.empty() || o.out.empty()) {
+    error = "--dataset and --out are required";
+    return false;
+  }
+  if (!o.config.empty() && !o.preset.empty()) {
+    error = "--config and --preset exclude each other (a config file can say base: NAME)";
+    return false;
+  }
+  return true;
+}
+
+bool makeDirs(const std::string& path) {
+  std::string partial;
+  std::stringstream ss(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') partial = "/";
+  while (std::getline(ss, part, '/')) {
+    if (part.empty()) continue;
+    partial += part + "/";
+    if (::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) return false;
+  }
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+double peakRssMb() {
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double pos = p / 100.0 * (values.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(pos);
+  const std::size_t hi = std::min(lo + 1, values.size() - 1);
+  return values[lo] + (values[hi] - values[lo]) * (pos - lo);
+}
+
+std::string jsonEscape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += c;
+    else if (c == '\n') out += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20) out += ' ';
+    else out += c;
+  }
+  return out;
+}
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
+  return out + "\"";
+}
+
+void progressBar(std::size_t done, std::size_t total, double fps, int lost) {
+  const int width = 30;
+  const int filled = total ? static_cast<int>(width * done / total) : width;
+  std::fprintf(stderr, "\r[%s%s] %zu/%zu  %.1f fps  lost %d ", std::string(filled, '#').c_str(),
+               std::string(width - filled, ' ').c_str(), done, total, fps, lost);
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  std::string error;
+  if (!parseArgs(argc, argv, opt, error)) {
+    if (error == "help") {
+      std::cout << kUsage;
+      return 0;
+    }
+    std::cerr << "kinect_vo_offline: " << error << "\n" << kUsage;
+    return 2;
+  }
+  if (opt.threads > 0) cv::setNumThreads(opt.threads);
+
+  kinect_vo::VoConfig config = kinect_vo::VoConfig::defaults();
+  if (!opt.preset.empty() && !kinect_vo::VoConfig::byName(opt.preset, config)) {
+    std::cerr << "kinect_vo_offline: unknown preset '" << opt.preset << "' (default, thesis)\n";
+    return 2;
+  }
+  if (!opt.config.empty()) {
+    error = kinect_vo::loadVoConfig(opt.config, config);
+    if (!error.empty()) {
+      std::cerr << "kinect_vo_offline: " << error << "\n";
+      return 2;
+    }
+  }
+  if (opt.seed >= 0) config.ransac.seed = static_cast<std::uint32_t>(opt.seed);
+
+  kinect_vo::TumDataset dataset;
+  error = dataset.open(opt.dataset);
+  if (!error.empty()) {
+    std::cerr << "kinect_vo_offline: " << error << "\n";
+    return 2;
+  }
+  if (dataset.skippedLines() > 0)
+    std::cerr << "kinect_vo_offline: skipped " << dataset.skippedLines() << " malformed lines in associations.txt\n";
+  if (!makeDirs(opt.out)) {
+    std::cerr << "kinect_vo_offline: cannot create output directory '" << opt.out << "': " << std::strerror(errno) << "\n";
+    return 2;
+  }
+  std::ofstream trajectory(opt.out + "/trajectory.txt"), frames_csv(opt.out + "/frames.csv");
+  if (!trajectory || !frames_csv) {
+    std::cerr << "kinect_vo_offline: cannot write into '" << opt.out << "'\n";
+    return 2;
+  }
+
+  const std::size_t total = opt.max_frames >= 0 ? std::min<std::size_t>(opt.max_frames, dataset.size()) : dataset.size();
+  const bool show_progress = !opt.quiet && ::isatty(STDERR_FILENO);
+
+  // Preloading separates decoding from the VO's own cost.
+  std::vector<kinect_vo::RgbdFrame> preloaded;
+  std::vector<std::string> preload_errors;
+  std::vector<double> load_ms(total, 0.0);
+  if (opt.preload) {
+    preloaded.resize(total);
+    preload_errors.resize(total);
+    for (std::size_t i = 0; i < total; ++i) {
+      const Clock::time_point t = Clock::now();
+      preload_errors[i] = dataset.load(i, preloaded[i]);
+      load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+    }
+  }
+
+  kinect_vo::VisualOdometry vo(config);
+  trajectory << "# kinect_vo " << config.name << " on " << dataset.info().name
+             << ": t tx ty tz qx qy qz qw (camera optical frame in the first camera's frame)\n";
+  trajectory << std::fixed;
+  frames_csv << "index,stamp,state,reason,features,model_size,matches,inliers,iterations,clahe,mask_fraction";
+  for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",ms_" << kinect_vo::stageName(s);
+  frames_csv << ",ms_vo,ms_load\n";
+
+  std::vector<std::vector<double>> stage_ms(kinect_vo::kStageCount);
+  std::vector<double> vo_ms, loop_ms;
+  int state_counts[5] = {0, 0, 0, 0, 0};
+  int skipped = 0, written = 0;
+  kinect_vo::RgbdFrame frame;
+  const Clock::time_point run_start = Clock::now();
+  double vo_total_ms = 0.0;
+
+  for (std::size_t i = 0; i < total; ++i) {
+    const Clock::time_point loop_start = Clock::now();
+    const kinect_vo::RgbdFrame* input = &frame;
+    if (opt.preload) {
+      error = preload_errors[i];
+      input = &preloaded[i];
+    } else {
+      error = dataset.load(i, frame);
+      load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - loop_start).count();
+    }
+    const kinect_vo::DatasetEntry& entry = dataset.entries()[i];
+    if (!error.empty()) {
+      // An unreadable frame has no pose of its own; it is recorded and skipped.
+      ++skipped;
+      if (!opt.quiet) std::cerr << (show_progress ? "\n" : "") << "kinect_vo_offline: frame " << i << ": " << error << "\n";
+      frames_csv << i << "," << std::setprecision(6) << std::fixed << entry.rgb_stamp << ",SKIPPED," << csvField(error)
+                 << ",0,0,0,0,0,0,0";
+      for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",0";
+      frames_csv << ",0," << load_ms[i] << "\n";
+      continue;
+    }
+    const FrameResult r = vo.process(*input);
+    vo_total_ms += r.total_ms;
+    ++state_counts[static_cast<int>(r.state)];
+    vo_ms.push_back(r.total_ms);
+    for (int s = 0; s < kinect_vo::kStageCount; ++s) stage_ms[s].push_back(r.stage_ms[s]);
+
+    const Eigen::Quaterniond q(r.world_T_camera.linear());
+    const Eigen::Vector3d p = r.world_T_camera.translation();
+    trajectory << std::setprecision(6) << input->stamp << std::setprecision(7) << " " << p.x() << " " << p.y() << " "
+               << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
+    ++written;
+
+    frames_csv << i << "," << std::setprecision(6) << input->stamp << "," << kinect_vo::toString(r.state) << ","
+               << csvField(r.reason) << "," << r.features << "," << r.model_size << "," << r.matches << ","
+               << r.inliers << "," << r.iterations << "," << (r.clahe_applied ? 1 : 0) << "," << std::setprecision(4)
+               << r.mask_fraction << std::setprecision(3);
+    for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << "," << r.stage_ms[s];
+    frames_csv << "," << r.total_ms << "," << load_ms[i] << "\n";
+    if ((r.state == kinect_vo::TrackingState::kLost || r.state == kinect_vo::TrackingState::kRejected) && !opt.quiet &&
+        !show_progress)
+      std::cerr << "kinect_vo_offline: frame " << i << " " << kinect_vo::toString(r.state) << ": " << r.reason << "\n";
+
+    loop_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - loop_start).count());
+    if (opt.preload) preloaded[i] = kinect_vo::RgbdFrame();  // free as we go
+    if (show_progress && (i % 5 == 0 || i + 1 == total)) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - run_start).count();
+      progressBar(i + 1, total, elapsed > 0 ? (i + 1) / elapsed : 0.0, state_counts[2]);
+    }
+  }
+  if (show_progress) std::fprintf(stderr, "\n");
+  const double wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
+  trajectory.close();
+  frames_csv.close();
+
+  const int processed = static_cast<int>(vo_ms.size());
+  std::ofstream summary(opt.out + "/summary.json");
+  summary << std::fixed << std::setprecision(3);
+  summary << "{\n  \"dataset\": \"" << jsonEscape(dataset.info().name) << "\",\n"
+          << "  \"config\": \"" << jsonEscape(config.name) << "\",\n"
+          << "  \"ransac_seed\": " << config.ransac.seed << ",\n"
+          << "  \"preload\": " << (opt.preload ? "true" : "false") << ",\n"
+          << "  \"frames_in\": " << total << ",\n"
+          << "  \"frames_processed\": " << processed << ",\n"
+          << "  \"frames_skipped\": " << skipped << ",\n"
+          << "  \"frames_dropped\": 0,\n"
+          << "  \"poses_written\": " << written << ",\n"
+          << "  \"frames_tracking\": " << state_counts[0] << ",\n"
+          << "  \"frames_static\": " << state_counts[1] << ",\n"
+          << "  \"frames_lost\": " << state_counts[2] << ",\n"
+          << "  \"frames_recovered\": " << state_counts[3] << ",\n"
+          << "  \"frames_rejected\": " << state_counts[4] << ",\n"
+          << "  \"landmarks\": " << vo.map().landmarkCount() << ",\n"
+          << "  \"map_poses\": " << vo.map().poseCount() << ",\n"
+          << "  \"fps\": " << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << ",\n"
+          << "  \"fps_with_decoding\": "
+          << (opt.preload ? 0.0 : (wall_s > 0 ? processed / wall_s : 0.0)) << ",\n"
+          << "  \"wall_s\": " << wall_s << ",\n"
+          << "  \"vo_ms_median\": " << percentile(vo_ms, 50) << ",\n"
+          << "  \"vo_ms_p95\": " << percentile(vo_ms, 95) << ",\n"
+          << "  \"load_ms_median\": " << percentile(load_ms, 50) << ",\n"
+          << "  \"latency_ms_median\": " << percentile(loop_ms, 50) << ",\n"
+          << "  \"latency_ms_p99\": " << percentile(loop_ms, 99) << ",\n"
+          << "  \"stage_ms_median\": {";
+  for (int s = 0; s < kinect_vo::kStageCount; ++s)
+    summary << (s ? ", " : "") << "\"" << kinect_vo::stageName(s) << "\": " << percentile(stage_ms[s], 50);
+  summary << "},\n  \"stage_ms_p95\": {";
+  for (int s = 0; s < kinect_vo::kStageCount; ++s)
+    summary << (s ? ", " : "") << "\"" << kinect_vo::stageName(s) << "\": " << percentile(stage_ms[s], 95);
+  summary << "},\n  \"peak_rss_mb\": " << peakRssMb() << "\n}\n";
+  summary.close();
+  std::ofstream(opt.out + "/config_effective.yaml") << kinect_vo::toYaml(config);
+
+  std::cout << "kinect_vo_offline: " << processed << "/" << total << " frames (" << state_counts[0] << " tracking, "
+            << state_counts[1] << " static, " << state_counts[2] << " lost, " << state_counts[3] << " recovered, "
+            << state_counts[4] << " rejected, " << skipped << " unreadable), VO " << std::setprecision(1)
+            << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << " fps; wrote " << opt.out << "\n";
+  return 0;
+}

@@ -1,0 +1,78 @@
+#include <gtest/gtest.h>
+
+#include "kinect_vo/landmark_map.h"
+
+using namespace kinect_vo;
+
+namespace {
+cv::Mat descriptorsOf(int n, uint8_t base) {
+  cv::Mat d(n, 32, CV_8U);
+  for (int i = 0; i < n; ++i) d.row(i).setTo(base + i);
+  return d;
+}
+}  // namespace
+
+TEST(LandmarkMap, MergesRepeatedObservationsByMean) {
+  LandmarkMap map;
+  const std::vector<Eigen::Vector3f> first{{0, 0, 1}, {1, 0, 2}};
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), first, descriptorsOf(2, 10), {-1, -1});
+  ASSERT_EQ(map.landmarkCount(), 2u);
+
+  // Second pose moved 0.1 m along x; its first feature re-observes landmark 1 slightly off, the second is new.
+  Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
+  moved.translation() = Eigen::Vector3d(0.1, 0, 0);
+  const std::vector<Eigen::Vector3f> second{{0.92f, 0, 2.0f}, {0, 1, 3}};
+  map.addPose(1.0, moved, second, descriptorsOf(2, 50), {1, -1});
+  ASSERT_EQ(map.landmarkCount(), 3u);
+  const Landmark& merged = map.landmarks()[1];
+  EXPECT_EQ(merged.observations, 2);
+  EXPECT_EQ(merged.matched, 1);
+  EXPECT_NEAR(merged.position.x(), (1.0 + 1.02) / 2, 1e-6);
+  EXPECT_EQ(map.descriptors().at<uint8_t>(1, 0), 50);  // latest descriptor kept
+  EXPECT_EQ(map.poses()[1].landmark_ids, (std::vector<int>{1, 2}));
+  EXPECT_NEAR(map.landmarks()[2].position.x(), 0.1, 1e-6);  // placed in the world frame
+}
+
+TEST(LandmarkMap, OneLandmarkPerFrameEvenIfMatchedTwice) {
+  LandmarkMap map;
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}}, descriptorsOf(1, 1), {-1});
+  map.addPose(1.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {0, 0, 1.01f}}, descriptorsOf(2, 1), {0, 0});
+  EXPECT_EQ(map.landmarkCount(), 2u);
+  EXPECT_EQ(map.landmarks()[0].observations, 2);
+}
+
+TEST(LandmarkMap, LocalModelTakesStridedRecentPosesWithoutDuplicates) {
+  LandmarkMap map;
+  // Pose k observes landmark 0 (shared by all) and a new landmark of its own.
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {-1, -1});
+  for (int k = 1; k < 10; ++k)
+    map.addPose(k, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {0, -1});
+  // Landmarks: 0 (shared), 1 (pose 0), then pose k owns landmark k+1.
+  ASSERT_EQ(map.landmarkCount(), 11u);
+
+  LocalModel model;
+  map.extractLocalModel({3, 2}, model);  // poses 9, 7, 5
+  EXPECT_EQ(model.frames_used, 3);
+  EXPECT_EQ(model.landmark_ids, (std::vector<int>{0, 6, 8, 10}));
+  EXPECT_EQ(model.descriptors.rows, 4);
+  EXPECT_EQ(map.landmarks()[0].seen, 1);
+
+  map.extractLocalModel({1, 1}, model);  // frame to frame: only pose 9
+  EXPECT_EQ(model.landmark_ids, (std::vector<int>{0, 10}));
+  EXPECT_EQ(map.landmarks()[0].seen, 2);
+
+  map.extractLocalModel({50, 1}, model);  // more frames than exist: all of them, each landmark once
+  EXPECT_EQ(model.size(), 11u);
+  EXPECT_EQ(model.frames_used, 10);
+}
+
+TEST(LandmarkMap, ClearForgetsEverything) {
+  LandmarkMap map;
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}}, descriptorsOf(1, 1), {-1});
+  map.clear();
+  EXPECT_EQ(map.landmarkCount(), 0u);
+  EXPECT_EQ(map.poseCount(), 0u);
+  LocalModel model;
+  map.extractLocalModel({17, 2}, model);
+  EXPECT_EQ(model.size(), 0u);
+}

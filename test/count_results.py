@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Counts test cases in catkin's xunit result files and prints the closing line 'N passed, N failed'.
+
+catkin_test_results already decides pass/fail; this gives CI and people one line with the totals.
+"""
+import os
+import sys
+import xml.etree.ElementTree as ET
+
+
+def count(results_dir):
+    passed = failed = skipped = 0
+    for root, _, files in os.walk(results_dir):
+        for name in files:
+            if not name.endswith(".xml"):
+                continue
+            try:
+                tree = ET.parse(os.path.join(root, name))
+            except ET.ParseError:
+                failed += 1  # an unreadable result file is a failed run, not a silent pass
+                continue
+            for case in tree.iter("testcase"):
+                if case.find("failure") is not None or case.find("error") is not None:
+                    failed += 1
+                elif case.find("skipped") is not None:
+                    skipped += 1
+                else:
+                    passed += 1
+    return passed, failed, skipped
+
+
+def main():
+    results_dir = sys.argv[1] if len(sys.argv) > 1 else "."
+    passed, failed, skipped = count(results_dir)
+    line = f"{passed} passed, {failed} failed"
+    if skipped:
+        line += f", {skipped} skipped"
+    print(line)
+
+
+if __name__ == "__main__":
+    main()
