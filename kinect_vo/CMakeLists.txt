@@ -62,8 +62,17 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/kinect_vo_evaluate)
 endif()
 
 if(CATKIN_ENABLE_TESTING)
-  file(GLOB CORE_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/*Test.cpp)
-  catkin_add_gtest(kinect_vo_core_tests ${CORE_TESTS} test/core/test_main.cpp)
+  catkin_add_gtest(kinect_vo_core_tests
+    test/core/test_main.cpp
+    test/core/ContrastEnhancerTest.cpp
+    test/core/LandmarkMapTest.cpp
+    test/core/MatchingTest.cpp
+    test/core/RgbdFrameTest.cpp
+    test/core/RigidRansacTest.cpp
+    test/core/TumDatasetTest.cpp
+    test/core/VisualOdometryTest.cpp
+    test/core/VoConfigTest.cpp
+  )
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
   endif()

@@ -534,7 +534,8 @@ class Evaluation:
       alignment_rotation, alignment_translation_m: the rigid transform applied to the estimate.
       aligned_est_poses: alignment @ est_poses, (N, 4, 4) [m].
       ate_errors_m: |p_gt - p_est_aligned| per pose [m] (also the thesis absolute translation).
-      abs_rotation_errors_deg: [1,1,1] angle between gt and aligned estimate per pose [deg].
+      abs_rotation_errors_deg: [1,1,1] angle between gt and estimate orientations per pose, with the
+        estimate's orientation anchored at the first associated pose [deg].
       rpe_per_frame, rpe_per_second: RelativePoseErrors over 1 frame and ~rpe_delta_s.
       iterative_translation_errors_m: |t_gt_step - t_est_step| per consecutive step [m].
       iterative_rotation_errors_deg: [1,1,1] angle between the step rotations [deg].
@@ -613,8 +614,12 @@ def evaluate_trajectories(ground_truth: Trajectory, estimate: Trajectory,
     alignment[:3, 3] = translation
     aligned_est_poses = alignment @ est_poses
     ate_errors_m = np.linalg.norm(gt_poses[:, :3, 3] - aligned_est_poses[:, :3, 3], axis=1)
+    # Orientation is anchored at the first associated pose, as the thesis brings both into one frame by
+    # a fixed transform: the position-only ATE fit leaves orientation unconstrained when the camera
+    # mostly rotates in place (fr1/rpy), which would put tens of degrees of fit error into this series.
+    first_pose_rotation = gt_poses[0, :3, :3] @ est_poses[0, :3, :3].T
     abs_rotation_errors_deg = ones_vector_angles_deg(gt_poses[:, :3, :3],
-                                                     aligned_est_poses[:, :3, :3])
+                                                     first_pose_rotation @ est_poses[:, :3, :3])
 
     consecutive = frame_delta_pairs(len(stamps_s), 1)
     # Relative motions are expressed in the previous camera frame, so they do not depend on the

@@ -317,7 +317,7 @@ int main(int argc, char** argv) {
 
   std::cout << "kinect_vo_offline: " << processed << "/" << total << " frames (" << state_counts[0] << " tracking, "
             << state_counts[1] << " static, " << state_counts[2] << " lost, " << state_counts[3] << " recovered, "
-            << state_counts[4] << " rejected, " << skipped << " unreadable), VO " << std::setprecision(1)
+            << state_counts[4] << " rejected, " << skipped << " unreadable), VO " << std::fixed << std::setprecision(1)
             << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << " fps; wrote " << opt.out << "\n";
   return 0;
 }

@@ -163,6 +163,24 @@ def test_rigidly_transformed_copy_has_zero_ate_and_rpe():
     assert np.max(evaluation.iterative_rotation_errors_deg) < 1e-6
 
 
+def test_absolute_rotation_error_is_zero_for_rotation_in_place_with_position_noise():
+    # A camera turning in place (fr1/rpy-like): positions carry 2 mm noise only, so a position fit cannot
+    # recover the orientation frame; anchoring orientation at the first pose still gives zero error.
+    count = 150
+    gt_poses = np.stack([np.eye(4) for _ in range(count)])
+    for i in range(count):
+        gt_poses[i, :3, :3] = _rotation_about([0.2, 1.0, 0.1], 0.02 * i)
+    rng = np.random.default_rng(4)
+    est_poses = gt_poses.copy()
+    est_poses[:, :3, 3] += rng.normal(0.0, 0.002, (count, 3))
+    world_change = np.eye(4)
+    world_change[:3, :3] = _rotation_about([1.0, 0.0, 0.3], 0.8)
+    stamps_s = 0.033 * np.arange(count)
+    evaluation = tm.evaluate_trajectories(_trajectory_from_poses(stamps_s, gt_poses, "gt"),
+                                          _trajectory_from_poses(stamps_s, world_change @ est_poses, "est"))
+    assert np.max(evaluation.abs_rotation_errors_deg) < 1e-6
+
+
 def test_constant_extra_translation_per_step_gives_known_rpe():
     # GT moves 0.10 m per step along x, the estimate 0.11 m: 0.01 m error per step. At 10 Hz a
     # 1 s interval is 10 steps, so RPE per second is 0.10 m/s; rotations agree exactly.
