@@ -26,21 +26,9 @@ catkin_package(
 include_directories(include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 
 # ROS-free core: everything the visual odometry computes.
-add_library(kinect_vo_core
-  src/core/camera_model.cpp
-  src/core/contrast.cpp
-  src/core/depth_mask.cpp
-  src/core/features.cpp
-  src/core/landmark_map.cpp
-  src/core/matching.cpp
-  src/core/point_cloud.cpp
-  src/core/rgbd_frame.cpp
-  src/core/rigid_ransac.cpp
-  src/core/static_gate.cpp
-  src/core/tum_dataset.cpp
-  src/core/visual_odometry.cpp
-  src/core/vo_config.cpp
-)
+# Core sources and tests are globbed (re-checked at every build) so adding a core file needs no CMake edit.
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
+add_library(kinect_vo_core ${CORE_SOURCES})
 target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp)
 
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
@@ -62,17 +50,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/kinect_vo_evaluate)
 endif()
 
 if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(kinect_vo_core_tests
-    test/core/test_main.cpp
-    test/core/ContrastEnhancerTest.cpp
-    test/core/LandmarkMapTest.cpp
-    test/core/MatchingTest.cpp
-    test/core/RgbdFrameTest.cpp
-    test/core/RigidRansacTest.cpp
-    test/core/TumDatasetTest.cpp
-    test/core/VisualOdometryTest.cpp
-    test/core/VoConfigTest.cpp
-  )
+  file(GLOB CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/*Test.cpp)
+  catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
   endif()
