@@ -42,6 +42,9 @@ struct LocalModelParams {
   int frames = 17;
   /// Take every stride-th of the recent poses [-]: 17 poses with stride 2 span the last 33-35 frames.
   int stride = 2;
+  /// Fuse repeated observations weighted by their inverse depth variance (1/z^4, the Kinect's noise grows
+  /// with z^2) instead of the thesis's plain per-axis mean.
+  bool depth_weighted_fusion = false;
 };
 
 /// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.
@@ -52,8 +55,9 @@ class LandmarkMap {
   /// becomes a new landmark. `points_camera` [m] are in the camera frame of `world_T_camera`.
   /// A landmark matched by two features of one frame takes the first; the second becomes a new landmark.
   /// Returns the index of the new pose.
+  /// With `depth_weighted`, observations are weighted by 1/z^4 (inverse depth variance) in the mean.
   int addPose(double stamp, const Eigen::Isometry3d& world_T_camera, const std::vector<Eigen::Vector3f>& points_camera,
-              const cv::Mat& descriptors, const std::vector<int>& matched_landmark);
+              const cv::Mat& descriptors, const std::vector<int>& matched_landmark, bool depth_weighted = false);
 
   /// Builds the local model from the last `params.frames` poses taken every `params.stride`-th; each
   /// landmark appears once however many of those poses observed it. Counts `seen` for each.
@@ -70,7 +74,8 @@ class LandmarkMap {
 
  private:
   std::vector<Landmark> landmarks_;
-  std::vector<Eigen::Vector3d> position_sums_;  // keeps the running mean exact over many observations
+  std::vector<Eigen::Vector3d> position_sums_;  // weighted sums keep the running mean exact over many observations
+  std::vector<double> weight_sums_;
   cv::Mat descriptors_;
   std::vector<PoseRecord> poses_;
   std::vector<int> last_model_stamp_;  // per landmark: extraction that last included it (dedup marker)

@@ -9,6 +9,7 @@
 #include "kinect_vo/feature_frontend.h"
 #include "kinect_vo/landmark_map.h"
 #include "kinect_vo/matching.h"
+#include "kinect_vo/pose_refiner.h"
 #include "kinect_vo/rigid_ransac.h"
 #include "kinect_vo/tracking_types.h"
 #include "kinect_vo/vo_config.h"
@@ -32,16 +33,27 @@ class PoseEstimator {
   bool initialised() const { return map_.poseCount() > 0; }
 
  private:
+  // Observations of every current match for the refiner (pixel, depth, world point).
+  void buildObservations(const FrameFeatures& frame);
+  // Matches the frame against model_ into matches_: guided by the predicted pose when enabled, else (or when
+  // guidance finds too few) brute force.
+  void matchToModel(const FrameFeatures& frame);
+
   VoConfig config_;
   RigidRansac ransac_;
   LandmarkMap map_;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+  /// Motion between the last two processed frames (world_T_previous^-1 * world_T_current), the
+  /// constant-velocity guess for guided matching; identity after a loss.
+  Eigen::Isometry3d velocity_ = Eigen::Isometry3d::Identity();
   bool lost_ = false;
 
   LocalModel model_;
   std::vector<DescriptorMatch> matches_;
   std::vector<Eigen::Vector3f> src_, dst_;
   std::vector<int> matched_landmark_;
+  std::vector<PointObservation> observations_, inlier_observations_;
+  std::vector<Eigen::Vector2f> query_pixels_, projected_;
 };
 
 }  // namespace kinect_vo

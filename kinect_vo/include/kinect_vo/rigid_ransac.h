@@ -18,8 +18,14 @@ struct RansacParams {
   int min_correspondences = 5;   ///< fewer: no estimate, LOST [-]
   /// Fewer inliers than this in the best hypothesis: no estimate, LOST [-].
   int min_inliers = 5;
-  /// Early stop rule: after min_iterations, stop when the current hypothesis's inlier ratio exceeds the
-  /// running mean of all ratios so far (the thesis's literal rule).
+  /// How RANSAC decides it has seen enough hypotheses (both only after min_iterations).
+  /// kRunningMean (the thesis's rule): stop when the current hypothesis's inlier ratio exceeds the running
+  /// mean of all ratios so far. With 93-98 % inliers nearly every hypothesis ties the mean, so many frames
+  /// run to max_iterations. kAdaptive: stop once enough hypotheses were drawn that an all-inlier base was
+  /// seen with probability `confidence`, given the best inlier ratio so far (consensus is typical).
+  enum class EarlyStop { kRunningMean, kAdaptive };
+  EarlyStop early_stop = EarlyStop::kRunningMean;
+  double confidence = 0.999;     ///< kAdaptive: probability of having drawn one all-inlier base [-]
   std::uint32_t seed = 42;       ///< random seed [-] (runs are reproducible per seed)
 };
 
@@ -50,6 +56,9 @@ class RigidRansac {
   const RansacParams& params() const { return params_; }
 
  private:
+  /// Hypotheses needed to draw one all-inlier base of `base` points with probability `confidence` when a
+  /// fraction `inlier_ratio` of the correspondences are inliers [-].
+  int requiredIterations(double inlier_ratio, int base) const;
   int countInliers(const std::vector<Eigen::Vector3f>& src, const std::vector<Eigen::Vector3f>& dst,
                    const Eigen::Isometry3d& transform, std::vector<int>* inliers) const;
 

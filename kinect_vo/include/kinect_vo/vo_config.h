@@ -8,6 +8,7 @@
 #include "kinect_vo/features.h"
 #include "kinect_vo/landmark_map.h"
 #include "kinect_vo/matching.h"
+#include "kinect_vo/pose_refiner.h"
 #include "kinect_vo/rigid_ransac.h"
 #include "kinect_vo/static_gate.h"
 
@@ -20,6 +21,7 @@ struct VoConfig {
   FeatureParams features;
   MatchParams matching;
   RansacParams ransac;
+  RefineParams refine;
   LocalModelParams local_model;
   StaticGateParams gate;
 

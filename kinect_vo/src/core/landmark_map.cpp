@@ -6,7 +6,7 @@ namespace kinect_vo {
 
 int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
                          const std::vector<Eigen::Vector3f>& points_camera, const cv::Mat& descriptors,
-                         const std::vector<int>& matched_landmark) {
+                         const std::vector<int>& matched_landmark, bool depth_weighted) {
   const int pose_index = static_cast<int>(poses_.size());
   PoseRecord record;
   record.stamp = stamp;
@@ -17,13 +17,16 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
 
   for (std::size_t i = 0; i < points_camera.size(); ++i) {
     const Eigen::Vector3f world = r * points_camera[i] + t;
+    const double z = std::max(0.1f, points_camera[i].z());
+    const double weight = depth_weighted ? 1.0 / (z * z * z * z) : 1.0;
     int id = i < matched_landmark.size() ? matched_landmark[i] : -1;
     if (id >= 0 && id < static_cast<int>(landmarks_.size()) && updated_in_frame_[id] != pose_index) {
       Landmark& landmark = landmarks_[id];
-      position_sums_[id] += world.cast<double>();
+      position_sums_[id] += weight * world.cast<double>();
+      weight_sums_[id] += weight;
       ++landmark.observations;
       ++landmark.matched;
-      landmark.position = (position_sums_[id] / landmark.observations).cast<float>();
+      landmark.position = (position_sums_[id] / weight_sums_[id]).cast<float>();
       landmark.last_frame = pose_index;
       descriptors.row(static_cast<int>(i)).copyTo(descriptors_.row(id));
     } else {
@@ -33,7 +36,8 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
       landmark.observations = 1;
       landmark.last_frame = pose_index;
       landmarks_.push_back(landmark);
-      position_sums_.push_back(world.cast<double>());
+      position_sums_.push_back(weight * world.cast<double>());
+      weight_sums_.push_back(weight);
       descriptors_.push_back(descriptors.row(static_cast<int>(i)));
       last_model_stamp_.push_back(-1);
       updated_in_frame_.push_back(-1);
@@ -74,6 +78,7 @@ void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& 
 void LandmarkMap::clear() {
   landmarks_.clear();
   position_sums_.clear();
+  weight_sums_.clear();
   descriptors_.release();
   poses_.clear();
   last_model_stamp_.clear();

@@ -1,6 +1,8 @@
 #include "kinect_vo/matching.h"
 
+#include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include <opencv2/core/hal/hal.hpp>
 
@@ -57,6 +59,67 @@ void nearestGeneric(const cv::Mat& query, const cv::Mat& train, const cv::Range&
 }
 
 }  // namespace
+
+static int hammingDistance(const cv::Mat& a, int row_a, const cv::Mat& b, int row_b) {
+  return cv::hal::normHamming(a.ptr<uchar>(row_a), b.ptr<uchar>(row_b), a.cols);
+}
+
+void matchDescriptorsGuided(const cv::Mat& query, const std::vector<Eigen::Vector2f>& query_pixels,
+                            const cv::Mat& train, const std::vector<Eigen::Vector2f>& projected, double radius,
+                            int max_distance, std::vector<DescriptorMatch>& out) {
+  out.clear();
+  if (query.empty() || train.empty()) return;
+  CV_Assert(query.type() == CV_8U && train.type() == CV_8U && query.cols == train.cols);
+  CV_Assert(static_cast<int>(query_pixels.size()) == query.rows && static_cast<int>(projected.size()) == train.rows);
+  // Bucket the projected landmarks in square cells of one radius, so a query looks at 3x3 cells.
+  const float cell = static_cast<float>(std::max(1.0, radius));
+  std::unordered_map<long long, std::vector<int>> grid;
+  grid.reserve(train.rows);
+  auto key = [](int cx, int cy) { return (static_cast<long long>(cx) << 32) ^ static_cast<unsigned int>(cy); };
+  for (int t = 0; t < train.rows; ++t) {
+    const Eigen::Vector2f& p = projected[t];
+    if (!p.allFinite()) continue;
+    grid[key(static_cast<int>(std::floor(p.x() / cell)), static_cast<int>(std::floor(p.y() / cell)))].push_back(t);
+  }
+  const float r2 = static_cast<float>(radius * radius);
+  std::vector<DescriptorMatch> best;
+  best.reserve(query.rows);
+  for (int q = 0; q < query.rows; ++q) {
+    const Eigen::Vector2f& u = query_pixels[q];
+    const int cx = static_cast<int>(std::floor(u.x() / cell)), cy = static_cast<int>(std::floor(u.y() / cell));
+    int best_distance = max_distance + 1, best_train = -1;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy) {
+        const auto it = grid.find(key(cx + dx, cy + dy));
+        if (it == grid.end()) continue;
+        for (int t : it->second) {
+          if ((projected[t] - u).squaredNorm() > r2) continue;
+          const int d = hammingDistance(query, q, train, t);
+          if (d < best_distance) {
+            best_distance = d;
+            best_train = t;
+          }
+        }
+      }
+    if (best_train >= 0) best.push_back({q, best_train, best_distance});
+  }
+  // One query per landmark: the closest descriptor wins.
+  std::unordered_map<int, int> owner;  // train -> index in best
+  owner.reserve(best.size());
+  std::vector<bool> keep(best.size(), true);
+  for (std::size_t i = 0; i < best.size(); ++i) {
+    auto [it, inserted] = owner.emplace(best[i].train, static_cast<int>(i));
+    if (inserted) continue;
+    if (best[i].distance < best[it->second].distance) {
+      keep[it->second] = false;
+      it->second = static_cast<int>(i);
+    } else {
+      keep[i] = false;
+    }
+  }
+  for (std::size_t i = 0; i < best.size(); ++i)
+    if (keep[i]) out.push_back(best[i]);
+}
 
 void matchDescriptors(const cv::Mat& query, const cv::Mat& train, int max_distance,
                       std::vector<DescriptorMatch>& out) {

@@ -1,5 +1,8 @@
 #include "kinect_vo/pose_estimator.h"
 
+#include <cmath>
+#include <limits>
+
 #include "kinect_vo/static_gate.h"
 #include "stopwatch.h"
 
@@ -11,6 +14,46 @@ void PoseEstimator::reset() {
   map_.clear();
   pose_ = Eigen::Isometry3d::Identity();
   lost_ = false;
+  velocity_ = Eigen::Isometry3d::Identity();
+}
+
+void PoseEstimator::matchToModel(const FrameFeatures& frame) {
+  const FeatureSet& features = frame.features;
+  const int max_distance = config_.effectiveMaxDistance();
+  if (config_.matching.guided && !lost_) {
+    const Eigen::Isometry3d camera_T_world = (pose_ * velocity_).inverse();
+    const CameraModel& cam = frame.camera;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    projected_.clear();
+    for (const Eigen::Vector3f& w : model_.points) {
+      const Eigen::Vector3d p = camera_T_world * w.cast<double>();
+      projected_.push_back(p.z() > 0.1 ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
+                                       : Eigen::Vector2f(nan, nan));
+    }
+    query_pixels_.clear();
+    for (const Eigen::Vector3f& p : features.points)
+      query_pixels_.emplace_back(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy);
+    matchDescriptorsGuided(features.descriptors, query_pixels_, model_.descriptors, projected_,
+                           config_.matching.guided_radius, max_distance, matches_);
+    if (static_cast<int>(matches_.size()) >= config_.matching.guided_min_matches) return;
+  }
+  matchDescriptors(features.descriptors, model_.descriptors, max_distance, matches_);
+}
+
+void PoseEstimator::buildObservations(const FrameFeatures& frame) {
+  observations_.clear();
+  const double scale = config_.features.orb_scale;
+  for (const DescriptorMatch& m : matches_) {
+    const cv::KeyPoint& kp = frame.features.keypoints[m.query];
+    PointObservation o;
+    o.world = model_.points[m.train].cast<double>();
+    // The refiner projects with the plain pinhole model, so it compares with the pixel the back-projection used.
+    const Eigen::Vector3f& p = frame.features.points[m.query];
+    o.pixel = Eigen::Vector2d(frame.camera.fx * p.x() / p.z() + frame.camera.cx, frame.camera.fy * p.y() / p.z() + frame.camera.cy);
+    o.depth = p.z();
+    o.pixel_sigma = config_.refine.pixel_sigma * std::pow(scale, std::max(0, kp.octave));
+    observations_.push_back(o);
+  }
 }
 
 FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
@@ -48,7 +91,7 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
   result.model_size = static_cast<int>(model_.size());
   result.stage_ms[kStageLocalModel] = watch.lap();
 
-  matchDescriptors(features.descriptors, model_.descriptors, config_.effectiveMaxDistance(), matches_);
+  matchToModel(frame);
   src_.clear();
   dst_.clear();
   for (const DescriptorMatch& m : matches_) {
@@ -64,19 +107,42 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
   result.stage_ms[kStageRansac] = watch.lap();
   if (!fit.valid || !fit.transform.matrix().allFinite()) {
     lost_ = true;
+    velocity_ = Eigen::Isometry3d::Identity();
     if (result.matches < needed)
       return finish(TrackingState::kLost, "only " + std::to_string(result.matches) + " matches");
     return finish(TrackingState::kLost, "no consistent motion among " + std::to_string(result.matches) + " matches");
   }
 
+  Eigen::Isometry3d measured = fit.transform;
+  const std::vector<int>* inliers = &fit.inliers;
+  std::vector<int> refined_inliers;
+  if (config_.refine.enabled) {
+    // Refine on RANSAC's inliers, then let every match with a small residual under the refined pose count.
+    buildObservations(frame);
+    inlier_observations_.clear();
+    for (int k : fit.inliers) inlier_observations_.push_back(observations_[k]);
+    const RefineResult refined = refinePose(inlier_observations_, frame.camera, fit.transform, config_.refine);
+    if (refined.converged) {
+      refined_inliers = selectInliers(observations_, frame.camera, refined.world_T_camera, config_.refine);
+      if (static_cast<int>(refined_inliers.size()) >= config_.ransac.min_inliers) {
+        measured = refined.world_T_camera;
+        inliers = &refined_inliers;
+        result.inliers = static_cast<int>(refined_inliers.size());
+      }
+    }
+    result.stage_ms[kStageRansac] += watch.lap();
+  }
+
   const bool recovering = lost_;
   lost_ = false;
-  if (!recovering && isStatic(pose_, fit.transform, config_.gate)) return finish(TrackingState::kStatic, "");
+  if (!recovering && isStatic(pose_, measured, config_.gate)) return finish(TrackingState::kStatic, "");
 
-  pose_ = fit.transform;
+  velocity_ = pose_.inverse() * measured;
+  pose_ = measured;
   matched_landmark_.assign(features.size(), -1);
-  for (int k : fit.inliers) matched_landmark_[matches_[k].query] = model_.landmark_ids[matches_[k].train];
-  map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_);
+  for (int k : *inliers) matched_landmark_[matches_[k].query] = model_.landmark_ids[matches_[k].train];
+  map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_,
+               config_.local_model.depth_weighted_fusion);
   result.stage_ms[kStageIntegrate] = watch.lap();
   return finish(recovering ? TrackingState::kRecovered : TrackingState::kTracking, "");
 }

@@ -24,6 +24,14 @@ bool isDegenerate(const Eigen::Matrix3Xd& points) {
 
 }  // namespace
 
+int RigidRansac::requiredIterations(double inlier_ratio, int base) const {
+  const double all_inliers = std::pow(std::max(0.0, std::min(1.0, inlier_ratio)), base);
+  if (all_inliers >= 1.0) return 1;
+  if (all_inliers <= 0.0) return params_.max_iterations;
+  const double needed = std::log(1.0 - params_.confidence) / std::log(1.0 - all_inliers);
+  return static_cast<int>(std::min<double>(params_.max_iterations, std::ceil(needed)));
+}
+
 bool fitRigid(const std::vector<Eigen::Vector3f>& src, const std::vector<Eigen::Vector3f>& dst,
               const std::vector<int>& indices, Eigen::Isometry3d& transform) {
   const std::size_t n = indices.empty() ? src.size() : indices.size();
@@ -89,10 +97,15 @@ RansacResult RigidRansac::estimate(const std::vector<Eigen::Vector3f>& src, cons
       best_count = count;
       best_transform = hypothesis;
     }
-    // The thesis's stop: once past min_iterations, a hypothesis better than the typical one so far ends it.
     const double ratio = static_cast<double>(count) / n;
     mean_ratio += (ratio - mean_ratio) / iteration;
-    if (iteration >= params_.min_iterations && ratio > mean_ratio) break;
+    if (iteration < params_.min_iterations) continue;
+    if (params_.early_stop == RansacParams::EarlyStop::kRunningMean) {
+      // The thesis's stop: a hypothesis better than the typical one so far ends it.
+      if (ratio > mean_ratio) break;
+    } else if (iteration >= requiredIterations(static_cast<double>(best_count) / n, base)) {
+      break;
+    }
   }
   result.iterations = iteration;
   if (best_count < params_.min_inliers) return result;

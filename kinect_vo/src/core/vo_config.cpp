@@ -15,8 +15,16 @@ VoConfig VoConfig::thesis() {
 }
 
 VoConfig VoConfig::defaults() {
+  // The thesis's method with the changes that measured better on real Kinect sequences
+  // (docs/ACCURACY.md has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
+  c.ransac.inlier_threshold = 0.05;                            // tighter consensus: 6-26 % lower error
+  c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
+  c.ransac.min_iterations = 20;
+  c.refine.enabled = true;                                     // noise-weighted reprojection + depth refinement
+  c.matching.guided = true;                                    // constant-velocity guided matching
+  c.local_model.depth_weighted_fusion = true;                  // near observations weigh more
   return c;
 }
 
@@ -40,7 +48,11 @@ std::string VoConfig::validate() const {
   if (ransac.base_size < 3) return "ransac: base_size must be >= 3 (a rigid fit needs 3 points)";
   if (ransac.min_correspondences < 3) return "ransac: min_correspondences must be >= 3";
   if (!(ransac.inlier_threshold > 0.0)) return "ransac: inlier_threshold must be > 0";
+  if (!(ransac.confidence > 0.0 && ransac.confidence < 1.0)) return "ransac: confidence must be in (0, 1)";
   if (ransac.max_iterations < 1 || ransac.min_iterations < 0) return "ransac: max_iterations >= 1, min_iterations >= 0";
+  if (refine.iterations < 0 || !(refine.pixel_sigma > 0) || !(refine.depth_sigma_at_1m > 0) || !(refine.huber > 0) ||
+      !(refine.inlier_sigmas > 0))
+    return "refine: iterations >= 0 and positive sigmas, huber and inlier_sigmas";
   if (local_model.frames < 1 || local_model.stride < 1) return "local_model: frames and stride must be >= 1";
   if (gate.translation < 0.0 || gate.rotation_deg < 0.0) return "gate: thresholds must be >= 0";
   return {};
@@ -120,6 +132,9 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
   });
   section("matching", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "max_distance", c.matching.max_distance, k);
+    read(n, "guided", c.matching.guided, k);
+    read(n, "guided_radius", c.matching.guided_radius, k);
+    read(n, "guided_min_matches", c.matching.guided_min_matches, k);
   });
   section("ransac", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "base_size", c.ransac.base_size, k);
@@ -129,10 +144,25 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "min_correspondences", c.ransac.min_correspondences, k);
     read(n, "min_inliers", c.ransac.min_inliers, k);
     read(n, "seed", c.ransac.seed, k);
+    std::string stop = c.ransac.early_stop == RansacParams::EarlyStop::kAdaptive ? "adaptive" : "running_mean";
+    read(n, "early_stop", stop, k);
+    if (stop == "adaptive") c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;
+    else if (stop == "running_mean") c.ransac.early_stop = RansacParams::EarlyStop::kRunningMean;
+    else error = "ransac/early_stop must be running_mean or adaptive";
+    read(n, "confidence", c.ransac.confidence, k);
+  });
+  section("refine", [&](const YAML::Node& n, std::set<std::string>& k) {
+    read(n, "enabled", c.refine.enabled, k);
+    read(n, "iterations", c.refine.iterations, k);
+    read(n, "pixel_sigma", c.refine.pixel_sigma, k);
+    read(n, "depth_sigma_at_1m", c.refine.depth_sigma_at_1m, k);
+    read(n, "huber", c.refine.huber, k);
+    read(n, "inlier_sigmas", c.refine.inlier_sigmas, k);
   });
   section("local_model", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "frames", c.local_model.frames, k);
     read(n, "stride", c.local_model.stride, k);
+    read(n, "depth_weighted_fusion", c.local_model.depth_weighted_fusion, k);
   });
   section("gate", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "enabled", c.gate.enabled, k);
@@ -181,12 +211,20 @@ std::string toYaml(const VoConfig& c) {
       << ", orb_levels: " << c.features.orb_levels << ", orb_scale: " << c.features.orb_scale
       << ", orb_fast_threshold: " << c.features.orb_fast_threshold
       << ", undistort_keypoints: " << (c.features.undistort_keypoints ? "true" : "false") << "}\n"
-      << "matching: {max_distance: " << c.matching.max_distance << "}\n"
+      << "matching: {max_distance: " << c.matching.max_distance << ", guided: " << (c.matching.guided ? "true" : "false")
+      << ", guided_radius: " << c.matching.guided_radius << ", guided_min_matches: " << c.matching.guided_min_matches
+      << "}\n"
       << "ransac: {base_size: " << c.ransac.base_size << ", inlier_threshold: " << c.ransac.inlier_threshold
       << ", min_iterations: " << c.ransac.min_iterations << ", max_iterations: " << c.ransac.max_iterations
       << ", min_correspondences: " << c.ransac.min_correspondences << ", min_inliers: " << c.ransac.min_inliers
-      << ", seed: " << c.ransac.seed << "}\n"
-      << "local_model: {frames: " << c.local_model.frames << ", stride: " << c.local_model.stride << "}\n"
+      << ", seed: " << c.ransac.seed << ", early_stop: "
+      << (c.ransac.early_stop == RansacParams::EarlyStop::kAdaptive ? "adaptive" : "running_mean")
+      << ", confidence: " << c.ransac.confidence << "}\n"
+      << "refine: {enabled: " << (c.refine.enabled ? "true" : "false") << ", iterations: " << c.refine.iterations
+      << ", pixel_sigma: " << c.refine.pixel_sigma << ", depth_sigma_at_1m: " << c.refine.depth_sigma_at_1m
+      << ", huber: " << c.refine.huber << ", inlier_sigmas: " << c.refine.inlier_sigmas << "}\n"
+      << "local_model: {frames: " << c.local_model.frames << ", stride: " << c.local_model.stride
+      << ", depth_weighted_fusion: " << (c.local_model.depth_weighted_fusion ? "true" : "false") << "}\n"
       << "gate: {enabled: " << (c.gate.enabled ? "true" : "false") << ", translation: " << c.gate.translation
       << ", rotation_deg: " << c.gate.rotation_deg << "}\n";
   return out.str();

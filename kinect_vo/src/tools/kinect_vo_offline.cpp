@@ -36,6 +36,8 @@ const char* const kUsage =
     "  --frames N        process at most N frames\n"
     "  --preload         decode every frame before timing starts (measures the VO alone)\n"
     "  --threads N       OpenCV worker threads (default: all cores)\n"
+    "  --registration M  auto (default): depth not registered to colour is registered with dataset.yaml's\n"
+    "                    depth_to_rgb or a mapping estimated from the frames; off: treat it as registered\n"
     "  --quiet           no progress bar\n";
 
 struct Options {
@@ -43,6 +45,7 @@ struct Options {
   long seed = -1;
   long max_frames = -1;
   int threads = -1;
+  std::string registration = "auto";
   bool preload = false;
   bool quiet = false;
 };
@@ -67,6 +70,13 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
       else if (a == "--seed") { if (!value(v)) return false; o.seed = std::stol(v); }
       else if (a == "--frames") { if (!value(v)) return false; o.max_frames = std::stol(v); }
       else if (a == "--threads") { if (!value(v)) return false; o.threads = std::stoi(v); }
+      else if (a == "--registration") {
+        if (!value(o.registration)) return false;
+        if (o.registration != "auto" && o.registration != "off") {
+          error = "--registration takes auto or off";
+          return false;
+        }
+      }
       else if (a == "--preload") o.preload = true;
       else if (a == "--quiet") o.quiet = true;
       else if (a == "-h" || a == "--help") { error = "help"; return false; }
@@ -172,11 +182,13 @@ int main(int argc, char** argv) {
   if (opt.seed >= 0) config.ransac.seed = static_cast<std::uint32_t>(opt.seed);
 
   kinect_vo::TumDataset dataset;
-  error = dataset.open(opt.dataset);
+  error = dataset.open(opt.dataset, opt.registration == "off" ? kinect_vo::RegistrationMode::kOff
+                                                               : kinect_vo::RegistrationMode::kAuto);
   if (!error.empty()) {
     std::cerr << "kinect_vo_offline: " << error << "\n";
     return 2;
   }
+  if (!dataset.registrationNote().empty() && !opt.quiet) std::cerr << "kinect_vo_offline: " << dataset.registrationNote() << "\n";
   if (dataset.skippedLines() > 0)
     std::cerr << "kinect_vo_offline: skipped " << dataset.skippedLines() << " malformed lines in associations.txt\n";
   if (!makeDirs(opt.out)) {
@@ -283,6 +295,11 @@ int main(int argc, char** argv) {
   summary << "{\n  \"dataset\": \"" << jsonEscape(dataset.info().name) << "\",\n"
           << "  \"config\": \"" << jsonEscape(config.name) << "\",\n"
           << "  \"ransac_seed\": " << config.ransac.seed << ",\n"
+          << "  \"depth_registration\": \"" << jsonEscape(dataset.registrationNote()) << "\",\n"
+          << "  \"depth_to_rgb\": {\"applied\": " << (dataset.registersDepth() ? "true" : "false")
+          << ", \"scale\": " << std::setprecision(4) << dataset.registration().scale
+          << ", \"shift_u\": " << dataset.registration().shift_u << ", \"shift_v\": " << dataset.registration().shift_v
+          << "},\n" << std::setprecision(3)
           << "  \"preload\": " << (opt.preload ? "true" : "false") << ",\n"
           << "  \"frames_in\": " << total << ",\n"
           << "  \"frames_processed\": " << processed << ",\n"

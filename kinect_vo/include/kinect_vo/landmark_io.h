@@ -1,0 +1,54 @@
+#pragma once
+// Saving and loading the landmark map (positions as PCD, descriptors beside them), writing files atomically,
+// and turning a loaded map back into something the pose estimator can start from.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "kinect_vo/feature_frontend.h"
+#include "kinect_vo/landmark_map.h"
+
+namespace kinect_vo {
+
+/// A landmark map as it is stored: index i is the same landmark in every member.
+struct SavedLandmarks {
+  std::vector<Eigen::Vector3f> positions;  ///< landmark positions in the frame the file was saved in [m]
+  std::vector<int> observations;           ///< observations merged into each position [-]
+  cv::Mat descriptors;                     ///< one row per landmark, CV_8U
+
+  std::size_t size() const { return positions.size(); }
+};
+
+/// Copies the landmarks of `map` (positions in its world frame) into `out`, expressed in the frame
+/// `target_T_world` maps the world frame into [m]. Copies the descriptors.
+void collectLandmarks(const LandmarkMap& map, const Eigen::Isometry3d& target_T_world, SavedLandmarks& out);
+
+/// The descriptor file that belongs to a landmark PCD: "<path without .pcd>.desc".
+std::string descriptorPathFor(const std::string& pcd_path);
+
+/// Writes `landmarks` as a PCD v0.7 file at `pcd_path` (fields x y z [m] float, observations uint32; DATA binary
+/// or ascii) and its descriptors at descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 1 <rows>
+/// <cols>" followed by rows x cols raw bytes). Both files are written atomically (temporary file beside them,
+/// then rename), descriptors first. Returns an empty string on success, else why not (nothing is replaced then).
+std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& landmarks, bool binary = true);
+
+/// Reads what saveLandmarks wrote (binary or ascii PCD with x y z first; observations optional, 1 if absent).
+/// Returns an empty string on success, else why not (`out` is then untouched).
+std::string loadLandmarks(const std::string& pcd_path, SavedLandmarks& out);
+
+/// A front-end result that carries the saved landmarks as if one frame had observed them from the origin
+/// of the frame they were saved in. Handing it to a fresh PoseEstimator first makes that estimator's world
+/// frame the saved map's frame, so the next real frames are matched against the saved landmarks.
+/// Copies positions and descriptors; keypoints are placeholders (octave 0) at the pinhole projection.
+void seedFrameFromLandmarks(const SavedLandmarks& landmarks, const CameraModel& camera, double stamp,
+                            FrameFeatures& out);
+
+/// Writes `content` to `path` atomically: a temporary file in the same directory, flushed, then renamed over
+/// `path`. Returns an empty string on success, else why not (the old file, if any, is left as it was).
+std::string writeFileAtomically(const std::string& path, const std::string& content);
+
+}  // namespace kinect_vo

@@ -1,0 +1,70 @@
+#pragma once
+// The one place where ROS messages become core types and back. Every function reports bad input as a
+// reason string (empty on success) and never throws, so a malformed message cannot take the manager down.
+
+#include <string>
+
+#include <Eigen/Geometry>
+#include <geometry_msgs/Pose.h>
+#include <kinect_vo_msgs/FeatureFrame.h>
+#include <kinect_vo_msgs/VoStatus.h>
+#include <opencv2/core.hpp>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include "kinect_vo/feature_frontend.h"
+#include "kinect_vo/landmark_io.h"
+#include "kinect_vo/tracking_types.h"
+
+namespace kinect_vo {
+namespace convert {
+
+/// Colour image (bgr8, rgb8, mono8, bgra8, rgba8) -> CV_8UC3 BGR.
+/// Shares memory: for bgr8 `bgr` points into `msg`'s data (keep the message alive while using it, never
+/// write through it); every other encoding is converted into a new buffer.
+std::string colourToBgr(const sensor_msgs::Image& msg, cv::Mat& bgr);
+
+/// Depth image per REP-118 (16UC1 or mono16 [mm], 0 invalid; 32FC1 [m], NaN/Inf/<=0 invalid) -> CV_32FC1
+/// metres with 0 for invalid, written into `depth_m` (a copy; its buffer is reused when it fits).
+std::string depthToMetres(const sensor_msgs::Image& msg, cv::Mat& depth_m);
+
+/// A JPEG/PNG colour image in a sensor_msgs/CompressedImage -> CV_8UC3 BGR (decoded copy).
+std::string compressedColourToBgr(const sensor_msgs::CompressedImage& msg, cv::Mat& bgr);
+
+/// A 16-bit PNG depth image [mm] in a sensor_msgs/CompressedImage -> CV_32FC1 metres (decoded copy). Accepts
+/// a plain PNG and compressed_depth_image_transport's "16UC1; compressedDepth" layout (12-byte prefix).
+std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv::Mat& depth_m);
+
+/// K and D (plumb_bob / rational_polynomial: the first five, k1 k2 p1 p2 k3) and the size -> CameraModel.
+std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& camera);
+
+/// Front-end result -> feature frame message (copies keypoints, points, descriptors; header, frame_index and
+/// dropped_input are the caller's).
+void toMsg(const FrameFeatures& in, kinect_vo_msgs::FeatureFrame& out);
+
+/// Feature frame message -> front-end result (copies into `out`'s reused buffers; `out.cloud` is left empty,
+/// the estimator does not need it). A message whose arrays disagree in length is refused with the reason.
+std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out);
+
+/// Organised cloud (CV_32FC3 [m], NaN invalid) -> PointCloud2 with float32 x y z, width x height as the image,
+/// is_dense false (one copy). Header is the caller's.
+void cloudToMsg(const cv::Mat& cloud, sensor_msgs::PointCloud2& out);
+
+/// Landmark positions [m] -> unorganised PointCloud2 (float32 x y z, float32 observations) in the frame
+/// `fixed_T_world` maps them into. Header is the caller's.
+void landmarksToMsg(const LandmarkMap& map, const Eigen::Isometry3d& fixed_T_world, sensor_msgs::PointCloud2& out);
+
+/// The VoStatus state constant of a core state.
+uint8_t stateToMsg(TrackingState state);
+
+/// Per-frame result -> status message (state, reason, counts, stage times); header, segment, frame_index,
+/// landmarks, frames_processed and dropped_frames are the caller's.
+void toMsg(const FrameResult& in, kinect_vo_msgs::VoStatus& out);
+
+/// Isometry -> pose; a non-finite isometry gives false and leaves `out` unchanged.
+bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out);
+
+}  // namespace convert
+}  // namespace kinect_vo

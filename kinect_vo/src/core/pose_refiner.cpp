@@ -1,0 +1,124 @@
+#include "kinect_vo/pose_refiner.h"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+namespace kinect_vo {
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// exp of a twist (translation first, rotation second) as a rigid transform.
+Eigen::Isometry3d expSE3(const Eigen::Matrix<double, 6, 1>& xi) {
+  const Eigen::Vector3d rho = xi.head<3>(), omega = xi.tail<3>();
+  const double theta = omega.norm();
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity(), v = Eigen::Matrix3d::Identity();
+  if (theta > 1e-12) {
+    const Eigen::Matrix3d w = skew(omega / theta);
+    r = Eigen::AngleAxisd(theta, omega / theta).toRotationMatrix();
+    v += (1 - std::cos(theta)) / theta * w + (theta - std::sin(theta)) / theta * w * w;
+  }
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = r;
+  t.translation() = v * rho;
+  return t;
+}
+
+struct Residual {
+  Eigen::Vector3d r;                 // normalised (u, v, depth) residual [sigmas]
+  Eigen::Matrix<double, 3, 6> j;     // d r / d xi
+  bool valid = false;
+};
+
+Residual residual(const PointObservation& o, const CameraModel& cam, const Eigen::Isometry3d& camera_T_world,
+                  const RefineParams& p) {
+  Residual out;
+  const Eigen::Vector3d pc = camera_T_world * o.world;
+  if (!(pc.z() > 0.05)) return out;
+  const double iz = 1.0 / pc.z();
+  const double u = cam.fx * pc.x() * iz + cam.cx, v = cam.fy * pc.y() * iz + cam.cy;
+  const double sp = o.pixel_sigma, sz = p.depth_sigma_at_1m * o.depth * o.depth + 1e-4;
+  out.r << (u - o.pixel.x()) / sp, (v - o.pixel.y()) / sp, (pc.z() - o.depth) / sz;
+  Eigen::Matrix3d d_proj;  // d(u, v, z) / d pc
+  d_proj << cam.fx * iz, 0, -cam.fx * pc.x() * iz * iz, 0, cam.fy * iz, -cam.fy * pc.y() * iz * iz, 0, 0, 1;
+  d_proj.row(0) /= sp;
+  d_proj.row(1) /= sp;
+  d_proj.row(2) /= sz;
+  Eigen::Matrix<double, 3, 6> d_point;  // d pc / d xi for camera_T_world <- exp(xi) * camera_T_world
+  d_point.leftCols<3>().setIdentity();
+  d_point.rightCols<3>() = -skew(pc);
+  out.j = d_proj * d_point;
+  out.valid = out.r.allFinite() && out.j.allFinite();
+  return out;
+}
+
+double huberWeight(double norm, double k) { return norm <= k ? 1.0 : k / norm; }
+double huberCost(double norm, double k) { return norm <= k ? 0.5 * norm * norm : k * (norm - 0.5 * k); }
+
+double totalCost(const std::vector<PointObservation>& obs, const CameraModel& cam, const Eigen::Isometry3d& c_T_w,
+                 const RefineParams& p) {
+  double cost = 0.0;
+  for (const PointObservation& o : obs) {
+    const Residual r = residual(o, cam, c_T_w, p);
+    cost += r.valid ? huberCost(r.r.norm(), p.huber) : huberCost(10.0 * p.huber, p.huber);
+  }
+  return cost;
+}
+
+}  // namespace
+
+RefineResult refinePose(const std::vector<PointObservation>& observations, const CameraModel& camera,
+                        const Eigen::Isometry3d& world_T_camera, const RefineParams& params) {
+  RefineResult result;
+  result.world_T_camera = world_T_camera;
+  if (observations.size() < 3 || !world_T_camera.matrix().allFinite()) return result;
+  Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
+  double cost = totalCost(observations, camera, camera_T_world, params);
+  result.initial_cost = cost;
+  for (int it = 0; it < params.iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (const PointObservation& o : observations) {
+      const Residual r = residual(o, camera, camera_T_world, params);
+      if (!r.valid) continue;
+      const double w = huberWeight(r.r.norm(), params.huber);
+      h.noalias() += w * r.j.transpose() * r.j;
+      g.noalias() += w * r.j.transpose() * r.r;
+    }
+    const Eigen::Matrix<double, 6, 1> step = h.ldlt().solve(-g);
+    if (!step.allFinite()) break;
+    const Eigen::Isometry3d candidate = expSE3(step) * camera_T_world;
+    const double candidate_cost = totalCost(observations, camera, candidate, params);
+    result.iterations = it + 1;
+    if (!(candidate_cost <= cost)) break;  // Gauss-Newton overshot: keep the last good pose
+    camera_T_world = candidate;
+    const double gain = cost - candidate_cost;
+    cost = candidate_cost;
+    if (step.norm() < 1e-7 || gain < 1e-9 * (1.0 + cost)) break;
+  }
+  result.final_cost = cost;
+  const Eigen::Isometry3d refined = camera_T_world.inverse();
+  if (!refined.matrix().allFinite()) return result;
+  result.world_T_camera = refined;
+  result.converged = true;
+  result.inliers = selectInliers(observations, camera, refined, params);
+  return result;
+}
+
+std::vector<int> selectInliers(const std::vector<PointObservation>& observations, const CameraModel& camera,
+                               const Eigen::Isometry3d& world_T_camera, const RefineParams& params) {
+  std::vector<int> inliers;
+  const Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const Residual r = residual(observations[i], camera, camera_T_world, params);
+    if (r.valid && r.r.norm() < params.inlier_sigmas) inliers.push_back(static_cast<int>(i));
+  }
+  return inliers;
+}
+
+}  // namespace kinect_vo
