@@ -45,6 +45,13 @@ struct LocalModelParams {
   /// Fuse repeated observations weighted by their inverse depth variance (1/z^4, the Kinect's noise grows
   /// with z^2) instead of the thesis's plain per-axis mean.
   bool depth_weighted_fusion = false;
+  /// Besides the recent poses, add the landmarks of this many keyframes nearest to the predicted pose [-]
+  /// (0: the thesis's purely recent model). Keyframes anchor the model to older, already-fused landmarks when
+  /// the camera comes back to a view, instead of drifting with the last second of frames.
+  int keyframes = 0;
+  /// A pose becomes a keyframe when it is farther than both limits from every keyframe so far.
+  double keyframe_angle_deg = 10.0;  ///< [deg]
+  double keyframe_distance = 0.15;   ///< [m]
 };
 
 /// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.
@@ -61,7 +68,14 @@ class LandmarkMap {
 
   /// Builds the local model from the last `params.frames` poses taken every `params.stride`-th; each
   /// landmark appears once however many of those poses observed it. Counts `seen` for each.
-  void extractLocalModel(const LocalModelParams& params, LocalModel& model);
+  /// `predicted` (the camera pose expected for the frame to match) ranks keyframes when params.keyframes > 0.
+  void extractLocalModel(const LocalModelParams& params, LocalModel& model,
+                         const Eigen::Isometry3d& predicted = Eigen::Isometry3d::Identity());
+
+  /// Marks pose `index` as a keyframe if it is far enough from all keyframes (see LocalModelParams).
+  /// Returns true when it became one.
+  bool considerKeyframe(int index, const LocalModelParams& params);
+  const std::vector<int>& keyframes() const { return keyframes_; }
 
   void clear();
 
@@ -78,6 +92,7 @@ class LandmarkMap {
   std::vector<double> weight_sums_;
   cv::Mat descriptors_;
   std::vector<PoseRecord> poses_;
+  std::vector<int> keyframes_;  // pose indices
   std::vector<int> last_model_stamp_;  // per landmark: extraction that last included it (dedup marker)
   int extraction_counter_ = 0;
   std::vector<int> updated_in_frame_;  // per landmark: pose index that last updated it

@@ -1,6 +1,7 @@
 #include "kinect_vo/landmark_map.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace kinect_vo {
 
@@ -49,19 +50,63 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
   return pose_index;
 }
 
-void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& model) {
+namespace {
+
+double angleBetween(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  const Eigen::Matrix3d r = a.linear().transpose() * b.linear();
+  return std::acos(std::max(-1.0, std::min(1.0, (r.trace() - 1.0) / 2.0)));
+}
+
+}  // namespace
+
+bool LandmarkMap::considerKeyframe(int index, const LocalModelParams& params) {
+  if (index < 0 || index >= static_cast<int>(poses_.size())) return false;
+  const Eigen::Isometry3d& pose = poses_[index].world_T_camera;
+  const double max_angle = params.keyframe_angle_deg * M_PI / 180.0;
+  for (int k : keyframes_) {
+    const Eigen::Isometry3d& other = poses_[k].world_T_camera;
+    if (angleBetween(pose, other) < max_angle &&
+        (pose.translation() - other.translation()).norm() < params.keyframe_distance)
+      return false;
+  }
+  keyframes_.push_back(index);
+  return true;
+}
+
+void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& model,
+                                    const Eigen::Isometry3d& predicted) {
   model.landmark_ids.clear();
   model.points.clear();
   model.frames_used = 0;
   ++extraction_counter_;
-  const int frames = std::max(1, params.frames), stride = std::max(1, params.stride);
-  for (int k = 0, p = static_cast<int>(poses_.size()) - 1; k < frames && p >= 0; ++k, p -= stride) {
+  auto take = [&](int p) {
     ++model.frames_used;
     for (int id : poses_[p].landmark_ids) {
       if (last_model_stamp_[id] == extraction_counter_) continue;  // already in this model
       last_model_stamp_[id] = extraction_counter_;
       model.landmark_ids.push_back(id);
     }
+  };
+  const int frames = std::max(1, params.frames), stride = std::max(1, params.stride);
+  const int newest = static_cast<int>(poses_.size()) - 1;
+  int oldest_recent = newest + 1;
+  for (int k = 0, p = newest; k < frames && p >= 0; ++k, p -= stride) {
+    take(p);
+    oldest_recent = p;
+  }
+  if (params.keyframes > 0 && !keyframes_.empty()) {
+    // Nearest keyframes by view: angle first (a turned camera sees other things), distance as a tie-break.
+    std::vector<std::pair<double, int>> ranked;
+    for (int k : keyframes_) {
+      if (k >= oldest_recent) continue;  // already among the recent poses
+      const Eigen::Isometry3d& pose = poses_[k].world_T_camera;
+      const double cost = angleBetween(pose, predicted) * 180.0 / M_PI +
+                          10.0 * (pose.translation() - predicted.translation()).norm();
+      ranked.emplace_back(cost, k);
+    }
+    const std::size_t count = std::min<std::size_t>(params.keyframes, ranked.size());
+    std::partial_sort(ranked.begin(), ranked.begin() + count, ranked.end());
+    for (std::size_t i = 0; i < count; ++i) take(ranked[i].second);
   }
   // Oldest landmarks first keeps the model's row order stable between frames.
   std::sort(model.landmark_ids.begin(), model.landmark_ids.end());
@@ -81,6 +126,7 @@ void LandmarkMap::clear() {
   weight_sums_.clear();
   descriptors_.release();
   poses_.clear();
+  keyframes_.clear();
   last_model_stamp_.clear();
   updated_in_frame_.clear();
   extraction_counter_ = 0;

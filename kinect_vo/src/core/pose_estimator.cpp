@@ -81,13 +81,14 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
     if (result.features < needed)
       return finish(TrackingState::kLost, "only " + std::to_string(result.features) + " features with depth");
     matched_landmark_.assign(features.size(), -1);
-    map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_);
+    const int index = map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_);
+    map_.considerKeyframe(index, config_.local_model);
     result.stage_ms[kStageIntegrate] = watch.lap();
     return finish(TrackingState::kTracking, "");
   }
 
   watch.lap();
-  map_.extractLocalModel(config_.local_model, model_);
+  map_.extractLocalModel(config_.local_model, model_, lost_ ? pose_ : pose_ * velocity_);
   result.model_size = static_cast<int>(model_.size());
   result.stage_ms[kStageLocalModel] = watch.lap();
 
@@ -141,8 +142,9 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
   pose_ = measured;
   matched_landmark_.assign(features.size(), -1);
   for (int k : *inliers) matched_landmark_[matches_[k].query] = model_.landmark_ids[matches_[k].train];
-  map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_,
-               config_.local_model.depth_weighted_fusion);
+  const int index = map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_,
+                                 config_.local_model.depth_weighted_fusion);
+  map_.considerKeyframe(index, config_.local_model);
   result.stage_ms[kStageIntegrate] = watch.lap();
   return finish(recovering ? TrackingState::kRecovered : TrackingState::kTracking, "");
 }

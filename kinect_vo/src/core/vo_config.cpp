@@ -19,12 +19,12 @@ VoConfig VoConfig::defaults() {
   // (docs/ACCURACY.md has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
-  c.ransac.inlier_threshold = 0.05;                            // tighter consensus: 6-26 % lower error
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
   c.ransac.min_iterations = 20;
   c.refine.enabled = true;                                     // noise-weighted reprojection + depth refinement
   c.matching.guided = true;                                    // constant-velocity guided matching
   c.local_model.depth_weighted_fusion = true;                  // near observations weigh more
+  c.local_model.keyframes = 6;                                 // anchor the model to nearby keyframes
   return c;
 }
 
@@ -163,6 +163,9 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "frames", c.local_model.frames, k);
     read(n, "stride", c.local_model.stride, k);
     read(n, "depth_weighted_fusion", c.local_model.depth_weighted_fusion, k);
+    read(n, "keyframes", c.local_model.keyframes, k);
+    read(n, "keyframe_angle_deg", c.local_model.keyframe_angle_deg, k);
+    read(n, "keyframe_distance", c.local_model.keyframe_distance, k);
   });
   section("gate", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "enabled", c.gate.enabled, k);
@@ -224,7 +227,9 @@ std::string toYaml(const VoConfig& c) {
       << ", pixel_sigma: " << c.refine.pixel_sigma << ", depth_sigma_at_1m: " << c.refine.depth_sigma_at_1m
       << ", huber: " << c.refine.huber << ", inlier_sigmas: " << c.refine.inlier_sigmas << "}\n"
       << "local_model: {frames: " << c.local_model.frames << ", stride: " << c.local_model.stride
-      << ", depth_weighted_fusion: " << (c.local_model.depth_weighted_fusion ? "true" : "false") << "}\n"
+      << ", depth_weighted_fusion: " << (c.local_model.depth_weighted_fusion ? "true" : "false")
+      << ", keyframes: " << c.local_model.keyframes << ", keyframe_angle_deg: " << c.local_model.keyframe_angle_deg
+      << ", keyframe_distance: " << c.local_model.keyframe_distance << "}\n"
       << "gate: {enabled: " << (c.gate.enabled ? "true" : "false") << ", translation: " << c.gate.translation
       << ", rotation_deg: " << c.gate.rotation_deg << "}\n";
   return out.str();
