@@ -27,6 +27,9 @@ DEB_PACKAGES=(
   libopenni2-dev liburdfdom-dev libceres-dev libyaml-cpp-dev libgtest-dev googletest
   # python tools: evaluation, plots, bag conversion, tests
   python3-numpy python3-matplotlib python3-yaml python3-pytest python3-opencv
+  # python message modules the rostests use
+  python3-actionlib python3-nav-msgs python3-sensor-msgs python3-diagnostic-msgs python3-std-srvs python3-tf2-msgs
+  python3-geometry-msgs python3-visualization-msgs
   # checking what a user sees, fuzzing
   xvfb imagemagick clang libclang-rt-14-dev
 )

@@ -13,12 +13,15 @@ import pytest
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 SHARED_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
 
-# (sequence, configuration) -> measured (ATE RMSE [m], RPE translation [m/s], RPE rotation [deg/s]) when set.
+# (sequence, configuration, depth registration) -> measured (ATE RMSE [m], RPE translation [m/s], RPE rotation
+# [deg/s]) with the default RANSAC seed when the limit was set. "off" treats 7-Scenes' unregistered depth as
+# registered, as the literal method's reference figures were measured.
 MEASURED = {
-    ("tum_fr1_rpy_a", "thesis"): (0.0500, 0.0750, 2.577),
-    ("7scenes_redkitchen_a", "thesis"): (0.0660, 0.0521, 1.798),
-    ("tum_fr1_rpy_a", "default"): (0.0500, 0.0750, 2.577),
-    ("7scenes_redkitchen_a", "default"): (0.0660, 0.0521, 1.798),
+    ("tum_fr1_rpy_a", "thesis", "auto"): (0.0500, 0.0750, 2.577),
+    ("tum_fr1_rpy_a", "default", "auto"): (0.0296, 0.0473, 2.465),
+    ("7scenes_redkitchen_a", "thesis", "off"): (0.0660, 0.0521, 1.798),
+    ("7scenes_redkitchen_a", "thesis", "auto"): (0.0259, 0.0284, 1.122),
+    ("7scenes_redkitchen_a", "default", "auto"): (0.0272, 0.0275, 1.261),
 }
 MARGIN = 1.20
 
@@ -30,8 +33,8 @@ def tool(name):
     return path
 
 
-@pytest.mark.parametrize("sequence,config", sorted(MEASURED))
-def test_accuracy_within_regression_limits(sequence, config):
+@pytest.mark.parametrize("sequence,config,registration", sorted(MEASURED))
+def test_accuracy_within_regression_limits(sequence, config, registration):
     dataset = os.path.join(SHARED_DATA, sequence)
     if not os.path.isdir(dataset):
         if os.environ.get("CI") == "true":
@@ -39,7 +42,7 @@ def test_accuracy_within_regression_limits(sequence, config):
         pytest.skip(f"{dataset} not present")
     with tempfile.TemporaryDirectory(prefix="kinect_vo_regression_") as out:
         run = subprocess.run([tool("kinect_vo_offline"), "--dataset", dataset, "--out", out, "--preset", config,
-                              "--quiet"], capture_output=True, text=True, timeout=600)
+                              "--registration", registration, "--quiet"], capture_output=True, text=True, timeout=600)
         assert run.returncode == 0, run.stderr
         with open(os.path.join(out, "summary.json")) as f:
             summary = json.load(f)
@@ -57,7 +60,7 @@ def test_accuracy_within_regression_limits(sequence, config):
         assert ev.returncode == 0, ev.stderr
         with open(os.path.join(evaluation, "metrics.json")) as f:
             metrics = json.load(f)
-    ate, rpe_t, rpe_r = MEASURED[(sequence, config)]
+    ate, rpe_t, rpe_r = MEASURED[(sequence, config, registration)]
     got = (metrics["ate_rmse_m"], metrics["rpe_per_second_translation_rmse_m_per_s"],
            metrics["rpe_per_second_rotation_rmse_deg_per_s"])
     print(f"{sequence} {config}: ATE {got[0]:.4f} m, RPE {got[1]:.4f} m/s {got[2]:.3f} deg/s")

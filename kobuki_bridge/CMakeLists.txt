@@ -1,0 +1,109 @@
+cmake_minimum_required(VERSION 3.10)
+project(kobuki_bridge)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_compile_options(-Wall -Wextra)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+set(KOBUKI_BRIDGE_CATKIN_DEPS
+  roscpp nodelet pluginlib tf2 tf2_ros nav_msgs sensor_msgs geometry_msgs std_msgs std_srvs
+  rosgraph_msgs diagnostic_msgs diagnostic_updater actionlib actionlib_msgs cv_bridge message_filters)
+find_package(catkin REQUIRED COMPONENTS ${KOBUKI_BRIDGE_CATKIN_DEPS} message_generation)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+
+add_message_files(FILES SensorState.msg)
+add_service_files(FILES Unplug.srv SetHazards.srv)
+add_action_files(FILES Motion.action)
+generate_messages(DEPENDENCIES std_msgs actionlib_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES kobuki_bridge_core kobuki_sim_core kobuki_bridge_conversions
+  CATKIN_DEPENDS ${KOBUKI_BRIDGE_CATKIN_DEPS} message_runtime
+)
+
+include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+
+# ROS-free core: protocol, packet finder, odometry, motion commands, safety, serial port, driver logic.
+add_library(kobuki_bridge_core
+  src/core/payloads.cpp
+  src/core/packet.cpp
+  src/core/packet_finder.cpp
+  src/core/velocity_command.cpp
+  src/core/odometry.cpp
+  src/core/motion_controller.cpp
+  src/core/safety.cpp
+  src/core/serial_port.cpp
+  src/core/kobuki_driver.cpp
+)
+
+# ROS-free simulated base (physics, error model, protocol, fault injection).
+add_library(kobuki_sim_core src/sim/simulated_base.cpp)
+target_link_libraries(kobuki_sim_core kobuki_bridge_core)
+
+# Messages <-> core types (the package's one conversions file).
+add_library(kobuki_bridge_conversions src/conversions.cpp)
+target_link_libraries(kobuki_bridge_conversions kobuki_bridge_core ${catkin_LIBRARIES})
+add_dependencies(kobuki_bridge_conversions ${PROJECT_NAME}_generate_messages_cpp)
+
+add_library(kobuki_bridge_nodelets src/nodelets/kobuki_bridge_nodelet.cpp)
+target_link_libraries(kobuki_bridge_nodelets kobuki_bridge_conversions kobuki_bridge_core ${catkin_LIBRARIES})
+add_dependencies(kobuki_bridge_nodelets ${PROJECT_NAME}_generate_messages_cpp)
+
+add_executable(kobuki_sim src/sim/kobuki_sim_node.cpp)
+target_link_libraries(kobuki_sim kobuki_sim_core ${catkin_LIBRARIES})
+add_dependencies(kobuki_sim ${PROJECT_NAME}_generate_messages_cpp)
+
+add_executable(kobuki_teleop_key src/teleop/kobuki_teleop_key.cpp)
+target_link_libraries(kobuki_teleop_key ${catkin_LIBRARIES})
+
+add_executable(kobuki_recorder src/recorder/kobuki_recorder_node.cpp src/recorder/tum_writer.cpp)
+target_link_libraries(kobuki_recorder kobuki_bridge_conversions ${catkin_LIBRARIES} ${OpenCV_LIBRARIES})
+add_dependencies(kobuki_recorder ${PROJECT_NAME}_generate_messages_cpp)
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+
+  # Target names carry the package prefix: one CMake project holds every package of the workspace.
+  foreach(core_test PacketTest PacketFinderTest VelocityCommandTest DiffDriveOdometryTest
+                    MotionControllerTest SafetyTest SerialPortTest KobukiDriverTest)
+    catkin_add_gtest(kobuki_bridge_${core_test} test/core/${core_test}.cpp)
+    target_link_libraries(kobuki_bridge_${core_test} kobuki_bridge_core gtest_main)
+  endforeach()
+  foreach(sim_test SimulatedBaseTest SquareCalibrationTest)
+    catkin_add_gtest(kobuki_bridge_${sim_test} test/sim/${sim_test}.cpp)
+    target_link_libraries(kobuki_bridge_${sim_test} kobuki_sim_core gtest_main)
+  endforeach()
+  catkin_add_gtest(kobuki_bridge_ConversionsTest test/ConversionsTest.cpp)
+  target_link_libraries(kobuki_bridge_ConversionsTest kobuki_bridge_conversions gtest_main)
+  catkin_add_gtest(kobuki_bridge_TumWriterTest test/recorder/TumWriterTest.cpp src/recorder/tum_writer.cpp)
+  target_link_libraries(kobuki_bridge_TumWriterTest ${catkin_LIBRARIES} ${OpenCV_LIBRARIES} gtest_main)
+
+  # Short libFuzzer run (20,000 executions) as a test; the full run is scripts/fuzz_packet_parser.sh.
+  find_program(KOBUKI_BRIDGE_CLANGXX clang++)
+  if(KOBUKI_BRIDGE_CLANGXX)
+    catkin_run_tests_target("fuzz" "packet_parser" "fuzz-packet_parser.xml"
+      # run_tests.py runs each COMMAND argument as its own shell line: keep it one string.
+      COMMAND "env CXX=${KOBUKI_BRIDGE_CLANGXX} FUZZ_WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fuzz FUZZ_JUNIT=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-packet_parser.xml ${PROJECT_SOURCE_DIR}/scripts/fuzz_packet_parser.sh 20000")
+  else()
+    message(WARNING "clang++ not found: the fuzz test is not registered (Debian: clang libclang-rt-14-dev)")
+  endif()
+
+  # rostests with the simulator
+  foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware recorder)
+    add_rostest(test/rostest/${rostest_file}.test DEPENDENCIES kobuki_bridge_nodelets kobuki_sim kobuki_recorder)
+  endforeach()
+endif()
+
+install(TARGETS kobuki_bridge_core kobuki_sim_core kobuki_bridge_conversions kobuki_bridge_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS kobuki_sim kobuki_teleop_key kobuki_recorder
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config launch udev DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,0 +1,45 @@
+# Parameters of the nodelet octomap_sink/MapServer (all private: load this file into the nodelet's
+# namespace, e.g. <rosparam file="$(find octomap_sink)/config/map_server.yaml" command="load"/>
+# inside its <node>). Values below are the defaults.
+#
+# Inputs (relative, remappable): vo/cloud (sensor_msgs/PointCloud2, organised, float32 x y z in the
+# camera optical frame, NaN = no return) and vo/camera_pose (geometry_msgs/PoseStamped, that optical
+# frame's pose in the fixed frame). They are paired by exact stamp; a cloud without a pose of its
+# stamp (a frame the pose estimator did not track) is never inserted.
+# Outputs (latched, rebuilt at most once per publish_period while subscribed): octomap_binary and
+# octomap_full (kinect_vo_msgs/Octomap), occupied_cells_vis_array (visualization_msgs/MarkerArray),
+# projected_map (nav_msgs/OccupancyGrid). Services: map_server/save_map, map_server/reset,
+# map_server/get_map.
+
+# ---- map (sensor model); checked together, on a bad value all of them fall back to the defaults ----
+resolution: 0.10          # double [m]: edge of a leaf voxel; a map_file's own resolution wins
+max_range: 5.0            # double [m]: longer rays only clear space up to here, no hit; <= 0: no limit
+min_range: 0.3            # double [m]: nearer points are dropped (Kinect v1 is unreliable below ~0.5 m)
+prob_hit: 0.7             # double [-], (0.5, 1): occupancy probability given a hit; live (dynamic_reconfigure)
+prob_miss: 0.4            # double [-], (0, 0.5): occupancy probability given a pass; live (dynamic_reconfigure)
+clamping_thres_min: 0.12  # double [-], (0, 0.5): lower clamp of a voxel's probability
+clamping_thres_max: 0.97  # double [-], (0.5, 1): upper clamp of a voxel's probability
+discretize: true          # bool: snap end points to voxel centres and cast one ray per end voxel (faster)
+downsample: true          # bool: keep one point per map voxel before ray casting
+
+# ---- frames ----
+frame_id: odom            # string: fixed frame (z up, REP-105 odom or map); poses in another frame are skipped; outputs are in it
+sensor_frame_id: ""       # string: if set, clouds in another frame are skipped; empty: any
+
+# ---- input ----
+queue_size: 5             # int [messages]: subscriber and ExactTime synchroniser queue
+
+# ---- outputs ----
+publish_period: 1.0       # double [s]: outputs are rebuilt at most this often, only while subscribed and when the map changed
+projected_min_z: 0.1      # double [m], fixed frame: lowest voxel centre that counts in projected_map (leaves out the floor); live
+projected_max_z: 2.0      # double [m], fixed frame: highest voxel centre that counts in projected_map (leaves out the ceiling); live
+
+# ---- files (.bt: occupancy only; .ot: full probabilities; "~/" is expanded; relative paths are
+#      relative to the nodelet manager's working directory, ROS_HOME under roslaunch) ----
+map_file: ""              # string: map loaded at start; if unreadable, an error is logged and the map starts empty
+save_on_shutdown: ""      # string: the map is written here (atomically) when the nodelet is destroyed; empty: off
+
+# ---- debugging ----
+debug:
+  publish_addresses: false  # bool: publish the address of every received cloud (kinect_vo_msgs/MessageAddress on
+                            # map_server/debug/received_address) so a test can prove zero-copy inside one manager

@@ -1,0 +1,68 @@
+#pragma once
+// The package's one place between ROS messages and octomap_sink core types. Nothing here keeps
+// state or talks to a master; the nodelet does the wiring.
+
+#include <octomap_sink/OccupancyMap.h>
+
+#include <geometry_msgs/Pose.h>
+#include <kinect_vo_msgs/Octomap.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/ColorRGBA.h>
+#include <std_msgs/Header.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace octomap_sink::conversions
+{
+/// The x, y, z floats of a PointCloud2, seen in place: what OccupancyMap::insertCloud() takes.
+struct CloudView
+{
+  const float* xyz = nullptr;    ///< x of the first point, inside the message's data (not a copy)
+  std::size_t count = 0;         ///< points [-], width x height
+  std::size_t stride_floats = 0; ///< point_step / 4 [-]
+};
+
+/// Points `view` at the x, y, z of `cloud` without copying; valid while `cloud` lives and is not
+/// changed. The cloud must have float32 fields x, y, z at consecutive offsets (x + 4, x + 8), a
+/// point_step that is a multiple of 4, rows without padding (row_step = width x point_step), the
+/// host's byte order, and data of at least height x row_step bytes. Returns an empty string when
+/// it does, else the reason; then `view` is untouched. NaN points are left in: insertCloud skips them.
+std::string viewXyz(const sensor_msgs::PointCloud2& cloud, CloudView& view);
+
+/// Pose message [m, quaternion] -> isometry. The quaternion is normalised; a non-finite value or
+/// a quaternion of norm below 1e-6 is refused. Returns an empty string on success, else the
+/// reason; then `pose` is untouched.
+std::string toIsometry(const geometry_msgs::Pose& msg, Eigen::Isometry3d& pose);
+
+/// Octomap message of the map: binary (occupancy bits only, OccupancyMap::toBinaryBytes()) or
+/// full (log-odds, toFullBytes()), id OccupancyMap::kTreeId, the map's resolution [m]. The
+/// serialised bytes are moved into the message, not copied again. New message, for publishing
+/// without a copy.
+kinect_vo_msgs::OctomapPtr toOctomapMsg(const OccupancyMap& map, bool binary,
+                                        const std_msgs::Header& header);
+
+/// OccupancyGrid of a projected grid: resolution [m/cell], origin at the outer corner of cell
+/// (0, 0) at height `origin_z` [m] with no rotation, cells -1 / 0 / 100 row-major, row = y. The
+/// cells are moved out of `grid` (it is left without cells). New message.
+nav_msgs::OccupancyGridPtr toOccupancyGrid(ProjectedGrid&& grid, const std_msgs::Header& header,
+                                           double origin_z = 0.0);
+
+/// Colour of a cube at height `z` [m] on a ramp from blue at `min_z` to red at `max_z` [m]
+/// (blue, cyan, green, yellow, red); heights outside are clamped. Opaque.
+std_msgs::ColorRGBA heightColour(double z, double min_z, double max_z);
+
+/// One CUBE_LIST marker per tree depth (id = depth, namespace `ns`): cubes of that depth's edge
+/// [m] at the occupied centres, each coloured by its height between the lowest and highest
+/// occupied centre. A depth without cells gets a DELETE marker, so an rviz display drops what
+/// an earlier array drew there. New message.
+visualization_msgs::MarkerArrayPtr toMarkerArray(const std::vector<OccupiedCells>& by_depth,
+                                                 const std_msgs::Header& header,
+                                                 const std::string& ns = "occupied_cells");
+
+}  // namespace octomap_sink::conversions

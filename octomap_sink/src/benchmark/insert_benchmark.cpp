@@ -1,0 +1,270 @@
+// Times OccupancyMap::insertCloud on Kinect-like 640x480 clouds.
+//
+//   octomap_sink_benchmark [--iterations N] [--resolution R] [--pixel-step S] [--no-downsample]
+//                          [--trajectory groundtruth.txt] [--per-frame] [depth.png ...]
+//
+// Depth PNGs are 16-bit with TUM's scale (5000 per metre) and TUM freiburg1 intrinsics; several
+// files are used in turn. Without files a synthetic room (walls 2-4 m away) stands in. With a
+// TUM trajectory (t tx ty tz qx qy qz qw, camera optical frame in the world) each PNG is
+// inserted at the pose nearest its timestamp (the file name), as a real run would; without one
+// the camera moves slowly (5 mm and 0.3 deg per frame). Each configuration starts from an empty
+// map. Wall time is what a frame costs; the thread's CPU time beside it shows how much of that
+// is other processes taking the core (machines are shared).
+#include <octomap_sink/OccupancyMap.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <time.h>
+#include <vector>
+
+namespace
+{
+// TUM RGB-D freiburg1 depth camera (Kinect v1).
+constexpr double kFx = 517.3, kFy = 516.5, kCx = 318.6, kCy = 255.3;
+constexpr double kDepthScale = 5000.0;  // PNG units per metre
+constexpr int kWidth = 640, kHeight = 480;
+
+using Cloud = std::vector<float>;  // x y z [m], optical frame
+
+Cloud cloudFromDepth(const cv::Mat& depth, int step)
+{
+  Cloud cloud;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < depth.rows; v += step)
+    for (int u = 0; u < depth.cols; u += step)
+    {
+      const std::uint16_t raw = depth.at<std::uint16_t>(v, u);
+      if (raw == 0)
+      {
+        cloud.insert(cloud.end(), {nan, nan, nan});  // as depth_image_proc marks no return
+        continue;
+      }
+      const double z = raw / kDepthScale;
+      cloud.insert(cloud.end(), {float((u - kCx) * z / kFx), float((v - kCy) * z / kFy), float(z)});
+    }
+  return cloud;
+}
+
+/// Depth of a camera in the middle of a 6 x 5 x 2.6 m room, 1.2 m above the floor.
+cv::Mat syntheticDepth()
+{
+  cv::Mat depth(kHeight, kWidth, CV_16UC1);
+  for (int v = 0; v < kHeight; ++v)
+    for (int u = 0; u < kWidth; ++u)
+    {
+      const double dx = (u - kCx) / kFx, dy = (v - kCy) / kFy;  // ray per unit depth
+      double t = 4.0;                                            // far wall
+      if (dx > 1e-9) t = std::min(t, 2.5 / dx);                  // right wall
+      if (dx < -1e-9) t = std::min(t, -2.5 / dx);                // left wall
+      if (dy > 1e-9) t = std::min(t, 1.2 / dy);                  // floor
+      if (dy < -1e-9) t = std::min(t, -1.4 / dy);                // ceiling
+      depth.at<std::uint16_t>(v, u) = std::uint16_t(std::min(65535.0, t * kDepthScale));
+    }
+  return depth;
+}
+
+/// TUM trajectory: time [s] -> world_T_camera.
+using Trajectory = std::map<double, Eigen::Isometry3d>;
+
+bool readTrajectory(const std::string& path, Trajectory& out)
+{
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line))
+  {
+    if (line.empty() || line[0] == '#')
+      continue;
+    std::istringstream fields(line);
+    double t, x, y, z, qx, qy, qz, qw;
+    if (!(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw))
+      return false;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(x, y, z);
+    out.emplace(t, pose);
+  }
+  return !out.empty();
+}
+
+/// Pose nearest to time t [s], if one is within 20 ms.
+const Eigen::Isometry3d* poseAt(const Trajectory& trajectory, double t)
+{
+  auto after = trajectory.lower_bound(t);
+  auto best = after;
+  if (after == trajectory.end() || (after != trajectory.begin() && t - std::prev(after)->first < after->first - t))
+    best = std::prev(after);
+  return std::abs(best->first - t) <= 0.02 ? &best->second : nullptr;
+}
+
+/// Timestamp a TUM depth file is named after ("1305031229.528784.png") [s].
+double stampOf(const std::string& path)
+{
+  const std::size_t slash = path.find_last_of('/');
+  return std::atof(path.c_str() + (slash == std::string::npos ? 0 : slash + 1));
+}
+
+double threadCpuMs()
+{
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+double percentile(std::vector<double> values, double q)
+{
+  std::sort(values.begin(), values.end());
+  const std::size_t i = std::min(values.size() - 1, std::size_t(std::ceil(q * values.size())) - 1);
+  return values[i];
+}
+
+void usage()
+{
+  std::fprintf(stderr,
+               "usage: octomap_sink_benchmark [--iterations N] [--resolution R] [--pixel-step S]\n"
+               "                              [--no-downsample] [--trajectory groundtruth.txt] [--per-frame]\n"
+               "                              [depth.png ...]\n");
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  int iterations = 200;
+  double resolution = 0.10;
+  int step = 1;
+  bool downsample = true;
+  bool per_frame = false;
+  std::string trajectory_file;
+  std::vector<std::string> files;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string arg = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (arg == "--iterations" && has_value)
+      iterations = std::atoi(argv[++i]);
+    else if (arg == "--resolution" && has_value)
+      resolution = std::atof(argv[++i]);
+    else if (arg == "--pixel-step" && has_value)
+      step = std::atoi(argv[++i]);
+    else if (arg == "--trajectory" && has_value)
+      trajectory_file = argv[++i];
+    else if (arg == "--no-downsample")
+      downsample = false;
+    else if (arg == "--per-frame")
+      per_frame = true;
+    else if (arg == "-h" || arg == "--help")
+    {
+      usage();
+      return 0;
+    }
+    else if (arg.rfind("--", 0) == 0)  // unknown option or one without its value
+    {
+      usage();
+      return 2;
+    }
+    else
+      files.push_back(arg);
+  }
+  if (iterations < 1 || step < 1 || !(resolution > 0.0))
+  {
+    usage();
+    return 2;
+  }
+
+  Trajectory trajectory;
+  if (!trajectory_file.empty() && !readTrajectory(trajectory_file, trajectory))
+  {
+    std::fprintf(stderr, "cannot read the TUM trajectory %s\n", trajectory_file.c_str());
+    return 1;
+  }
+  // Depth images are kept and turned into a cloud just before each insertion (not timed), as a
+  // pipeline would; 200 clouds held at once would be 0.7 GB and cold in the cache.
+  std::vector<cv::Mat> depths;
+  std::vector<Eigen::Isometry3d> poses;  // per depth image, with a trajectory
+  for (const std::string& file : files)
+  {
+    if (!trajectory.empty())
+    {
+      const Eigen::Isometry3d* pose = poseAt(trajectory, stampOf(file));
+      if (pose == nullptr)
+      {
+        std::fprintf(stderr, "no pose within 20 ms of %s, skipped\n", file.c_str());
+        continue;
+      }
+      poses.push_back(*pose);
+    }
+    const cv::Mat depth = cv::imread(file, cv::IMREAD_ANYDEPTH);
+    if (depth.empty() || depth.type() != CV_16UC1)
+    {
+      std::fprintf(stderr, "cannot read %s as a 16-bit depth PNG\n", file.c_str());
+      return 1;
+    }
+    depths.push_back(depth);
+  }
+  if (!files.empty() && depths.empty())
+    return 1;
+  if (depths.empty())
+    depths.push_back(syntheticDepth());
+
+  std::printf("%zu depth image(s), clouds of %zu points (%s, pixel step %d, %s), %d insertions each, resolution %.3f m\n",
+              depths.size(), cloudFromDepth(depths[0], step).size() / 3, files.empty() ? "synthetic room" : "depth PNG", step,
+              poses.empty() ? "slowly moving pose" : "trajectory poses", iterations, resolution);
+  std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s\n", "discretize", "downsample", "rays", "median", "p95",
+              "max", "cpu_med", "occupied", "memory");
+  std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s\n", "", "", "[-]", "[ms]", "[ms]", "[ms]", "[ms]",
+              "[leaves]", "[MiB]");
+
+  for (bool discretize : {true, false})
+  {
+    octomap_sink::MapParams params;
+    params.resolution = resolution;
+    params.discretize = discretize;
+    params.downsample = downsample;
+    octomap_sink::OccupancyMap map(params);
+
+    // Optical frame of a camera 1.2 m up, looking along +x and turning left slowly.
+    Eigen::Matrix3d optical_to_body;
+    optical_to_body << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+    std::vector<double> ms, cpu_ms;
+    std::size_t rays = 0;
+    for (int i = 0; i < iterations; ++i)
+    {
+      const std::size_t frame = std::size_t(i) % depths.size();
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      if (!poses.empty())
+        pose = poses[frame];
+      else
+      {
+        pose.linear() = Eigen::AngleAxisd(i * 0.3 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                        optical_to_body;
+        pose.translation() = Eigen::Vector3d(0.005 * i, 0.0, 1.2);
+      }
+      const Cloud cloud = cloudFromDepth(depths[frame], step);
+      const double cpu_start = threadCpuMs();
+      const auto start = std::chrono::steady_clock::now();
+      const octomap_sink::InsertStats stats = map.insertCloud(cloud.data(), cloud.size() / 3, 3, pose);
+      const auto stop = std::chrono::steady_clock::now();
+      cpu_ms.push_back(threadCpuMs() - cpu_start);
+      ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
+      rays += stats.points_inserted;
+      if (per_frame)
+        std::printf("frame %4zu: %6zu rays, %6zu truncated, %7.2f ms\n", frame, stats.points_inserted,
+                    stats.rays_truncated, ms.back());
+    }
+    std::printf("%-11s %-10s %7zu %8.2f %8.2f %8.2f %8.2f %9zu %8.2f\n", discretize ? "on" : "off",
+                downsample ? "on" : "off", rays / std::size_t(iterations), percentile(ms, 0.5), percentile(ms, 0.95),
+                *std::max_element(ms.begin(), ms.end()), percentile(cpu_ms, 0.5), map.leafCounts().occupied,
+                map.memoryUsage() / (1024.0 * 1024.0));
+  }
+  return 0;
+}

@@ -1,0 +1,88 @@
+#include "AtomicFile.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+namespace octomap_sink::detail
+{
+namespace
+{
+std::string systemError(const std::string& what, int error)
+{
+  return what + ": " + std::strerror(error);
+}
+
+std::string directoryOf(const std::string& path)
+{
+  const auto slash = path.find_last_of('/');
+  if (slash == std::string::npos)
+    return ".";
+  return slash == 0 ? "/" : path.substr(0, slash);
+}
+}  // namespace
+
+std::string writeFileAtomically(const std::string& path, const std::string& bytes)
+{
+  if (path.empty())
+    return "empty file name";
+  std::vector<char> temp_name(path.begin(), path.end());
+  const std::string suffix = ".tmp.XXXXXX";
+  temp_name.insert(temp_name.end(), suffix.begin(), suffix.end());
+  temp_name.push_back('\0');
+
+  const int fd = ::mkstemp(temp_name.data());
+  if (fd < 0)
+  {
+    const int error = errno;
+    return systemError("cannot create a temporary file in " + directoryOf(path), error);
+  }
+  const std::string temp(temp_name.data());
+  // Takes errno first: building the message could change it.
+  auto fail = [&](int error, const char* what, const std::string& file, bool close_fd) {
+    if (close_fd)
+      ::close(fd);
+    ::unlink(temp.c_str());
+    return systemError(what + file, error);
+  };
+
+  // mkstemp creates 0600; a map file is meant to be read by other tools and users.
+  if (::fchmod(fd, 0644) != 0)
+    return fail(errno, "cannot set the mode of ", temp, true);
+  const char* p = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0)
+  {
+    const ssize_t written = ::write(fd, p, left);
+    if (written < 0)
+    {
+      if (errno == EINTR)
+        continue;
+      return fail(errno, "cannot write ", temp, true);
+    }
+    p += written;
+    left -= std::size_t(written);
+  }
+  // Without fsync a crash after the rename can leave an empty file under the final name.
+  if (::fsync(fd) != 0)
+    return fail(errno, "cannot flush to disk ", temp, true);
+  if (::close(fd) != 0)  // network file systems report a full disk here
+    return fail(errno, "cannot close ", temp, false);
+  if (::rename(temp.c_str(), path.c_str()) != 0)
+    return fail(errno, "cannot rename the temporary file to ", path, false);
+
+  // Make the rename itself durable; a failure here loses nothing already written, so ignore it.
+  const int dir_fd = ::open(directoryOf(path).c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir_fd >= 0)
+  {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+  return {};
+}
+
+}  // namespace octomap_sink::detail

@@ -1,0 +1,787 @@
+// octomap_sink/MapServer: organised clouds (vo/cloud) and camera poses (vo/camera_pose) of the same
+// stamp -> OccupancyMap -> octomap_binary, octomap_full, occupied_cells_vis_array and projected_map
+// (latched), plus services to save, reset and fetch the map.
+//
+// The pose estimator publishes a pose only for tracked frames, so pairing by exact stamp is what
+// keeps frames taken while tracking was lost out of the map. The synchroniser callback only queues
+// the pair; a worker thread inserts it and, once per publish_period, publishes the outputs that
+// have subscribers and are older than the map. Readers of the map (publishing, save_map, get_map)
+// share it; writers (insertion, reset, new probabilities, loading) take it alone.
+
+#include <octomap_sink/MapServerConfig.h>
+#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/ros/conversions.h>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <kinect_vo_msgs/GetOctomap.h>
+#include <kinect_vo_msgs/MessageAddress.h>
+#include <kinect_vo_msgs/Octomap.h>
+#include <kinect_vo_msgs/SaveFile.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/sync_policies/exact_time.h>
+#include <message_filters/synchronizer.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_srvs/Trigger.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <boost/bind/bind.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdlib>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace octomap_sink
+{
+namespace
+{
+std::string withoutLeadingSlash(std::string frame)
+{
+  frame.erase(0, frame.find_first_not_of('/'));
+  return frame;
+}
+
+/// "~/x" -> "$HOME/x"; other paths unchanged (relative ones resolve against the manager's working
+/// directory, ROS_HOME under roslaunch).
+std::string expandHome(const std::string& path)
+{
+  const char* home = std::getenv("HOME");
+  if (home != nullptr && path.size() >= 2 && path[0] == '~' && path[1] == '/')
+    return home + path.substr(1);
+  return path;
+}
+
+bool endsWith(const std::string& s, const std::string& suffix)
+{
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// Defaults of the settings MapParams does not hold.
+constexpr double kDefaultPublishPeriod = 1.0;  // [s]
+constexpr double kDefaultProjectedMinZ = 0.1;  // [m]
+constexpr double kDefaultProjectedMaxZ = 2.0;  // [m]
+// Synchronised pairs waiting for the worker; beyond this the oldest is dropped (and counted), so
+// a slow insertion never builds a backlog of stale frames.
+constexpr std::size_t kMaxPendingFrames = 3;
+// Insertion times kept for the median in the diagnostics [-].
+constexpr std::size_t kTimingWindow = 100;
+// Seconds without input before the watchdog says so [s].
+constexpr double kInputTimeout = 5.0;
+}  // namespace
+
+class MapServerNodelet : public nodelet::Nodelet
+{
+public:
+  ~MapServerNodelet() override;
+
+private:
+  using SyncPolicy =
+      message_filters::sync_policies::ExactTime<sensor_msgs::PointCloud2, geometry_msgs::PoseStamped>;
+
+  struct Frame
+  {
+    sensor_msgs::PointCloud2ConstPtr cloud;
+    geometry_msgs::PoseStampedConstPtr pose;
+  };
+
+  // Which published message is which in published_revision_.
+  enum Output
+  {
+    kBinary,
+    kFull,
+    kMarkers,
+    kGrid,
+    kOutputCount
+  };
+
+  void onInit() override;
+  void readParameters(ros::NodeHandle& pnh);
+  void countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
+  void frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud,
+                     const geometry_msgs::PoseStampedConstPtr& pose);
+  void workerLoop();
+  void loadMapFile();
+  void insertFrame(const Frame& frame);
+  void warnAboutFrame(const ros::Time& stamp, const std::string& problem);
+  void publishOutdated();
+  void requestPublish();
+  std_msgs::Header mapHeader() const;  // caller holds map_mutex_
+  bool saveMap(kinect_vo_msgs::SaveFile::Request& request, kinect_vo_msgs::SaveFile::Response& response);
+  bool resetMap(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
+  bool getMap(kinect_vo_msgs::GetOctomap::Request& request,
+              kinect_vo_msgs::GetOctomap::Response& response);
+  std::string saveTo(const std::string& path) const;  // caller holds map_mutex_
+  void reconfigure(MapServerConfig& config, uint32_t level);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void checkInput(const ros::WallTimerEvent& event);
+
+  // Parameters, fixed after onInit (the projected window is live, see below).
+  MapParams params_;
+  std::string frame_id_ = "odom";
+  std::string sensor_frame_id_;
+  double publish_period_ = kDefaultPublishPeriod;
+  int queue_size_ = 5;
+  std::string map_file_;
+  std::string save_on_shutdown_;
+  std::string cloud_topic_, pose_topic_;
+  bool debug_addresses_ = false;
+
+  // The map and what belongs to it, guarded by map_mutex_.
+  mutable std::shared_mutex map_mutex_;
+  std::unique_ptr<OccupancyMap> map_;
+  ros::Time last_stamp_;  // stamp of the last inserted cloud; zero: none since start or reset
+  // False while the worker loads map_file; the services refuse until then.
+  std::atomic<bool> map_ready_{false};
+
+  // Bumped on every change of the map / of the projected window; outputs are republished when
+  // they are older. Written under map_mutex_ (map) or reconfigure (window).
+  std::atomic<std::uint64_t> map_revision_{1};
+  std::atomic<std::uint64_t> window_revision_{1};
+  std::atomic<double> projected_min_z_{kDefaultProjectedMinZ};
+  std::atomic<double> projected_max_z_{kDefaultProjectedMaxZ};
+
+  // Hand-over from the synchroniser to the worker, guarded by queue_mutex_.
+  std::mutex queue_mutex_;
+  std::condition_variable wake_;
+  std::deque<Frame> pending_;
+  bool stop_ = false;
+  bool publish_requested_ = false;
+
+  // Worker thread only.
+  std::uint64_t published_revision_[kOutputCount] = {};
+  std::uint64_t published_window_ = 0;
+  std::uint64_t counted_revision_ = 0;
+  std::string last_problem_;
+  std::chrono::steady_clock::time_point last_problem_time_;
+
+  // Statistics for the diagnostics, guarded by stats_mutex_.
+  std::mutex stats_mutex_;
+  std::vector<double> insert_ms_;  // ring of the last kTimingWindow insertion times [ms]
+  std::size_t insert_ms_next_ = 0;
+  std::uint64_t clouds_received_ = 0, frames_synced_ = 0, frames_inserted_ = 0;
+  std::uint64_t frames_rejected_ = 0, frames_dropped_ = 0;
+  LeafCounts leaf_counts_;
+  std::size_t memory_bytes_ = 0;
+  // Counters at the previous diagnostics update, for rates over the window between updates.
+  std::uint64_t diag_clouds_ = 0, diag_inserted_ = 0, diag_rejected_ = 0;
+  ros::WallTime diag_time_;
+  // Counters at the previous input check.
+  std::uint64_t watch_clouds_ = 0, watch_synced_ = 0;
+
+  std::thread worker_;
+
+  // Declared last so they are destroyed first: no callback reaches a half-destroyed object.
+  ros::Publisher binary_pub_, full_pub_, markers_pub_, grid_pub_, address_pub_;
+  ros::ServiceServer save_srv_, reset_srv_, get_srv_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<MapServerConfig>> reconfigure_server_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  ros::WallTimer diagnostics_timer_, input_timer_;
+  message_filters::Subscriber<sensor_msgs::PointCloud2> cloud_sub_;
+  message_filters::Subscriber<geometry_msgs::PoseStamped> pose_sub_;
+  std::unique_ptr<message_filters::Synchronizer<SyncPolicy>> sync_;
+};
+
+MapServerNodelet::~MapServerNodelet()
+{
+  // Inputs first, so nothing new arrives while the worker stops.
+  cloud_sub_.unsubscribe();
+  pose_sub_.unsubscribe();
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (worker_.joinable())
+    worker_.join();
+
+  if (!save_on_shutdown_.empty() && map_)
+  {
+    std::shared_lock<std::shared_mutex> read(map_mutex_);
+    const std::string why = saveTo(save_on_shutdown_);
+    if (why.empty())
+      NODELET_INFO("saved the map to %s (save_on_shutdown)", save_on_shutdown_.c_str());
+    else
+      NODELET_ERROR("save_on_shutdown: could not save the map to %s: %s", save_on_shutdown_.c_str(),
+                    why.c_str());
+  }
+}
+
+void MapServerNodelet::readParameters(ros::NodeHandle& pnh)
+{
+  MapParams p;
+  pnh.param("resolution", p.resolution, p.resolution);
+  pnh.param("max_range", p.max_range, p.max_range);
+  pnh.param("min_range", p.min_range, p.min_range);
+  pnh.param("prob_hit", p.prob_hit, p.prob_hit);
+  pnh.param("prob_miss", p.prob_miss, p.prob_miss);
+  pnh.param("clamping_thres_min", p.clamping_thres_min, p.clamping_thres_min);
+  pnh.param("clamping_thres_max", p.clamping_thres_max, p.clamping_thres_max);
+  pnh.param("discretize", p.discretize, p.discretize);
+  pnh.param("downsample", p.downsample, p.downsample);
+  const std::string why = p.validate();
+  if (why.empty())
+    params_ = p;
+  else
+    NODELET_ERROR("map parameters rejected (%s): using the defaults for all of them", why.c_str());
+
+  pnh.param("frame_id", frame_id_, frame_id_);
+  frame_id_ = withoutLeadingSlash(frame_id_);
+  if (frame_id_.empty())
+  {
+    NODELET_WARN("frame_id is empty: using odom");
+    frame_id_ = "odom";
+  }
+  pnh.param("sensor_frame_id", sensor_frame_id_, sensor_frame_id_);
+  sensor_frame_id_ = withoutLeadingSlash(sensor_frame_id_);
+
+  pnh.param("publish_period", publish_period_, publish_period_);
+  if (!(publish_period_ > 0.0))
+  {
+    NODELET_WARN("publish_period must be > 0 s, got %g: using %g s", publish_period_, kDefaultPublishPeriod);
+    publish_period_ = kDefaultPublishPeriod;
+  }
+  pnh.param("queue_size", queue_size_, queue_size_);
+  if (queue_size_ < 1)
+  {
+    NODELET_WARN("queue_size must be >= 1, got %d: using 1", queue_size_);
+    queue_size_ = 1;
+  }
+
+  double min_z = kDefaultProjectedMinZ, max_z = kDefaultProjectedMaxZ;
+  pnh.param("projected_min_z", min_z, min_z);
+  pnh.param("projected_max_z", max_z, max_z);
+  if (!(min_z <= max_z))
+  {
+    NODELET_WARN("projected_min_z (%g m) is above projected_max_z (%g m): using %g..%g m", min_z, max_z,
+                 kDefaultProjectedMinZ, kDefaultProjectedMaxZ);
+    min_z = kDefaultProjectedMinZ;
+    max_z = kDefaultProjectedMaxZ;
+  }
+  projected_min_z_ = min_z;
+  projected_max_z_ = max_z;
+  if (params_.max_range > 0.0 && min_z > params_.max_range)
+    NODELET_WARN("projected_min_z (%g m) is beyond max_range (%g m): projected_map may stay empty", min_z,
+                 params_.max_range);
+
+  pnh.param("debug/publish_addresses", debug_addresses_, debug_addresses_);
+
+  pnh.param("map_file", map_file_, map_file_);
+  map_file_ = expandHome(map_file_);
+  pnh.param("save_on_shutdown", save_on_shutdown_, save_on_shutdown_);
+  save_on_shutdown_ = expandHome(save_on_shutdown_);
+  const bool known_type = endsWith(save_on_shutdown_, ".bt") || endsWith(save_on_shutdown_, ".ot");
+  if (!save_on_shutdown_.empty() && !known_type)
+    NODELET_WARN("save_on_shutdown %s does not end in .bt or .ot: nothing will be saved",
+                 save_on_shutdown_.c_str());
+}
+
+void MapServerNodelet::onInit()
+{
+  ros::NodeHandle& nh = getNodeHandle();
+  ros::NodeHandle& pnh = getPrivateNodeHandle();
+  readParameters(pnh);
+  map_ = std::make_unique<OccupancyMap>(params_);
+  insert_ms_.reserve(kTimingWindow);
+  diag_time_ = ros::WallTime::now();
+
+  reconfigure_server_ =
+      std::make_unique<dynamic_reconfigure::Server<MapServerConfig>>(reconfigure_mutex_, pnh);
+  MapServerConfig initial;
+  initial.prob_hit = params_.prob_hit;
+  initial.prob_miss = params_.prob_miss;
+  initial.projected_min_z = projected_min_z_;
+  initial.projected_max_z = projected_max_z_;
+  reconfigure_server_->updateConfig(initial);
+  reconfigure_server_->setCallback(
+      [this](MapServerConfig& config, uint32_t level) { reconfigure(config, level); });
+
+  binary_pub_ = nh.advertise<kinect_vo_msgs::Octomap>("octomap_binary", 1, true);
+  full_pub_ = nh.advertise<kinect_vo_msgs::Octomap>("octomap_full", 1, true);
+  markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("occupied_cells_vis_array", 1, true);
+  grid_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("projected_map", 1, true);
+  if (debug_addresses_)
+    address_pub_ = nh.advertise<kinect_vo_msgs::MessageAddress>("map_server/debug/received_address", 10);
+  save_srv_ = nh.advertiseService("map_server/save_map", &MapServerNodelet::saveMap, this);
+  reset_srv_ = nh.advertiseService("map_server/reset", &MapServerNodelet::resetMap, this);
+  get_srv_ = nh.advertiseService("map_server/get_map", &MapServerNodelet::getMap, this);
+
+  updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+  updater_->setHardwareID("none");
+  updater_->add("map", this, &MapServerNodelet::diagnose);
+  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
+    updater_->update();
+  });
+  input_timer_ = nh.createWallTimer(ros::WallDuration(kInputTimeout), &MapServerNodelet::checkInput, this);
+
+  // The worker loads map_file, so a large file does not hold up onInit.
+  worker_ = std::thread(&MapServerNodelet::workerLoop, this);
+
+  cloud_topic_ = nh.resolveName("vo/cloud");
+  pose_topic_ = nh.resolveName("vo/camera_pose");
+  const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
+  cloud_sub_.subscribe(nh, "vo/cloud", queue_size_, hints);
+  pose_sub_.subscribe(nh, "vo/camera_pose", queue_size_, hints);
+  namespace ph = boost::placeholders;
+  cloud_sub_.registerCallback(boost::bind(&MapServerNodelet::countCloud, this, ph::_1));
+  sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(queue_size_), cloud_sub_,
+                                                                      pose_sub_);
+  sync_->registerCallback(boost::bind(&MapServerNodelet::frameCallback, this, ph::_1, ph::_2));
+
+  NODELET_INFO("subscribes %s + %s (ExactTime, queue %d); publishes (latched, every %.2f s while subscribed) "
+               "%s, %s, %s, %s; services %s, %s, %s",
+               cloud_topic_.c_str(), pose_topic_.c_str(), queue_size_, publish_period_,
+               binary_pub_.getTopic().c_str(), full_pub_.getTopic().c_str(), markers_pub_.getTopic().c_str(),
+               grid_pub_.getTopic().c_str(), save_srv_.getService().c_str(), reset_srv_.getService().c_str(),
+               get_srv_.getService().c_str());
+  NODELET_INFO("resolution %.3f m, range %.2f..%.2f m, prob_hit %.2f, prob_miss %.2f, clamping %.2f..%.2f, "
+               "discretize %s, downsample %s; frame_id %s, sensor_frame_id %s; projected_map z %.2f..%.2f m; "
+               "map_file %s; save_on_shutdown %s%s",
+               params_.resolution, params_.min_range, params_.max_range, params_.prob_hit, params_.prob_miss,
+               params_.clamping_thres_min, params_.clamping_thres_max, params_.discretize ? "on" : "off",
+               params_.downsample ? "on" : "off", frame_id_.c_str(),
+               sensor_frame_id_.empty() ? "(any)" : sensor_frame_id_.c_str(), projected_min_z_.load(),
+               projected_max_z_.load(), map_file_.empty() ? "(none)" : map_file_.c_str(),
+               save_on_shutdown_.empty() ? "(off)" : save_on_shutdown_.c_str(),
+               debug_addresses_ ? "; debug: publishing received cloud addresses" : "");
+}
+
+void MapServerNodelet::countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud)
+{
+  if (debug_addresses_)
+  {
+    // The same address as the publisher's message proves the cloud came without a copy.
+    kinect_vo_msgs::MessageAddress address;
+    address.header = cloud->header;
+    address.topic = cloud_topic_;
+    address.address = reinterpret_cast<std::uintptr_t>(cloud.get());
+    address_pub_.publish(address);
+  }
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  ++clouds_received_;
+}
+
+void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud,
+                                     const geometry_msgs::PoseStampedConstPtr& pose)
+{
+  bool dropped = false;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    if (pending_.size() >= kMaxPendingFrames)
+    {
+      pending_.pop_front();
+      dropped = true;
+    }
+    pending_.push_back({cloud, pose});
+  }
+  wake_.notify_one();
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  ++frames_synced_;
+  if (dropped)
+    ++frames_dropped_;
+}
+
+void MapServerNodelet::requestPublish()
+{
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    publish_requested_ = true;
+  }
+  wake_.notify_one();
+}
+
+void MapServerNodelet::workerLoop()
+{
+  if (!map_file_.empty())
+    loadMapFile();
+  map_ready_ = true;
+
+  using Clock = std::chrono::steady_clock;
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(publish_period_));
+  auto next_publish = Clock::now();
+  std::unique_lock<std::mutex> lock(queue_mutex_);
+  while (!stop_)
+  {
+    wake_.wait_until(lock, next_publish, [this] { return stop_ || !pending_.empty() || publish_requested_; });
+    if (stop_)
+      break;
+    if (!pending_.empty())
+    {
+      const Frame frame = std::move(pending_.front());
+      pending_.pop_front();
+      lock.unlock();
+      insertFrame(frame);
+      lock.lock();
+    }
+    const auto now = Clock::now();
+    if (publish_requested_ || now >= next_publish)
+    {
+      publish_requested_ = false;
+      lock.unlock();
+      publishOutdated();
+      lock.lock();
+      next_publish = now + period;
+    }
+  }
+}
+
+void MapServerNodelet::loadMapFile()
+{
+  std::unique_lock<std::shared_mutex> write(map_mutex_);
+  const std::string why = map_->load(map_file_);
+  if (!why.empty())
+  {
+    NODELET_ERROR("cannot load map_file: %s; starting with an empty map", why.c_str());
+    return;
+  }
+  ++map_revision_;
+  const LeafCounts counts = map_->leafCounts();
+  NODELET_INFO("loaded %s: resolution %.3f m, %zu occupied and %zu free leaves", map_file_.c_str(),
+               map_->resolution(), counts.occupied, counts.free);
+  if (std::abs(map_->resolution() - params_.resolution) > 1e-9)
+    NODELET_WARN("map_file has resolution %.3f m, parameter resolution is %.3f m: the file's is used",
+                 map_->resolution(), params_.resolution);
+}
+
+void MapServerNodelet::insertFrame(const Frame& frame)
+{
+  const sensor_msgs::PointCloud2& cloud = *frame.cloud;
+  std::string problem;
+  const std::string pose_frame = withoutLeadingSlash(frame.pose->header.frame_id);
+  const std::string cloud_frame = withoutLeadingSlash(cloud.header.frame_id);
+  conversions::CloudView view;
+  Eigen::Isometry3d world_T_sensor;
+  if (pose_frame != frame_id_)
+    problem = "the pose is in frame '" + pose_frame + "', not in the fixed frame '" + frame_id_ +
+              "' (frame_id)";
+  else if (!sensor_frame_id_.empty() && cloud_frame != sensor_frame_id_)
+    problem = "the cloud is in frame '" + cloud_frame + "', not in '" + sensor_frame_id_ +
+              "' (sensor_frame_id)";
+  else
+    problem = conversions::toIsometry(frame.pose->pose, world_T_sensor);
+  if (problem.empty())
+    problem = conversions::viewXyz(cloud, view);
+  if (!problem.empty())
+  {
+    warnAboutFrame(cloud.header.stamp, "skipped: " + problem);
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    ++frames_rejected_;
+    return;
+  }
+
+  InsertStats stats;
+  double elapsed_ms = 0.0;
+  {
+    std::unique_lock<std::shared_mutex> write(map_mutex_);
+    const auto start = std::chrono::steady_clock::now();
+    stats = map_->insertCloud(view.xyz, view.count, view.stride_floats, world_T_sensor);
+    const auto elapsed = std::chrono::steady_clock::now() - start;
+    elapsed_ms = std::chrono::duration<double, std::milli>(elapsed).count();
+    last_stamp_ = cloud.header.stamp;
+    ++map_revision_;
+  }
+  if (stats.points_in > 0 && stats.points_inserted == 0)
+    warnAboutFrame(cloud.header.stamp, "inserted nothing: every point is invalid or nearer than min_range");
+
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  ++frames_inserted_;
+  if (insert_ms_.size() < kTimingWindow)
+    insert_ms_.push_back(elapsed_ms);
+  else
+    insert_ms_[insert_ms_next_] = elapsed_ms;
+  insert_ms_next_ = (insert_ms_next_ + 1) % kTimingWindow;
+}
+
+void MapServerNodelet::warnAboutFrame(const ros::Time& stamp, const std::string& problem)
+{
+  // Throttled per problem: a new one shows at once, a repeat of the last one every 5 s.
+  const auto now = std::chrono::steady_clock::now();
+  if (problem == last_problem_ && now - last_problem_time_ < std::chrono::seconds(5))
+    return;
+  last_problem_ = problem;
+  last_problem_time_ = now;
+  NODELET_WARN("frame of %.3f s %s", stamp.toSec(), problem.c_str());
+}
+
+std_msgs::Header MapServerNodelet::mapHeader() const
+{
+  std_msgs::Header header;
+  header.frame_id = frame_id_;
+  // The map is current as of the last inserted cloud; that stamp also works when a bag is replayed.
+  header.stamp = last_stamp_.isZero() ? ros::Time::now() : last_stamp_;
+  return header;
+}
+
+void MapServerNodelet::publishOutdated()
+{
+  // A message is built only for an output that has subscribers and is older than the map, and
+  // published once it is built outside the lock (by shared pointer: no copy inside the manager).
+  ros::Publisher* publishers[kOutputCount] = {&binary_pub_, &full_pub_, &markers_pub_, &grid_pub_};
+  bool wanted[kOutputCount];
+  const std::uint64_t window = window_revision_;
+  kinect_vo_msgs::OctomapPtr binary, full;
+  visualization_msgs::MarkerArrayPtr markers;
+  nav_msgs::OccupancyGridPtr grid;
+  std::uint64_t revision = 0;
+  {
+    std::shared_lock<std::shared_mutex> read(map_mutex_);
+    revision = map_revision_;
+    for (int i = 0; i < kOutputCount; ++i)
+      wanted[i] = publishers[i]->getNumSubscribers() > 0 && published_revision_[i] != revision;
+    if (publishers[kGrid]->getNumSubscribers() > 0 && published_window_ != window)
+      wanted[kGrid] = true;
+    const std_msgs::Header header = mapHeader();
+    if (wanted[kBinary])
+      binary = conversions::toOctomapMsg(*map_, true, header);
+    if (wanted[kFull])
+      full = conversions::toOctomapMsg(*map_, false, header);
+    if (wanted[kMarkers])
+      markers = conversions::toMarkerArray(map_->occupiedCellsByDepth(), header);
+    if (wanted[kGrid])
+      grid = conversions::toOccupancyGrid(map_->projectedMap(projected_min_z_, projected_max_z_), header);
+    if (counted_revision_ != revision)
+    {
+      const LeafCounts counts = map_->leafCounts();
+      const std::size_t memory = map_->memoryUsage();
+      counted_revision_ = revision;
+      std::lock_guard<std::mutex> lock(stats_mutex_);
+      leaf_counts_ = counts;
+      memory_bytes_ = memory;
+    }
+  }
+  if (binary)
+    binary_pub_.publish(binary);
+  if (full)
+    full_pub_.publish(full);
+  if (markers)
+    markers_pub_.publish(markers);
+  if (grid)
+  {
+    grid_pub_.publish(grid);
+    published_window_ = window;
+  }
+  for (int i = 0; i < kOutputCount; ++i)
+  {
+    if (wanted[i])
+      published_revision_[i] = revision;
+  }
+}
+
+std::string MapServerNodelet::saveTo(const std::string& path) const
+{
+  if (path.empty())
+    return "no path given";
+  if (endsWith(path, ".bt"))
+    return map_->saveBt(path);
+  if (endsWith(path, ".ot"))
+    return map_->saveOt(path);
+  return "unknown map file type (expected .bt or .ot): " + path;
+}
+
+namespace
+{
+constexpr const char* kStillLoading = "the map is still being loaded from map_file: try again";
+}  // namespace
+
+bool MapServerNodelet::saveMap(kinect_vo_msgs::SaveFile::Request& request,
+                               kinect_vo_msgs::SaveFile::Response& response)
+{
+  if (!map_ready_)
+  {
+    response.success = false;
+    response.message = kStillLoading;
+    return true;
+  }
+  const std::string path = expandHome(request.path);
+  std::shared_lock<std::shared_mutex> read(map_mutex_);
+  const std::string why = saveTo(path);
+  response.success = why.empty();
+  if (response.success)
+  {
+    const LeafCounts counts = map_->leafCounts();
+    response.message = "saved " + path + " (" + std::to_string(counts.occupied) + " occupied leaves)";
+    NODELET_INFO("%s", response.message.c_str());
+  }
+  else
+  {
+    response.message = why;
+    NODELET_WARN("save_map: %s", why.c_str());
+  }
+  return true;
+}
+
+bool MapServerNodelet::resetMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response)
+{
+  if (!map_ready_)
+  {
+    response.success = false;
+    response.message = kStillLoading;
+    return true;
+  }
+  std::size_t occupied = 0;
+  {
+    std::unique_lock<std::shared_mutex> write(map_mutex_);
+    occupied = map_->leafCounts().occupied;
+    map_->reset();
+    last_stamp_ = ros::Time();
+    ++map_revision_;
+  }
+  requestPublish();
+  response.success = true;
+  response.message = "map cleared (it had " + std::to_string(occupied) + " occupied leaves)";
+  NODELET_INFO("%s", response.message.c_str());
+  return true;
+}
+
+bool MapServerNodelet::getMap(kinect_vo_msgs::GetOctomap::Request& request,
+                              kinect_vo_msgs::GetOctomap::Response& response)
+{
+  const unsigned depth = request.depth;
+  if (!map_ready_)
+  {
+    response.success = false;
+    response.message = kStillLoading;
+    return true;
+  }
+  if (depth > OccupancyMap::kMaxDepth)
+  {
+    response.success = false;
+    response.message = "depth must be 0 (full resolution) .. 16, got " + std::to_string(depth);
+    return true;
+  }
+  std::shared_lock<std::shared_mutex> read(map_mutex_);
+  const std_msgs::Header header = mapHeader();
+  if (depth == 0 || depth == OccupancyMap::kMaxDepth)
+    response.map = std::move(*conversions::toOctomapMsg(*map_, true, header));
+  else
+    response.map = std::move(*conversions::toOctomapMsg(map_->coarserCopy(depth), true, header));
+  response.success = true;
+  const unsigned cut = depth == 0 ? OccupancyMap::kMaxDepth : depth;
+  response.message = "binary map, depth " + std::to_string(cut) + ", " +
+                     std::to_string(response.map.data.size()) + " bytes";
+  return true;
+}
+
+void MapServerNodelet::reconfigure(MapServerConfig& config, uint32_t)
+{
+  {
+    std::unique_lock<std::shared_mutex> write(map_mutex_);
+    const MapParams& current = map_->params();
+    if (config.prob_hit != current.prob_hit || config.prob_miss != current.prob_miss)
+    {
+      const std::string why = map_->setProbabilities(config.prob_hit, config.prob_miss);
+      if (why.empty())
+      {
+        NODELET_INFO("prob_hit %.3f, prob_miss %.3f from now on", config.prob_hit, config.prob_miss);
+      }
+      else
+      {
+        NODELET_WARN("%s: keeping prob_hit %.3f, prob_miss %.3f", why.c_str(), current.prob_hit,
+                     current.prob_miss);
+        config.prob_hit = current.prob_hit;
+        config.prob_miss = current.prob_miss;
+      }
+    }
+  }
+  if (config.projected_min_z == projected_min_z_ && config.projected_max_z == projected_max_z_)
+    return;
+  if (!(config.projected_min_z <= config.projected_max_z))
+  {
+    NODELET_WARN("projected_min_z (%g m) is above projected_max_z (%g m): keeping %g..%g m",
+                 config.projected_min_z, config.projected_max_z, projected_min_z_.load(),
+                 projected_max_z_.load());
+    config.projected_min_z = projected_min_z_;
+    config.projected_max_z = projected_max_z_;
+    return;
+  }
+  projected_min_z_ = config.projected_min_z;
+  projected_max_z_ = config.projected_max_z;
+  ++window_revision_;
+  NODELET_INFO("projected_map z window %.2f..%.2f m", config.projected_min_z, config.projected_max_z);
+  requestPublish();
+}
+
+void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  const ros::WallTime now = ros::WallTime::now();
+  const double window = std::max(1e-3, (now - diag_time_).toSec());
+  const double insert_hz = double(frames_inserted_ - diag_inserted_) / window;
+  const std::uint64_t new_clouds = clouds_received_ - diag_clouds_;
+  const std::uint64_t new_inserted = frames_inserted_ - diag_inserted_;
+  const std::uint64_t new_rejected = frames_rejected_ - diag_rejected_;
+  diag_time_ = now;
+  diag_clouds_ = clouds_received_;
+  diag_inserted_ = frames_inserted_;
+  diag_rejected_ = frames_rejected_;
+
+  double median_ms = 0.0;
+  if (!insert_ms_.empty())
+  {
+    std::vector<double> sorted = insert_ms_;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    median_ms = sorted[sorted.size() / 2];
+  }
+
+  if (new_rejected > 0)
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames skipped for bad input (see the log)");
+  else if (new_clouds > 0 && new_inserted == 0)
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
+                   "clouds arrive but none has a pose of the same stamp (tracking lost?)");
+  else if (new_inserted > 0)
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "inserting");
+  else
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "idle: no clouds");
+
+  status.add("insertion frequency [Hz]", insert_hz);
+  status.add("median insertion time [ms]", median_ms);
+  status.add("map memory [MiB]", double(memory_bytes_) / (1024.0 * 1024.0));
+  status.add("occupied voxels", leaf_counts_.occupied_voxels);
+  status.add("occupied leaves", leaf_counts_.occupied);
+  status.add("free leaves", leaf_counts_.free);
+  status.add("clouds received", clouds_received_);
+  status.add("frames inserted", frames_inserted_);
+  status.add("frames skipped (bad input)", frames_rejected_);
+  status.add("frames dropped (worker busy)", frames_dropped_);
+  status.add("clouds without a pose", clouds_received_ - std::min(clouds_received_, frames_synced_));
+  status.add("input", cloud_topic_ + " + " + pose_topic_);
+}
+
+void MapServerNodelet::checkInput(const ros::WallTimerEvent&)
+{
+  std::uint64_t clouds = 0, synced = 0;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    clouds = clouds_received_ - watch_clouds_;
+    synced = frames_synced_ - watch_synced_;
+    watch_clouds_ = clouds_received_;
+    watch_synced_ = frames_synced_;
+  }
+  if (clouds == 0)
+    NODELET_WARN_THROTTLE(30.0, "no cloud on %s for %.0f s", cloud_topic_.c_str(), kInputTimeout);
+  else if (synced == 0)
+    NODELET_WARN_THROTTLE(30.0,
+                          "clouds arrive on %s but none had a pose of the same stamp on %s for %.0f s "
+                          "(tracking lost, or the pose estimator is not running): nothing is inserted",
+                          cloud_topic_.c_str(), pose_topic_.c_str(), kInputTimeout);
+}
+
+}  // namespace octomap_sink
+
+PLUGINLIB_EXPORT_CLASS(octomap_sink::MapServerNodelet, nodelet::Nodelet)
