@@ -9,18 +9,21 @@ Timing figures depend on the machine's load: compare ratios measured in one run,
 """
 import argparse
 import csv
-import json
 import os
-import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
+
+try:
+    from kinect_vo_tools import benchmarking
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), "..", "src"))
+    from kinect_vo_tools import benchmarking
 
 HERE = os.path.dirname(os.path.realpath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 DEFAULT_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
-SEQUENCES = ["tum_fr1_rpy_a", "7scenes_redkitchen_a"]
+SEQUENCES = benchmarking.SEQUENCES
 
 # What the literal method reaches on these frames (issue 2's reference): ATE [m], RPE [m/s], RPE [deg/s].
 LITERAL_REFERENCE = {"tum_fr1_rpy_a": (0.045, 0.077, 2.56), "7scenes_redkitchen_a": (0.076, 0.057, 1.92)}
@@ -29,35 +32,22 @@ THESIS_STAGE_MS = {"clahe": 7.0, "cloud": 8.0, "features": 4.4, "ransac": 0.13}
 THESIS_STAGE23_MS = 34.0  # ORB 500 + CLAHE, thread 2 + thread 3
 
 
-def tool(name):
-    path = shutil.which(name)
-    if not path:
-        sys.exit(f"{name} not on PATH: source .ws/devel/setup.bash first")
-    return path
+# Label -> (named configuration, depth registration). The literal method is measured as its reference was:
+# with 7-Scenes' unregistered depth treated as registered.
+CONFIGS = {"thesis": ("thesis", "off"), "default": ("default", "auto")}
 
 
-def run_vo(dataset, out, config, seed, preload):
-    cmd = [tool("kinect_vo_offline"), "--dataset", dataset, "--out", out, "--preset", config, "--seed", str(seed),
-           "--quiet"]
-    if preload:
-        cmd.append("--preload")
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    with open(os.path.join(out, "summary.json")) as f:
-        return json.load(f)
+def run_vo(dataset, out, label, seed, preload):
+    preset, registration = CONFIGS[label]
+    return benchmarking.run_vo(dataset, out, ["--preset", preset], seed, preload, ["--registration", registration])
 
 
 def evaluate(dataset, out):
-    ev = os.path.join(out, "evaluation")
-    subprocess.run(["/usr/bin/python3", tool("kinect_vo_evaluate"), os.path.join(dataset, "groundtruth.txt"),
-                    os.path.join(out, "trajectory.txt"), "--out", ev, "--no-plots"], check=True,
-                   stdout=subprocess.DEVNULL)
-    with open(os.path.join(ev, "metrics.json")) as f:
-        m = json.load(f)
-    return (m["ate_rmse_m"], m["rpe_per_second_translation_rmse_m_per_s"], m["rpe_per_second_rotation_rmse_deg_per_s"])
+    return benchmarking.evaluate(os.path.join(dataset, "groundtruth.txt"), out)
 
 
 def spread(values):
-    return max(values) - min(values) if len(values) > 1 else 0.0
+    return benchmarking.mean_and_spread(values)[1]
 
 
 def main():

@@ -18,6 +18,8 @@ struct Landmark {
   int seen = 0;           ///< frames whose local model offered it for matching [-]
   int matched = 0;        ///< frames that matched it as a RANSAC inlier [-]
   int last_frame = -1;    ///< index of the pose that last observed it [-]
+  /// 0 marks a culled slot (see LandmarkMap::cullStale) that a later landmark will reuse.
+  bool alive() const { return observations > 0; }
 };
 
 /// A camera pose in the world frame and the landmarks observed from it (for later graph optimisation).
@@ -52,6 +54,10 @@ struct LocalModelParams {
   /// A pose becomes a keyframe when it is farther than both limits from every keyframe so far.
   double keyframe_angle_deg = 10.0;  ///< [deg]
   double keyframe_distance = 0.15;   ///< [m]
+  /// Forget landmarks whose last observation has left the recent window and that no keyframe holds: no
+  /// local model can offer them again. Without this the map grows by every unmatched feature of every
+  /// frame, even while the camera revisits the same place; with it, it grows with the keyframes (new places).
+  bool cull_stale = false;
 };
 
 /// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.
@@ -77,10 +83,15 @@ class LandmarkMap {
   bool considerKeyframe(int index, const LocalModelParams& params);
   const std::vector<int>& keyframes() const { return keyframes_; }
 
+  /// Culls (see LocalModelParams::cull_stale) what the poses older than the last `window` poses hold.
+  void cullStale(int window);
+
   void clear();
 
-  std::size_t landmarkCount() const { return landmarks_.size(); }
+  /// Live landmarks (culled slots not counted).
+  std::size_t landmarkCount() const { return static_cast<std::size_t>(live_landmarks_); }
   std::size_t poseCount() const { return poses_.size(); }
+  /// All slots; skip those with !alive().
   const std::vector<Landmark>& landmarks() const { return landmarks_; }
   const std::vector<PoseRecord>& poses() const { return poses_; }
   /// All descriptors, row i belongs to landmark i.
@@ -93,6 +104,10 @@ class LandmarkMap {
   cv::Mat descriptors_;
   std::vector<PoseRecord> poses_;
   std::vector<int> keyframes_;  // pose indices
+  std::vector<int> free_slots_;  // culled landmark slots to reuse
+  std::vector<bool> in_keyframe_;  // per landmark: observed from a keyframe
+  long live_landmarks_ = 0;
+  int culled_up_to_ = 0;        // poses below this index were culled already
   std::vector<int> last_model_stamp_;  // per landmark: extraction that last included it (dedup marker)
   int extraction_counter_ = 0;
   std::vector<int> updated_in_frame_;  // per landmark: pose index that last updated it

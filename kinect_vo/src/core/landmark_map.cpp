@@ -31,23 +31,61 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
       landmark.last_frame = pose_index;
       descriptors.row(static_cast<int>(i)).copyTo(descriptors_.row(id));
     } else {
-      id = static_cast<int>(landmarks_.size());
       Landmark landmark;
       landmark.position = world;
       landmark.observations = 1;
       landmark.last_frame = pose_index;
-      landmarks_.push_back(landmark);
-      position_sums_.push_back(weight * world.cast<double>());
-      weight_sums_.push_back(weight);
-      descriptors_.push_back(descriptors.row(static_cast<int>(i)));
-      last_model_stamp_.push_back(-1);
-      updated_in_frame_.push_back(-1);
+      if (!free_slots_.empty()) {  // reuse a culled slot before growing
+        id = free_slots_.back();
+        free_slots_.pop_back();
+        landmarks_[id] = landmark;
+        in_keyframe_[id] = false;
+        position_sums_[id] = weight * world.cast<double>();
+        weight_sums_[id] = weight;
+        descriptors.row(static_cast<int>(i)).copyTo(descriptors_.row(id));
+        last_model_stamp_[id] = -1;
+      } else {
+        id = static_cast<int>(landmarks_.size());
+        landmarks_.push_back(landmark);
+        position_sums_.push_back(weight * world.cast<double>());
+        weight_sums_.push_back(weight);
+        descriptors_.push_back(descriptors.row(static_cast<int>(i)));
+        last_model_stamp_.push_back(-1);
+        updated_in_frame_.push_back(-1);
+        in_keyframe_.push_back(false);
+      }
+      ++live_landmarks_;
     }
     updated_in_frame_[id] = pose_index;
     record.landmark_ids.push_back(id);
   }
   poses_.push_back(std::move(record));
   return pose_index;
+}
+
+void LandmarkMap::cullStale(int window) {
+  const int old = static_cast<int>(poses_.size()) - 1 - window;
+  if (old < 0 || culled_up_to_ > old) return;
+  for (int p = std::max(0, culled_up_to_); p <= old; ++p) {
+    if (std::find(keyframes_.begin(), keyframes_.end(), p) != keyframes_.end()) continue;
+    std::vector<int>& ids = poses_[p].landmark_ids;
+    std::vector<int> kept;
+    kept.reserve(ids.size());
+    for (int id : ids) {
+      Landmark& landmark = landmarks_[id];
+      // Last seen by a pose that will never be in a local model again, and no keyframe holds it: nothing
+      // can match it any more.
+      if (landmark.alive() && landmark.last_frame == p && !in_keyframe_[id]) {
+        landmark.observations = 0;
+        free_slots_.push_back(id);
+        --live_landmarks_;
+      } else {
+        kept.push_back(id);
+      }
+    }
+    ids.swap(kept);
+  }
+  culled_up_to_ = old + 1;
 }
 
 namespace {
@@ -70,6 +108,7 @@ bool LandmarkMap::considerKeyframe(int index, const LocalModelParams& params) {
       return false;
   }
   keyframes_.push_back(index);
+  for (int id : poses_[index].landmark_ids) in_keyframe_[id] = true;
   return true;
 }
 
@@ -127,6 +166,10 @@ void LandmarkMap::clear() {
   descriptors_.release();
   poses_.clear();
   keyframes_.clear();
+  free_slots_.clear();
+  in_keyframe_.clear();
+  live_landmarks_ = 0;
+  culled_up_to_ = 0;
   last_model_stamp_.clear();
   updated_in_frame_.clear();
   extraction_counter_ = 0;

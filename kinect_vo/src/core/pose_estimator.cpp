@@ -145,6 +145,8 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
   const int index = map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_,
                                  config_.local_model.depth_weighted_fusion);
   map_.considerKeyframe(index, config_.local_model);
+  if (config_.local_model.cull_stale)
+    map_.cullStale(config_.local_model.frames * config_.local_model.stride);
   result.stage_ms[kStageIntegrate] = watch.lap();
   return finish(recovering ? TrackingState::kRecovered : TrackingState::kTracking, "");
 }

@@ -25,6 +25,7 @@ VoConfig VoConfig::defaults() {
   c.matching.guided = true;                                    // constant-velocity guided matching
   c.local_model.depth_weighted_fusion = true;                  // near observations weigh more
   c.local_model.keyframes = 6;                                 // anchor the model to nearby keyframes
+  c.local_model.cull_stale = true;                        // the map stops growing on revisits
   return c;
 }
 
@@ -166,6 +167,7 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "keyframes", c.local_model.keyframes, k);
     read(n, "keyframe_angle_deg", c.local_model.keyframe_angle_deg, k);
     read(n, "keyframe_distance", c.local_model.keyframe_distance, k);
+    read(n, "cull_stale", c.local_model.cull_stale, k);
   });
   section("gate", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "enabled", c.gate.enabled, k);
@@ -229,7 +231,8 @@ std::string toYaml(const VoConfig& c) {
       << "local_model: {frames: " << c.local_model.frames << ", stride: " << c.local_model.stride
       << ", depth_weighted_fusion: " << (c.local_model.depth_weighted_fusion ? "true" : "false")
       << ", keyframes: " << c.local_model.keyframes << ", keyframe_angle_deg: " << c.local_model.keyframe_angle_deg
-      << ", keyframe_distance: " << c.local_model.keyframe_distance << "}\n"
+      << ", keyframe_distance: " << c.local_model.keyframe_distance
+      << ", cull_stale: " << (c.local_model.cull_stale ? "true" : "false") << "}\n"
       << "gate: {enabled: " << (c.gate.enabled ? "true" : "false") << ", translation: " << c.gate.translation
       << ", rotation_deg: " << c.gate.rotation_deg << "}\n";
   return out.str();

@@ -6,20 +6,23 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "kinect_vo/staged_pipeline.h"
 #include "kinect_vo/tum_dataset.h"
-#include "kinect_vo/visual_odometry.h"
 
 namespace {
 
@@ -35,6 +38,8 @@ const char* const kUsage =
     "  --seed N          RANSAC random seed (overrides the configuration)\n"
     "  --frames N        process at most N frames\n"
     "  --preload         decode every frame before timing starts (measures the VO alone)\n"
+    "  --realtime HZ     pace input like a sensor at HZ; a busy stage drops frames (default: unpaced, every\n"
+    "                    frame waits for the stages, which measures throughput)\n"
     "  --threads N       OpenCV worker threads (default: all cores)\n"
     "  --registration M  auto (default): depth not registered to colour is registered with dataset.yaml's\n"
     "                    depth_to_rgb or a mapping estimated from the frames; off: treat it as registered\n"
@@ -45,6 +50,7 @@ struct Options {
   long seed = -1;
   long max_frames = -1;
   int threads = -1;
+  double realtime_hz = 0.0;
   std::string registration = "auto";
   bool preload = false;
   bool quiet = false;
@@ -70,6 +76,14 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
       else if (a == "--seed") { if (!value(v)) return false; o.seed = std::stol(v); }
       else if (a == "--frames") { if (!value(v)) return false; o.max_frames = std::stol(v); }
       else if (a == "--threads") { if (!value(v)) return false; o.threads = std::stoi(v); }
+      else if (a == "--realtime") {
+        if (!value(v)) return false;
+        o.realtime_hz = std::stod(v);
+        if (!(o.realtime_hz > 0.0 && o.realtime_hz <= 1000.0)) {
+          error = "--realtime takes a rate in Hz (0 < rate <= 1000)";
+          return false;
+        }
+      }
       else if (a == "--registration") {
         if (!value(o.registration)) return false;
         if (o.registration != "auto" && o.registration != "off") {
@@ -218,74 +232,120 @@ int main(int argc, char** argv) {
     }
   }
 
-  kinect_vo::VisualOdometry vo(config);
   trajectory << "# kinect_vo " << config.name << " on " << dataset.info().name
              << ": t tx ty tz qx qy qz qw (camera optical frame in the first camera's frame)\n";
   trajectory << std::fixed;
   frames_csv << "index,stamp,state,reason,features,model_size,matches,inliers,iterations,clahe,mask_fraction";
   for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",ms_" << kinect_vo::stageName(s);
-  frames_csv << ",ms_vo,ms_load\n";
+  frames_csv << ",ms_vo,ms_load,ms_latency\n";
 
-  std::vector<std::vector<double>> stage_ms(kinect_vo::kStageCount);
-  std::vector<double> vo_ms, loop_ms;
-  int state_counts[5] = {0, 0, 0, 0, 0};
-  int skipped = 0, written = 0;
+  // What happened to each input frame; filled by the grab loop and the motion stage's callback.
+  struct Record {
+    enum Kind { kPending, kSkipped, kEstimated } kind = kPending;
+    double stamp = 0.0;
+    std::string error;
+    FrameResult result;
+    double latency_ms = 0.0;
+  };
+  std::vector<Record> records(total);
+  std::mutex records_mutex;
+  std::atomic<int> estimated_count{0}, lost_count{0};
+
+  const bool paced = opt.realtime_hz > 0.0;
+  kinect_vo::StagedPipeline pipeline(
+      config, /*drop_when_busy=*/paced,
+      [&](const kinect_vo::PipelineItem& item) {
+        std::lock_guard<std::mutex> lock(records_mutex);
+        Record& rec = records[item.index];
+        rec.kind = Record::kEstimated;
+        rec.result = item.result;
+        rec.latency_ms = (item.pose_done - item.arrival) * 1000.0;
+        ++estimated_count;
+        if (item.result.state == kinect_vo::TrackingState::kLost) ++lost_count;
+      },
+      nullptr);
+
   kinect_vo::RgbdFrame frame;
   const Clock::time_point run_start = Clock::now();
-  double vo_total_ms = 0.0;
-
   for (std::size_t i = 0; i < total; ++i) {
-    const Clock::time_point loop_start = Clock::now();
-    const kinect_vo::RgbdFrame* input = &frame;
+    if (paced) {
+      // The sensor's clock: frame i is due at i / rate after the start, whatever the stages are doing.
+      std::this_thread::sleep_until(run_start + std::chrono::duration_cast<Clock::duration>(
+                                                    std::chrono::duration<double>(i / opt.realtime_hz)));
+    }
+    const Clock::time_point load_start = Clock::now();
     if (opt.preload) {
       error = preload_errors[i];
-      input = &preloaded[i];
+      frame = std::move(preloaded[i]);  // free the preloaded copy as we go
     } else {
       error = dataset.load(i, frame);
-      load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - loop_start).count();
+      load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - load_start).count();
     }
-    const kinect_vo::DatasetEntry& entry = dataset.entries()[i];
+    const double stamp = opt.preload || !error.empty() ? dataset.entries()[i].rgb_stamp : frame.stamp;
+    {
+      std::lock_guard<std::mutex> lock(records_mutex);
+      records[i].stamp = stamp;
+      if (!error.empty()) {
+        records[i].kind = Record::kSkipped;
+        records[i].error = error;
+      }
+    }
     if (!error.empty()) {
       // An unreadable frame has no pose of its own; it is recorded and skipped.
-      ++skipped;
       if (!opt.quiet) std::cerr << (show_progress ? "\n" : "") << "kinect_vo_offline: frame " << i << ": " << error << "\n";
-      frames_csv << i << "," << std::setprecision(6) << std::fixed << entry.rgb_stamp << ",SKIPPED," << csvField(error)
-                 << ",0,0,0,0,0,0,0";
-      for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",0";
-      frames_csv << ",0," << load_ms[i] << "\n";
       continue;
     }
-    const FrameResult r = vo.process(*input);
-    vo_total_ms += r.total_ms;
+    pipeline.submit(static_cast<std::int64_t>(i), std::move(frame));
+    frame = kinect_vo::RgbdFrame();
+    if (show_progress && (i % 5 == 0 || i + 1 == total)) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - run_start).count();
+      progressBar(i + 1, total, elapsed > 0 ? estimated_count / elapsed : 0.0, lost_count);
+    }
+  }
+  pipeline.finish();
+  const double wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
+  const kinect_vo::PipelineCounts counts = pipeline.counts();
+
+  std::vector<std::vector<double>> stage_ms(kinect_vo::kStageCount);
+  std::vector<double> vo_ms, latency_ms;
+  int state_counts[5] = {0, 0, 0, 0, 0};
+  int skipped = 0, written = 0, dropped = 0;
+  double vo_total_ms = 0.0;
+  for (std::size_t i = 0; i < total; ++i) {
+    const Record& rec = records[i];
+    frames_csv << i << "," << std::setprecision(6) << std::fixed << rec.stamp << ",";
+    if (rec.kind != Record::kEstimated) {
+      const bool was_skipped = rec.kind == Record::kSkipped;
+      (was_skipped ? skipped : dropped) += 1;
+      frames_csv << (was_skipped ? "SKIPPED," : "DROPPED,") << csvField(was_skipped ? rec.error : "a stage was busy")
+                 << ",0,0,0,0,0,0,0";
+      for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",0";
+      frames_csv << ",0," << std::setprecision(3) << load_ms[i] << ",0\n";
+      continue;
+    }
+    const FrameResult& r = rec.result;
+    double frame_vo_ms = 0.0;
+    for (int s = 0; s < kinect_vo::kStageCount; ++s) frame_vo_ms += r.stage_ms[s];
+    vo_total_ms += frame_vo_ms;
     ++state_counts[static_cast<int>(r.state)];
-    vo_ms.push_back(r.total_ms);
+    vo_ms.push_back(frame_vo_ms);
+    latency_ms.push_back(rec.latency_ms);
     for (int s = 0; s < kinect_vo::kStageCount; ++s) stage_ms[s].push_back(r.stage_ms[s]);
+    if ((r.state == kinect_vo::TrackingState::kLost || r.state == kinect_vo::TrackingState::kRejected) && !opt.quiet)
+      std::cerr << "kinect_vo_offline: frame " << i << " " << kinect_vo::toString(r.state) << ": " << r.reason << "\n";
 
     const Eigen::Quaterniond q(r.world_T_camera.linear());
     const Eigen::Vector3d p = r.world_T_camera.translation();
-    trajectory << std::setprecision(6) << input->stamp << std::setprecision(7) << " " << p.x() << " " << p.y() << " "
+    trajectory << std::setprecision(6) << rec.stamp << std::setprecision(7) << " " << p.x() << " " << p.y() << " "
                << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
     ++written;
-
-    frames_csv << i << "," << std::setprecision(6) << input->stamp << "," << kinect_vo::toString(r.state) << ","
-               << csvField(r.reason) << "," << r.features << "," << r.model_size << "," << r.matches << ","
-               << r.inliers << "," << r.iterations << "," << (r.clahe_applied ? 1 : 0) << "," << std::setprecision(4)
-               << r.mask_fraction << std::setprecision(3);
+    frames_csv << kinect_vo::toString(r.state) << "," << csvField(r.reason) << "," << r.features << ","
+               << r.model_size << "," << r.matches << "," << r.inliers << "," << r.iterations << ","
+               << (r.clahe_applied ? 1 : 0) << "," << std::setprecision(4) << r.mask_fraction << std::setprecision(3);
     for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << "," << r.stage_ms[s];
-    frames_csv << "," << r.total_ms << "," << load_ms[i] << "\n";
-    if ((r.state == kinect_vo::TrackingState::kLost || r.state == kinect_vo::TrackingState::kRejected) && !opt.quiet &&
-        !show_progress)
-      std::cerr << "kinect_vo_offline: frame " << i << " " << kinect_vo::toString(r.state) << ": " << r.reason << "\n";
-
-    loop_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - loop_start).count());
-    if (opt.preload) preloaded[i] = kinect_vo::RgbdFrame();  // free as we go
-    if (show_progress && (i % 5 == 0 || i + 1 == total)) {
-      const double elapsed = std::chrono::duration<double>(Clock::now() - run_start).count();
-      progressBar(i + 1, total, elapsed > 0 ? (i + 1) / elapsed : 0.0, state_counts[2]);
-    }
+    frames_csv << "," << frame_vo_ms << "," << load_ms[i] << "," << rec.latency_ms << "\n";
   }
   if (show_progress) std::fprintf(stderr, "\n");
-  const double wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
   trajectory.close();
   frames_csv.close();
 
@@ -304,15 +364,17 @@ int main(int argc, char** argv) {
           << "  \"frames_in\": " << total << ",\n"
           << "  \"frames_processed\": " << processed << ",\n"
           << "  \"frames_skipped\": " << skipped << ",\n"
-          << "  \"frames_dropped\": 0,\n"
+          << "  \"frames_dropped\": " << dropped << ",\n"
+          << "  \"frames_map_dropped\": " << counts.dropped_before_map << ",\n"
+          << "  \"realtime_hz\": " << opt.realtime_hz << ",\n"
           << "  \"poses_written\": " << written << ",\n"
           << "  \"frames_tracking\": " << state_counts[0] << ",\n"
           << "  \"frames_static\": " << state_counts[1] << ",\n"
           << "  \"frames_lost\": " << state_counts[2] << ",\n"
           << "  \"frames_recovered\": " << state_counts[3] << ",\n"
           << "  \"frames_rejected\": " << state_counts[4] << ",\n"
-          << "  \"landmarks\": " << vo.map().landmarkCount() << ",\n"
-          << "  \"map_poses\": " << vo.map().poseCount() << ",\n"
+          << "  \"landmarks\": " << pipeline.estimator().map().landmarkCount() << ",\n"
+          << "  \"map_poses\": " << pipeline.estimator().map().poseCount() << ",\n"
           << "  \"fps\": " << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << ",\n"
           << "  \"fps_with_decoding\": "
           << (opt.preload ? 0.0 : (wall_s > 0 ? processed / wall_s : 0.0)) << ",\n"
@@ -320,8 +382,9 @@ int main(int argc, char** argv) {
           << "  \"vo_ms_median\": " << percentile(vo_ms, 50) << ",\n"
           << "  \"vo_ms_p95\": " << percentile(vo_ms, 95) << ",\n"
           << "  \"load_ms_median\": " << percentile(load_ms, 50) << ",\n"
-          << "  \"latency_ms_median\": " << percentile(loop_ms, 50) << ",\n"
-          << "  \"latency_ms_p99\": " << percentile(loop_ms, 99) << ",\n"
+          << "  \"output_hz\": " << (wall_s > 0 ? processed / wall_s : 0.0) << ",\n"
+          << "  \"latency_ms_median\": " << percentile(latency_ms, 50) << ",\n"
+          << "  \"latency_ms_p99\": " << percentile(latency_ms, 99) << ",\n"
           << "  \"stage_ms_median\": {";
   for (int s = 0; s < kinect_vo::kStageCount; ++s)
     summary << (s ? ", " : "") << "\"" << kinect_vo::stageName(s) << "\": " << percentile(stage_ms[s], 50);

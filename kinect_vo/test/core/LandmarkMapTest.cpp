@@ -76,3 +76,38 @@ TEST(LandmarkMap, ClearForgetsEverything) {
   map.extractLocalModel({17, 2}, model);
   EXPECT_EQ(model.size(), 0u);
 }
+
+TEST(LandmarkMap, CullingForgetsStaleLandmarksAndReusesTheirSlots) {
+  LandmarkMap map;
+  // Every pose sees landmark 0 again (matched) plus one new feature that is never seen again.
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {-1, -1});
+  for (int k = 1; k < 40; ++k) {
+    map.addPose(k, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {0, -1});
+    map.cullStale(5);
+  }
+  // Live: landmark 0 plus the singletons of the 5 poses still in the window.
+  EXPECT_EQ(map.landmarkCount(), 6u);
+  EXPECT_LE(map.landmarks().size(), 7u);  // slots were reused, the storage did not grow with the frames
+  EXPECT_TRUE(map.landmarks()[0].alive());
+  EXPECT_EQ(map.landmarks()[0].observations, 40);
+  for (int p = 0; p < 34; ++p) {
+    for (int id : map.poses()[p].landmark_ids) EXPECT_TRUE(map.landmarks()[id].alive()) << p;
+  }
+  LocalModel model;
+  map.extractLocalModel({3, 1}, model);
+  for (int id : model.landmark_ids) EXPECT_TRUE(map.landmarks()[id].alive());
+}
+
+TEST(LandmarkMap, KeyframesKeepTheirLandmarks) {
+  LandmarkMap map;
+  LocalModelParams params;
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {-1, -1});
+  ASSERT_TRUE(map.considerKeyframe(0, params));
+  for (int k = 1; k < 20; ++k) {
+    map.addPose(k, Eigen::Isometry3d::Identity(), {{0, 0, 1}}, descriptorsOf(1, 0), {0});
+    EXPECT_FALSE(map.considerKeyframe(k, params));  // same place: no new keyframe
+    map.cullStale(5);
+  }
+  EXPECT_TRUE(map.landmarks()[1].alive());  // the keyframe's singleton stays
+  EXPECT_EQ(map.keyframes().size(), 1u);
+}

@@ -1,0 +1,127 @@
+#pragma once
+// The thesis's concurrency (METHOD.md 11.8): grab -> filter + features -> motion -> map, each stage in its
+// own thread, handing over through single-slot buffers. A stage that is still busy when the next item comes
+// makes the stale item be dropped (paced mode) instead of queueing it; unpaced mode waits instead, to
+// measure throughput. No ROS.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "kinect_vo/feature_frontend.h"
+#include "kinect_vo/pose_estimator.h"
+#include "kinect_vo/rgbd_frame.h"
+#include "kinect_vo/tracking_types.h"
+
+namespace kinect_vo {
+
+/// A one-item hand-over between two threads.
+template <typename T>
+class HandoverSlot {
+ public:
+  /// Waits until the slot is free, then fills it. Returns false once closed.
+  bool putWait(T&& item) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    freed_.wait(lock, [&] { return closed_ || !item_; });
+    if (closed_) return false;
+    item_ = std::move(item);
+    filled_.notify_one();
+    return true;
+  }
+  /// Fills the slot at once; a waiting item that nobody took yet is dropped. Returns true if one was dropped.
+  bool putReplace(T&& item) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const bool dropped = item_.has_value();
+    item_ = std::move(item);
+    filled_.notify_one();
+    return dropped;
+  }
+  /// Waits for an item. Returns false when closed and empty.
+  bool take(T& out) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    filled_.wait(lock, [&] { return closed_ || item_; });
+    if (!item_) return false;
+    out = std::move(*item_);
+    item_.reset();
+    freed_.notify_one();
+    return true;
+  }
+  /// Wakes everyone; takes still drain a waiting item.
+  void close() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+    filled_.notify_all();
+    freed_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable filled_, freed_;
+  std::optional<T> item_;
+  bool closed_ = false;
+};
+
+/// One frame travelling through the stages.
+struct PipelineItem {
+  std::int64_t index = -1;        ///< position in the input sequence
+  double arrival = 0.0;           ///< when the grabber handed it in [s, steady clock]
+  RgbdFrame frame;                ///< stage 1 -> 2
+  FrameFeatures features;         ///< stage 2 -> 3 -> 4
+  FrameResult result;             ///< stage 3 -> 4
+  double frontend_done = 0.0;     ///< [s, steady clock]
+  double pose_done = 0.0;         ///< [s, steady clock]
+};
+
+/// Counts of what the pipeline did [-].
+struct PipelineCounts {
+  std::int64_t submitted = 0;
+  std::int64_t dropped_before_frontend = 0;
+  std::int64_t dropped_before_estimator = 0;
+  std::int64_t dropped_before_map = 0;  ///< pose computed, map stage skipped it
+  std::int64_t estimated = 0;
+};
+
+class StagedPipeline {
+ public:
+  /// Called in the motion thread for every estimated frame, in order (`item.result` filled).
+  using PoseCallback = std::function<void(const PipelineItem& item)>;
+  /// Called in the map thread for estimated frames the map stage gets to (some may be dropped).
+  using MapCallback = std::function<void(const PipelineItem& item)>;
+
+  /// `drop_when_busy`: paced mode (a busy stage drops stale input); false: every hand-over waits.
+  StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map);
+  ~StagedPipeline();  // finish() then join
+
+  /// Hands a frame to stage 2 (from the caller's thread, stage 1). Thread-compatible with itself only.
+  void submit(std::int64_t index, RgbdFrame&& frame);
+  /// Lets every stage finish what it holds and joins the threads. Idempotent.
+  void finish();
+
+  PipelineCounts counts() const;
+  /// The motion stage's estimator (its map and pose); read it only after finish().
+  const PoseEstimator& estimator() const { return estimator_; }
+  /// Seconds on the pipeline's steady clock (same origin as PipelineItem's times).
+  static double now();
+
+ private:
+  void frontendLoop();
+  void estimatorLoop();
+  void mapLoop();
+
+  FeatureFrontend frontend_;
+  PoseEstimator estimator_;
+  const bool drop_when_busy_;
+  PoseCallback on_pose_;
+  MapCallback on_map_;
+  HandoverSlot<PipelineItem> to_frontend_, to_estimator_, to_map_;
+  std::atomic<std::int64_t> submitted_{0}, dropped_frontend_{0}, dropped_estimator_{0}, dropped_map_{0},
+      estimated_{0};
+  std::thread frontend_thread_, estimator_thread_, map_thread_;
+  bool finished_ = false;
+};
+
+}  // namespace kinect_vo

@@ -1,0 +1,93 @@
+#include "kinect_vo/staged_pipeline.h"
+
+#include <chrono>
+
+namespace kinect_vo {
+
+double StagedPipeline::now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+StagedPipeline::StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map)
+    : frontend_(config),
+      estimator_(config),
+      drop_when_busy_(drop_when_busy),
+      on_pose_(std::move(on_pose)),
+      on_map_(std::move(on_map)) {
+  frontend_thread_ = std::thread(&StagedPipeline::frontendLoop, this);
+  estimator_thread_ = std::thread(&StagedPipeline::estimatorLoop, this);
+  map_thread_ = std::thread(&StagedPipeline::mapLoop, this);
+}
+
+StagedPipeline::~StagedPipeline() { finish(); }
+
+void StagedPipeline::submit(std::int64_t index, RgbdFrame&& frame) {
+  PipelineItem item;
+  item.index = index;
+  item.arrival = now();
+  item.frame = std::move(frame);
+  ++submitted_;
+  if (drop_when_busy_) {
+    if (to_frontend_.putReplace(std::move(item))) ++dropped_frontend_;
+  } else {
+    to_frontend_.putWait(std::move(item));
+  }
+}
+
+void StagedPipeline::frontendLoop() {
+  PipelineItem item;
+  while (to_frontend_.take(item)) {
+    frontend_.process(item.frame, item.features);
+    item.frame = RgbdFrame();  // the images are not needed downstream
+    item.frontend_done = now();
+    if (drop_when_busy_) {
+      if (to_estimator_.putReplace(std::move(item))) ++dropped_estimator_;
+    } else {
+      to_estimator_.putWait(std::move(item));
+    }
+  }
+  to_estimator_.close();
+}
+
+void StagedPipeline::estimatorLoop() {
+  PipelineItem item;
+  while (to_estimator_.take(item)) {
+    item.result = estimator_.estimate(item.features);
+    item.pose_done = now();
+    ++estimated_;
+    if (on_pose_) on_pose_(item);
+    if (drop_when_busy_) {
+      if (to_map_.putReplace(std::move(item))) ++dropped_map_;
+    } else {
+      to_map_.putWait(std::move(item));
+    }
+  }
+  to_map_.close();
+}
+
+void StagedPipeline::mapLoop() {
+  PipelineItem item;
+  while (to_map_.take(item))
+    if (on_map_) on_map_(item);
+}
+
+void StagedPipeline::finish() {
+  if (finished_) return;
+  finished_ = true;
+  to_frontend_.close();  // each stage closes the next one when it has drained its input
+  if (frontend_thread_.joinable()) frontend_thread_.join();
+  if (estimator_thread_.joinable()) estimator_thread_.join();
+  if (map_thread_.joinable()) map_thread_.join();
+}
+
+PipelineCounts StagedPipeline::counts() const {
+  PipelineCounts c;
+  c.submitted = submitted_;
+  c.dropped_before_frontend = dropped_frontend_;
+  c.dropped_before_estimator = dropped_estimator_;
+  c.dropped_before_map = dropped_map_;
+  c.estimated = estimated_;
+  return c;
+}
+
+}  // namespace kinect_vo
