@@ -88,7 +88,14 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
   }
 
   watch.lap();
-  map_.extractLocalModel(config_.local_model, model_, lost_ ? pose_ : pose_ * velocity_);
+  if (lost_) {
+    // Relocalisation: while lost, the camera may be anywhere it has been, so every keyframe joins the model.
+    LocalModelParams everywhere = config_.local_model;
+    everywhere.keyframes = static_cast<int>(map_.keyframes().size());
+    map_.extractLocalModel(everywhere, model_, pose_);
+  } else {
+    map_.extractLocalModel(config_.local_model, model_, pose_ * velocity_);
+  }
   result.model_size = static_cast<int>(model_.size());
   result.stage_ms[kStageLocalModel] = watch.lap();
 

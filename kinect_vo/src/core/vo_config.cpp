@@ -16,7 +16,7 @@ VoConfig VoConfig::thesis() {
 
 VoConfig VoConfig::defaults() {
   // The thesis's method with the changes that measured better on real Kinect sequences
-  // (docs/ACCURACY.md has the figures behind each).
+  // (README.md, "Accuracy", has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
