@@ -19,6 +19,7 @@ VoConfig VoConfig::defaults() {
   // (README.md, "Accuracy", has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
+  c.features.orb_levels = 4;                                   // finer keypoints, half the ORB time
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
   c.ransac.min_iterations = 20;
   c.refine.enabled = true;                                     // noise-weighted reprojection + depth refinement
