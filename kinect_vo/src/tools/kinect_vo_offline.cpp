@@ -38,6 +38,7 @@ const char* const kUsage =
     "  --seed N          RANSAC random seed (overrides the configuration)\n"
     "  --frames N        process at most N frames\n"
     "  --preload         decode every frame before timing starts (measures the VO alone)\n"
+    "  --loops N         play the sequence N times with time running forward (a revisit, not a reset)\n"
     "  --realtime HZ     pace input like a sensor at HZ; a busy stage drops frames (default: unpaced, every\n"
     "                    frame waits for the stages, which measures throughput)\n"
     "  --threads N       OpenCV worker threads (default: all cores)\n"
@@ -51,6 +52,7 @@ struct Options {
   long max_frames = -1;
   int threads = -1;
   double realtime_hz = 0.0;
+  int loops = 1;
   std::string registration = "auto";
   bool preload = false;
   bool quiet = false;
@@ -76,6 +78,14 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
       else if (a == "--seed") { if (!value(v)) return false; o.seed = std::stol(v); }
       else if (a == "--frames") { if (!value(v)) return false; o.max_frames = std::stol(v); }
       else if (a == "--threads") { if (!value(v)) return false; o.threads = std::stoi(v); }
+      else if (a == "--loops") {
+        if (!value(v)) return false;
+        o.loops = std::stoi(v);
+        if (o.loops < 1) {
+          error = "--loops takes a count >= 1";
+          return false;
+        }
+      }
       else if (a == "--realtime") {
         if (!value(v)) return false;
         o.realtime_hz = std::stod(v);
@@ -215,7 +225,14 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  const std::size_t total = opt.max_frames >= 0 ? std::min<std::size_t>(opt.max_frames, dataset.size()) : dataset.size();
+  const std::size_t per_loop =
+      opt.max_frames >= 0 ? std::min<std::size_t>(opt.max_frames, dataset.size()) : dataset.size();
+  const std::size_t total = per_loop * static_cast<std::size_t>(opt.loops);
+  // Each loop continues the clock: stamps shift by the sequence's span plus one frame period, so the
+  // estimator sees the camera come back to where it started, not a time jump.
+  const double first_stamp = dataset.entries()[0].rgb_stamp, last_stamp = dataset.entries()[per_loop - 1].rgb_stamp;
+  const double loop_span =
+      per_loop > 1 ? (last_stamp - first_stamp) * static_cast<double>(per_loop) / (per_loop - 1) : 1.0 / 30.0;
   const bool show_progress = !opt.quiet && ::isatty(STDERR_FILENO);
 
   // Preloading separates decoding from the VO's own cost.
@@ -223,9 +240,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> preload_errors;
   std::vector<double> load_ms(total, 0.0);
   if (opt.preload) {
-    preloaded.resize(total);
-    preload_errors.resize(total);
-    for (std::size_t i = 0; i < total; ++i) {
+    preloaded.resize(per_loop);
+    preload_errors.resize(per_loop);
+    for (std::size_t i = 0; i < per_loop; ++i) {
       const Clock::time_point t = Clock::now();
       preload_errors[i] = dataset.load(i, preloaded[i]);
       load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
@@ -274,14 +291,17 @@ int main(int argc, char** argv) {
                                                     std::chrono::duration<double>(i / opt.realtime_hz)));
     }
     const Clock::time_point load_start = Clock::now();
+    const std::size_t source = i % per_loop;
     if (opt.preload) {
-      error = preload_errors[i];
-      frame = std::move(preloaded[i]);  // free the preloaded copy as we go
+      error = preload_errors[source];
+      if (opt.loops > 1) frame = preloaded[source];  // shares the pixels; nothing downstream writes them
+      else frame = std::move(preloaded[source]);     // free the preloaded copy as we go
     } else {
-      error = dataset.load(i, frame);
+      error = dataset.load(source, frame);
       load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - load_start).count();
     }
-    const double stamp = opt.preload || !error.empty() ? dataset.entries()[i].rgb_stamp : frame.stamp;
+    const double stamp = dataset.entries()[source].rgb_stamp + static_cast<double>(i / per_loop) * loop_span;
+    frame.stamp = stamp;
     {
       std::lock_guard<std::mutex> lock(records_mutex);
       records[i].stamp = stamp;
