@@ -108,6 +108,8 @@ class StagedPipeline {
   static double now();
 
  private:
+  // Paced: replace a waiting item (counting the drop); unpaced: wait for the slot.
+  void handOver(HandoverSlot<PipelineItem>& slot, PipelineItem&& item, std::atomic<std::int64_t>& drops);
   void frontendLoop();
   void estimatorLoop();
   void mapLoop();

@@ -27,10 +27,14 @@ void StagedPipeline::submit(std::int64_t index, RgbdFrame&& frame) {
   item.arrival = now();
   item.frame = std::move(frame);
   ++submitted_;
-  if (drop_when_busy_) {
-    if (to_frontend_.putReplace(std::move(item))) ++dropped_frontend_;
-  } else {
-    to_frontend_.putWait(std::move(item));
+  handOver(to_frontend_, std::move(item), dropped_frontend_);
+}
+
+void StagedPipeline::handOver(HandoverSlot<PipelineItem>& slot, PipelineItem&& item, std::atomic<std::int64_t>& drops) {
+  if (!drop_when_busy_) {
+    slot.putWait(std::move(item));
+  } else if (slot.putReplace(std::move(item))) {
+    ++drops;
   }
 }
 
@@ -40,11 +44,7 @@ void StagedPipeline::frontendLoop() {
     frontend_.process(item.frame, item.features);
     item.frame = RgbdFrame();  // the images are not needed downstream
     item.frontend_done = now();
-    if (drop_when_busy_) {
-      if (to_estimator_.putReplace(std::move(item))) ++dropped_estimator_;
-    } else {
-      to_estimator_.putWait(std::move(item));
-    }
+    handOver(to_estimator_, std::move(item), dropped_estimator_);
   }
   to_estimator_.close();
 }
@@ -56,11 +56,7 @@ void StagedPipeline::estimatorLoop() {
     item.pose_done = now();
     ++estimated_;
     if (on_pose_) on_pose_(item);
-    if (drop_when_busy_) {
-      if (to_map_.putReplace(std::move(item))) ++dropped_map_;
-    } else {
-      to_map_.putWait(std::move(item));
-    }
+    handOver(to_map_, std::move(item), dropped_map_);
   }
   to_map_.close();
 }
