@@ -4,7 +4,12 @@ project(kinect_vo_bringup)
 find_package(catkin REQUIRED)
 catkin_package()
 
-install(DIRECTORY bags DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY bags launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
+  PATTERN "*.py" EXCLUDE
+  PATTERN "NOTES.md" EXCLUDE)
+catkin_install_python(PROGRAMS launch/run_recorder.py bags/tum_to_bag.py bags/make_sample.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(PROGRAMS test/run_demo.sh test/benchmark_graph.sh DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test)
 
 if(CATKIN_ENABLE_TESTING)
   # Regression tests on real Kinect sequences: they run the built tools, so they need every package built.
@@ -12,4 +17,16 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(pytest regression pytest-regression.xml
     COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/regression --junitxml=${_results}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+  # The nodelet graph on the sample bag (accuracy, rates, zero-copy, TF, services): one rostest per file.
+  # Tests of the map server's outputs are named *_map.test and run only when the octomap_sink package is there.
+  find_package(rostest REQUIRED)
+  file(GLOB GRAPH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/rostest/*.test)
+  foreach(t ${GRAPH_TESTS})
+    if(t MATCHES "_map\\.test$" AND NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/octomap_sink/package.xml)
+      message(STATUS "kinect_vo_bringup: octomap_sink not found, skipping ${t}")
+    else()
+      add_rostest(${t})
+    endif()
+  endforeach()
 endif()

@@ -8,7 +8,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra)
 
-find_package(catkin REQUIRED)
+# The ROS layer (nodelets, conversions) needs these; the core below needs none of them.
+set(ROS_COMPONENTS roscpp nodelet pluginlib std_msgs std_srvs sensor_msgs nav_msgs geometry_msgs rosgraph_msgs
+  diagnostic_msgs diagnostic_updater dynamic_reconfigure message_filters tf2 tf2_ros tf2_eigen kinect_vo_msgs)
+find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS})
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -17,9 +20,12 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/setup.py)
   catkin_python_setup()
 endif()
 
+generate_dynamic_reconfigure_options(cfg/FeatureFrontend.cfg cfg/PoseEstimator.cfg)
+
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES kinect_vo_core
+  CATKIN_DEPENDS kinect_vo_msgs
   DEPENDS OpenCV
 )
 
@@ -38,13 +44,27 @@ target_link_libraries(kinect_vo_offline kinect_vo_core)
 # CATKIN_GLOBAL_BIN_DESTINATION), so install them there.
 set_target_properties(kinect_vo_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_BIN_DESTINATION})
 
-install(TARGETS kinect_vo_core
+# ROS layer: one conversions file, small helpers, one nodelet per file; all in one plugin library.
+add_library(kinect_vo_nodelets
+  src/ros/conversions.cpp
+  src/ros/stream_diagnostics.cpp
+  src/ros/vo_params.cpp
+  src/nodelets/feature_frontend_nodelet.cpp
+  src/nodelets/pose_estimator_nodelet.cpp
+  src/nodelets/dataset_player_nodelet.cpp
+)
+target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_nodelets kinect_vo_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+add_dependencies(kinect_vo_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS kinect_vo_core kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(TARGETS kinect_vo_offline RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/kinect_vo_evaluate)
   catkin_install_python(PROGRAMS scripts/kinect_vo_evaluate DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 endif()
@@ -55,6 +75,20 @@ if(CATKIN_ENABLE_TESTING)
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
   endif()
+
+  # The conversions between messages and core types, without a master.
+  catkin_add_gtest(kinect_vo_conversions_test test/core/test_main.cpp test/ros/ConversionsTest.cpp)
+  if(TARGET kinect_vo_conversions_test)
+    target_include_directories(kinect_vo_conversions_test SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+    target_link_libraries(kinect_vo_conversions_test kinect_vo_nodelets ${catkin_LIBRARIES})
+  endif()
+
+  # Wiring tests of the nodelets: one rostest per .test file.
+  find_package(rostest REQUIRED)
+  file(GLOB ROS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/*.test)
+  foreach(t ${ROS_TESTS})
+    add_rostest(${t} DEPENDENCIES kinect_vo_nodelets)
+  endforeach()
 endif()
 
 if(CATKIN_ENABLE_TESTING)

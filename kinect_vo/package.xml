@@ -5,7 +5,8 @@
   <description>
     Feature-based RGB-D visual odometry for a Kinect v1 (depth crop mask, CLAHE on L, ORB, distance-filtered
     matching, modified RANSAC on 3D-3D correspondences, frame-to-local-model matching, static gating):
-    a ROS-free core library, an offline runner and an evaluation tool.
+    a ROS-free core library, an offline runner, an evaluation tool, and nodelets (FeatureFrontend,
+    PoseEstimator, DatasetPlayer) that run it in one nodelet manager with zero-copy messages.
   </description>
   <maintainer email="dev@kinect-vo.invalid">kinect_vo developers</maintainer>
   <license>BSD-3-Clause</license>
@@ -17,10 +18,34 @@
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
 
+  <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>std_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>rosgraph_msgs</depend>
+  <depend>diagnostic_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>dynamic_reconfigure</depend>
+  <depend>message_filters</depend>
+  <depend>tf2</depend>
+  <depend>tf2_ros</depend>
+  <depend>tf2_eigen</depend>
+  <depend>kinect_vo_msgs</depend>
+
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>rospy</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -52,11 +52,14 @@ void collectLandmarks(const LandmarkMap& map, const Eigen::Isometry3d& target_T_
   out.observations.clear();
   out.positions.reserve(map.landmarkCount());
   out.observations.reserve(map.landmarkCount());
-  for (const Landmark& l : map.landmarks()) {
-    out.positions.push_back(r * l.position + t);
-    out.observations.push_back(l.observations);
+  out.descriptors.create(0, map.descriptors().cols, CV_8U);
+  const std::vector<Landmark>& all = map.landmarks();
+  for (std::size_t id = 0; id < all.size(); ++id) {
+    if (!all[id].alive()) continue;  // a culled slot
+    out.positions.push_back(r * all[id].position + t);
+    out.observations.push_back(all[id].observations);
+    out.descriptors.push_back(map.descriptors().row(static_cast<int>(id)));
   }
-  out.descriptors = map.descriptors().clone();
 }
 
 std::string descriptorPathFor(const std::string& pcd_path) {

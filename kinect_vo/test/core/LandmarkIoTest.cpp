@@ -16,8 +16,8 @@ using namespace kinect_vo;
 namespace {
 
 std::string tempDir() {
-  char pattern[] = "/tmp/landmark_io_XXXXXX";
-  const char* dir = ::mkdtemp(pattern);
+  std::string pattern = ::testing::TempDir() + "landmark_io_XXXXXX";
+  const char* dir = ::mkdtemp(&pattern[0]);
   return dir ? dir : "";
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // Frequency and timestamp diagnostics of a nodelet's main output, plus the nodelet's own status lines.
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <string>
@@ -28,6 +29,7 @@ class StreamDiagnostics {
 
  private:
   double min_hz_ = 0.0, max_hz_ = 0.0;
+  std::atomic<bool> ticked_{false};
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   std::unique_ptr<diagnostic_updater::TopicDiagnostic> topic_;
   ros::WallTimer timer_;

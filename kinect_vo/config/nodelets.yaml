@@ -1,0 +1,107 @@
+# Parameters of the kinect_vo nodelets, all private (~), with their defaults. launch/pipeline.launch loads this
+# file in the launch namespace, so each top-level key is the name the nodelet is loaded under there.
+# Commented-out keys are unset by default (the value shown is what the code then uses).
+# Topics are relative (remap them); frame ids never start with '/'.
+
+feature_frontend:                 # kinect_vo/FeatureFrontend
+  # Inputs (subscribed only while vo/feature_frame or vo/cloud has a subscriber):
+  #   raw:        camera/rgb/image_raw (bgr8 | rgb8 | mono8 | bgra8 | rgba8),
+  #               camera/depth_registered/image_raw (16UC1 or mono16 [mm], 0 invalid; 32FC1 [m], NaN invalid)
+  #   compressed: camera/rgb/image_raw/compressed (JPEG/PNG), camera/depth_registered/image_raw/compressedDepth
+  #               (16-bit PNG [mm], plain or compressed_depth_image_transport layout)
+  #   camera/rgb/camera_info (the newest one is used for each frame; none yet: the frame is REJECTED)
+  # Outputs: vo/feature_frame (kinect_vo_msgs/FeatureFrame, zero-copy in the manager),
+  #          vo/cloud (sensor_msgs/PointCloud2, organised, camera optical frame, same stamp; only while subscribed)
+  #          vo/features_image (sensor_msgs/Image bgr8, the colour image with the features drawn; only while subscribed)
+  image_transport: raw            # string, raw | compressed: which image topics to subscribe
+  queue_size: 2                   # int [messages]: subscriber and ApproximateTime queue (the workers take only the newest pair)
+  workers: 2                      # int [-], 1..8: frames processed in parallel (published in arrival order); 2 lets
+                                  #   the front-end keep up with 30 Hz on 2 cores, 1 saves memory
+  opencv_threads: -1              # int [-]: cv::setNumThreads for the whole manager process; -1: leave OpenCV's default
+  frame_id: ""                    # string: optical frame of the outputs; empty: the colour image's frame_id
+                                  #   (camera_rgb_optical_frame if that is empty too)
+  config: default                 # string: VO configuration, "default", "thesis" or a YAML file (loadVoConfig schema)
+  # Overrides of that configuration (live-safe ones are also in dynamic_reconfigure, cfg/FeatureFrontend.cfg):
+  # mask/min_depth: 0.3           # double [m]: nearest usable depth
+  # mask/max_depth: 6.0           # double [m]: farthest usable depth
+  # contrast/clahe: "on"          # string, off | on | auto: CLAHE on the L channel (live: clahe 0/1/2)
+  # contrast/clip_limit: 3.0      # double [-]: CLAHE contrast limit (live)
+  # features/max_features: 500    # int [-]: feature cap per frame (live)
+  # features/orb_fast_threshold: 20  # int [grey levels]: ORB FAST threshold (live)
+  debug/publish_addresses: false  # bool: publish the address of every published feature frame on
+                                  #   vo/debug/published_address (kinect_vo_msgs/MessageAddress), for the zero-copy test
+  diagnostics/min_rate: 5.0       # double [Hz]: vo/feature_frame slower than this is a diagnostics warning
+  diagnostics/max_rate: 60.0      # double [Hz]: faster than this is a warning
+  diagnostics/max_delay: 1.0      # double [s]: feature frames older than this (vs ROS time) are a warning
+
+pose_estimator:                   # kinect_vo/PoseEstimator
+  # Input: vo/feature_frame (queue 1: a frame arriving while one is processed replaces the waiting one; the gap
+  #   in frame_index is counted in vo/status dropped_frames).
+  # Outputs: TF (see below), vo/odometry (nav_msgs/Odometry, pose in the fixed frame, twist in base_frame,
+  #   covariance diagonal), vo/path (nav_msgs/Path of base_frame), vo/status (kinect_vo_msgs/VoStatus, every
+  #   frame), vo/landmarks (sensor_msgs/PointCloud2 in the fixed frame), vo/camera_pose
+  #   (geometry_msgs/PoseStamped of the camera optical frame in the fixed frame; only TRACKING/STATIC/RECOVERED).
+  # Services: vo/reset (std_srvs/Trigger), vo/save_trajectory and vo/save_landmarks (kinect_vo_msgs/SaveFile).
+  odom_frame: odom                # string: odometry frame
+  map_frame: map                  # string: map frame (used with publish_map_to_odom)
+  base_frame: base_footprint      # string: robot base; the camera mount base_frame -> camera frame comes from TF (URDF)
+  publish_tf: true                # bool: publish the transform below
+  publish_map_to_odom: false      # bool: false: publish odom_frame -> base_frame (no base running; fixed frame = odom);
+                                  #   true: a base owns odom -> base_frame, publish map_frame -> odom_frame (fixed frame = map)
+  mount_timeout: 5.0              # double [s, wall]: wait this long for base_frame -> camera frame in TF, then use identity
+                                  #   (frames meanwhile are REJECTED "waiting for the transform")
+  odom_wait: 0.1                  # double [s, wall]: with publish_map_to_odom, wait this long for the base's odom ->
+                                  #   base_frame at the frame's stamp, then use the newest one (warning)
+  covariance/position: 1.0e-4     # double [m^2]: pose variance of x, y, z while tracking
+  covariance/orientation: 1.0e-4  # double [rad^2]: pose variance of roll, pitch, yaw while tracking
+  covariance/recovered_factor: 100.0  # double [-]: variances times this on a RECOVERED frame
+  covariance/lost: 1.0e6          # double [m^2 | rad^2]: every variance while LOST, REJECTED or not initialised
+  landmarks/publish_rate: 1.0     # double [Hz, stamp time]: vo/landmarks at most this often, only while subscribed
+  landmarks/pcd_binary: true      # bool: vo/save_landmarks writes DATA binary (false: ascii)
+  path/publish_rate: 2.0          # double [Hz, stamp time]: vo/path at most this often, only while subscribed
+  path/max_poses: 10000           # int [-]: vo/path keeps the newest this many poses
+  landmark_map_file: ""           # string: PCD written by vo/save_landmarks (descriptors beside it, .desc) to localise
+                                  #   in at start; the fixed frame is then that map's frame
+  landmark_map/relocalise_frames: 90  # int [-]: frames without a match in the loaded map before starting afresh
+  config: default                 # string: VO configuration, "default", "thesis" or a YAML file (loadVoConfig schema)
+  # Overrides of that configuration (live-safe ones are also in dynamic_reconfigure, cfg/PoseEstimator.cfg; a live
+  # change rebuilds the estimator, so its landmark map restarts while the published pose continues):
+  # matching/max_distance: -1     # int [bits]: descriptor distance threshold; -1 = the detector's default (ORB 35) (live)
+  # ransac/inlier_threshold: 0.10 # double [m]: RANSAC inlier distance (live)
+  # ransac/min_iterations: 60     # int [-]: RANSAC hypotheses before the early stop (live)
+  # ransac/max_iterations: 1000   # int [-]: RANSAC hypotheses at most (live)
+  # ransac/min_inliers: 5         # int [-]: fewer inliers: LOST (live)
+  # ransac/seed: 42               # int [-]: RANSAC random seed
+  # gate/enabled: true            # bool: static gating (live: gate_enabled)
+  # gate/translation: 0.005       # double [m]: static gate translation (live: gate_translation)
+  # gate/rotation_deg: 0.3        # double [deg]: static gate rotation (live: gate_rotation_deg)
+  debug/publish_addresses: false  # bool: publish the address of every received feature frame on vo/debug/received_address
+  diagnostics/min_rate: 5.0       # double [Hz]: vo/odometry slower than this is a diagnostics warning
+  diagnostics/max_rate: 60.0      # double [Hz]: faster than this is a warning
+  diagnostics/max_delay: 1.0      # double [s]: odometry older than this (vs ROS time) is a warning
+
+dataset_player:                   # kinect_vo/DatasetPlayer
+  # Outputs: camera/rgb/image_raw, camera/depth_registered/image_raw, camera/rgb/camera_info, base_odom
+  #   (nav_msgs/Odometry from odometry.txt "t x y theta" [s m m rad], when the directory has one), player/done
+  #   (std_msgs/Bool, latched: false while playing, true at the end), /clock (with publish_clock).
+  # dataset: ""                   # string, required: TUM-format directory with associations.txt and dataset.yaml
+  rate: 30.0                      # double [Hz, wall]: frames per second (the simulated sensor rate)
+  start: 0                        # int [-]: first frame index
+  end: -1                         # int [-]: one past the last frame index; -1: to the end
+  loop: false                     # bool: start over at the end; stamps keep increasing (a revisit, not a reset)
+  loop_count: 0                   # int [-]: passes to play with loop (0: until shut down)
+  stamps: dataset                 # string, dataset | now: dataset stamps (+ stamp_offset, + one pass length per loop)
+                                  #   or ros::Time::now()
+  stamp_offset: 0.0               # double [s]: added to dataset stamps
+  publish_clock: false            # bool: publish /clock from the stamps (set /use_sim_time true), like rosbag play --clock
+  frame_id: camera_rgb_optical_frame  # string: frame of the images and camera_info (depth is registered to colour)
+  colour_encoding: bgr8           # string, bgr8 | rgb8
+  depth_encoding: 16UC1           # string, 16UC1 [mm] | 32FC1 [m, NaN invalid]
+  preload: false                  # bool: decode every frame before playing (steady rate; ~1.5 MB per frame)
+  wait_for_subscribers: true      # bool: start once colour and depth have subscribers
+  start_delay: 0.0                # double [s, wall]: wait this long before the first frame
+  shutdown_when_done: false       # bool: shut the manager down at the end (only when nothing else must be saved)
+  odometry/frame_id: odom         # string: frame of base_odom
+  odometry/child_frame_id: base_footprint  # string: child frame of base_odom
+  odometry/publish_tf: false      # bool: also publish odom -> base_footprint from odometry.txt (then run the estimator
+                                  #   with publish_map_to_odom: true)

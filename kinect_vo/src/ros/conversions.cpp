@@ -1,0 +1,347 @@
+#include "kinect_vo/ros/conversions.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sensor_msgs/image_encodings.h>
+
+namespace kinect_vo {
+namespace convert {
+namespace enc = sensor_msgs::image_encodings;
+namespace {
+
+// Checks that the message's buffer holds what its header promises, so wrapping it cannot read out of bounds.
+std::string checkLayout(const sensor_msgs::Image& msg, int bytes_per_pixel) {
+  if (msg.width == 0 || msg.height == 0) return "image is empty (" + std::to_string(msg.width) + "x" +
+                                                 std::to_string(msg.height) + ")";
+  const std::size_t row = static_cast<std::size_t>(msg.width) * bytes_per_pixel;
+  if (msg.step < row) return "step " + std::to_string(msg.step) + " is shorter than a row of " + std::to_string(row) + " bytes";
+  const std::size_t needed = static_cast<std::size_t>(msg.step) * (msg.height - 1) + row;
+  if (msg.data.size() < needed)
+    return "data holds " + std::to_string(msg.data.size()) + " bytes, " + msg.encoding + " " +
+           std::to_string(msg.width) + "x" + std::to_string(msg.height) + " needs " + std::to_string(needed);
+  return {};
+}
+
+cv::Mat wrap(const sensor_msgs::Image& msg, int type) {
+  // The core only reads its inputs, so wrapping the const buffer is safe.
+  return cv::Mat(static_cast<int>(msg.height), static_cast<int>(msg.width), type,
+                 const_cast<uint8_t*>(msg.data.data()), msg.step);
+}
+
+bool isPng(const uint8_t* p, std::size_t n) {
+  static const uint8_t kMagic[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  return n >= 8 && std::memcmp(p, kMagic, 8) == 0;
+}
+
+void addField(sensor_msgs::PointCloud2& out, const char* name, uint32_t offset) {
+  sensor_msgs::PointField f;
+  f.name = name;
+  f.offset = offset;
+  f.datatype = sensor_msgs::PointField::FLOAT32;
+  f.count = 1;
+  out.fields.push_back(f);
+}
+
+}  // namespace
+
+std::string colourToBgr(const sensor_msgs::Image& msg, cv::Mat& bgr) {
+  const std::string& e = msg.encoding;
+  int channels = 0, code = -1;
+  if (e == enc::BGR8) channels = 3;
+  else if (e == enc::RGB8) channels = 3, code = cv::COLOR_RGB2BGR;
+  else if (e == enc::MONO8) channels = 1, code = cv::COLOR_GRAY2BGR;
+  else if (e == enc::BGRA8) channels = 4, code = cv::COLOR_BGRA2BGR;
+  else if (e == enc::RGBA8) channels = 4, code = cv::COLOR_RGBA2BGR;
+  else return "colour encoding '" + e + "' is not supported (bgr8, rgb8, mono8, bgra8, rgba8)";
+  const std::string layout = checkLayout(msg, channels);
+  if (!layout.empty()) return "colour image: " + layout;
+  const cv::Mat view = wrap(msg, CV_8UC(channels));
+  if (code < 0) {
+    bgr = view;
+  } else {
+    // A fresh buffer: `bgr` may still alias an earlier message's memory.
+    bgr = cv::Mat();
+    cv::cvtColor(view, bgr, code);
+  }
+  return {};
+}
+
+std::string depthToMetres(const sensor_msgs::Image& msg, cv::Mat& depth_m) {
+  const std::string& e = msg.encoding;
+  DepthEncoding encoding;
+  encoding.depth_scale = 1000.0;  // REP-118: integer depth is millimetres
+  int type = -1;
+  if (e == enc::TYPE_16UC1 || e == enc::MONO16) type = CV_16UC1;
+  else if (e == enc::TYPE_32FC1) type = CV_32FC1;
+  else return "depth encoding '" + e + "' is not supported (16UC1 [mm], mono16 [mm], 32FC1 [m])";
+  const std::string layout = checkLayout(msg, type == CV_16UC1 ? 2 : 4);
+  if (!layout.empty()) return "depth image: " + layout;
+  cv::Mat raw = wrap(msg, type);
+  if (msg.is_bigendian) {
+    // Rare (no Kinect driver does it) but cheap to honour.
+    cv::Mat swapped = raw.clone();
+    for (int r = 0; r < swapped.rows; ++r) {
+      uint8_t* p = swapped.ptr<uint8_t>(r);
+      const int size = type == CV_16UC1 ? 2 : 4;
+      for (int c = 0; c < swapped.cols; ++c, p += size) std::reverse(p, p + size);
+    }
+    raw = swapped;
+  }
+  return convertDepthToMetres(raw, encoding, depth_m);
+}
+
+std::string compressedColourToBgr(const sensor_msgs::CompressedImage& msg, cv::Mat& bgr) {
+  if (msg.data.empty()) return "compressed colour image is empty";
+  try {
+    const cv::Mat buffer(1, static_cast<int>(msg.data.size()), CV_8UC1, const_cast<uint8_t*>(msg.data.data()));
+    bgr = cv::imdecode(buffer, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& ex) {
+    bgr.release();
+    return std::string("cannot decode compressed colour image: ") + ex.what();
+  }
+  if (bgr.empty()) return "cannot decode compressed colour image (format '" + msg.format + "')";
+  return {};
+}
+
+std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv::Mat& depth_m) {
+  const uint8_t* data = msg.data.data();
+  std::size_t size = msg.data.size();
+  if (msg.format.find("32FC1") != std::string::npos)
+    return "compressed depth format '" + msg.format + "' is not supported (16UC1 PNG [mm] only)";
+  // compressed_depth_image_transport puts a 12-byte configuration header before the PNG.
+  if (!isPng(data, size) && size > 12 && isPng(data + 12, size - 12)) data += 12, size -= 12;
+  if (!isPng(data, size)) return "compressed depth image is not a PNG (format '" + msg.format + "')";
+  cv::Mat raw;
+  try {
+    raw = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data)), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& ex) {
+    depth_m.release();
+    return std::string("cannot decode compressed depth image: ") + ex.what();
+  }
+  if (raw.empty()) {
+    depth_m.release();
+    return "cannot decode compressed depth image";
+  }
+  if (raw.type() != CV_16UC1) {
+    depth_m.release();
+    return "compressed depth image decodes to " + std::to_string(raw.channels()) + " channel(s) of " +
+           std::to_string(8 * static_cast<int>(raw.elemSize1())) + " bits, expected one 16-bit channel [mm]";
+  }
+  DepthEncoding encoding;
+  encoding.depth_scale = 1000.0;
+  return convertDepthToMetres(raw, encoding, depth_m);
+}
+
+std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& camera) {
+  CameraModel c;
+  c.width = static_cast<int>(info.width);
+  c.height = static_cast<int>(info.height);
+  c.fx = info.K[0];
+  c.fy = info.K[4];
+  c.cx = info.K[2];
+  c.cy = info.K[5];
+  if (!info.D.empty() && info.distortion_model != "plumb_bob" && info.distortion_model != "rational_polynomial")
+    return "camera_info distortion model '" + info.distortion_model + "' is not supported (plumb_bob)";
+  for (std::size_t i = 0; i < info.D.size() && i < c.distortion.size(); ++i) c.distortion[i] = info.D[i];
+  const std::string error = c.validate();
+  if (!error.empty()) return "camera_info: " + error;
+  camera = c;
+  return {};
+}
+
+void toMsg(const FrameFeatures& in, kinect_vo_msgs::FeatureFrame& out) {
+  out.width = static_cast<uint32_t>(in.camera.width);
+  out.height = static_cast<uint32_t>(in.camera.height);
+  out.fx = in.camera.fx;
+  out.fy = in.camera.fy;
+  out.cx = in.camera.cx;
+  out.cy = in.camera.cy;
+  for (std::size_t i = 0; i < out.distortion.size(); ++i) out.distortion[i] = in.camera.distortion[i];
+
+  const FeatureSet& f = in.features;
+  out.keypoints.resize(f.keypoints.size());
+  for (std::size_t i = 0; i < f.keypoints.size(); ++i) {
+    const cv::KeyPoint& k = f.keypoints[i];
+    kinect_vo_msgs::Keypoint& m = out.keypoints[i];
+    m.x = k.pt.x;
+    m.y = k.pt.y;
+    m.size = k.size;
+    m.angle = k.angle;
+    m.response = k.response;
+    m.octave = k.octave;
+  }
+  out.points.resize(f.points.size());
+  for (std::size_t i = 0; i < f.points.size(); ++i) {
+    out.points[i].x = f.points[i].x();
+    out.points[i].y = f.points[i].y();
+    out.points[i].z = f.points[i].z();
+  }
+  out.detected = static_cast<uint32_t>(std::max(0, f.detected));
+  const cv::Mat& d = f.descriptors;
+  if (d.empty()) {
+    out.descriptor_rows = out.descriptor_cols = 0;
+    out.descriptors.clear();
+  } else {
+    const cv::Mat packed = d.isContinuous() ? d : d.clone();
+    out.descriptor_rows = static_cast<uint32_t>(packed.rows);
+    out.descriptor_cols = static_cast<uint32_t>(packed.cols * packed.elemSize());
+    out.descriptors.assign(packed.data, packed.data + packed.total() * packed.elemSize());
+  }
+  out.mask_ms = static_cast<float>(in.stage_ms[kStageMask]);
+  out.contrast_ms = static_cast<float>(in.stage_ms[kStageContrast]);
+  out.cloud_ms = static_cast<float>(in.stage_ms[kStageCloud]);
+  out.features_ms = static_cast<float>(in.stage_ms[kStageFeatures]);
+  out.mask_fraction = static_cast<float>(in.mask_fraction);
+  out.clahe_applied = in.clahe_applied;
+  out.problem = in.problem;
+  out.rejected = in.rejected;
+}
+
+std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out) {
+  const std::size_t n = in.keypoints.size();
+  if (in.points.size() != n || in.descriptor_rows != n)
+    return "feature frame is inconsistent: " + std::to_string(n) + " keypoints, " + std::to_string(in.points.size()) +
+           " points, " + std::to_string(in.descriptor_rows) + " descriptor rows";
+  if (static_cast<std::size_t>(in.descriptor_rows) * in.descriptor_cols != in.descriptors.size())
+    return "feature frame descriptors hold " + std::to_string(in.descriptors.size()) + " bytes, not " +
+           std::to_string(in.descriptor_rows) + " x " + std::to_string(in.descriptor_cols);
+  if (n > 0 && in.descriptor_cols == 0) return "feature frame descriptors have zero width";
+
+  out.stamp = in.header.stamp.toSec();
+  out.camera.width = static_cast<int>(in.width);
+  out.camera.height = static_cast<int>(in.height);
+  out.camera.fx = in.fx;
+  out.camera.fy = in.fy;
+  out.camera.cx = in.cx;
+  out.camera.cy = in.cy;
+  for (std::size_t i = 0; i < in.distortion.size(); ++i) out.camera.distortion[i] = in.distortion[i];
+
+  FeatureSet& f = out.features;
+  f.keypoints.resize(n);
+  f.points.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const kinect_vo_msgs::Keypoint& k = in.keypoints[i];
+    f.keypoints[i] = cv::KeyPoint(k.x, k.y, k.size, k.angle, k.response, k.octave);
+    const geometry_msgs::Point32& p = in.points[i];
+    f.points[i] = Eigen::Vector3f(p.x, p.y, p.z);
+    if (!f.points[i].allFinite()) return "feature frame point " + std::to_string(i) + " is not finite";
+  }
+  f.detected = static_cast<int>(in.detected);
+  if (n == 0) {
+    f.descriptors.release();
+  } else {
+    f.descriptors.create(static_cast<int>(n), static_cast<int>(in.descriptor_cols), CV_8UC1);
+    std::memcpy(f.descriptors.data, in.descriptors.data(), in.descriptors.size());
+  }
+  out.cloud.release();
+  out.stage_ms.fill(0.0);
+  out.stage_ms[kStageMask] = in.mask_ms;
+  out.stage_ms[kStageContrast] = in.contrast_ms;
+  out.stage_ms[kStageCloud] = in.cloud_ms;
+  out.stage_ms[kStageFeatures] = in.features_ms;
+  out.mask_fraction = in.mask_fraction;
+  out.clahe_applied = in.clahe_applied;
+  out.problem = in.problem;
+  out.rejected = in.rejected;
+  return {};
+}
+
+void cloudToMsg(const cv::Mat& cloud, sensor_msgs::PointCloud2& out) {
+  out.fields.clear();
+  addField(out, "x", 0);
+  addField(out, "y", 4);
+  addField(out, "z", 8);
+  out.height = static_cast<uint32_t>(cloud.rows);
+  out.width = static_cast<uint32_t>(cloud.cols);
+  out.is_bigendian = false;
+  out.point_step = 12;
+  out.row_step = out.point_step * out.width;
+  out.is_dense = false;
+  out.data.resize(static_cast<std::size_t>(out.row_step) * out.height);
+  if (cloud.type() != CV_32FC3) {
+    out.data.clear();
+    out.width = out.height = 0;
+    return;
+  }
+  for (int r = 0; r < cloud.rows; ++r) std::memcpy(&out.data[r * out.row_step], cloud.ptr<float>(r), out.row_step);
+}
+
+void landmarksToMsg(const LandmarkMap& map, const Eigen::Isometry3d& fixed_T_world, sensor_msgs::PointCloud2& out) {
+  out.fields.clear();
+  addField(out, "x", 0);
+  addField(out, "y", 4);
+  addField(out, "z", 8);
+  addField(out, "observations", 12);
+  out.height = 1;
+  out.width = static_cast<uint32_t>(map.landmarkCount());
+  out.is_bigendian = false;
+  out.point_step = 16;
+  out.row_step = out.point_step * out.width;
+  out.is_dense = true;
+  out.data.resize(out.row_step);
+  const Eigen::Matrix3f r = fixed_T_world.linear().cast<float>();
+  const Eigen::Vector3f t = fixed_T_world.translation().cast<float>();
+  uint8_t* p = out.data.data();
+  for (const Landmark& l : map.landmarks()) {
+    if (!l.alive()) continue;  // culled slots are not counted in landmarkCount()
+    const Eigen::Vector3f q = r * l.position + t;
+    const float values[4] = {q.x(), q.y(), q.z(), static_cast<float>(l.observations)};
+    std::memcpy(p, values, sizeof(values));
+    p += 16;
+  }
+}
+
+uint8_t stateToMsg(TrackingState state) {
+  switch (state) {
+    case TrackingState::kTracking: return kinect_vo_msgs::VoStatus::TRACKING;
+    case TrackingState::kStatic: return kinect_vo_msgs::VoStatus::STATIC;
+    case TrackingState::kLost: return kinect_vo_msgs::VoStatus::LOST;
+    case TrackingState::kRecovered: return kinect_vo_msgs::VoStatus::RECOVERED;
+    case TrackingState::kRejected: return kinect_vo_msgs::VoStatus::REJECTED;
+  }
+  return kinect_vo_msgs::VoStatus::LOST;
+}
+
+void toMsg(const FrameResult& in, kinect_vo_msgs::VoStatus& out) {
+  out.state = stateToMsg(in.state);
+  out.state_name = toString(in.state);
+  out.reason = in.reason;
+  out.features = in.features;
+  out.model_size = in.model_size;
+  out.matches = in.matches;
+  out.inliers = in.inliers;
+  out.iterations = in.iterations;
+  out.mask_fraction = static_cast<float>(in.mask_fraction);
+  out.clahe_applied = in.clahe_applied;
+  out.mask_ms = static_cast<float>(in.stage_ms[kStageMask]);
+  out.contrast_ms = static_cast<float>(in.stage_ms[kStageContrast]);
+  out.cloud_ms = static_cast<float>(in.stage_ms[kStageCloud]);
+  out.features_ms = static_cast<float>(in.stage_ms[kStageFeatures]);
+  out.local_model_ms = static_cast<float>(in.stage_ms[kStageLocalModel]);
+  out.match_ms = static_cast<float>(in.stage_ms[kStageMatch]);
+  out.ransac_ms = static_cast<float>(in.stage_ms[kStageRansac]);
+  out.integrate_ms = static_cast<float>(in.stage_ms[kStageIntegrate]);
+  double total = 0.0;
+  for (double ms : in.stage_ms) total += ms;
+  out.total_ms = static_cast<float>(total);
+}
+
+bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out) {
+  if (!in.matrix().allFinite()) return false;
+  const Eigen::Quaterniond q = Eigen::Quaterniond(in.linear()).normalized();
+  out.position.x = in.translation().x();
+  out.position.y = in.translation().y();
+  out.position.z = in.translation().z();
+  out.orientation.x = q.x();
+  out.orientation.y = q.y();
+  out.orientation.z = q.z();
+  out.orientation.w = q.w();
+  return true;
+}
+
+}  // namespace convert
+}  // namespace kinect_vo

@@ -1,0 +1,181 @@
+// The conversions between messages and core types, without a master.
+
+#include <cmath>
+#include <cstring>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <sensor_msgs/image_encodings.h>
+
+#include "kinect_vo/ros/conversions.h"
+
+using namespace kinect_vo;
+namespace enc = sensor_msgs::image_encodings;
+
+namespace {
+
+sensor_msgs::Image image(const std::string& encoding, int width, int height, int bytes_per_pixel) {
+  sensor_msgs::Image m;
+  m.encoding = encoding;
+  m.width = width;
+  m.height = height;
+  m.step = width * bytes_per_pixel;
+  m.data.assign(m.step * height, 0);
+  return m;
+}
+
+}  // namespace
+
+TEST(Conversions, ColourEncodings) {
+  sensor_msgs::Image rgb = image(enc::RGB8, 4, 2, 3);
+  rgb.data[0] = 10, rgb.data[1] = 20, rgb.data[2] = 30;
+  cv::Mat bgr;
+  ASSERT_EQ(convert::colourToBgr(rgb, bgr), "");
+  EXPECT_EQ(bgr.at<cv::Vec3b>(0, 0), cv::Vec3b(30, 20, 10));
+
+  sensor_msgs::Image same = image(enc::BGR8, 4, 2, 3);
+  ASSERT_EQ(convert::colourToBgr(same, bgr), "");
+  EXPECT_EQ(bgr.data, same.data.data());  // bgr8 is shared, not copied
+
+  sensor_msgs::Image mono = image(enc::MONO8, 4, 2, 1);
+  mono.data[1] = 77;
+  ASSERT_EQ(convert::colourToBgr(mono, bgr), "");
+  EXPECT_EQ(bgr.at<cv::Vec3b>(0, 1), cv::Vec3b(77, 77, 77));
+
+  EXPECT_NE(convert::colourToBgr(image("yuv422", 4, 2, 2), bgr).find("not supported"), std::string::npos);
+  sensor_msgs::Image short_data = image(enc::BGR8, 4, 2, 3);
+  short_data.data.resize(10);
+  EXPECT_NE(convert::colourToBgr(short_data, bgr).find("needs"), std::string::npos);
+  sensor_msgs::Image empty = image(enc::BGR8, 0, 0, 3);
+  EXPECT_NE(convert::colourToBgr(empty, bgr), "");
+}
+
+TEST(Conversions, DepthEncodingsPerRep118) {
+  sensor_msgs::Image mm = image(enc::TYPE_16UC1, 3, 1, 2);
+  const uint16_t values[3] = {0, 1500, 65535};
+  std::memcpy(mm.data.data(), values, sizeof(values));
+  cv::Mat depth;
+  ASSERT_EQ(convert::depthToMetres(mm, depth), "");
+  EXPECT_FLOAT_EQ(depth.at<float>(0, 0), 0.0f);
+  EXPECT_FLOAT_EQ(depth.at<float>(0, 1), 1.5f);
+
+  sensor_msgs::Image metres = image(enc::TYPE_32FC1, 3, 1, 4);
+  const float f[3] = {NAN, 2.25f, -1.0f};
+  std::memcpy(metres.data.data(), f, sizeof(f));
+  ASSERT_EQ(convert::depthToMetres(metres, depth), "");
+  EXPECT_FLOAT_EQ(depth.at<float>(0, 0), 0.0f);  // NaN -> invalid
+  EXPECT_FLOAT_EQ(depth.at<float>(0, 1), 2.25f);
+  EXPECT_FLOAT_EQ(depth.at<float>(0, 2), 0.0f);
+
+  EXPECT_NE(convert::depthToMetres(image(enc::MONO8, 3, 1, 1), depth).find("not supported"), std::string::npos);
+}
+
+TEST(Conversions, CompressedImages) {
+  cv::Mat colour(8, 8, CV_8UC3, cv::Scalar(0, 0, 255));
+  sensor_msgs::CompressedImage jpeg;
+  jpeg.format = "bgr8; jpeg compressed bgr8";
+  cv::imencode(".jpg", colour, jpeg.data);
+  cv::Mat bgr;
+  ASSERT_EQ(convert::compressedColourToBgr(jpeg, bgr), "");
+  EXPECT_GT(bgr.at<cv::Vec3b>(4, 4)[2], 200);
+
+  cv::Mat mm(4, 4, CV_16UC1, cv::Scalar(1234));
+  sensor_msgs::CompressedImage png;
+  png.format = "16UC1; compressedDepth png";
+  std::vector<uint8_t> bytes;
+  cv::imencode(".png", mm, bytes);
+  png.data.assign(12, 0);  // compressed_depth_image_transport's configuration header
+  png.data.insert(png.data.end(), bytes.begin(), bytes.end());
+  cv::Mat depth;
+  ASSERT_EQ(convert::compressedDepthToMetres(png, depth), "");
+  EXPECT_FLOAT_EQ(depth.at<float>(1, 1), 1.234f);
+
+  sensor_msgs::CompressedImage garbage;
+  garbage.data.assign(100, 7);
+  EXPECT_NE(convert::compressedColourToBgr(garbage, bgr), "");
+  EXPECT_NE(convert::compressedDepthToMetres(garbage, depth), "");
+  EXPECT_NE(convert::compressedDepthToMetres(jpeg, depth), "");
+}
+
+TEST(Conversions, CameraInfo) {
+  sensor_msgs::CameraInfo info;
+  info.width = 640;
+  info.height = 480;
+  info.distortion_model = "plumb_bob";
+  info.D = {0.1, -0.2, 0.001, 0.002, 0.3};
+  info.K = {500.0, 0.0, 320.0, 0.0, 501.0, 240.0, 0.0, 0.0, 1.0};
+  CameraModel camera;
+  ASSERT_EQ(convert::cameraInfoToModel(info, camera), "");
+  EXPECT_DOUBLE_EQ(camera.fy, 501.0);
+  EXPECT_DOUBLE_EQ(camera.distortion[4], 0.3);
+  info.K[0] = 0.0;
+  EXPECT_NE(convert::cameraInfoToModel(info, camera), "");
+  EXPECT_DOUBLE_EQ(camera.fx, 500.0);  // untouched on error
+}
+
+TEST(Conversions, FeatureFrameRoundTrip) {
+  FrameFeatures in;
+  in.stamp = 12.5;
+  in.camera.fx = 517.3;
+  in.camera.fy = 516.5;
+  in.camera.cx = 318.6;
+  in.camera.cy = 255.3;
+  in.camera.distortion = {{0.26, -0.95, -0.005, 0.002, 1.16}};
+  in.features.keypoints = {cv::KeyPoint(10.5f, 20.25f, 31.0f, 45.0f, 0.01f, 2), cv::KeyPoint(1, 2, 3, 4, 5, 0)};
+  in.features.points = {{0.1f, 0.2f, 1.0f}, {-0.5f, 0.0f, 2.5f}};
+  in.features.descriptors = cv::Mat(2, 32, CV_8UC1);
+  for (int i = 0; i < 64; ++i) in.features.descriptors.data[i] = static_cast<uint8_t>(i * 3);
+  in.features.detected = 7;
+  in.stage_ms[kStageFeatures] = 4.5;
+  in.mask_fraction = 0.8;
+  in.clahe_applied = true;
+
+  kinect_vo_msgs::FeatureFrame msg;
+  convert::toMsg(in, msg);
+  msg.header.stamp = ros::Time(in.stamp);
+  EXPECT_EQ(msg.descriptor_rows, 2u);
+  EXPECT_EQ(msg.descriptor_cols, 32u);
+
+  FrameFeatures out;
+  ASSERT_EQ(convert::fromMsg(msg, out), "");
+  EXPECT_DOUBLE_EQ(out.stamp, 12.5);
+  EXPECT_DOUBLE_EQ(out.camera.cx, 318.6);
+  EXPECT_DOUBLE_EQ(out.camera.distortion[4], 1.16);
+  ASSERT_EQ(out.features.size(), 2u);
+  EXPECT_EQ(out.features.keypoints[0].octave, 2);
+  EXPECT_FLOAT_EQ(out.features.keypoints[0].pt.y, 20.25f);
+  EXPECT_TRUE(out.features.points[1].isApprox(in.features.points[1]));
+  EXPECT_EQ(cv::norm(out.features.descriptors, in.features.descriptors, cv::NORM_INF), 0.0);
+  EXPECT_EQ(out.features.detected, 7);
+  EXPECT_DOUBLE_EQ(out.stage_ms[kStageFeatures], 4.5);
+  EXPECT_TRUE(out.clahe_applied);
+
+  msg.points.pop_back();
+  EXPECT_NE(convert::fromMsg(msg, out).find("inconsistent"), std::string::npos);
+}
+
+TEST(Conversions, OrganisedCloud) {
+  cv::Mat cloud(2, 3, CV_32FC3, cv::Scalar(1, 2, 3));
+  cloud.at<cv::Vec3f>(1, 2) = cv::Vec3f(NAN, NAN, NAN);
+  sensor_msgs::PointCloud2 msg;
+  convert::cloudToMsg(cloud, msg);
+  EXPECT_EQ(msg.width, 3u);
+  EXPECT_EQ(msg.height, 2u);
+  EXPECT_FALSE(msg.is_dense);
+  ASSERT_EQ(msg.data.size(), 72u);
+  float last[3];
+  std::memcpy(last, &msg.data[60], 12);
+  EXPECT_TRUE(std::isnan(last[0]));
+  float first[3];
+  std::memcpy(first, &msg.data[0], 12);
+  EXPECT_FLOAT_EQ(first[2], 3.0f);
+}
+
+TEST(Conversions, PoseRefusesNonFinite) {
+  Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
+  bad.translation().x() = NAN;
+  geometry_msgs::Pose pose;
+  pose.position.x = 1.0;
+  EXPECT_FALSE(convert::toMsg(bad, pose));
+  EXPECT_DOUBLE_EQ(pose.position.x, 1.0);
+}

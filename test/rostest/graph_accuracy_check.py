@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""The nodelet graph on the sample bag keeps its accuracy: after the bag, vo/save_trajectory writes a TUM file
+whose rotation RPE per second (kinect_vo_evaluate against the motion capture) is within ~max_rpe_rotation
+[deg/s] (the measured value + 20 %), with no NaN and most frames tracked."""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import rospy
+import rostest
+from kinect_vo_msgs.srv import SaveFile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from graph_helpers import TRACKED, StatusLog  # noqa: E402
+
+
+class GraphAccuracy(unittest.TestCase):
+    def test_rotation_rpe_within_tolerance(self):
+        groundtruth = rospy.get_param("~groundtruth")
+        max_rpe = float(rospy.get_param("~max_rpe_rotation"))
+        min_tracked = float(rospy.get_param("~min_tracked", 0.9))
+        min_frames = int(rospy.get_param("~min_frames", 60))
+        log = StatusLog()
+        self.assertTrue(log.wait_until_quiet(quiet=3.0, timeout=45.0), "no vo/status, or it never stopped")
+        statuses = log.snapshot()
+        self.assertGreaterEqual(len(statuses), min_frames, "too few frames went through the graph")
+        tracked = sum(s.state in TRACKED for s in statuses)
+        self.assertGreaterEqual(tracked / len(statuses), min_tracked, f"only {tracked}/{len(statuses)} tracked")
+        self.assertEqual({s.segment for s in statuses}, {0}, "the estimator restarted during a single pass")
+
+        out = tempfile.mkdtemp(prefix="graph_accuracy_")
+        try:
+            rospy.wait_for_service("vo/save_trajectory", timeout=10.0)
+            path = os.path.join(out, "trajectory.txt")
+            reply = rospy.ServiceProxy("vo/save_trajectory", SaveFile)(path)
+            self.assertTrue(reply.success, reply.message)
+            with open(path) as f:
+                rows = [line.split() for line in f if line.strip() and not line.startswith("#")]
+            self.assertEqual(len(rows), len(statuses))
+            self.assertTrue(all(math.isfinite(float(v)) for r in rows for v in r), "NaN in the trajectory")
+            tool = shutil.which("kinect_vo_evaluate")
+            self.assertIsNotNone(tool, "kinect_vo_evaluate is not on PATH")
+            run = subprocess.run(["/usr/bin/python3", tool, groundtruth, path, "--out", os.path.join(out, "eval")],
+                                 capture_output=True, text=True, timeout=120)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            with open(os.path.join(out, "eval", "metrics.json")) as f:
+                metrics = json.load(f)
+            rpe = metrics["rpe_per_second_rotation_rmse_deg_per_s"]
+            rospy.loginfo("graph accuracy: %d frames, %d tracked, ATE %.4f m, rotation RPE %.3f deg/s (limit %.3f)",
+                          len(statuses), tracked, metrics["ate_rmse_m"], rpe, max_rpe)
+            self.assertLessEqual(rpe, max_rpe)
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    rospy.init_node("graph_accuracy_check")
+    rostest.rosrun("kinect_vo_bringup", "graph_accuracy", GraphAccuracy, sys.argv)

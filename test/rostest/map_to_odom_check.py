@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""With a base that owns odom -> base_footprint (here: the DatasetPlayer replaying odometry.txt as base odometry
+and its TF), the estimator run with publish_map_to_odom publishes map -> odom instead (REP-105: one publisher per
+transform), vo/odometry is in map, and map -> odom -> base_footprint agrees with vo/odometry's pose.
+
+The test writes a copy of the sample directory with an odometry.txt (the thesis's recording format) and loads the
+DatasetPlayer into the graph's manager itself."""
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from nav_msgs.msg import Odometry
+from tf2_msgs.msg import TFMessage
+
+SAMPLE = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "bags",
+                      "tum_fr1_rpy_sample")
+
+
+def matrix(translation, rotation):
+    x, y, z, w = rotation.x, rotation.y, rotation.z, rotation.w
+    m = np.eye(4)
+    m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                 [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                 [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    m[:3, 3] = [translation.x, translation.y, translation.z]
+    return m
+
+
+class MapToOdom(unittest.TestCase):
+    def test_map_to_odom(self):
+        data = tempfile.mkdtemp(prefix="map_to_odom_")
+        for name in os.listdir(SAMPLE):
+            os.symlink(os.path.join(SAMPLE, name), os.path.join(data, name))
+        with open(os.path.join(SAMPLE, "associations.txt")) as f:
+            stamps = [float(l.split()[0]) for l in f if l.strip() and not l.startswith("#")]
+        with open(os.path.join(data, "odometry.txt"), "w") as f:
+            f.write("# t x y theta: the base creeping forward and turning slowly\n")
+            for i, t in enumerate(stamps):
+                f.write(f"{t:.6f} {0.002 * i:.6f} 0.0 {0.001 * i:.6f}\n")
+
+        lock = threading.Lock()
+        tf, parents, odometry, base_odom = {}, {}, [], []
+
+        def on_tf(msg):
+            with lock:
+                for t in msg.transforms:
+                    parents.setdefault(t.child_frame_id, set()).add(t.header.frame_id)
+                    tf.setdefault((t.header.frame_id, t.child_frame_id), {})[t.header.stamp.to_nsec()] = t
+
+        rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=200)
+        rospy.Subscriber("vo/odometry", Odometry, lambda m: odometry.append(m), queue_size=100)
+        rospy.Subscriber("base_odom", Odometry, lambda m: base_odom.append(m), queue_size=100)
+        for key, value in (("dataset", data), ("loop", True), ("odometry/publish_tf", True), ("publish_clock", True)):
+            rospy.set_param("/dataset_player/" + key, value)
+        loader = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "kinect_vo/DatasetPlayer", "vo_manager",
+                                   "__name:=dataset_player"])
+        try:
+            deadline = time.time() + 40.0
+            while time.time() < deadline and len(odometry) < 40:
+                time.sleep(0.1)
+            time.sleep(0.5)
+        finally:
+            loader.terminate()
+            loader.wait(timeout=10)
+            shutil.rmtree(data, ignore_errors=True)
+        with lock:
+            self.assertGreaterEqual(len(odometry), 40, "vo/odometry does not flow")
+            self.assertTrue(base_odom, "the player did not publish odometry.txt on base_odom")
+            self.assertEqual(parents.get("odom"), {"map"}, f"odom's parents: {parents.get('odom')}")
+            self.assertEqual(parents.get("base_footprint"), {"odom"}, f"base_footprint: {parents.get('base_footprint')}")
+            self.assertEqual({(o.header.frame_id, o.child_frame_id) for o in odometry}, {("map", "base_footprint")})
+            checked = 0
+            for o in odometry[5:]:
+                s = o.header.stamp.to_nsec()
+                a, b = tf.get(("map", "odom"), {}).get(s), tf.get(("odom", "base_footprint"), {}).get(s)
+                if a is None or b is None:
+                    continue
+                composed = matrix(a.transform.translation, a.transform.rotation) @ \
+                    matrix(b.transform.translation, b.transform.rotation)
+                p = o.pose.pose
+                direct = matrix(p.position, p.orientation)
+                self.assertLess(np.abs(composed - direct).max(), 1e-4)
+                checked += 1
+            self.assertGreater(checked, 10, "too few stamps with both map -> odom and odom -> base_footprint")
+            self.assertTrue(all(math.isfinite(o.pose.pose.position.x) for o in odometry))
+
+
+if __name__ == "__main__":
+    rospy.init_node("map_to_odom_check")
+    rostest.rosrun("kinect_vo_bringup", "map_to_odom", MapToOdom, sys.argv)
