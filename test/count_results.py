@@ -19,9 +19,15 @@ def count(results_dir):
             except ET.ParseError:
                 failed += 1  # an unreadable result file is a failed run, not a silent pass
                 continue
+            # A rostest writes a wrapper file (rostest-*.xml, one case for the whole launch) beside the
+            # results of its test nodes (rosunit-*.xml); its passes would count those tests twice, its
+            # failures (a launch that never ran its nodes) count.
+            wrapper = name.startswith("rostest-")
             for case in tree.iter("testcase"):
                 if case.find("failure") is not None or case.find("error") is not None:
                     failed += 1
+                elif wrapper:
+                    continue
                 elif case.find("skipped") is not None:
                     skipped += 1
                 else:
