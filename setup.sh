@@ -70,15 +70,26 @@ source_ws() { set +u; source "$WS/devel/setup.bash"; set -u; }
 run_tests() {
   source_ws
   rm -rf "$WS/build/test_results"
-  (cd "$WS" && catkin_make run_tests -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY) || true
-  # catkin_make run_tests exits 0 on failures; catkin_test_results is the gate.
+  # catkin_make run_tests exits 0 when tests fail (catkin_test_results is that gate), but non-zero when a
+  # test target does not build: that is a failure too, not "0 tests".
   set +e
+  (cd "$WS" && catkin_make run_tests -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY)
+  local build_rc=$?
   local summary
   summary=$(catkin_test_results --all "$WS/build/test_results")
   local rc=$?
   set -e
   echo "$summary" | tail -n 40
-  "$PY" "$ROOT/test/count_results.py" "$WS/build/test_results"
+  local extra_failures=0
+  if [ $build_rc -ne 0 ]; then
+    echo "[setup] FAILED: building or starting the tests failed (catkin_make run_tests exit $build_rc)"
+    extra_failures=1; rc=1
+  elif ! echo "$summary" | grep -qE "^Summary: [1-9][0-9]* tests"; then
+    echo "[setup] FAILED: no test results were found"
+    extra_failures=1; rc=1
+  fi
+  # The last line: 'N passed, N failed'.
+  "$PY" "$ROOT/test/count_results.py" "$WS/build/test_results" --extra-failures "$extra_failures"
   return $rc
 }
 

@@ -10,7 +10,8 @@ add_compile_options(-Wall -Wextra)
 
 # The ROS layer (nodelets, conversions) needs these; the core below needs none of them.
 set(ROS_COMPONENTS roscpp nodelet pluginlib std_msgs std_srvs sensor_msgs nav_msgs geometry_msgs rosgraph_msgs
-  diagnostic_msgs diagnostic_updater dynamic_reconfigure message_filters tf2 tf2_ros tf2_eigen kinect_vo_msgs)
+  diagnostic_msgs diagnostic_updater dynamic_reconfigure message_filters tf2 tf2_ros tf2_eigen kinect_vo_msgs
+  image_transport camera_info_manager)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS})
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d)
 find_package(Eigen3 REQUIRED)
@@ -97,3 +98,6 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/python --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-evaluate.xml"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+
+# The Kinect driver nodelet, the stand-in OpenNI2 plugin and their tests.
+include(cmake/kinect_driver.cmake)

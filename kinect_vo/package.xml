@@ -45,7 +45,12 @@
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
 
+  <depend>image_transport</depend>
+  <depend>camera_info_manager</depend>
+  <depend>libopenni2-dev</depend>
+
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+    <nodelet plugin="${prefix}/driver_plugins.xml"/>
   </export>
 </package>

@@ -4,6 +4,7 @@
 catkin_test_results already decides pass/fail; this gives CI and people one line with the totals.
 """
 import os
+import argparse
 import sys
 import xml.etree.ElementTree as ET
 
@@ -36,12 +37,17 @@ def count(results_dir):
 
 
 def main():
-    results_dir = sys.argv[1] if len(sys.argv) > 1 else "."
-    passed, failed, skipped = count(results_dir)
-    line = f"{passed} passed, {failed} failed"
+    parser = argparse.ArgumentParser(description="Counts test cases in catkin's result files.")
+    parser.add_argument("results_dir", nargs="?", default=".")
+    parser.add_argument("--extra-failures", type=int, default=0,
+                        help="failures found outside the result files (e.g. a test target that did not build)")
+    args = parser.parse_args()
+    passed, failed, skipped = count(args.results_dir)
+    failed += args.extra_failures
     if skipped:
-        line += f", {skipped} skipped"
-    print(line)
+        print(f"{skipped} skipped")
+    # Printed last, alone on its line: CI reads it.
+    print(f"{passed} passed, {failed} failed")
 
 
 if __name__ == "__main__":
