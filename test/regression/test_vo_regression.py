@@ -18,7 +18,7 @@ SHARED_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
 # registered, as the literal method's reference figures were measured.
 MEASURED = {
     ("tum_fr1_rpy_a", "thesis", "auto"): (0.0500, 0.0750, 2.577),
-    ("tum_fr1_rpy_a", "default", "auto"): (0.0254, 0.0418, 2.496),
+    ("tum_fr1_rpy_a", "default", "auto"): (0.0254, 0.0424, 2.216),
     ("7scenes_redkitchen_a", "thesis", "off"): (0.0660, 0.0521, 1.798),
     ("7scenes_redkitchen_a", "thesis", "auto"): (0.0259, 0.0284, 1.122),
     ("7scenes_redkitchen_a", "default", "auto"): (0.0259, 0.0272, 1.253),

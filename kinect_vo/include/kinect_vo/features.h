@@ -24,7 +24,8 @@ struct FeatureParams {
   int orb_levels = 8;          ///< ORB pyramid levels [-]
   double orb_scale = 1.2;      ///< ORB pyramid scale factor [-]
   int orb_fast_threshold = 20; ///< ORB FAST threshold [grey levels]
-  /// Undistort keypoint pixels before back-projection (matters for TUM fr1, k1 = 0.26).
+  /// Undistort keypoint pixels before back-projection (matters for TUM fr1, k1 = 0.26); the thesis does not,
+  /// the `default` configuration does.
   bool undistort_keypoints = false;
 };
 
