@@ -24,4 +24,6 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>tf2_ros</test_depend>
+  <!-- the simulated TurtleBot rostests run the Kobuki simulator -->
+  <test_depend>kobuki_bridge</test_depend>
 </package>

@@ -2,13 +2,22 @@
 // protocol at 50 Hz (optionally faster than real time, publishing /clock), answers version and id
 // requests, publishes its true pose for tests, injects faults, and fakes unplugging by closing the
 // pseudo-terminal and removing the device symlink for a while.
+// With ~script (a text file of "t x y theta" [s m m rad] lines, the base relative to its start) the base follows
+// that trajectory instead of the commands, t counted from the ROS time received on ~script_origin_topic
+// (std_msgs/Time; until then it holds the first pose): a test drives it along the same motion a rendered camera
+// sequence shows, and the encoders and the gyro measure it with their errors (test/sim/).
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <mutex>
+#include <sstream>
 #include <thread>
+#include <vector>
 
 #include <fcntl.h>
 #include <stdlib.h>
@@ -20,6 +29,7 @@
 #include <nav_msgs/Odometry.h>
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Bool.h>
+#include <std_msgs/Time.h>
 #include <tf2/LinearMath/Quaternion.h>
 
 #include "kobuki_bridge/SetHazards.h"
@@ -172,6 +182,26 @@ public:
       time_scale_ = 1.0;
     }
     base_ = std::make_unique<SimulatedBase>(c);
+    std::string script_origin_topic;
+    pnh_.param("script", script_file_, std::string(""));
+    pnh_.param("script_origin_topic", script_origin_topic, std::string("sim/script_origin"));
+    if (!script_file_.empty())
+    {
+      std::string error;
+      if (!loadScript(script_file_, error))
+      {
+        ROS_ERROR("kobuki_sim: script %s: %s; following the commands instead", script_file_.c_str(), error.c_str());
+        script_.clear();
+      }
+      else
+      {
+        if (time_scale_ != 1.0)
+          ROS_WARN("kobuki_sim: a script runs on ROS time; time_scale %.2f is ignored for its motion", time_scale_);
+        script_origin_sub_ = nh_.subscribe(script_origin_topic, 1, &KobukiSimNode::onScriptOrigin, this);
+        ROS_INFO("kobuki_sim: following %s (%zu poses, %.1f s) from the time on %s", script_file_.c_str(),
+                 script_.size(), script_.back().t, script_origin_sub_.getTopic().c_str());
+      }
+    }
 
     true_pose_pub_ = nh_.advertise<nav_msgs::Odometry>("sim/true_pose", 10);
     connected_pub_ = nh_.advertise<std_msgs::Bool>("sim/connected", 1, true);
@@ -271,7 +301,7 @@ private:
         base_->receive(buffer, static_cast<std::size_t>(n));
       }
     }
-    const std::vector<uint8_t> packet = base_->step(dt);
+    const std::vector<uint8_t> packet = script_.empty() ? base_->step(dt) : base_->stepTo(scriptPose(), dt);
     if (pty_.isOpen())
     {
       const ssize_t n = ::write(pty_.fd(), packet.data(), packet.size());
@@ -302,6 +332,75 @@ private:
     odom->twist.twist.linear.x = base_->trueTwist().linear;
     odom->twist.twist.angular.z = base_->trueTwist().angular;
     true_pose_pub_.publish(odom);
+  }
+
+  struct ScriptPose
+  {
+    double t, x, y, theta;
+  };
+
+  bool loadScript(const std::string& path, std::string& error)
+  {
+    std::ifstream in(path);
+    if (!in)
+    {
+      error = "cannot open";
+      return false;
+    }
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line))
+    {
+      ++number;
+      if (line.empty() || line[0] == '#')
+        continue;
+      std::istringstream fields(line);
+      ScriptPose p{};
+      if (!(fields >> p.t >> p.x >> p.y >> p.theta) || !std::isfinite(p.t) || !std::isfinite(p.x) ||
+          !std::isfinite(p.y) || !std::isfinite(p.theta) || (!script_.empty() && p.t <= script_.back().t))
+      {
+        error = "line " + std::to_string(number) + " is not \"t x y theta\" with t increasing";
+        return false;
+      }
+      script_.push_back(p);
+    }
+    if (script_.empty())
+    {
+      error = "no poses";
+      return false;
+    }
+    return true;
+  }
+
+  void onScriptOrigin(const std_msgs::Time& msg)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!script_started_ || msg.data.toSec() != script_origin_)
+      ROS_INFO("kobuki_sim: script time 0 at %.3f", msg.data.toSec());
+    script_origin_ = msg.data.toSec();
+    script_started_ = true;
+  }
+
+  /// The script's pose now (linear interpolation; the first pose before the origin is known, the last after the end).
+  Pose2D scriptPose() const
+  {
+    const double t = script_started_ ? ros::Time::now().toSec() - script_origin_ : script_.front().t;
+    auto after = std::lower_bound(script_.begin(), script_.end(), t,
+                                  [](const ScriptPose& p, double time) { return p.t < time; });
+    ScriptPose p = after == script_.end() ? script_.back() : *after;
+    if (after != script_.begin() && after != script_.end())
+    {
+      const ScriptPose& a = *(after - 1);
+      const double w = (t - a.t) / (p.t - a.t);
+      p.x = a.x + w * (p.x - a.x);
+      p.y = a.y + w * (p.y - a.y);
+      p.theta = a.theta + w * (p.theta - a.theta);
+    }
+    Pose2D pose;
+    pose.x = p.x;
+    pose.y = p.y;
+    pose.theta = normalizeAngle(p.theta);
+    return pose;
   }
 
   bool onUnplug(Unplug::Request& req, Unplug::Response& res)
@@ -340,6 +439,11 @@ private:
   ros::WallTime start_;
   ros::Publisher true_pose_pub_, connected_pub_, clock_pub_;
   ros::ServiceServer unplug_srv_, hazards_srv_;
+  std::string script_file_;
+  std::vector<ScriptPose> script_;  ///< empty: follow the commands
+  ros::Subscriber script_origin_sub_;
+  bool script_started_ = false;
+  double script_origin_ = 0.0;      ///< [s] ROS time of script time 0
 };
 }  // namespace sim
 }  // namespace kobuki_bridge

@@ -100,7 +100,35 @@ std::vector<uint8_t> SimulatedBase::step(double dt)
   pose_.theta = normalizeAngle(pose_.theta + d_theta);
   twist_.linear = dt > 0.0 ? ds / dt : 0.0;
   twist_.angular = dt > 0.0 ? d_theta / dt : 0.0;
+  return finishStep(dt, unit);
+}
 
+std::vector<uint8_t> SimulatedBase::stepTo(const Pose2D& target, double dt)
+{
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const double d_theta = normalizeAngle(target.theta - pose_.theta);
+  const double mid = pose_.theta + d_theta / 2.0;
+  const double ds = (target.x - pose_.x) * std::cos(mid) + (target.y - pose_.y) * std::sin(mid);
+  // Ground displacement of each wheel for that motion (the inverse of step()'s scrub), then the wheels' own
+  // rotation, which exceeds it by the slip: that is what the encoders count.
+  const double wheel_turn = d_theta / (1.0 - config_.rotation_slip) * config_.wheel_base / 2.0;
+  const double d_left = (ds - wheel_turn) / (1.0 - config_.wheel_slip - config_.slip_noise * unit(rng_));
+  const double d_right = (ds + wheel_turn) / (1.0 - config_.wheel_slip - config_.slip_noise * unit(rng_));
+  const double ticks_per_metre = config_.ticks_per_wheel_revolution / (2.0 * M_PI * config_.wheel_radius);
+  left_ticks_ += d_left * ticks_per_metre;
+  right_ticks_ += d_right * ticks_per_metre;
+  wheel_speed_.left = dt > 0.0 ? d_left / dt : 0.0;
+  wheel_speed_.right = dt > 0.0 ? d_right / dt : 0.0;
+  pose_.x += ds * std::cos(mid);
+  pose_.y += ds * std::sin(mid);
+  pose_.theta = normalizeAngle(pose_.theta + d_theta);
+  twist_.linear = dt > 0.0 ? ds / dt : 0.0;
+  twist_.angular = dt > 0.0 ? d_theta / dt : 0.0;
+  return finishStep(dt, unit);
+}
+
+std::vector<uint8_t> SimulatedBase::finishStep(double dt, std::normal_distribution<double>& unit)
+{
   // The firmware integrates a biased, noisy gyro rate into its heading.
   const double measured_rate = twist_.angular * (1.0 + config_.gyro_scale_error) + config_.gyro_bias +
                                config_.gyro_noise * unit(rng_);

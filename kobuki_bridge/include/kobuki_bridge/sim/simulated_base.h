@@ -79,6 +79,12 @@ public:
   /// Advances time by dt [s] and returns the next feedback packet's bytes, faults applied.
   std::vector<uint8_t> step(double dt);
 
+  /// Scripted motion instead of the commands: over dt [s] the true pose moves to target exactly (its component
+  /// along the heading; a differential drive cannot move sideways), and the wheel encoders and the gyro measure
+  /// that motion through the same error model (the wheels turn more than the ground moves by the slip, the
+  /// gyro adds bias and noise). Returns the feedback packet like step().
+  std::vector<uint8_t> stepTo(const Pose2D& target, double dt);
+
   /// Sets what the bumper, cliff and wheel-drop sensors report (kBumper* etc. bits).
   void setHazards(uint8_t bumper, uint8_t cliff, uint8_t wheel_drop);
 
@@ -93,6 +99,9 @@ public:
 private:
   void applyCommands(const protocol::Commands& commands);
   protocol::Feedback buildFeedback(double measured_rate);
+  /// The part of a step after the motion: gyro, clocks, feedback packet, faults. Takes the step's normal
+  /// distribution so the random sequence of a seed stays what it was before scripted motion existed.
+  std::vector<uint8_t> finishStep(double dt, std::normal_distribution<double>& unit);
   std::vector<uint8_t> injectFaults(std::vector<uint8_t> packet);
 
   SimConfig config_;

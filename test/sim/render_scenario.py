@@ -1,0 +1,214 @@
+#!/usr/bin/env python3
+"""Renders a simulated TurtleBot scenario into a TUM-format directory the stand-in Kinect serves.
+
+    render_scenario.py SCENARIO --out DIR [--short] [--seed N]
+
+Scenarios (METHOD.md's control datasets and two more): static (2 min still), rotation (5 turns clockwise in place at
+0.5*pi rad/s), translation (10 x forward and back by 30 cm at 0.4 m/s), square (a 3 m square, left turns),
+corridor (8 m down a corridor whose far lights go off on the way). --short renders the few-second versions the
+rostests use (static 4 s, 1 turn, 2 x forward/back). Every scenario starts with LEAD_IN seconds still, so the
+graph is up before the robot moves (the stand-in's frames run from when the driver opens the device).
+
+Writes into DIR: rgb/*.jpg, depth/*.png (16-bit, mm), rgb.txt, depth.txt, associations.txt, dataset.yaml (as
+bags/tum_fr1_rpy_sample/ has them), groundtruth.txt (camera optical frame in the world, TUM format, frame times
+from 0), base_groundtruth.txt (the base's true pose, TUM format, 100 Hz), base_script.txt (t x y theta of the base
+relative to its start, 100 Hz: what kobuki_sim follows), frame_signatures.npy (depth values of fixed pixels per
+frame: lets a listener tell which frame it receives), scenario.json. An existing DIR with the same scenario.json
+is reused (a cache).
+"""
+import argparse
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sim_scene as sim  # noqa: E402
+
+REPO_ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+LEAD_IN = 6.0          # [s] still at the start: roslaunch, the nodelets and the subscriptions come up meanwhile
+LEAD_OUT = 1.5         # [s] still at the end: the last motion is seen settled
+SCRIPT_RATE = 100.0    # [Hz] of base_script.txt / base_groundtruth.txt
+SIGNATURE_PIXELS = 256
+SCENARIOS = ("static", "rotation", "translation", "square", "corridor")
+#: Bump when the renderer or a scenario changes: cached directories are then rendered again.
+RENDER_VERSION = 4
+
+
+def scenario_trajectory(name: str, short: bool) -> (sim.Scene, sim.Trajectory, dict):
+    """The scene, the base trajectory (from t = 0, lead-in included) and the scenario's nominal figures."""
+    if name == "corridor":
+        scene = sim.corridor()
+        start = (1.0, 1.1, 0.0)
+    else:
+        scene = sim.living_room()
+        # Clear of the furniture with the base's radius (0.18 m) on every path.
+        start = (1.9, 1.6, 0.0) if name == "square" else (3.2, 2.8, 0.3)
+    b = sim.TrajectoryBuilder(start).still(LEAD_IN)
+    info = {}
+    if name == "static":
+        seconds = 4.0 if short else 120.0
+        b.still(seconds)
+        info = {"still_s": seconds}
+    elif name == "rotation":
+        turns = 1 if short else 5
+        b.turn(-2.0 * math.pi * turns)  # clockwise = negative yaw about z up
+        info = {"turns": turns, "rate_rad_s": 0.5 * math.pi}
+    elif name == "translation":
+        reps = 2 if short else 10
+        for _ in range(reps):
+            b.straight(0.3).still(0.2).straight(-0.3).still(0.2)
+        info = {"repetitions": reps, "distance_m": 0.3, "speed_m_s": 0.4}
+    elif name == "square":
+        side = 1.0 if short else 3.0
+        for _ in range(4):
+            b.straight(side).still(0.3).turn(0.5 * math.pi).still(0.3)
+        info = {"side_m": side}
+    elif name == "corridor":
+        length = 3.0 if short else 8.0
+        b.straight(length)
+        info = {"length_m": length, "lights_off_at_s": 12.0}
+    else:
+        raise ValueError(f"unknown scenario '{name}' (one of {', '.join(SCENARIOS)})")
+    b.still(LEAD_OUT)
+    traj = b.build()
+    check_clearance(scene, traj)
+    info.update({"scenario": name, "short": short, "lead_in_s": LEAD_IN, "duration_s": float(traj.times[-1]),
+                 "start_pose": list(start)})
+    return scene, traj, info
+
+
+BASE_RADIUS = 0.18    # [m] the Kobuki's footprint, with a little margin
+BASE_HEIGHT = 0.45    # [m] the TurtleBot with its Kinect
+
+
+def check_clearance(scene, traj) -> None:
+    """Raises when the base would drive through furniture (the camera would see the inside of a box)."""
+    xy = traj.poses[::10, :2]
+    for box in scene.boxes:
+        if box.lo[2] > BASE_HEIGHT:
+            continue
+        dx = np.maximum(np.maximum(box.lo[0] - xy[:, 0], xy[:, 0] - box.hi[0]), 0.0)
+        dy = np.maximum(np.maximum(box.lo[1] - xy[:, 1], xy[:, 1] - box.hi[1]), 0.0)
+        if np.any(np.hypot(dx, dy) < BASE_RADIUS):
+            raise ValueError(f"the {scene.name} trajectory drives into the box {box.lo}-{box.hi}")
+    room = scene.room
+    if np.any(xy < np.array(room.lo[:2]) + BASE_RADIUS) or np.any(xy > np.array(room.hi[:2]) - BASE_RADIUS):
+        raise ValueError(f"the {scene.name} trajectory leaves the room")
+
+
+def signature_pixels(seed: int = 7) -> np.ndarray:
+    """Fixed pixel indices (flattened) away from the invalid border and the robot's plate."""
+    rng = np.random.default_rng(seed)
+    ys = rng.integers(20, 360, SIGNATURE_PIXELS)
+    xs = rng.integers(20, sim.WIDTH - 20, SIGNATURE_PIXELS)
+    return ys * sim.WIDTH + xs
+
+
+def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
+    scene, traj, info = scenario_trajectory(name, short)
+    key = {"version": RENDER_VERSION, "scenario": name, "short": short, "seed": seed,
+           "fx": sim.FX, "lead_in": LEAD_IN, "start": list(info["start_pose"]),
+           "duration": round(float(traj.times[-1]), 3)}
+    stamp_file = os.path.join(out, "scenario.json")
+    if os.path.exists(stamp_file):
+        with open(stamp_file) as f:
+            old = json.load(f)
+        if old.get("key") == key and old.get("complete"):
+            log(f"{out}: cached ({old['frames']} frames)")
+            return old
+    os.makedirs(os.path.join(out, "rgb"), exist_ok=True)
+    os.makedirs(os.path.join(out, "depth"), exist_ok=True)
+    renderer = sim.Renderer(scene, REPO_ROOT)
+    kinect = sim.KinectModel(scene, seed)
+    frames = int(math.floor(traj.times[-1] * sim.FPS)) + 1
+    frame_times = np.arange(frames) / sim.FPS
+    poses = traj.at(frame_times)
+    pixels = signature_pixels()
+    signatures = np.zeros((frames, SIGNATURE_PIXELS), np.uint16)
+    assoc, rgb_list, depth_list, gt = [], [], [], []
+    started = time.time()
+    last_view, last_pose = None, None
+    lamp_state = None
+    for i in range(frames):
+        t = frame_times[i]
+        x, y, th = poses[i]
+        cam = sim.base_to_camera(x, y, th)
+        lamps_now = tuple(bool(l.switch and l.switch[0] <= t < l.switch[1]) for l in scene.lamps)
+        # A still robot under unchanged lights sees the same scene: only the sensor noise differs.
+        if last_view is None or not np.allclose(poses[i], last_pose, atol=1e-9) or lamps_now != lamp_state:
+            last_view = renderer.render(cam, t)
+            last_pose, lamp_state = poses[i].copy(), lamps_now
+        depth = kinect.depth_mm(last_view.depth)
+        rgb = kinect.rgb(last_view.linear_rgb, t)
+        stamp = f"{t:.6f}"
+        cv2.imwrite(os.path.join(out, "rgb", stamp + ".jpg"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
+                    [cv2.IMWRITE_JPEG_QUALITY, 95])
+        cv2.imwrite(os.path.join(out, "depth", stamp + ".png"), depth, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+        signatures[i] = depth.reshape(-1)[pixels]
+        assoc.append(f"{stamp} rgb/{stamp}.jpg {stamp} depth/{stamp}.png")
+        rgb_list.append(f"{stamp} rgb/{stamp}.jpg")
+        depth_list.append(f"{stamp} depth/{stamp}.png")
+        q = sim.rotation_to_quaternion(cam[:3, :3])
+        gt.append(f"{stamp} {cam[0, 3]:.6f} {cam[1, 3]:.6f} {cam[2, 3]:.6f} "
+                  f"{q[0]:.7f} {q[1]:.7f} {q[2]:.7f} {q[3]:.7f}")
+        if i % 300 == 299:
+            log(f"{name}: {i + 1}/{frames} frames, {(time.time() - started) / (i + 1) * 1e3:.0f} ms per frame")
+    header = "# simulated TurtleBot 2 Kinect (test/sim/render_scenario.py), scenario " + name
+    for fname, rows, head in (("associations.txt", assoc, "# t_rgb rgb_file t_depth depth_file"),
+                              ("rgb.txt", rgb_list, "# timestamp filename"),
+                              ("depth.txt", depth_list, "# timestamp filename"),
+                              ("groundtruth.txt", gt, "# timestamp tx ty tz qx qy qz qw (camera optical frame)")):
+        with open(os.path.join(out, fname), "w") as f:
+            f.write(header + "\n" + head + "\n" + "\n".join(rows) + "\n")
+    with open(os.path.join(out, "dataset.yaml"), "w") as f:
+        f.write(f"# simulated TurtleBot 2 Kinect v1, scenario {name} (rendered by test/sim/render_scenario.py)\n"
+                f"name: sim_{name}{'_short' if short else ''}\nframes: {frames}\nwidth: {sim.WIDTH}\n"
+                f"height: {sim.HEIGHT}\nfx: {sim.FX:.6f}\nfy: {sim.FY:.6f}\ncx: {sim.CX:.6f}\ncy: {sim.CY:.6f}\n"
+                "distortion: [0.0, 0.0, 0.0, 0.0, 0.0]\n"
+                "depth_scale: 1000.0        # depth PNG value / depth_scale = metres\n"
+                "depth_invalid: 0\ndepth_registered_to_rgb: true\n"
+                "groundtruth: groundtruth.txt   # exact: camera optical frame in the world, TUM format\n")
+    script_t = np.arange(0.0, traj.times[-1] + 1e-9, 1.0 / SCRIPT_RATE)
+    base = traj.at(script_t)
+    x0, y0, th0 = base[0]
+    c, s = math.cos(th0), math.sin(th0)
+    with open(os.path.join(out, "base_script.txt"), "w") as f:
+        f.write("# t x y theta [s m m rad]: the base relative to its start pose (what kobuki_sim follows)\n")
+        for t, (x, y, th) in zip(script_t, base):
+            dx, dy = x - x0, y - y0
+            f.write(f"{t:.3f} {c * dx + s * dy:.6f} {-s * dx + c * dy:.6f} {th - th0:.7f}\n")
+    with open(os.path.join(out, "base_groundtruth.txt"), "w") as f:
+        f.write("# timestamp tx ty tz qx qy qz qw (base_footprint in the world)\n")
+        for t, (x, y, th) in zip(script_t, base):
+            f.write(f"{t:.3f} {x:.6f} {y:.6f} 0.0 0.0 0.0 {math.sin(th / 2):.7f} {math.cos(th / 2):.7f}\n")
+    np.save(os.path.join(out, "frame_signatures.npy"), signatures)
+    np.save(os.path.join(out, "signature_pixels.npy"), pixels)
+    info.update({"key": key, "frames": frames, "fps": sim.FPS, "complete": True,
+                 "render_s": round(time.time() - started, 1),
+                 "ms_per_frame": round((time.time() - started) / frames * 1e3, 1),
+                 "scene": scene.name})
+    with open(stamp_file, "w") as f:
+        json.dump(info, f, indent=1)
+    log(f"{out}: {frames} frames in {info['render_s']} s ({info['ms_per_frame']} ms per frame)")
+    return info
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scenario", choices=SCENARIOS)
+    parser.add_argument("--out", required=True, help="output TUM directory (created)")
+    parser.add_argument("--short", action="store_true", help="the few-second version for the rostests")
+    parser.add_argument("--seed", type=int, default=1, help="sensor noise seed")
+    args = parser.parse_args(argv)
+    write_tum(args.out, args.scenario, args.short, args.seed)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
