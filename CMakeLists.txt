@@ -15,7 +15,7 @@ if(CATKIN_ENABLE_TESTING)
   # Regression tests on real Kinect sequences: they run the built tools, so they need every package built.
   set(_results ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-regression.xml)
   catkin_run_tests_target(pytest regression pytest-regression.xml
-    COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/regression ${CMAKE_CURRENT_SOURCE_DIR}/test/sim --junitxml=${_results}"
+    COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/regression ${CMAKE_CURRENT_SOURCE_DIR}/test/fault_injection ${CMAKE_CURRENT_SOURCE_DIR}/test/sim --junitxml=${_results}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
   # The nodelet graph on the sample bag (accuracy, rates, zero-copy, TF, services): one rostest per file.

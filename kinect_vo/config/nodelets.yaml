@@ -75,6 +75,15 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   # gate/enabled: true            # bool: static gating (live: gate_enabled)
   # gate/translation: 0.005       # double [m]: static gate translation (live: gate_translation)
   # gate/rotation_deg: 0.3        # double [deg]: static gate rotation (live: gate_rotation_deg)
+  # planar/enabled: false         # bool: ground-robot planar mode: every pose keeps the base on the floor (the fixed
+  #                               #   frame's z = 0 plane): z, roll and pitch of the camera stay at the mount's values
+  #                               #   (base_frame -> camera frame from TF); x, y and yaw follow the measurement
+  # planar/camera_height: 0.0     # double [m]: camera height used only when no mount is known (offline runner)
+  # planar/camera_pitch_deg: 0.0  # double [deg]: downward camera tilt used only when no mount is known
+  base_motion_prior: true         # bool: with publish_map_to_odom (a base owns odom_frame -> base_frame), the base's
+                                  #   motion since the previous frame, through the mount, moves the pose on frames the
+                                  #   camera cannot measure (LOST, REJECTED) instead of holding it; tracked frames
+                                  #   ignore it
   debug/publish_addresses: false  # bool: publish the address of every received feature frame on vo/debug/received_address
   diagnostics/min_rate: 5.0       # double [Hz]: vo/odometry slower than this is a diagnostics warning
   diagnostics/max_rate: 60.0      # double [Hz]: faster than this is a warning

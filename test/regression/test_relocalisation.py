@@ -1,6 +1,7 @@
 """After a long loss the estimator relocalises against its landmark map when the camera sees a mapped place
 again: frames 0-100 of fr1/rpy, 1 s of corrupted frames (no depth), then frames 0-50 again. Expects the
-recovery within 10 frames, at the pose it had for the same view in the first pass."""
+recovery within 10 frames, at the pose it had for the same view in the first pass. Two kinds of corruption: no
+depth (the camera sees nothing it can measure) and black colour with valid depth (no features)."""
 import csv
 import math
 import os
@@ -28,7 +29,8 @@ def quaternion_angle_deg(a, b):
     return math.degrees(2.0 * math.acos(min(1.0, dot)))
 
 
-def test_relocalises_within_10_frames_at_the_known_pose(tmp_path):
+@pytest.mark.parametrize("corruption", ["no_depth", "black_colour"])
+def test_relocalises_within_10_frames_at_the_known_pose(tmp_path, corruption):
     if not os.path.isdir(SOURCE):
         if os.environ.get("CI") == "true":
             pytest.fail(f"CI: {SOURCE} missing")
@@ -39,10 +41,12 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path):
     os.symlink(os.path.join(SOURCE, "rgb"), data / "rgb")
     shutil.copy(os.path.join(SOURCE, "dataset.yaml"), data / "dataset.yaml")
     cv2.imwrite(str(data / "depth" / "none.png"), np.zeros((480, 640), np.uint16))
-    for r in rows[:FIRST_PASS]:
+    cv2.imwrite(str(data / "depth" / "black.png"), np.zeros((480, 640, 3), np.uint8))  # beside, as rgb/ is a link
+    for r in rows[:FIRST_PASS + 1]:
         os.symlink(os.path.join(SOURCE, r[3]), data / r[3])
     sequence = [(r[1], r[3]) for r in rows[:FIRST_PASS]]
-    sequence += [(rows[FIRST_PASS][1], "depth/none.png")] * CORRUPTED
+    bad = {"no_depth": (rows[FIRST_PASS][1], "depth/none.png"), "black_colour": ("depth/black.png", rows[FIRST_PASS][3])}
+    sequence += [bad[corruption]] * CORRUPTED
     sequence += [(r[1], r[3]) for r in rows[:SECOND_PASS]]
     with open(data / "associations.txt", "w") as f:
         for i, (rgb, depth) in enumerate(sequence):  # time keeps running forward through the revisit
@@ -55,7 +59,7 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path):
     with open(out / "frames.csv") as f:
         states = [r["state"] for r in csv.DictReader(f)]
     corrupted = states[FIRST_PASS:FIRST_PASS + CORRUPTED]
-    assert all(s == "LOST" for s in corrupted), corrupted  # no pose from frames without depth
+    assert all(s == "LOST" for s in corrupted), corrupted  # no pose from frames without depth or features
     revisit = FIRST_PASS + CORRUPTED
     recovered = [i for i in range(revisit, revisit + 10) if states[i] == "RECOVERED"]
     assert recovered, states[revisit:revisit + 10]

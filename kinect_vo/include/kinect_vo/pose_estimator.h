@@ -16,13 +16,33 @@
 
 namespace kinect_vo {
 
+/// base_footprint -> camera optical frame of a camera `params.camera_height` above the floor, looking forward
+/// (base x) and tilted down by `params.camera_pitch_deg` (optical z forward, x right, y down).
+Eigen::Isometry3d planarMountFromParams(const PlanarParams& params);
+
+/// The floor pose closest to `floor_T_base`: x, y and yaw kept, z, roll and pitch zero.
+Eigen::Isometry3d projectToFloor(const Eigen::Isometry3d& floor_T_base);
+
 class PoseEstimator {
  public:
   explicit PoseEstimator(const VoConfig& config = VoConfig::defaults());
 
   /// Estimates the camera pose for one front-end result. Frames the front-end marked unusable come back
   /// REJECTED or LOST with its reason, and the pose stays where it was.
-  FrameResult estimate(const FrameFeatures& frame);
+  ///
+  /// `motion_prior`, when given, is the camera's motion since the previous frame handed to estimate
+  /// (previous_camera_T_camera [m]) measured by another sensor, e.g. the base's wheel odometry through the mount.
+  /// It replaces "no motion" on frames without a measurement (LOST, REJECTED): the pose moves on by it, so a
+  /// robot that keeps driving through a loss is looked for where it is, and the next measured motion continues
+  /// from there. Tracked frames ignore it (the camera's own measurement wins).
+  FrameResult estimate(const FrameFeatures& frame, const Eigen::Isometry3d* motion_prior = nullptr);
+
+  /// Planar mode (config.planar.enabled): the floor frame is ground_T_world * world_T_camera * camera_T_base
+  /// for the base, whose z, roll and pitch are held at 0. ground_T_world places the estimator's world frame
+  /// (the first camera frame) in the floor frame; base_T_camera is the camera mount. A clean start has
+  /// ground_T_world = base_T_camera (the base starts at the floor frame's origin). Default: both
+  /// planarMountFromParams(config.planar).
+  void setPlanarFrames(const Eigen::Isometry3d& ground_T_world, const Eigen::Isometry3d& base_T_camera);
 
   /// Forgets the map and the pose; the next good frame starts a new trajectory at identity.
   void reset();
@@ -39,7 +59,11 @@ class PoseEstimator {
   // guidance finds too few) brute force.
   void matchToModel(const FrameFeatures& frame);
 
+  // The pose the planar constraint allows closest to `world_T_camera` (unchanged when planar mode is off).
+  Eigen::Isometry3d constrain(const Eigen::Isometry3d& world_T_camera) const;
+
   VoConfig config_;
+  Eigen::Isometry3d ground_T_world_, camera_T_base_;  // planar mode's floor frame and inverse mount
   RigidRansac ransac_;
   LandmarkMap map_;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();

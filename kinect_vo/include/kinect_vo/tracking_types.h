@@ -11,9 +11,11 @@ namespace kinect_vo {
 enum class TrackingState {
   kTracking,   ///< pose estimated and integrated into the map
   kStatic,     ///< pose estimated but below the static gate: the previous pose is held
-  kLost,       ///< no reliable estimate (too few matches or inliers, no depth): the previous pose is held
+  kLost,       ///< no reliable estimate (too few matches or inliers, no depth): the previous pose is held (or
+               ///< moved by an external motion prior when one is given); never integrated into the map
   kRecovered,  ///< first tracked frame after one or more LOST frames
-  kRejected,   ///< the input itself was unusable (see `reason`): the previous pose is held
+  kRejected,   ///< the input itself was unusable (see `reason`): the previous pose is held (or moved by an
+               ///< external motion prior); never integrated into the map
 };
 const char* toString(TrackingState state);
 

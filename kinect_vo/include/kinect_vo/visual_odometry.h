@@ -14,7 +14,14 @@ class VisualOdometry {
 
   /// Processes one frame and returns its state and pose. Never throws on bad input: an unusable frame comes
   /// back REJECTED with a reason, and the pose stays where it was.
-  FrameResult process(const RgbdFrame& frame);
+  /// `motion_prior`: the camera's motion since the previous frame from another sensor, used on frames without
+  /// a measurement (see PoseEstimator::estimate).
+  FrameResult process(const RgbdFrame& frame, const Eigen::Isometry3d* motion_prior = nullptr);
+
+  /// See PoseEstimator::setPlanarFrames.
+  void setPlanarFrames(const Eigen::Isometry3d& ground_T_world, const Eigen::Isometry3d& base_T_camera) {
+    estimator_.setPlanarFrames(ground_T_world, base_T_camera);
+  }
 
   /// Forgets the map and the pose; the next good frame starts a new trajectory at identity.
   void reset() { estimator_.reset(); }

@@ -14,6 +14,16 @@
 
 namespace kinect_vo {
 
+/// Planar mode for ground robots: the camera rides on a base that moves on a flat floor, so every pose the
+/// estimator outputs is projected onto the poses where the base stays on the floor (x, y, yaw free; z, roll and
+/// pitch of the camera kept at the mount's values). The mount comes from TF in the nodelet
+/// (PoseEstimator::setPlanarFrames); without one (offline runner) it is built from the two values below.
+struct PlanarParams {
+  bool enabled = false;
+  double camera_height = 0.0;     ///< [m] optical centre above the floor frame, when no mount is given
+  double camera_pitch_deg = 0.0;  ///< [deg] downward tilt of the optical axis from level, when no mount is given
+};
+
 struct VoConfig {
   std::string name = "thesis";   ///< named configuration this was built from
   DepthMaskParams mask;
@@ -24,6 +34,7 @@ struct VoConfig {
   RefineParams refine;
   LocalModelParams local_model;
   StaticGateParams gate;
+  PlanarParams planar;
 
   /// The thesis's method as written (METHOD.md): CLAHE on, ORB 500, Hamming 35, RANSAC base 7 / 100 mm /
   /// 60..1000 iterations with the running-mean stop, local model of 17 poses with stride 2, static gating.

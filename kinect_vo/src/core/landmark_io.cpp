@@ -1,5 +1,6 @@
 #include "kinect_vo/landmark_io.h"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -15,6 +16,10 @@ const char* const kDescriptorMagic = "KINECT_VO_DESCRIPTORS";
 
 // Writes `content` into a new temporary file beside `path`; returns its name in `temp`, or an error.
 std::string writeTemporary(const std::string& path, const std::string& content, std::string& temp) {
+  // The rename would replace a device (/dev/full, /dev/null) or a pipe by a regular file when run as root.
+  struct stat existing;
+  if (::stat(path.c_str(), &existing) == 0 && !S_ISREG(existing.st_mode))
+    return "'" + path + "' exists and is not a regular file: not replaced";
   temp = path + ".tmp." + std::to_string(::getpid());
   FILE* f = std::fopen(temp.c_str(), "wb");
   if (!f) return "cannot create '" + temp + "': " + std::strerror(errno);

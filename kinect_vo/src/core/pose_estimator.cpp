@@ -8,7 +8,42 @@
 
 namespace kinect_vo {
 
-PoseEstimator::PoseEstimator(const VoConfig& config) : config_(config), ransac_(config.ransac) {}
+Eigen::Isometry3d planarMountFromParams(const PlanarParams& params) {
+  Eigen::Matrix3d optical;  // columns: the optical axes x (right), y (down), z (forward) in the base frame
+  optical << 0, 0, 1,
+            -1, 0, 0,
+             0, -1, 0;
+  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
+  // A positive pitch about the base's y axis turns the forward axis towards the floor.
+  mount.linear() = Eigen::AngleAxisd(params.camera_pitch_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()) * optical;
+  mount.translation() = Eigen::Vector3d(0.0, 0.0, params.camera_height);
+  return mount;
+}
+
+Eigen::Isometry3d projectToFloor(const Eigen::Isometry3d& floor_T_base) {
+  const Eigen::Matrix3d& r = floor_T_base.linear();
+  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  out.translation() = Eigen::Vector3d(floor_T_base.translation().x(), floor_T_base.translation().y(), 0.0);
+  return out;
+}
+
+PoseEstimator::PoseEstimator(const VoConfig& config) : config_(config), ransac_(config.ransac) {
+  const Eigen::Isometry3d mount = planarMountFromParams(config.planar);
+  setPlanarFrames(mount, mount);
+}
+
+void PoseEstimator::setPlanarFrames(const Eigen::Isometry3d& ground_T_world, const Eigen::Isometry3d& base_T_camera) {
+  ground_T_world_ = ground_T_world;
+  camera_T_base_ = base_T_camera.inverse();
+}
+
+Eigen::Isometry3d PoseEstimator::constrain(const Eigen::Isometry3d& world_T_camera) const {
+  if (!config_.planar.enabled) return world_T_camera;
+  const Eigen::Isometry3d floor_T_base = ground_T_world_ * world_T_camera * camera_T_base_;
+  return ground_T_world_.inverse() * projectToFloor(floor_T_base) * camera_T_base_.inverse();
+}
 
 void PoseEstimator::reset() {
   map_.clear();
@@ -56,7 +91,7 @@ void PoseEstimator::buildObservations(const FrameFeatures& frame) {
   }
 }
 
-FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
+FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Isometry3d* motion_prior) {
   Stopwatch watch;
   FrameResult result;
   result.stage_ms = frame.stage_ms;
@@ -69,10 +104,20 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
     result.world_T_camera = pose_;
     return result;
   };
+  // No measurement of this frame: the camera moved as the other sensor says (or, without one, not at all).
+  const bool usable_prior = motion_prior != nullptr && motion_prior->matrix().allFinite();
+  auto unmeasured = [&](TrackingState state, std::string reason) {
+    if (usable_prior && initialised()) {
+      pose_ = constrain(pose_ * *motion_prior);
+      velocity_ = *motion_prior;
+      reason += " (pose moved by the motion prior)";
+    }
+    return finish(state, std::move(reason));
+  };
   if (!frame.problem.empty()) {
-    if (frame.rejected) return finish(TrackingState::kRejected, frame.problem);
+    if (frame.rejected) return unmeasured(TrackingState::kRejected, frame.problem);
     lost_ = initialised();
-    return finish(TrackingState::kLost, frame.problem);
+    return unmeasured(TrackingState::kLost, frame.problem);
   }
 
   const FeatureSet& features = frame.features;
@@ -117,8 +162,8 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
     lost_ = true;
     velocity_ = Eigen::Isometry3d::Identity();
     if (result.matches < needed)
-      return finish(TrackingState::kLost, "only " + std::to_string(result.matches) + " matches");
-    return finish(TrackingState::kLost, "no consistent motion among " + std::to_string(result.matches) + " matches");
+      return unmeasured(TrackingState::kLost, "only " + std::to_string(result.matches) + " matches");
+    return unmeasured(TrackingState::kLost, "no consistent motion among " + std::to_string(result.matches) + " matches");
   }
 
   Eigen::Isometry3d measured = fit.transform;
@@ -141,11 +186,17 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame) {
     result.stage_ms[kStageRansac] += watch.lap();
   }
 
+  measured = constrain(measured);
+  if (!measured.matrix().allFinite()) {  // never seen; a NaN pose must not reach the map
+    lost_ = true;
+    return unmeasured(TrackingState::kLost, "the refined pose is not finite");
+  }
   const bool recovering = lost_;
   lost_ = false;
   if (!recovering && isStatic(pose_, measured, config_.gate)) return finish(TrackingState::kStatic, "");
 
-  velocity_ = pose_.inverse() * measured;
+  // After a relocalisation the step from the held pose is a jump, not a velocity.
+  velocity_ = recovering ? (usable_prior ? *motion_prior : Eigen::Isometry3d::Identity()) : pose_.inverse() * measured;
   pose_ = measured;
   matched_landmark_.assign(features.size(), -1);
   for (int k : *inliers) matched_landmark_[matches_[k].query] = model_.landmark_ids[matches_[k].train];

@@ -1,5 +1,6 @@
 #include "kinect_vo/vo_config.h"
 
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -58,6 +59,8 @@ std::string VoConfig::validate() const {
     return "refine: iterations >= 0 and positive sigmas, huber and inlier_sigmas";
   if (local_model.frames < 1 || local_model.stride < 1) return "local_model: frames and stride must be >= 1";
   if (gate.translation < 0.0 || gate.rotation_deg < 0.0) return "gate: thresholds must be >= 0";
+  if (!std::isfinite(planar.camera_height) || !(std::abs(planar.camera_pitch_deg) < 90.0))
+    return "planar: camera_height must be finite and |camera_pitch_deg| < 90";
   return {};
 }
 
@@ -176,6 +179,11 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "translation", c.gate.translation, k);
     read(n, "rotation_deg", c.gate.rotation_deg, k);
   });
+  section("planar", [&](const YAML::Node& n, std::set<std::string>& k) {
+    read(n, "enabled", c.planar.enabled, k);
+    read(n, "camera_height", c.planar.camera_height, k);
+    read(n, "camera_pitch_deg", c.planar.camera_pitch_deg, k);
+  });
   if (!error.empty()) return error;
   return checkKnown(root, "", top);
 }
@@ -236,7 +244,9 @@ std::string toYaml(const VoConfig& c) {
       << ", keyframe_distance: " << c.local_model.keyframe_distance
       << ", cull_stale: " << (c.local_model.cull_stale ? "true" : "false") << "}\n"
       << "gate: {enabled: " << (c.gate.enabled ? "true" : "false") << ", translation: " << c.gate.translation
-      << ", rotation_deg: " << c.gate.rotation_deg << "}\n";
+      << ", rotation_deg: " << c.gate.rotation_deg << "}\n"
+      << "planar: {enabled: " << (c.planar.enabled ? "true" : "false") << ", camera_height: " << c.planar.camera_height
+      << ", camera_pitch_deg: " << c.planar.camera_pitch_deg << "}\n";
   return out.str();
 }
 

@@ -61,6 +61,9 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   bool saveLandmarksService(kinect_vo_msgs::SaveFile::Request& req, kinect_vo_msgs::SaveFile::Response& res);
   void reconfigure(PoseEstimatorConfig& values, uint32_t level);
   void checkInput(const ros::WallTimerEvent&);
+  // The camera's motion since the previous frame from the base's odom -> base_frame (through the mount), for the
+  // estimator's guess on frames without a measurement. False when there is no such transform yet.
+  bool baseMotionPrior(const ros::Time& stamp, Eigen::Isometry3d& previous_camera_T_camera);
 
   // Parameters (fixed after onInit).
   std::string odom_frame_ = "odom", map_frame_ = "map", base_frame_ = "base_footprint", fixed_frame_;
@@ -78,6 +81,7 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   int relocalise_max_frames_ = 90;        // [-]
   bool pcd_binary_ = true;
   bool debug_addresses_ = false;
+  bool base_motion_prior_ = true;
 
   ros::Subscriber frame_sub_;
   ros::Publisher odom_pub_, path_pub_, status_pub_, landmarks_pub_, camera_pose_pub_, address_pub_;
@@ -114,6 +118,9 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   ros::Time previous_base_stamp_;
   bool landmark_map_tried_ = false, relocalising_ = false;
   int relocalise_attempts_ = 0;
+  bool have_odom_base_ = false;     // odom -> base_frame at the previous frame, for the motion prior
+  Eigen::Isometry3d odom_base_ = Eigen::Isometry3d::Identity();
+  bool prior_announced_ = false;
   kinect_vo_msgs::VoStatus last_status_;
   ros::WallTime last_frame_wall_;
 };
@@ -147,6 +154,7 @@ void PoseEstimatorNodelet::onInit() {
   pnh.param("landmark_map_file", landmark_map_file_, std::string());
   pnh.param("landmark_map/relocalise_frames", relocalise_max_frames_, relocalise_max_frames_);
   pnh.param("debug/publish_addresses", debug_addresses_, false);
+  pnh.param("base_motion_prior", base_motion_prior_, base_motion_prior_);
   double min_rate = 5.0, max_rate = 60.0, max_delay = 1.0;
   pnh.param("diagnostics/min_rate", min_rate, min_rate);
   pnh.param("diagnostics/max_rate", max_rate, max_rate);
@@ -225,6 +233,9 @@ void PoseEstimatorNodelet::onInit() {
                config_.ransac.inlier_threshold, config_.ransac.min_iterations, config_.ransac.max_iterations,
                config_.ransac.min_inliers, config_.local_model.frames, config_.local_model.stride,
                config_.gate.enabled ? "on" : "off", config_.gate.translation, config_.gate.rotation_deg);
+  NODELET_INFO("planar mode %s; base motion prior %s", config_.planar.enabled ? "on" : "off",
+               base_motion_prior_ && publish_map_to_odom_ ? "on (odom -> base_frame from the base)"
+                                                          : "off (needs publish_map_to_odom)");
 }
 
 bool PoseEstimatorNodelet::resolveMount(const std::string& camera_frame) {
@@ -270,6 +281,7 @@ void PoseEstimatorNodelet::restart(bool keep_pose, const std::string& why) {
     have_previous_base_ = false;
   }
   relocalising_ = false;
+  have_odom_base_ = false;
   estimator_.reset(new PoseEstimator(config_));
   ++segment_;
   NODELET_WARN("%s: new trajectory segment %u%s", why.c_str(), segment_,
@@ -355,8 +367,14 @@ void PoseEstimatorNodelet::frameCallback(const kinect_vo_msgs::FeatureFrameConst
     NODELET_WARN_THROTTLE(5.0, "frame at %.3f %s: %s", stamp.toSec(), features_.rejected ? "rejected" : "unusable",
                           features_.problem.c_str());
 
+  // The base's odometry is the motion guess while the camera cannot measure (only with a base that owns
+  // odom -> base_frame; without one that transform is our own output).
+  Eigen::Isometry3d prior;
+  const bool have_prior = base_motion_prior_ && publish_map_to_odom_ && baseMotionPrior(stamp, prior);
+  // Planar mode: the floor is the fixed frame's z = 0 plane, the mount is the URDF's.
+  estimator_->setPlanarFrames(anchor_, mount_);
   try {
-    result = estimator_->estimate(features_);
+    result = estimator_->estimate(features_, have_prior ? &prior : nullptr);
   } catch (const std::exception& ex) {
     // Never expected (the core reports bad input as REJECTED); a clean restart beats killing the manager.
     NODELET_ERROR("estimator failed on the frame at %.3f: %s", stamp.toSec(), ex.what());
@@ -380,6 +398,32 @@ void PoseEstimatorNodelet::frameCallback(const kinect_vo_msgs::FeatureFrameConst
   if (result.state == TrackingState::kLost)
     NODELET_WARN_THROTTLE(5.0, "frame at %.3f LOST: %s", stamp.toSec(), result.reason.c_str());
   publish(*msg, result);
+}
+
+bool PoseEstimatorNodelet::baseMotionPrior(const ros::Time& stamp, Eigen::Isometry3d& previous_camera_T_camera) {
+  Eigen::Isometry3d odom_base;
+  try {
+    // The base's odometry of this stamp may not have arrived yet: then its newest is the best guess.
+    const ros::Time when = tf_buffer_->canTransform(odom_frame_, base_frame_, stamp) ? stamp : ros::Time(0);
+    odom_base = tf2::transformToEigen(tf_buffer_->lookupTransform(odom_frame_, base_frame_, when));
+  } catch (const tf2::TransformException& ex) {
+    NODELET_DEBUG_THROTTLE(5.0, "no %s -> %s for the motion prior: %s", odom_frame_.c_str(), base_frame_.c_str(),
+                           ex.what());
+    return false;
+  }
+  if (!odom_base.matrix().allFinite()) return false;
+  const bool had = have_odom_base_;
+  const Eigen::Isometry3d previous = odom_base_;
+  odom_base_ = odom_base;
+  have_odom_base_ = true;
+  if (!had) return false;
+  if (!prior_announced_) {
+    prior_announced_ = true;
+    NODELET_INFO("using %s -> %s as the motion guess on frames the camera cannot measure", odom_frame_.c_str(),
+                 base_frame_.c_str());
+  }
+  previous_camera_T_camera = mount_.inverse() * (previous.inverse() * odom_base) * mount_;
+  return true;
 }
 
 void PoseEstimatorNodelet::fillCovariance(const FrameResult& result, nav_msgs::Odometry& odom) const {

@@ -55,6 +55,9 @@ std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config) {
   override(pnh, "gate/enabled", c.gate.enabled);
   override(pnh, "gate/translation", c.gate.translation);
   override(pnh, "gate/rotation_deg", c.gate.rotation_deg);
+  override(pnh, "planar/enabled", c.planar.enabled);
+  override(pnh, "planar/camera_height", c.planar.camera_height);
+  override(pnh, "planar/camera_pitch_deg", c.planar.camera_pitch_deg);
   const std::string invalid = c.validate();
   if (!invalid.empty()) return invalid;
   config = c;

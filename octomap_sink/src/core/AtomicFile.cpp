@@ -30,6 +30,11 @@ std::string writeFileAtomically(const std::string& path, const std::string& byte
 {
   if (path.empty())
     return "empty file name";
+  // rename() would replace a device (/dev/full, /dev/null), a pipe or a symlinked special file by a regular file
+  // when run as root: refuse anything that exists and is not a regular file.
+  struct stat existing;
+  if (::stat(path.c_str(), &existing) == 0 && !S_ISREG(existing.st_mode))
+    return path + " exists and is not a regular file: not replaced";
   std::vector<char> temp_name(path.begin(), path.end());
   const std::string suffix = ".tmp.XXXXXX";
   temp_name.insert(temp_name.end(), suffix.begin(), suffix.end());

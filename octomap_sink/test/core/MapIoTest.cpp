@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -142,7 +144,7 @@ TEST_F(MapIo, SavingIntoAReadOnlyDirectoryFails)
 
 TEST_F(MapIo, FailedRenameKeepsTheOldFileAndLeavesNoTemporary)
 {
-  // The target is a non-empty directory: the temporary file is written, the rename fails.
+  // The target is a non-empty directory: refused (it is not a regular file), nothing written.
   const fs::path target = dir_ / "map.bt";
   fs::create_directory(target);
   std::ofstream(target / "keep") << "old";
@@ -252,4 +254,62 @@ TEST(MapBytes, MalformedBytesAreRefusedAndTheMapKept)
   EXPECT_NE(map.fromFullBytes(full, -1.0), "");
 
   EXPECT_EQ(map.toFullBytes(), before);
+}
+
+/// Lowers the file size limit for the scope (a disk that fills up: writes past it fail with EFBIG, also for
+/// root, and SIGXFSZ is ignored so the write returns the error instead of killing the test).
+class FileSizeLimit
+{
+public:
+  explicit FileSizeLimit(rlim_t bytes)
+  {
+    ::getrlimit(RLIMIT_FSIZE, &old_);
+    old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit small = old_;
+    small.rlim_cur = bytes;
+    ::setrlimit(RLIMIT_FSIZE, &small);
+  }
+  ~FileSizeLimit()
+  {
+    ::setrlimit(RLIMIT_FSIZE, &old_);
+    std::signal(SIGXFSZ, old_handler_);
+  }
+
+private:
+  rlimit old_{};
+  void (*old_handler_)(int) = nullptr;
+};
+
+TEST_F(MapIo, AFullDiskFailsTheSaveAndKeepsTheOldFileAndTheMap)
+{
+  const std::string path = (dir_ / "map.bt").string();
+  std::ofstream(path) << "old content";
+  OccupancyMap map = wallMap();
+  const std::vector<std::int8_t> bytes_before = map.toFullBytes();
+  std::string why_bt, why_ot;
+  {
+    const FileSizeLimit limit(64);  // far below any map
+    why_bt = map.saveBt(path);
+    why_ot = map.saveOt((dir_ / "map.ot").string());
+  }
+  EXPECT_NE(why_bt.find("File too large"), std::string::npos) << why_bt;
+  EXPECT_NE(why_ot, "");
+  std::ifstream in(path);
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(content, "old content");     // the old file is untouched
+  EXPECT_EQ(filesIn(dir_), 1u);          // and no temporary file is left behind
+  EXPECT_EQ(map.toFullBytes(), bytes_before);
+  EXPECT_EQ(map.saveBt(path), "");       // the map in memory still saves once there is room
+}
+
+TEST_F(MapIo, ADeviceIsNeverReplaced)
+{
+  struct stat st{};
+  if (::stat("/dev/full", &st) != 0 || !S_ISCHR(st.st_mode))
+    GTEST_SKIP() << "no /dev/full";
+  const OccupancyMap map = wallMap();
+  const std::string why = map.saveBt("/dev/full");
+  EXPECT_NE(why.find("not a regular file"), std::string::npos) << why;
+  ASSERT_EQ(::stat("/dev/full", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));  // as root, a rename would have turned it into a regular file
 }
