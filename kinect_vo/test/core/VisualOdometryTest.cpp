@@ -17,10 +17,7 @@ Eigen::Isometry3d translation(double x, double y, double z) {
   return t;
 }
 
-const SyntheticScene& scene() {
-  static const SyntheticScene s;
-  return s;
-}
+const SyntheticScene& scene() { return kinect_vo::testing::sharedScene(); }
 
 }  // namespace
 

@@ -103,5 +103,11 @@ class SyntheticScene {
   cv::Mat1b texture_;
 };
 
+/// One scene shared by the tests of a binary: rendering it takes a while.
+inline const SyntheticScene& sharedScene() {
+  static const SyntheticScene scene;
+  return scene;
+}
+
 }  // namespace testing
 }  // namespace kinect_vo

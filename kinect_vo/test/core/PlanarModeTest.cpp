@@ -15,10 +15,7 @@ using kinect_vo::testing::SyntheticScene;
 
 namespace {
 
-const SyntheticScene& scene() {
-  static const SyntheticScene s;
-  return s;
-}
+const SyntheticScene& scene() { return kinect_vo::testing::sharedScene(); }
 
 Eigen::Isometry3d floorPose(double x, double y, double yaw) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();

@@ -19,10 +19,7 @@ using kinect_vo::testing::SyntheticScene;
 
 namespace {
 
-const SyntheticScene& scene() {
-  static const SyntheticScene s;
-  return s;
-}
+const SyntheticScene& scene() { return kinect_vo::testing::sharedScene(); }
 
 Eigen::Isometry3d truthAt(int i) {  // a slow arc: 8 mm and 0.3 deg per frame
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();

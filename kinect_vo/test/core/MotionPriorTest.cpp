@@ -13,10 +13,7 @@ using kinect_vo::testing::SyntheticScene;
 
 namespace {
 
-const SyntheticScene& scene() {
-  static const SyntheticScene s;
-  return s;
-}
+const SyntheticScene& scene() { return kinect_vo::testing::sharedScene(); }
 
 Eigen::Isometry3d step() {  // per frame: 2 cm forward-right and a small yaw (optical y is down)
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
