@@ -38,8 +38,25 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.
 add_library(kinect_vo_core ${CORE_SOURCES})
 target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp)
 
+# The offline runner's map stage: octomap_sink's ROS-free occupancy map core (octomap_sink does not depend on
+# kinect_vo, so there is no cycle).
+find_package(octomap_sink REQUIRED)
+add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
+target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIES})
+
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
-target_link_libraries(kinect_vo_offline kinect_vo_core)
+target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
+
+# OpenCV's RgbdOdometry for the real-time benchmark's speed ratio, when the contrib rgbd module is installed.
+if(TARGET opencv_rgbd)
+  add_executable(kinect_vo_rgbd_odometry_bench src/tools/kinect_vo_rgbd_odometry_bench.cpp)
+  target_link_libraries(kinect_vo_rgbd_odometry_bench kinect_vo_core opencv_rgbd)
+  set_target_properties(kinect_vo_rgbd_odometry_bench PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_BIN_DESTINATION})
+else()
+  message(STATUS "kinect_vo: OpenCV's rgbd module not found, kinect_vo_rgbd_odometry_bench not built")
+endif()
 
 # The offline tools go on PATH through devel/setup.bash (catkin adds devel/lib to PATH only for
 # CATKIN_GLOBAL_BIN_DESTINATION), so install them there.
@@ -75,6 +92,13 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+  endif()
+
+  # The offline runner's map stage, and the staged pipeline with it against the sequential path.
+  catkin_add_gtest(kinect_vo_map_stage_test test/core/test_main.cpp test/tools/map_stage_test.cpp)
+  if(TARGET kinect_vo_map_stage_test)
+    target_include_directories(kinect_vo_map_stage_test PRIVATE src/tools test/core)
+    target_link_libraries(kinect_vo_map_stage_test kinect_vo_map_stage)
   endif()
 
   # The conversions between messages and core types, without a master.

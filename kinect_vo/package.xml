@@ -35,6 +35,8 @@
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
   <depend>kinect_vo_msgs</depend>
+  <!-- the offline runner's map stage links its ROS-free core -->
+  <depend>octomap_sink</depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -4,7 +4,8 @@
 #     (CLAHE on, the default configuration, the map server when octomap_sink is built); per run the frames that
 #     reached the estimator, the drops the graph counted itself, and the dropped percentage.
 #  2. Memory over loops: the DatasetPlayer plays DATASET LOOPS times at 30 Hz with time running forward (no reset
-#     between loops); the nodelet manager's resident memory (VmRSS) is read at the end of every loop.
+#     between loops); the nodelet manager's resident memory (VmRSS) is read at the end of every loop. --loops 0
+#     skips it.
 # Expects the workspace to be sourced.
 #   test/benchmark_graph.sh [--runs N] [--loops N] [--dataset DIR] [--out DIR] [--no-map]
 set -euo pipefail
@@ -51,6 +52,10 @@ print(f"run {sys.argv[2]}: {s['status_messages']}/{s['expected_frames']} frames 
 EOF
 done
 
+if [ "$LOOPS" -eq 0 ]; then
+  echo "logs and per-run results in $OUT"
+  exit 0
+fi
 FRAMES=$(grep -vc '^#' "$DATASET/associations.txt")
 echo "== manager memory over $LOOPS loops of $(basename "$DATASET") ($FRAMES frames per loop) at 30 Hz, time running forward"
 PORT=$(free_port)

@@ -74,6 +74,10 @@ struct PipelineItem {
   FrameResult result;             ///< stage 3 -> 4
   double frontend_done = 0.0;     ///< [s, steady clock]
   double pose_done = 0.0;         ///< [s, steady clock]
+  /// CPU time the front-end / the estimator thread spent on this frame [ms]: unlike the wall-clock stage
+  /// times it does not grow when other processes take the cores, so it shows the work itself.
+  double frontend_cpu_ms = 0.0;
+  double estimator_cpu_ms = 0.0;
 };
 
 /// Counts of what the pipeline did [-].
@@ -93,6 +97,7 @@ class StagedPipeline {
   using MapCallback = std::function<void(const PipelineItem& item)>;
 
   /// `drop_when_busy`: paced mode (a busy stage drops stale input); false: every hand-over waits.
+  /// Initialises OpenCV's lazily built colour tables before the threads start (no first-frame spike).
   StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map);
   ~StagedPipeline();  // finish() then join
 
@@ -106,6 +111,8 @@ class StagedPipeline {
   const PoseEstimator& estimator() const { return estimator_; }
   /// Seconds on the pipeline's steady clock (same origin as PipelineItem's times).
   static double now();
+  /// CPU time the calling thread has used [ms] (CLOCK_THREAD_CPUTIME_ID).
+  static double threadCpuMs();
 
  private:
   // Paced: replace a waiting item (counting the drop); unpaced: wait for the slot.

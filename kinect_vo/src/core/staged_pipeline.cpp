@@ -1,11 +1,19 @@
 #include "kinect_vo/staged_pipeline.h"
 
+#include <time.h>
+
 #include <chrono>
 
 namespace kinect_vo {
 
 double StagedPipeline::now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double StagedPipeline::threadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
 StagedPipeline::StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map)
@@ -41,7 +49,9 @@ void StagedPipeline::handOver(HandoverSlot<PipelineItem>& slot, PipelineItem&& i
 void StagedPipeline::frontendLoop() {
   PipelineItem item;
   while (to_frontend_.take(item)) {
+    const double cpu_start = threadCpuMs();
     frontend_.process(item.frame, item.features);
+    item.frontend_cpu_ms = threadCpuMs() - cpu_start;
     item.frame = RgbdFrame();  // the images are not needed downstream
     item.frontend_done = now();
     handOver(to_estimator_, std::move(item), dropped_estimator_);
@@ -52,7 +62,9 @@ void StagedPipeline::frontendLoop() {
 void StagedPipeline::estimatorLoop() {
   PipelineItem item;
   while (to_estimator_.take(item)) {
+    const double cpu_start = threadCpuMs();
     item.result = estimator_.estimate(item.features);
+    item.estimator_cpu_ms = threadCpuMs() - cpu_start;
     item.pose_done = now();
     ++estimated_;
     if (on_pose_) on_pose_(item);

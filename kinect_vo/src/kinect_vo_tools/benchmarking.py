@@ -56,3 +56,35 @@ def write_config(path: str, base: str, overrides: Dict[str, Dict]) -> str:
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
     return path
+
+
+def run_runner(dataset: str, out: str, args: Sequence[str]) -> Dict:
+    """Runs kinect_vo_offline with exactly `args` (plus --dataset, --out, --quiet); returns its summary.json."""
+    subprocess.run([tool("kinect_vo_offline"), "--dataset", dataset, "--out", out, "--quiet", *args], check=True,
+                   stdout=subprocess.DEVNULL)
+    with open(os.path.join(out, "summary.json")) as f:
+        return json.load(f)
+
+
+def read_csv(path: str) -> List[Dict[str, str]]:
+    """Rows of a CSV file with a header line, as dicts of strings."""
+    import csv
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def percentile(values: Sequence[float], p: float) -> float:
+    """Linear-interpolated percentile (as the runner's summary computes it); 0 for no values."""
+    if not values:
+        return 0.0
+    v = sorted(values)
+    pos = p / 100.0 * (len(v) - 1)
+    lo = int(pos)
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
+
+
+def load_average() -> str:
+    """The 1/5/15-minute load averages, for the record beside timing figures."""
+    with open("/proc/loadavg") as f:
+        return " ".join(f.read().split()[:3])

@@ -1,5 +1,6 @@
 // kinect_vo_offline: runs the visual odometry over a TUM-format RGB-D directory without ROS and writes
-// trajectory.txt (TUM format), frames.csv (one row per frame) and summary.json into the output directory.
+// trajectory.txt (TUM format), frames.csv (one row per frame), rss.csv (memory over time), summary.json and the
+// occupancy map map.bt (octomap_sink's core, no ROS) into the output directory.
 
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -13,6 +14,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -23,6 +25,8 @@
 
 #include "kinect_vo/staged_pipeline.h"
 #include "kinect_vo/tum_dataset.h"
+#include "kinect_vo/visual_odometry.h"
+#include "map_stage.h"
 
 namespace {
 
@@ -32,7 +36,8 @@ using kinect_vo::FrameResult;
 const char* const kUsage =
     "usage: kinect_vo_offline --dataset DIR --out DIR [options]\n"
     "  --dataset DIR     TUM-format directory: associations.txt, rgb/, depth/, dataset.yaml\n"
-    "  --out DIR         output directory (created): trajectory.txt, frames.csv, summary.json\n"
+    "  --out DIR         output directory (created): trajectory.txt, frames.csv, rss.csv, summary.json,\n"
+    "                    map.bt (OctoMap of the tracked frames; z up, x along the first camera's view)\n"
     "  --config YAML     configuration file (see config/*.yaml); default: the 'default' configuration\n"
     "  --preset NAME     named configuration instead of a file: default | thesis\n"
     "  --seed N          RANSAC random seed (overrides the configuration)\n"
@@ -42,6 +47,11 @@ const char* const kUsage =
     "  --realtime HZ     pace input like a sensor at HZ; a busy stage drops frames (default: unpaced, every\n"
     "                    frame waits for the stages, which measures throughput)\n"
     "  --threads N       OpenCV worker threads (default: all cores)\n"
+    "  --map-resolution M  voxel edge of the occupancy map [m] (default 0.10)\n"
+    "  --no-map          no map stage (no map.bt)\n"
+    "  --sequential      one thread: each frame goes through the front-end, the estimator and the map before\n"
+    "                    the next one is read (the reference the staged path must equal when nothing drops)\n"
+    "  --rss-every N     record the resident memory every N estimated frames in rss.csv (default 100)\n"
     "  --registration M  auto (default): depth not registered to colour is registered with dataset.yaml's\n"
     "                    depth_to_rgb or a mapping estimated from the frames; off: treat it as registered\n"
     "  --quiet           no progress bar\n";
@@ -54,6 +64,10 @@ struct Options {
   double realtime_hz = 0.0;
   int loops = 1;
   std::string registration = "auto";
+  double map_resolution = 0.10;  // [m]
+  bool map = true;
+  bool sequential = false;
+  long rss_every = 100;
   bool preload = false;
   bool quiet = false;
 };
@@ -101,6 +115,24 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
           return false;
         }
       }
+      else if (a == "--map-resolution") {
+        if (!value(v)) return false;
+        o.map_resolution = std::stod(v);
+        if (!(o.map_resolution >= 0.01 && o.map_resolution <= 10.0)) {
+          error = "--map-resolution takes a voxel edge in metres (0.01 .. 10)";
+          return false;
+        }
+      }
+      else if (a == "--rss-every") {
+        if (!value(v)) return false;
+        o.rss_every = std::stol(v);
+        if (o.rss_every < 1) {
+          error = "--rss-every takes a count >= 1";
+          return false;
+        }
+      }
+      else if (a == "--no-map") o.map = false;
+      else if (a == "--sequential") o.sequential = true;
       else if (a == "--preload") o.preload = true;
       else if (a == "--quiet") o.quiet = true;
       else if (a == "-h" || a == "--help") { error = "help"; return false; }
@@ -118,6 +150,10 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
     error = "--config and --preset exclude each other (a config file can say base: NAME)";
     return false;
   }
+  if (o.sequential && o.realtime_hz > 0.0) {
+    error = "--sequential and --realtime exclude each other (one thread cannot drop frames)";
+    return false;
+  }
   return true;
 }
 
@@ -133,6 +169,14 @@ bool makeDirs(const std::string& path) {
   }
   struct stat st;
   return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+// Resident memory now [MB] (/proc/self/statm's second field is in pages).
+double currentRssMb() {
+  std::ifstream statm("/proc/self/statm");
+  long size_pages = 0, resident_pages = 0;
+  if (!(statm >> size_pages >> resident_pages)) return 0.0;
+  return resident_pages * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
 double peakRssMb() {
@@ -254,7 +298,7 @@ int main(int argc, char** argv) {
   trajectory << std::fixed;
   frames_csv << "index,stamp,state,reason,features,model_size,matches,inliers,iterations,clahe,mask_fraction";
   for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",ms_" << kinect_vo::stageName(s);
-  frames_csv << ",ms_vo,ms_load,ms_latency\n";
+  frames_csv << ",ms_vo,ms_load,ms_latency,ms_map,cpu_ms_frontend,cpu_ms_estimator,cpu_ms_map\n";
 
   // What happened to each input frame; filled by the grab loop and the motion stage's callback.
   struct Record {
@@ -263,27 +307,72 @@ int main(int argc, char** argv) {
     std::string error;
     FrameResult result;
     double latency_ms = 0.0;
+    double map_ms = 0.0;  // the map stage's insertion [ms]; 0 when the frame did not enter the map
+    double cpu_frontend_ms = 0.0, cpu_estimator_ms = 0.0, cpu_map_ms = 0.0;  // thread CPU time [ms]
   };
   std::vector<Record> records(total);
   std::mutex records_mutex;
   std::atomic<int> estimated_count{0}, lost_count{0};
 
+  std::unique_ptr<kinect_vo::MapStage> map_stage;
+  if (opt.map) {
+    octomap_sink::MapParams map_params;
+    map_params.resolution = opt.map_resolution;
+    map_stage = std::make_unique<kinect_vo::MapStage>(map_params);
+  }
+
+  // Resident memory over time, sampled by the motion stage (which alone may read the landmark map).
+  struct RssSample {
+    std::int64_t frame;
+    double wall_s, rss_mb;
+    std::size_t landmarks, map_poses;
+    bool finished;  // taken after the stages stopped (their buffers and the preloaded frames may be gone)
+  };
+  std::vector<RssSample> rss_samples;
+  Clock::time_point run_start = Clock::now();
+
+  // The motion stage's result for frame `index` (motion thread, or the caller's with --sequential).
+  auto on_pose = [&](std::int64_t index, const FrameResult& result, double latency_ms, double cpu_frontend_ms,
+                     double cpu_estimator_ms, const kinect_vo::LandmarkMap& landmarks) {
+    std::lock_guard<std::mutex> lock(records_mutex);
+    Record& rec = records[index];
+    rec.kind = Record::kEstimated;
+    rec.result = result;
+    rec.latency_ms = latency_ms;
+    rec.cpu_frontend_ms = cpu_frontend_ms;
+    rec.cpu_estimator_ms = cpu_estimator_ms;
+    const int estimated = ++estimated_count;
+    if (result.state == kinect_vo::TrackingState::kLost) ++lost_count;
+    if ((estimated - 1) % opt.rss_every == 0)
+      rss_samples.push_back({index, std::chrono::duration<double>(Clock::now() - run_start).count(), currentRssMb(),
+                             landmarks.landmarkCount(), landmarks.poseCount(), false});
+  };
+  // The map stage (map thread, or the caller's with --sequential): only it touches map_stage until finish().
+  auto on_map = [&](std::int64_t index, const FrameResult& result, const cv::Mat& cloud) {
+    if (!map_stage || !map_stage->add(result, cloud)) return;
+    std::lock_guard<std::mutex> lock(records_mutex);
+    records[index].map_ms = map_stage->lastInsertMs();
+    records[index].cpu_map_ms = map_stage->lastInsertCpuMs();
+  };
+
   const bool paced = opt.realtime_hz > 0.0;
-  kinect_vo::StagedPipeline pipeline(
-      config, /*drop_when_busy=*/paced,
-      [&](const kinect_vo::PipelineItem& item) {
-        std::lock_guard<std::mutex> lock(records_mutex);
-        Record& rec = records[item.index];
-        rec.kind = Record::kEstimated;
-        rec.result = item.result;
-        rec.latency_ms = (item.pose_done - item.arrival) * 1000.0;
-        ++estimated_count;
-        if (item.result.state == kinect_vo::TrackingState::kLost) ++lost_count;
-      },
-      nullptr);
+  std::unique_ptr<kinect_vo::VisualOdometry> sequential_vo;
+  std::unique_ptr<kinect_vo::StagedPipeline> pipeline;
+  if (opt.sequential) {
+    sequential_vo = std::make_unique<kinect_vo::VisualOdometry>(config);
+  } else {
+    // The callbacks run only after a submit(), i.e. once `pipeline` is set.
+    pipeline = std::make_unique<kinect_vo::StagedPipeline>(
+        config, /*drop_when_busy=*/paced,
+        [&](const kinect_vo::PipelineItem& item) {
+          on_pose(item.index, item.result, (item.pose_done - item.arrival) * 1000.0, item.frontend_cpu_ms,
+                  item.estimator_cpu_ms, pipeline->estimator().map());
+        },
+        [&](const kinect_vo::PipelineItem& item) { on_map(item.index, item.result, item.features.cloud); });
+  }
 
   kinect_vo::RgbdFrame frame;
-  const Clock::time_point run_start = Clock::now();
+  run_start = Clock::now();
   for (std::size_t i = 0; i < total; ++i) {
     if (paced) {
       // The sensor's clock: frame i is due at i / rate after the start, whatever the stages are doing.
@@ -315,19 +404,32 @@ int main(int argc, char** argv) {
       if (!opt.quiet) std::cerr << (show_progress ? "\n" : "") << "kinect_vo_offline: frame " << i << ": " << error << "\n";
       continue;
     }
-    pipeline.submit(static_cast<std::int64_t>(i), std::move(frame));
+    if (sequential_vo) {
+      // One thread does both halves: its CPU time is the front-end's and the estimator's together.
+      const double arrival = kinect_vo::StagedPipeline::now();
+      const double cpu_start = kinect_vo::StagedPipeline::threadCpuMs();
+      const FrameResult result = sequential_vo->process(frame);
+      on_pose(static_cast<std::int64_t>(i), result, (kinect_vo::StagedPipeline::now() - arrival) * 1000.0,
+              kinect_vo::StagedPipeline::threadCpuMs() - cpu_start, 0.0, sequential_vo->map());
+      on_map(static_cast<std::int64_t>(i), result, sequential_vo->lastFrame().cloud);
+    } else {
+      pipeline->submit(static_cast<std::int64_t>(i), std::move(frame));
+    }
     frame = kinect_vo::RgbdFrame();
     if (show_progress && (i % 5 == 0 || i + 1 == total)) {
       const double elapsed = std::chrono::duration<double>(Clock::now() - run_start).count();
       progressBar(i + 1, total, elapsed > 0 ? estimated_count / elapsed : 0.0, lost_count);
     }
   }
-  pipeline.finish();
+  if (pipeline) pipeline->finish();
   const double wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
-  const kinect_vo::PipelineCounts counts = pipeline.counts();
+  const kinect_vo::PipelineCounts counts = pipeline ? pipeline->counts() : kinect_vo::PipelineCounts();
+  const kinect_vo::LandmarkMap& landmarks = pipeline ? pipeline->estimator().map() : sequential_vo->map();
+  rss_samples.push_back({static_cast<std::int64_t>(total) - 1, wall_s, currentRssMb(), landmarks.landmarkCount(),
+                         landmarks.poseCount(), true});
 
   std::vector<std::vector<double>> stage_ms(kinect_vo::kStageCount);
-  std::vector<double> vo_ms, latency_ms;
+  std::vector<double> vo_ms, latency_ms, cpu_vo_ms, cpu_map_ms;
   int state_counts[5] = {0, 0, 0, 0, 0};
   int skipped = 0, written = 0, dropped = 0;
   double vo_total_ms = 0.0;
@@ -340,7 +442,7 @@ int main(int argc, char** argv) {
       frames_csv << (was_skipped ? "SKIPPED," : "DROPPED,") << csvField(was_skipped ? rec.error : "a stage was busy")
                  << ",0,0,0,0,0,0,0";
       for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",0";
-      frames_csv << ",0," << std::setprecision(3) << load_ms[i] << ",0\n";
+      frames_csv << ",0," << std::setprecision(3) << load_ms[i] << ",0,0,0,0,0\n";
       continue;
     }
     const FrameResult& r = rec.result;
@@ -363,13 +465,33 @@ int main(int argc, char** argv) {
                << r.model_size << "," << r.matches << "," << r.inliers << "," << r.iterations << ","
                << (r.clahe_applied ? 1 : 0) << "," << std::setprecision(4) << r.mask_fraction << std::setprecision(3);
     for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << "," << r.stage_ms[s];
-    frames_csv << "," << frame_vo_ms << "," << load_ms[i] << "," << rec.latency_ms << "\n";
+    frames_csv << "," << frame_vo_ms << "," << load_ms[i] << "," << rec.latency_ms << "," << rec.map_ms << ","
+               << rec.cpu_frontend_ms << "," << rec.cpu_estimator_ms << "," << rec.cpu_map_ms << "\n";
+    cpu_vo_ms.push_back(rec.cpu_frontend_ms + rec.cpu_estimator_ms);
+    if (rec.map_ms > 0.0) cpu_map_ms.push_back(rec.cpu_map_ms);
   }
   if (show_progress) std::fprintf(stderr, "\n");
   trajectory.close();
   frames_csv.close();
 
   const int processed = static_cast<int>(vo_ms.size());
+
+  std::ofstream rss_csv(opt.out + "/rss.csv");
+  rss_csv << "frame,wall_s,rss_mb,landmarks,map_poses,finished\n" << std::fixed;
+  for (const RssSample& r : rss_samples)
+    rss_csv << r.frame << "," << std::setprecision(3) << r.wall_s << "," << r.rss_mb << "," << r.landmarks << ","
+            << r.map_poses << "," << (r.finished ? 1 : 0) << "\n";
+  rss_csv.close();
+
+  std::string map_error;
+  octomap_sink::LeafCounts map_leaves;
+  if (map_stage) {
+    map_error = map_stage->map().saveBt(opt.out + "/map.bt");
+    if (!map_error.empty()) std::cerr << "kinect_vo_offline: cannot write map.bt: " << map_error << "\n";
+    map_leaves = map_stage->map().leafCounts();
+  }
+  const std::vector<double> no_inserts;
+  const std::vector<double>& insert_ms = map_stage ? map_stage->insertMs() : no_inserts;
   std::ofstream summary(opt.out + "/summary.json");
   summary << std::fixed << std::setprecision(3);
   summary << "{\n  \"dataset\": \"" << jsonEscape(dataset.info().name) << "\",\n"
@@ -381,6 +503,7 @@ int main(int argc, char** argv) {
           << ", \"shift_u\": " << dataset.registration().shift_u << ", \"shift_v\": " << dataset.registration().shift_v
           << "},\n" << std::setprecision(3)
           << "  \"preload\": " << (opt.preload ? "true" : "false") << ",\n"
+          << "  \"mode\": \"" << (opt.sequential ? "sequential" : "staged") << "\",\n"
           << "  \"frames_in\": " << total << ",\n"
           << "  \"frames_processed\": " << processed << ",\n"
           << "  \"frames_skipped\": " << skipped << ",\n"
@@ -393,14 +516,28 @@ int main(int argc, char** argv) {
           << "  \"frames_lost\": " << state_counts[2] << ",\n"
           << "  \"frames_recovered\": " << state_counts[3] << ",\n"
           << "  \"frames_rejected\": " << state_counts[4] << ",\n"
-          << "  \"landmarks\": " << pipeline.estimator().map().landmarkCount() << ",\n"
-          << "  \"map_poses\": " << pipeline.estimator().map().poseCount() << ",\n"
+          << "  \"landmarks\": " << landmarks.landmarkCount() << ",\n"
+          << "  \"map_poses\": " << landmarks.poseCount() << ",\n"
+          << "  \"map\": " << (map_stage ? "true" : "false") << ",\n"
+          << "  \"map_resolution_m\": " << (map_stage ? opt.map_resolution : 0.0) << ",\n"
+          << "  \"map_frames_inserted\": " << insert_ms.size() << ",\n"
+          << "  \"map_frames_not_tracked\": " << (map_stage ? map_stage->skippedUntracked() : 0) << ",\n"
+          << "  \"map_insert_ms_median\": " << percentile(insert_ms, 50) << ",\n"
+          << "  \"map_insert_ms_p95\": " << percentile(insert_ms, 95) << ",\n"
+          << "  \"map_insert_cpu_ms_median\": " << percentile(cpu_map_ms, 50) << ",\n"
+          << "  \"map_insert_cpu_ms_p95\": " << percentile(cpu_map_ms, 95) << ",\n"
+          << "  \"map_occupied_leaves\": " << map_leaves.occupied << ",\n"
+          << "  \"map_free_leaves\": " << map_leaves.free << ",\n"
+          << "  \"map_memory_mb\": " << (map_stage ? map_stage->map().memoryUsage() / (1024.0 * 1024.0) : 0.0) << ",\n"
+          << "  \"map_file\": \"" << (map_stage && map_error.empty() ? "map.bt" : "") << "\",\n"
           << "  \"fps\": " << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << ",\n"
           << "  \"fps_with_decoding\": "
           << (opt.preload ? 0.0 : (wall_s > 0 ? processed / wall_s : 0.0)) << ",\n"
           << "  \"wall_s\": " << wall_s << ",\n"
           << "  \"vo_ms_median\": " << percentile(vo_ms, 50) << ",\n"
           << "  \"vo_ms_p95\": " << percentile(vo_ms, 95) << ",\n"
+          << "  \"vo_cpu_ms_median\": " << percentile(cpu_vo_ms, 50) << ",\n"
+          << "  \"vo_cpu_ms_p95\": " << percentile(cpu_vo_ms, 95) << ",\n"
           << "  \"load_ms_median\": " << percentile(load_ms, 50) << ",\n"
           << "  \"output_hz\": " << (wall_s > 0 ? processed / wall_s : 0.0) << ",\n"
           << "  \"latency_ms_median\": " << percentile(latency_ms, 50) << ",\n"
@@ -411,7 +548,8 @@ int main(int argc, char** argv) {
   summary << "},\n  \"stage_ms_p95\": {";
   for (int s = 0; s < kinect_vo::kStageCount; ++s)
     summary << (s ? ", " : "") << "\"" << kinect_vo::stageName(s) << "\": " << percentile(stage_ms[s], 95);
-  summary << "},\n  \"peak_rss_mb\": " << peakRssMb() << "\n}\n";
+  summary << "},\n  \"rss_mb_end\": " << rss_samples.back().rss_mb << ",\n  \"peak_rss_mb\": " << peakRssMb()
+          << "\n}\n";
   summary.close();
   std::ofstream(opt.out + "/config_effective.yaml") << kinect_vo::toYaml(config);
 
@@ -419,5 +557,5 @@ int main(int argc, char** argv) {
             << state_counts[1] << " static, " << state_counts[2] << " lost, " << state_counts[3] << " recovered, "
             << state_counts[4] << " rejected, " << skipped << " unreadable), VO " << std::fixed << std::setprecision(1)
             << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << " fps; wrote " << opt.out << "\n";
-  return 0;
+  return map_error.empty() ? 0 : 1;
 }
