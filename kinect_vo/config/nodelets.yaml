@@ -28,6 +28,8 @@ feature_frontend:                 # kinect_vo/FeatureFrontend
   # contrast/clip_limit: 3.0      # double [-]: CLAHE contrast limit (live)
   # features/max_features: 500    # int [-]: feature cap per frame (live)
   # features/orb_fast_threshold: 20  # int [grey levels]: ORB FAST threshold (live)
+  # features/balance_cells: 0     # int [-]: spread keypoints over a grid this many cells wide (0: off; 8 against
+  #                               #   strongly textured moving objects, README Robustness)
   debug/publish_addresses: false  # bool: publish the address of every published feature frame on
                                   #   vo/debug/published_address (kinect_vo_msgs/MessageAddress), for the zero-copy test
   diagnostics/min_rate: 5.0       # double [Hz]: vo/feature_frame slower than this is a diagnostics warning

@@ -24,6 +24,11 @@ struct FeatureParams {
   int orb_levels = 8;          ///< ORB pyramid levels [-]
   double orb_scale = 1.2;      ///< ORB pyramid scale factor [-]
   int orb_fast_threshold = 20; ///< ORB FAST threshold [grey levels]
+  /// Spread the keypoints over the image: detect `balance_oversample` x `max_features` candidates, then keep
+  /// the best of every cell of a grid `balance_cells` wide (rows in proportion) in turn, so a small strongly
+  /// textured region (a poster, a passing object) cannot take every feature. 0 = off: the strongest overall.
+  int balance_cells = 0;            ///< grid cells across the image width [-]
+  double balance_oversample = 2.0;  ///< candidates detected per kept feature [-] (>= 1)
   /// Undistort keypoint pixels before back-projection (matters for TUM fr1, k1 = 0.26); the thesis does not,
   /// the `default` configuration does.
   bool undistort_keypoints = false;

@@ -1,6 +1,8 @@
 #include "kinect_vo/features.h"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace kinect_vo {
 
@@ -21,10 +23,45 @@ std::string toString(DetectorType type) {
   return "unknown";
 }
 
+namespace {
+
+// The indices of at most `count` keypoints, taking the best remaining one of every grid cell in turn (the best
+// of each cell first, then the second best of each, ...), strongest first within a turn.
+std::vector<int> balancedSelection(const std::vector<cv::KeyPoint>& keypoints, int count, int cells_x,
+                                   const cv::Size& image) {
+  std::vector<int> by_response(keypoints.size());
+  for (std::size_t i = 0; i < keypoints.size(); ++i) by_response[i] = static_cast<int>(i);
+  std::stable_sort(by_response.begin(), by_response.end(),
+                   [&](int a, int b) { return keypoints[a].response > keypoints[b].response; });
+  const double cell = static_cast<double>(image.width) / std::max(1, cells_x);
+  const int cells_y = std::max(1, static_cast<int>(std::lround(image.height / cell)));
+  std::vector<int> taken(static_cast<std::size_t>(std::max(1, cells_x) * cells_y), 0);
+  std::vector<std::pair<int, int>> order;  // (turn within its cell, rank by response)
+  order.reserve(keypoints.size());
+  for (std::size_t rank = 0; rank < by_response.size(); ++rank) {
+    const cv::Point2f& pt = keypoints[by_response[rank]].pt;
+    const int cx = std::min(cells_x - 1, std::max(0, static_cast<int>(pt.x / cell)));
+    const int cy = std::min(cells_y - 1, std::max(0, static_cast<int>(pt.y / cell)));
+    order.emplace_back(taken[static_cast<std::size_t>(cy * cells_x + cx)]++, static_cast<int>(rank));
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<int> selected;
+  const std::size_t kept = std::min(order.size(), static_cast<std::size_t>(std::max(0, count)));
+  selected.reserve(kept);
+  for (std::size_t k = 0; k < kept; ++k) selected.push_back(by_response[order[k].second]);
+  return selected;
+}
+
+}  // namespace
+
 FeatureExtractor::FeatureExtractor(const FeatureParams& params) : params_(params) {
+  const int orb_candidates =
+      params.balance_cells > 0
+          ? static_cast<int>(std::ceil(params.max_features * std::max(1.0, params.balance_oversample)))
+          : params.max_features;
   switch (params.detector) {
     case DetectorType::kOrb:
-      detector_ = cv::ORB::create(params.max_features, static_cast<float>(params.orb_scale), params.orb_levels,
+      detector_ = cv::ORB::create(orb_candidates, static_cast<float>(params.orb_scale), params.orb_levels,
                                   31, 0, 2, cv::ORB::HARRIS_SCORE, 31, params.orb_fast_threshold);
       break;
     case DetectorType::kAkaze: detector_ = cv::AKAZE::create(); break;
@@ -35,12 +72,33 @@ FeatureExtractor::FeatureExtractor(const FeatureParams& params) : params_(params
 void FeatureExtractor::extract(const cv::Mat& gray, const cv::Mat& mask, const cv::Mat& depth_m,
                                const CameraModel& camera, FeatureSet& out) {
   keypoints_.clear();
+  const bool balanced = params_.balance_cells > 0;
   if (params_.detector == DetectorType::kOrb) {
     detector_->detectAndCompute(gray, mask, keypoints_, descriptors_);
+    if (balanced && static_cast<int>(keypoints_.size()) > params_.max_features) {
+      // ORB described all its candidates (one pyramid for both); keep the selected rows.
+      const std::vector<int> selected =
+          balancedSelection(keypoints_, params_.max_features, params_.balance_cells, gray.size());
+      std::vector<cv::KeyPoint> kept_keypoints;
+      cv::Mat kept_descriptors(static_cast<int>(selected.size()), descriptors_.cols, descriptors_.type());
+      for (std::size_t k = 0; k < selected.size(); ++k) {
+        kept_keypoints.push_back(keypoints_[static_cast<std::size_t>(selected[k])]);
+        descriptors_.row(selected[k]).copyTo(kept_descriptors.row(static_cast<int>(k)));
+      }
+      keypoints_.swap(kept_keypoints);
+      descriptors_ = kept_descriptors;
+    }
   } else {
-    // AKAZE and BRISK have no feature cap of their own: keep the strongest before describing.
+    // AKAZE and BRISK have no feature cap of their own: select before describing.
     detector_->detect(gray, keypoints_, mask);
-    cv::KeyPointsFilter::retainBest(keypoints_, params_.max_features);
+    if (balanced) {
+      std::vector<cv::KeyPoint> kept_keypoints;
+      for (int i : balancedSelection(keypoints_, params_.max_features, params_.balance_cells, gray.size()))
+        kept_keypoints.push_back(keypoints_[static_cast<std::size_t>(i)]);
+      keypoints_.swap(kept_keypoints);
+    } else {
+      cv::KeyPointsFilter::retainBest(keypoints_, params_.max_features);
+    }
     detector_->compute(gray, keypoints_, descriptors_);
   }
   out.keypoints.clear();

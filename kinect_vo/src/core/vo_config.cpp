@@ -49,6 +49,8 @@ std::string VoConfig::validate() const {
   if (contrast.clip_limit <= 0.0 || contrast.tile_grid < 1) return "contrast: clip_limit > 0 and tile_grid >= 1";
   if (features.max_features < 1) return "features: max_features must be >= 1";
   if (features.orb_levels < 1 || features.orb_scale <= 1.0) return "features: orb_levels >= 1, orb_scale > 1";
+  if (features.balance_cells < 0 || !(features.balance_oversample >= 1.0))
+    return "features: balance_cells >= 0 (0 = off), balance_oversample >= 1";
   if (ransac.base_size < 3) return "ransac: base_size must be >= 3 (a rigid fit needs 3 points)";
   if (ransac.min_correspondences < 3) return "ransac: min_correspondences must be >= 3";
   if (!(ransac.inlier_threshold > 0.0)) return "ransac: inlier_threshold must be > 0";
@@ -135,6 +137,8 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "orb_scale", c.features.orb_scale, k);
     read(n, "orb_fast_threshold", c.features.orb_fast_threshold, k);
     read(n, "undistort_keypoints", c.features.undistort_keypoints, k);
+    read(n, "balance_cells", c.features.balance_cells, k);
+    read(n, "balance_oversample", c.features.balance_oversample, k);
   });
   section("matching", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "max_distance", c.matching.max_distance, k);
@@ -225,7 +229,9 @@ std::string toYaml(const VoConfig& c) {
       << "features: {detector: " << toString(c.features.detector) << ", max_features: " << c.features.max_features
       << ", orb_levels: " << c.features.orb_levels << ", orb_scale: " << c.features.orb_scale
       << ", orb_fast_threshold: " << c.features.orb_fast_threshold
-      << ", undistort_keypoints: " << (c.features.undistort_keypoints ? "true" : "false") << "}\n"
+      << ", undistort_keypoints: " << (c.features.undistort_keypoints ? "true" : "false")
+      << ", balance_cells: " << c.features.balance_cells << ", balance_oversample: " << c.features.balance_oversample
+      << "}\n"
       << "matching: {max_distance: " << c.matching.max_distance << ", guided: " << (c.matching.guided ? "true" : "false")
       << ", guided_radius: " << c.matching.guided_radius << ", guided_min_matches: " << c.matching.guided_min_matches
       << "}\n"

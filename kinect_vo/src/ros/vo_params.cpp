@@ -46,6 +46,7 @@ std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config) {
   override(pnh, "contrast/clip_limit", c.contrast.clip_limit);
   override(pnh, "features/max_features", c.features.max_features);
   override(pnh, "features/orb_fast_threshold", c.features.orb_fast_threshold);
+  override(pnh, "features/balance_cells", c.features.balance_cells);
   override(pnh, "matching/max_distance", c.matching.max_distance);
   override(pnh, "ransac/inlier_threshold", c.ransac.inlier_threshold);
   override(pnh, "ransac/min_iterations", c.ransac.min_iterations);
