@@ -11,21 +11,6 @@
 
 using namespace kinect_vo;
 
-namespace {
-
-std::vector<RgbdFrame> frames(int count) {
-  static const kinect_vo::testing::SyntheticScene scene;
-  std::vector<RgbdFrame> out;
-  for (int i = 0; i < count; ++i) {
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.translation() = Eigen::Vector3d(0.015 * i, 0.0, 0.005 * i);
-    out.push_back(scene.render(pose, i / 30.0, 0.002, 2.0, 50 + i));
-  }
-  return out;
-}
-
-}  // namespace
-
 TEST(HandoverSlot, ReplaceDropsTheStaleItemAndCloseDrains) {
   HandoverSlot<int> slot;
   EXPECT_FALSE(slot.putReplace(1));
@@ -42,7 +27,7 @@ TEST(HandoverSlot, ReplaceDropsTheStaleItemAndCloseDrains) {
 }
 
 TEST(StagedPipeline, WithoutDropsGivesExactlyTheSequentialResult) {
-  const std::vector<RgbdFrame> input = frames(25);
+  const std::vector<RgbdFrame> input = kinect_vo::testing::slowMotionFrames(25);
   const VoConfig config = VoConfig::defaults();
   VisualOdometry sequential(config);
   std::vector<Eigen::Isometry3d> expected;
@@ -81,7 +66,7 @@ TEST(StagedPipeline, WithoutDropsGivesExactlyTheSequentialResult) {
 }
 
 TEST(StagedPipeline, ABusyStageDropsInsteadOfQueueing) {
-  const std::vector<RgbdFrame> input = frames(12);
+  const std::vector<RgbdFrame> input = kinect_vo::testing::slowMotionFrames(12);
   std::int64_t mapped = 0;
   StagedPipeline pipeline(
       VoConfig::defaults(), /*drop_when_busy=*/true, nullptr,

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
@@ -107,6 +108,18 @@ class SyntheticScene {
 inline const SyntheticScene& sharedScene() {
   static const SyntheticScene scene;
   return scene;
+}
+
+/// `count` frames of the shared scene along a slow forward-right motion (15 mm and 5 mm per frame, 30 Hz, mild
+/// depth noise), for the pipeline tests that compare paths frame by frame.
+inline std::vector<RgbdFrame> slowMotionFrames(int count) {
+  std::vector<RgbdFrame> out;
+  for (int i = 0; i < count; ++i) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translation() = Eigen::Vector3d(0.015 * i, 0.0, 0.005 * i);
+    out.push_back(sharedScene().render(pose, i / 30.0, 0.002, 2.0, 50 + i));
+  }
+  return out;
 }
 
 }  // namespace testing

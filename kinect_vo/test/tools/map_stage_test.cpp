@@ -39,17 +39,6 @@ FrameResult resultWithState(TrackingState state) {
   return r;
 }
 
-std::vector<RgbdFrame> frames(int count) {
-  static const kinect_vo::testing::SyntheticScene scene;
-  std::vector<RgbdFrame> out;
-  for (int i = 0; i < count; ++i) {
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.translation() = Eigen::Vector3d(0.015 * i, 0.0, 0.005 * i);
-    out.push_back(scene.render(pose, i / 30.0, 0.002, 2.0, 50 + i));
-  }
-  return out;
-}
-
 octomap_sink::MapParams tenCentimetres() {
   octomap_sink::MapParams p;
   p.resolution = 0.10;
@@ -112,7 +101,7 @@ TEST(MapStage, OnlyTrackedFramesEnterTheMap) {
 }
 
 TEST(MapStage, StagedPipelineWithTheMapEqualsTheSequentialPath) {
-  const std::vector<RgbdFrame> input = frames(20);
+  const std::vector<RgbdFrame> input = kinect_vo::testing::slowMotionFrames(20);
   const VoConfig config = VoConfig::defaults();
 
   VisualOdometry sequential(config);
