@@ -25,10 +25,13 @@
 
 #include "kinect_vo/staged_pipeline.h"
 #include "kinect_vo/tum_dataset.h"
+#include "percentile.h"
 #include "kinect_vo/visual_odometry.h"
 #include "map_stage.h"
 
 namespace {
+
+using kinect_vo::percentile;
 
 using Clock = std::chrono::steady_clock;
 using kinect_vo::FrameResult;
@@ -183,15 +186,6 @@ double peakRssMb() {
   struct rusage usage;
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes
-}
-
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double pos = p / 100.0 * (values.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(pos);
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (values[hi] - values[lo]) * (pos - lo);
 }
 
 std::string jsonEscape(const std::string& s) {

@@ -22,8 +22,11 @@
 #include <opencv2/rgbd.hpp>
 
 #include "kinect_vo/tum_dataset.h"
+#include "percentile.h"
 
 namespace {
+
+using kinect_vo::percentile;
 
 const char* const kUsage =
     "usage: kinect_vo_rgbd_odometry_bench --dataset DIR --out DIR [--frames N] [--threads N] [--registration M]\n"
@@ -38,15 +41,6 @@ double processCpuMs() {
   timespec t{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
-}
-
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double pos = p / 100.0 * (values.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(pos);
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (values[hi] - values[lo]) * (pos - lo);
 }
 
 }  // namespace
