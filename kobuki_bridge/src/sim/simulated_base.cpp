@@ -87,19 +87,12 @@ std::vector<uint8_t> SimulatedBase::step(double dt)
   // Encoders count wheel rotation; the ground moves less (slip) and turns less (scrub).
   const double d_left_wheel = wheel_speed_.left * dt;
   const double d_right_wheel = wheel_speed_.right * dt;
-  const double ticks_per_metre = config_.ticks_per_wheel_revolution / (2.0 * M_PI * config_.wheel_radius);
-  left_ticks_ += d_left_wheel * ticks_per_metre;
-  right_ticks_ += d_right_wheel * ticks_per_metre;
+  countTicks(d_left_wheel, d_right_wheel);
   const double d_left = d_left_wheel * (1.0 - config_.wheel_slip - config_.slip_noise * unit(rng_));
   const double d_right = d_right_wheel * (1.0 - config_.wheel_slip - config_.slip_noise * unit(rng_));
   const double ds = (d_left + d_right) / 2.0;
   const double d_theta = (d_right - d_left) / config_.wheel_base * (1.0 - config_.rotation_slip);
-  const double mid = pose_.theta + d_theta / 2.0;
-  pose_.x += ds * std::cos(mid);
-  pose_.y += ds * std::sin(mid);
-  pose_.theta = normalizeAngle(pose_.theta + d_theta);
-  twist_.linear = dt > 0.0 ? ds / dt : 0.0;
-  twist_.angular = dt > 0.0 ? d_theta / dt : 0.0;
+  moveOnGround(ds, d_theta, dt);
   return finishStep(dt, unit);
 }
 
@@ -114,17 +107,28 @@ std::vector<uint8_t> SimulatedBase::stepTo(const Pose2D& target, double dt)
   const double wheel_turn = d_theta / (1.0 - config_.rotation_slip) * config_.wheel_base / 2.0;
   const double d_left = (ds - wheel_turn) / (1.0 - config_.wheel_slip - config_.slip_noise * unit(rng_));
   const double d_right = (ds + wheel_turn) / (1.0 - config_.wheel_slip - config_.slip_noise * unit(rng_));
-  const double ticks_per_metre = config_.ticks_per_wheel_revolution / (2.0 * M_PI * config_.wheel_radius);
-  left_ticks_ += d_left * ticks_per_metre;
-  right_ticks_ += d_right * ticks_per_metre;
+  countTicks(d_left, d_right);
   wheel_speed_.left = dt > 0.0 ? d_left / dt : 0.0;
   wheel_speed_.right = dt > 0.0 ? d_right / dt : 0.0;
+  moveOnGround(ds, d_theta, dt);
+  return finishStep(dt, unit);
+}
+
+void SimulatedBase::countTicks(double d_left_wheel, double d_right_wheel)
+{
+  const double ticks_per_metre = config_.ticks_per_wheel_revolution / (2.0 * M_PI * config_.wheel_radius);
+  left_ticks_ += d_left_wheel * ticks_per_metre;
+  right_ticks_ += d_right_wheel * ticks_per_metre;
+}
+
+void SimulatedBase::moveOnGround(double ds, double d_theta, double dt)
+{
+  const double mid = pose_.theta + d_theta / 2.0;
   pose_.x += ds * std::cos(mid);
   pose_.y += ds * std::sin(mid);
   pose_.theta = normalizeAngle(pose_.theta + d_theta);
   twist_.linear = dt > 0.0 ? ds / dt : 0.0;
   twist_.angular = dt > 0.0 ? d_theta / dt : 0.0;
-  return finishStep(dt, unit);
 }
 
 std::vector<uint8_t> SimulatedBase::finishStep(double dt, std::normal_distribution<double>& unit)

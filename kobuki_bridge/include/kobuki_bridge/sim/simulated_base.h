@@ -102,6 +102,10 @@ private:
   /// The part of a step after the motion: gyro, clocks, feedback packet, faults. Takes the step's normal
   /// distribution so the random sequence of a seed stays what it was before scripted motion existed.
   std::vector<uint8_t> finishStep(double dt, std::normal_distribution<double>& unit);
+  /// Wheel travel [m] into the encoder counts.
+  void countTicks(double d_left_wheel, double d_right_wheel);
+  /// The true pose moves by ds [m] along the mean heading of a turn by d_theta [rad]; the twist follows, over dt [s].
+  void moveOnGround(double ds, double d_theta, double dt);
   std::vector<uint8_t> injectFaults(std::vector<uint8_t> packet);
 
   SimConfig config_;
