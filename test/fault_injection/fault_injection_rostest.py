@@ -39,7 +39,6 @@ sys.path.insert(0, HERE)
 import fault_report  # noqa: E402
 import make_corpus  # noqa: E402
 
-SAMPLE = os.path.join(os.path.dirname(os.path.dirname(HERE)), "bags", "tum_fr1_rpy_sample")
 FRAME_ID = "camera_rgb_optical_frame"
 
 
@@ -192,7 +191,7 @@ class FaultInjection(unittest.TestCase):
         rospy.init_node("fault_injection_check")
         frames = int(rospy.get_param("~frames", 30))
         spacing = int(rospy.get_param("~spacing", 12))
-        source = rospy.get_param("~source", "") or SAMPLE
+        source = rospy.get_param("~source", "") or make_corpus.SAMPLE_SEQUENCE
         wanted = [k for k in rospy.get_param("~kinds", "").split(",") if k]
         timeout = float(rospy.get_param("~frame_timeout", 3.0))
         table_out = rospy.get_param("~table_out", "")

@@ -19,6 +19,17 @@ import sys
 import cv2
 import numpy as np
 
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+# Real frames to derive the corpus from: the sample shipped in bags/, or the longer shared sequence beside the repo.
+SAMPLE_SEQUENCE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
+SHARED_SEQUENCE = os.path.join(os.path.dirname(REPO), "shared", "data", "tum_fr1_rpy_a")
+
+
+def default_source():
+    """The shared sequence when it is there (200 frames), else the repo's sample (60 frames)."""
+    return SHARED_SEQUENCE if os.path.isdir(SHARED_SEQUENCE) else SAMPLE_SEQUENCE
+
+
 RATE = 30.0  # [Hz] the Kinect's frame rate; stamps of new frames are spaced by 1 / RATE
 
 # What the system may say to a corrupted frame. "integrate": whether a corrupted frame may enter the map
@@ -399,8 +410,7 @@ def build_kinds(src, spacing):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    here = os.path.dirname(os.path.abspath(__file__))
-    p.add_argument("--source", default=os.path.join(here, "..", "..", "bags", "tum_fr1_rpy_sample"))
+    p.add_argument("--source", default=SAMPLE_SEQUENCE)
     p.add_argument("--out", required=True)
     p.add_argument("--frames", type=int, default=60, help="source frames per kind (default 60)")
     p.add_argument("--spacing", type=int, default=12, help="frames between single corrupted frames (default 12)")

@@ -25,8 +25,6 @@ sys.path.insert(0, HERE)
 import fault_report  # noqa: E402
 import make_corpus  # noqa: E402
 
-SHARED_SEQUENCE = os.path.join(os.path.dirname(REPO), "shared", "data", "tum_fr1_rpy_a")
-SAMPLE_SEQUENCE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
 
 
 def runner():
@@ -143,7 +141,7 @@ def run_all(source, frames, work, kinds=None, spacing=12, seed=1):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--source", default=SHARED_SEQUENCE if os.path.isdir(SHARED_SEQUENCE) else SAMPLE_SEQUENCE)
+    p.add_argument("--source", default=make_corpus.default_source())
     p.add_argument("--frames", type=int, default=200)
     p.add_argument("--spacing", type=int, default=12)
     p.add_argument("--kinds", default="")

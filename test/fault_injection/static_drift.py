@@ -17,15 +17,14 @@ import shutil
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
+import make_corpus  # noqa: E402
 import static_sequence  # noqa: E402
 
-SHARED = os.path.join(os.path.dirname(REPO), "shared", "data", "tum_fr1_rpy_a")
-SAMPLE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--source", default=SHARED if os.path.isdir(SHARED) else SAMPLE)
+    p.add_argument("--source", default=make_corpus.default_source())
     p.add_argument("--source-frame", type=int, default=0)
     p.add_argument("--frames", type=int, default=3600)
     p.add_argument("--work", default="")

@@ -10,16 +10,15 @@ import pytest
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import fault_report  # noqa: E402
+import make_corpus  # noqa: E402
 import run_fault_injection  # noqa: E402
-
-SAMPLE = os.path.join(os.path.dirname(os.path.dirname(HERE)), "bags", "tum_fr1_rpy_sample")
 
 
 @pytest.fixture(scope="module")
 def rows(tmp_path_factory):
     run_fault_injection.runner()  # fails with a clear message when the workspace is not sourced
     work = tmp_path_factory.mktemp("fault_injection")
-    rows = run_fault_injection.run_all(SAMPLE, 30, str(work))
+    rows = run_fault_injection.run_all(make_corpus.SAMPLE_SEQUENCE, 30, str(work))
     table = fault_report.table(rows)
     (work / "table.md").write_text(table)
     print("\n" + table)
