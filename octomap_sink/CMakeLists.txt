@@ -30,7 +30,7 @@ include_directories(include ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ---- ROS-free core ------------------------------------------------------------------------
 add_library(octomap_sink_core
-  src/core/AtomicFile.cpp
+  src/core/SafeFiles.cpp
   src/core/MapParams.cpp
   src/core/OccupancyMap.cpp
   src/core/OccupancyMapIo.cpp

@@ -1,7 +1,7 @@
 // Serialisation of OccupancyMap: Octomap message payloads and .bt/.ot files.
 #include <octomap_sink/OccupancyMap.h>
 
-#include "AtomicFile.h"
+#include "octomap_sink/SafeFiles.h"
 #include "TreeStreams.h"
 
 #include <cerrno>
@@ -106,7 +106,7 @@ std::string OccupancyMap::saveBt(const std::string& path) const
   std::ostringstream out;
   if (!tree_->writeBinaryConst(out))
     return "OctoMap could not serialise the map";
-  return detail::writeFileAtomically(path, out.str());
+  return writeFileAtomically(path, out.str());
 }
 
 std::string OccupancyMap::saveOt(const std::string& path) const
@@ -114,7 +114,7 @@ std::string OccupancyMap::saveOt(const std::string& path) const
   std::ostringstream out;
   if (!tree_->write(out))
     return "OctoMap could not serialise the map";
-  return detail::writeFileAtomically(path, out.str());
+  return writeFileAtomically(path, out.str());
 }
 
 std::string OccupancyMap::load(const std::string& path)

@@ -1,4 +1,4 @@
-#include "AtomicFile.h"
+#include "octomap_sink/SafeFiles.h"
 
 #include <cerrno>
 #include <cstdio>
@@ -6,9 +6,11 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <climits>
+#include <cstdlib>
 #include <vector>
 
-namespace octomap_sink::detail
+namespace octomap_sink
 {
 namespace
 {
@@ -90,4 +92,76 @@ std::string writeFileAtomically(const std::string& path, const std::string& byte
   return {};
 }
 
-}  // namespace octomap_sink::detail
+namespace
+{
+// realpath() of the longest existing prefix of `path`, with the rest appended lexically.
+bool resolveExistingPrefix(const std::string& path, std::string& out)
+{
+  std::string prefix = path;
+  std::string rest;
+  while (true)
+  {
+    char buffer[PATH_MAX];
+    if (::realpath(prefix.c_str(), buffer) != nullptr)
+    {
+      out = std::string(buffer) + rest;
+      return true;
+    }
+    const auto slash = prefix.find_last_of('/');
+    if (slash == std::string::npos || slash == 0)
+      return false;
+    rest = prefix.substr(slash) + rest;
+    prefix = prefix.substr(0, slash);
+  }
+}
+}  // namespace
+
+std::string resolveInsideDirectory(const std::string& directory, const std::string& requested,
+                                   std::string& resolved)
+{
+  if (directory.empty())
+    return "no output directory is configured";
+  if (requested.empty())
+    return "empty file name";
+  char buffer[PATH_MAX];
+  if (::realpath(directory.c_str(), buffer) == nullptr)
+    return systemError("output directory '" + directory + "' is not usable", errno);
+  const std::string root(buffer);
+  const std::string joined = requested.front() == '/' ? requested : root + "/" + requested;
+  // No component of the part that does not exist yet may be "..": realpath cannot resolve it, and a
+  // lexical ".." after a symlink would not mean what it says.
+  std::string candidate;
+  if (!resolveExistingPrefix(joined, candidate))
+    return "'" + requested + "' cannot be resolved";
+  std::size_t begin = 0;
+  while (begin <= candidate.size())
+  {
+    const auto end = candidate.find('/', begin);
+    const std::string part = candidate.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    if (part == ".." || part == ".")
+      return "'" + requested + "' has a '" + part + "' component below a directory that does not exist";
+    if (end == std::string::npos)
+      break;
+    begin = end + 1;
+  }
+  const std::string root_slash = root == "/" ? root : root + "/";
+  if (candidate.compare(0, root_slash.size(), root_slash) != 0 || candidate.size() == root_slash.size())
+    return "'" + requested + "' resolves outside the output directory '" + root + "'";
+  resolved = candidate;
+  return {};
+}
+
+std::string withoutControlCharacters(const std::string& text)
+{
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text)
+  {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte != 0x7f)
+      out.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace octomap_sink
