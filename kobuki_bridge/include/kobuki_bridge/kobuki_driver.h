@@ -1,6 +1,10 @@
 // The bridge's logic without ROS or I/O: feedback in, odometry, hazards, firmware check, command
 // watchdog and motion commands, and the command packet to send back after each feedback packet.
 // The nodelet only moves bytes and messages; this class decides. Not thread-safe.
+//
+// Time: every `now` is host time in seconds on a steady (monotonic) clock, never ROS time, so a clock
+// step, a restarted simulation or a looping bag cannot disable the watchdogs. Time going backwards
+// anyway (a caller's bug) counts as a timeout, never as fresh.
 #pragma once
 
 #include <optional>
@@ -19,10 +23,20 @@ struct DriverConfig
   OdometryConfig odometry;  ///< heading_source selects what odometry() reports
   MotionConfig motion;
   double cmd_vel_timeout = 0.6;                         ///< stop without a command for this long [s]
-  double max_linear_speed = kMaxLinearSpeed;            ///< cmd_vel clamp [m/s]
+  double max_linear_speed = kMaxLinearSpeed;            ///< cmd_vel clamp, also the limit of each wheel [m/s]
   double max_angular_speed = 1.9;                       ///< cmd_vel clamp, below the gyro's 110 deg/s [rad/s]
   double version_request_period = 0.5;                  ///< re-ask for versions this often [s]
+  /// Without a fresh basic-sensors sub-payload (one whose firmware timestamp moved) for this long, the
+  /// hazard flags and odometry are stale: the base is stopped and a motion command aborts [s].
+  double sensor_timeout = 0.2;
 };
+
+/// Longest accepted cmd_vel/timeout [s]: a longer one is a disabled watchdog in all but name.
+constexpr double kMaxCommandTimeout = 5.0;
+
+/// Checks every limit of a configuration; returns an empty string or every problem, each naming its
+/// parameter ("cmd_vel/max_linear_speed must be ..."). Negative, zero and non-finite limits are problems.
+std::string validate(const DriverConfig& config);
 
 enum class FirmwareState
 {
@@ -50,7 +64,13 @@ struct MotionOutcome
 class KobukiDriver
 {
 public:
+  /// An invalid configuration (see validate()) is kept for the record but the driver then refuses to
+  /// drive: every command packet is a stop, cmd_vel and motion goals are refused with configError().
+  /// Odometry then uses the Kobuki's geometry if the configured one is invalid (so it is never NaN).
   explicit KobukiDriver(const DriverConfig& config = DriverConfig());
+
+  /// Why the configuration was refused; empty when it is valid.
+  const std::string& configError() const { return config_error_; }
 
   /// A new connection: odometry re-references (pose kept), versions are asked for again.
   void connected(double now);
@@ -74,8 +94,16 @@ public:
   /// Signed distance [m] or angle [rad] still to go of the running motion.
   double motionRemaining() const { return motion_remaining_; }
 
+  /// Time-outs that do not need a packet to happen: a motion command aborts when the sensor data went
+  /// stale (its outcome is returned). Call it regularly, also while no feedback arrives.
+  std::optional<MotionOutcome> checkTimeouts(double now);
+  /// True when no fresh basic-sensors sub-payload came for sensor_timeout (or none yet on this link).
+  bool sensorsStale(double now) const;
+
   /// The packet to send now [s]: base control, plus a version request when one is due.
   std::vector<uint8_t> commandPacket(double now);
+  /// A base control packet with speed 0 and radius 0 (what is sent before closing and after opening).
+  static std::vector<uint8_t> stopPacket();
 
   /// Odometry with the configured heading source.
   const DiffDriveOdometry& odometry() const;
@@ -109,6 +137,7 @@ private:
   MotionOutcome outcome(const MotionOutput& out) const;
 
   DriverConfig config_;
+  std::string config_error_;
   DiffDriveOdometry gyro_odometry_;
   DiffDriveOdometry encoder_odometry_;
   MotionController controller_;
@@ -117,6 +146,8 @@ private:
 
   std::optional<protocol::BasicSensors> sensors_;
   Hazards hazards_;
+  std::optional<uint16_t> last_sensor_timestamp_;  ///< firmware clock of the last basic sensors [ms]
+  std::optional<double> last_fresh_sensors_;      ///< host time of the last one whose timestamp moved [s]
   bool have_gyro_ = false;
   double gyro_rate_ = 0.0;
 

@@ -26,6 +26,14 @@ struct MotionConfig
   double angle_tolerance = 0.0035;           ///< done when this close (0.2 deg) [rad]
   double timeout_factor = 3.0;               ///< abort after factor * nominal duration + margin [-]
   double timeout_margin = 5.0;               ///< [s]
+  double max_distance = 5.0;                 ///< longer straight goals are refused [m]
+  double max_angle = 4.0 * M_PI;             ///< larger rotation goals are refused [rad]
+  /// A running goal aborts once the base has travelled (straight: from the start point, in any
+  /// direction) this much farther than the goal asked for: odometry, slip or a stuck command is wrong.
+  double max_overshoot_distance = 0.1;       ///< [m]
+  double max_overshoot_angle = 0.35;         ///< [rad]
+  /// Used to keep every wheel within max_linear_speed when the heading correction turns the base [m].
+  double wheel_base = kWheelBase;
 };
 
 enum class MotionType
@@ -67,14 +75,16 @@ public:
 
   /// Starts driving distance [m] (negative = backwards) along the current heading. pose from
   /// odometry, time [s] on any monotonic clock used consistently with step().
-  /// Returns false (and sets message()) for a non-finite distance.
+  /// Returns false (and sets message()) for a non-finite distance or one beyond max_distance.
   bool startStraight(double distance, const Pose2D& pose, double time);
-  /// Starts rotating in place by angle [rad, >= 0] in the given direction.
+  /// Starts rotating in place by angle [rad, in [0, max_angle]] in the given direction.
   bool startRotate(double angle, RotationDirection direction, const Pose2D& pose, double time);
   /// Stops the running motion; state becomes Aborted with reason.
   void cancel(const std::string& reason);
 
   /// One control step with the latest odometry pose at time [s]; returns the velocity to send.
+  /// No wheel of the returned command exceeds max_linear_speed: the heading correction takes its
+  /// share of the wheel speed from the forward speed, not on top of it.
   MotionOutput step(const Pose2D& pose, double time);
 
   MotionState state() const { return state_; }

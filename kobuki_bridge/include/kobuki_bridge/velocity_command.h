@@ -2,6 +2,7 @@
 #pragma once
 
 #include "kobuki_bridge/constants.h"
+#include "kobuki_bridge/odometry.h"
 #include "kobuki_bridge/payloads.h"
 
 namespace kobuki_bridge
@@ -12,6 +13,13 @@ struct WheelSpeeds
   double left = 0.0;
   double right = 0.0;
 };
+
+/// The faster wheel's ground speed [m/s] of a body velocity: |v| + |omega| * wheel_base / 2.
+double fastestWheelSpeed(const Twist2D& velocity, double wheel_base = kWheelBase);
+
+/// Scales a body velocity down (both components by the same factor, so the path's curvature is kept)
+/// until neither wheel exceeds max_wheel_speed [m/s]; non-finite input gives a stop.
+Twist2D limitWheelSpeed(const Twist2D& velocity, double max_wheel_speed, double wheel_base = kWheelBase);
 
 /// Converts a body velocity (v [m/s] forward, omega [rad/s] counter-clockwise) into the base
 /// control command: |omega| ~ 0 -> radius 0, speed v; v ~ 0 or |v/omega| <= 1 mm -> radius 1,

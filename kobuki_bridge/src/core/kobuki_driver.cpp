@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "kobuki_bridge/velocity_command.h"
 
@@ -16,14 +17,91 @@ OdometryConfig withHeading(OdometryConfig config, HeadingSource source)
 }
 
 double clampAbs(double value, double limit) { return std::max(-limit, std::min(limit, value)); }
+
+std::string validateOdometry(const OdometryConfig& o)
+{
+  std::ostringstream problems;
+  auto positive = [&problems](const char* name, double value) {
+    if (!(value > 0.0) || !std::isfinite(value))
+      problems << name << " must be finite and > 0 (is " << value << "); ";
+  };
+  positive("robot/wheel_base", o.wheel_base);
+  positive("robot/wheel_radius", o.wheel_radius);
+  positive("robot/ticks_per_wheel_revolution", o.ticks_per_wheel_revolution);
+  positive("odometry/max_plausible_wheel_speed", o.max_plausible_wheel_speed);
+  positive("odometry/max_plausible_angular_speed", o.max_plausible_angular_speed);
+  positive("odometry/max_sample_gap", o.max_sample_gap);
+  return problems.str();
+}
+
+// Odometry must never be NaN: with an invalid geometry it falls back to the Kobuki's (driving is refused).
+OdometryConfig usableOdometry(const OdometryConfig& configured)
+{
+  if (validateOdometry(configured).empty())
+    return configured;
+  OdometryConfig fallback;
+  fallback.heading_source = configured.heading_source;
+  return fallback;
+}
+
+bool isZero(const Twist2D& t) { return t.linear == 0.0 && t.angular == 0.0; }
+
+// The motion controller keeps its wheels within its limit on the robot's wheel base.
+DriverConfig synchronised(DriverConfig config)
+{
+  config.motion.wheel_base = config.odometry.wheel_base;
+  return config;
+}
 }  // namespace
 
-KobukiDriver::KobukiDriver(const DriverConfig& config)
-  : config_(config)
-  , gyro_odometry_(withHeading(config.odometry, HeadingSource::Gyro))
-  , encoder_odometry_(withHeading(config.odometry, HeadingSource::Encoder))
-  , controller_(config.motion)
+std::string validate(const DriverConfig& c)
 {
+  std::ostringstream problems;
+  auto within = [&problems](const char* name, double value, double limit, const char* unit) {
+    if (!(value > 0.0) || !std::isfinite(value) || value > limit)
+      problems << name << " must be finite, > 0 and <= " << limit << " " << unit << " (is " << value << "); ";
+  };
+  within("cmd_vel/timeout", c.cmd_vel_timeout, kMaxCommandTimeout, "s");
+  within("cmd_vel/max_linear_speed", c.max_linear_speed, kMaxLinearSpeed, "m/s");
+  // Turning in place faster than this would need a wheel faster than the base's limit.
+  within("cmd_vel/max_angular_speed", c.max_angular_speed, 2.0 * kMaxLinearSpeed / c.odometry.wheel_base, "rad/s");
+  within("sensor_timeout", c.sensor_timeout, c.cmd_vel_timeout, "s (cmd_vel/timeout)");
+  within("version_request_period", c.version_request_period, 60.0, "s");
+  MotionConfig motion = c.motion;
+  motion.wheel_base = c.odometry.wheel_base;  // as the driver uses it
+  problems << validateOdometry(c.odometry) << MotionController::validate(motion);
+  return problems.str();
+}
+
+KobukiDriver::KobukiDriver(const DriverConfig& config)
+  : config_(synchronised(config))
+  , config_error_(validate(config))
+  , gyro_odometry_(withHeading(usableOdometry(config.odometry), HeadingSource::Gyro))
+  , encoder_odometry_(withHeading(usableOdometry(config.odometry), HeadingSource::Encoder))
+  , controller_(config_.motion)
+{
+}
+
+std::vector<uint8_t> KobukiDriver::stopPacket()
+{
+  std::vector<uint8_t> payload;
+  protocol::BaseControl().serialise(payload);
+  return protocol::buildPacket(payload);
+}
+
+bool KobukiDriver::sensorsStale(double now) const
+{
+  return !last_fresh_sensors_ || now < *last_fresh_sensors_ || now - *last_fresh_sensors_ > config_.sensor_timeout;
+}
+
+std::optional<MotionOutcome> KobukiDriver::checkTimeouts(double now)
+{
+  if (!controller_.running() || !sensorsStale(now))
+    return std::nullopt;
+  std::ostringstream text;
+  text << "sensor data stale: no basic sensors with a moving firmware timestamp for more than "
+       << config_.sensor_timeout << " s";
+  return cancelMotion(text.str());
 }
 
 const DiffDriveOdometry& KobukiDriver::odometry() const
@@ -42,6 +120,9 @@ void KobukiDriver::connected(double /*now*/)
 {
   gyro_odometry_.resynchronise();
   encoder_odometry_.resynchronise();
+  // Sensor data of the previous link says nothing about the base now.
+  last_sensor_timestamp_.reset();
+  last_fresh_sensors_.reset();
   // The device behind the path may have changed: check its firmware again.
   firmware_state_ = FirmwareState::Unknown;
   last_version_request_.reset();
@@ -71,7 +152,7 @@ std::optional<MotionOutcome> KobukiDriver::cancelMotion(const std::string& reaso
   return outcome(out);
 }
 
-std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedback& feedback, double /*now*/)
+std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedback& feedback, double now)
 {
   if (feedback.hardware_version)
     hardware_version_ = feedback.hardware_version;
@@ -90,6 +171,10 @@ std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedba
   {
     sensors_ = feedback.basic_sensors;
     hazards_ = Hazards::fromBasicSensors(*feedback.basic_sensors);
+    // A firmware clock that does not move is a stuck firmware (or a replayed packet): its data is not fresh.
+    if (!last_sensor_timestamp_ || feedback.basic_sensors->timestamp != *last_sensor_timestamp_)
+      last_fresh_sensors_ = now;
+    last_sensor_timestamp_ = feedback.basic_sensors->timestamp;
     OdometrySample sample;
     sample.timestamp = feedback.basic_sensors->timestamp;
     sample.left_encoder = feedback.basic_sensors->left_encoder;
@@ -109,6 +194,8 @@ std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedba
     return std::nullopt;
   if (firmware_state_ == FirmwareState::Refused)
     return cancelMotion("firmware refused");
+  if (auto stale = checkTimeouts(now))
+    return stale;
 
   const MotionOutput out = controller_.step(gyro_odometry_.pose(), gyro_odometry_.elapsed());
   motion_remaining_ = out.remaining;
@@ -127,6 +214,12 @@ std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedba
 
 bool KobukiDriver::setVelocity(const Twist2D& velocity, double now, std::string* reason)
 {
+  if (!config_error_.empty())
+  {
+    if (reason)
+      *reason = "parameters refused, the base is held still: " + config_error_;
+    return false;
+  }
   if (controller_.running())
   {
     if (reason)
@@ -150,6 +243,8 @@ bool KobukiDriver::setVelocity(const Twist2D& velocity, double now, std::string*
 
 std::string KobukiDriver::motionRefusal(bool backwards_straight) const
 {
+  if (!config_error_.empty())
+    return "parameters refused, the base is held still: " + config_error_;
   if (firmware_state_ == FirmwareState::Unknown)
     return "firmware version not reported yet";
   if (firmware_state_ == FirmwareState::Refused)
@@ -157,6 +252,8 @@ std::string KobukiDriver::motionRefusal(bool backwards_straight) const
            " is not supported (major version must be 1)";
   if (controller_.running())
     return "another motion command is running";
+  if (!last_fresh_sensors_)
+    return "no sensor data yet";
   if (hazards_.wheel_drop || (hazards_.any() && !backwards_straight))
     return "refused: " + hazards_.describe();
   return std::string();
@@ -194,7 +291,8 @@ bool KobukiDriver::startRotate(double angle, RotationDirection direction, std::s
 
 bool KobukiDriver::watchdogTripped(double now) const
 {
-  return last_velocity_time_ && now - *last_velocity_time_ > config_.cmd_vel_timeout;
+  // now before the last command (the clock went backwards) is a timeout too: never keep driving on it.
+  return last_velocity_time_ && (now < *last_velocity_time_ || now - *last_velocity_time_ > config_.cmd_vel_timeout);
 }
 
 std::vector<uint8_t> KobukiDriver::commandPacket(double now)
@@ -220,11 +318,22 @@ std::vector<uint8_t> KobukiDriver::commandPacket(double now)
   }
 
   Twist2D allowed = want;
-  if (firmware_state_ != FirmwareState::Accepted)
+  if (!config_error_.empty())
+  {
+    allowed = Twist2D();
+    block_reason_ = "parameters refused";
+  }
+  else if (firmware_state_ != FirmwareState::Accepted)
   {
     allowed = Twist2D();
     block_reason_ = firmware_state_ == FirmwareState::Unknown ? "waiting for the firmware version"
                                                               : "unsupported firmware";
+  }
+  else if (sensorsStale(now))
+  {
+    // Hazard flags this old may hide a bumper or a cliff.
+    allowed = Twist2D();
+    block_reason_ = "sensor data stale";
   }
   else
   {
@@ -232,8 +341,12 @@ std::vector<uint8_t> KobukiDriver::commandPacket(double now)
     allowed = filterVelocity(want, hazards_, &limited);
     if (limited)
       block_reason_ = hazards_.describe();
+    // Last line for both sources: no wheel above the source's limit.
+    const double wheel_limit =
+        source == CommandSource::Motion ? config_.motion.max_linear_speed : config_.max_linear_speed;
+    allowed = limitWheelSpeed(allowed, wheel_limit, config_.odometry.wheel_base);
   }
-  if (!block_reason_.empty() && (want.linear != 0.0 || want.angular != 0.0))
+  if (!block_reason_.empty() && !isZero(want))
     source = CommandSource::Blocked;
   last_command_ = allowed;
   last_source_ = source;

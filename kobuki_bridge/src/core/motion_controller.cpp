@@ -26,7 +26,11 @@ std::string MotionController::validate(const MotionConfig& c)
   std::ostringstream problems;
   auto positive = [&problems](const char* name, double value) {
     if (!(value > 0.0) || !std::isfinite(value))
-      problems << name << " must be > 0 (is " << value << "); ";
+      problems << "motion/" << name << " must be finite and > 0 (is " << value << "); ";
+  };
+  auto non_negative = [&problems](const char* name, double value) {
+    if (!(value >= 0.0) || !std::isfinite(value))
+      problems << "motion/" << name << " must be finite and >= 0 (is " << value << "); ";
   };
   positive("max_linear_speed", c.max_linear_speed);
   positive("max_angular_speed", c.max_angular_speed);
@@ -37,12 +41,27 @@ std::string MotionController::validate(const MotionConfig& c)
   positive("distance_tolerance", c.distance_tolerance);
   positive("angle_tolerance", c.angle_tolerance);
   positive("timeout_factor", c.timeout_factor);
-  if (c.min_linear_speed < 0.0 || c.min_linear_speed > c.max_linear_speed)
-    problems << "min_linear_speed must be within [0, max_linear_speed]; ";
-  if (c.min_angular_speed < 0.0 || c.min_angular_speed > c.max_angular_speed)
-    problems << "min_angular_speed must be within [0, max_angular_speed]; ";
-  if (c.heading_gain < 0.0 || c.max_heading_correction < 0.0)
-    problems << "heading_gain and max_heading_correction must be >= 0; ";
+  positive("max_distance", c.max_distance);
+  positive("max_angle", c.max_angle);
+  positive("max_overshoot_distance", c.max_overshoot_distance);
+  positive("max_overshoot_angle", c.max_overshoot_angle);
+  if (!(c.wheel_base > 0.0) || !std::isfinite(c.wheel_base))
+    problems << "robot/wheel_base must be finite and > 0 (is " << c.wheel_base << "); ";
+  non_negative("timeout_margin", c.timeout_margin);
+  non_negative("heading_gain", c.heading_gain);
+  non_negative("max_heading_correction", c.max_heading_correction);
+  non_negative("min_linear_speed", c.min_linear_speed);
+  non_negative("min_angular_speed", c.min_angular_speed);
+  if (c.max_linear_speed > kMaxLinearSpeed)
+    problems << "motion/max_linear_speed must be <= " << kMaxLinearSpeed << " m/s, the base's limit (is "
+             << c.max_linear_speed << "); ";
+  if (c.min_linear_speed > c.max_linear_speed)
+    problems << "motion/min_linear_speed must be <= max_linear_speed; ";
+  if (c.min_angular_speed > c.max_angular_speed)
+    problems << "motion/min_angular_speed must be <= max_angular_speed; ";
+  // The correction alone must leave the wheels room to drive forward.
+  if (c.max_heading_correction * c.wheel_base / 2.0 >= c.max_linear_speed)
+    problems << "motion/max_heading_correction * wheel_base / 2 must be < max_linear_speed; ";
   return problems.str();
 }
 
@@ -51,6 +70,13 @@ bool MotionController::startStraight(double distance, const Pose2D& pose, double
   if (!std::isfinite(distance))
   {
     message_ = "distance is not finite";
+    return false;
+  }
+  if (std::fabs(distance) > config_.max_distance)
+  {
+    std::ostringstream text;
+    text << "distance " << distance << " m exceeds motion/max_distance (" << config_.max_distance << " m)";
+    message_ = text.str();
     return false;
   }
   type_ = MotionType::Straight;
@@ -72,6 +98,13 @@ bool MotionController::startRotate(double angle, RotationDirection direction, co
   if (!std::isfinite(angle) || angle < 0.0)
   {
     message_ = "angle must be finite and >= 0 (the direction gives the sign)";
+    return false;
+  }
+  if (angle > config_.max_angle)
+  {
+    std::ostringstream text;
+    text << "angle " << angle << " rad exceeds motion/max_angle (" << config_.max_angle << " rad)";
+    message_ = text.str();
     return false;
   }
   type_ = MotionType::Rotate;
@@ -132,6 +165,19 @@ MotionOutput MotionController::step(const Pose2D& pose, double time)
     message_ = "reached";
     return output(Twist2D());
   }
+  // Travel beyond the goal by more than the allowance means the odometry or the command is wrong: stop
+  // rather than trust either further. Straight travel counts in any direction (sideways drift too).
+  const double travelled = straight ? std::hypot(pose.x - start_.x, pose.y - start_.y) : std::fabs(progress_);
+  const double allowed = std::fabs(target_) + (straight ? config_.max_overshoot_distance : config_.max_overshoot_angle);
+  if (!(travelled <= allowed))
+  {
+    state_ = MotionState::Aborted;
+    std::ostringstream text;
+    text << "travelled " << travelled << (straight ? " m" : " rad") << ", more than the goal " << std::fabs(target_)
+         << " plus the allowed overshoot";
+    message_ = text.str();
+    return output(Twist2D());
+  }
   if (elapsed > time_limit_)
   {
     state_ = MotionState::Aborted;
@@ -146,16 +192,22 @@ MotionOutput MotionController::step(const Pose2D& pose, double time)
   {
     const double ramp = std::max(config_.min_linear_speed, config_.linear_acceleration * elapsed);
     const double ceiling = std::min(config_.max_linear_speed, ramp);
-    command.linear = proportional(remaining, config_.linear_gain, std::min(config_.min_linear_speed, ceiling), ceiling);
     command.angular = clampAbs(config_.heading_gain * normalizeAngle(start_.theta - pose.theta),
                                config_.max_heading_correction);
+    // The outer wheel runs at |v| + |omega| * b / 2: the correction's share comes off the forward speed.
+    const double wheel_room = config_.max_linear_speed - std::fabs(command.angular) * config_.wheel_base / 2.0;
+    const double linear_ceiling = std::max(0.0, std::min(ceiling, wheel_room));
+    command.linear = proportional(remaining, config_.linear_gain, std::min(config_.min_linear_speed, linear_ceiling),
+                                  linear_ceiling);
   }
   else
   {
     const double ramp = std::max(config_.min_angular_speed, config_.angular_acceleration * elapsed);
     const double ceiling = std::min(config_.max_angular_speed, ramp);
-    command.angular =
-        proportional(remaining, config_.angular_gain, std::min(config_.min_angular_speed, ceiling), ceiling);
+    const double wheel_ceiling = config_.max_linear_speed / (config_.wheel_base / 2.0);
+    const double angular_ceiling = std::min(ceiling, wheel_ceiling);
+    command.angular = proportional(remaining, config_.angular_gain,
+                                   std::min(config_.min_angular_speed, angular_ceiling), angular_ceiling);
   }
   return output(command);
 }

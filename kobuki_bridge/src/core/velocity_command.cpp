@@ -28,6 +28,25 @@ int16_t truncateToInt16(double value)
 }
 }  // namespace
 
+double fastestWheelSpeed(const Twist2D& velocity, double wheel_base)
+{
+  return std::fabs(velocity.linear) + std::fabs(velocity.angular) * wheel_base / 2.0;
+}
+
+Twist2D limitWheelSpeed(const Twist2D& velocity, double max_wheel_speed, double wheel_base)
+{
+  const double fastest = fastestWheelSpeed(velocity, wheel_base);
+  if (!std::isfinite(fastest) || !(max_wheel_speed > 0.0))
+    return Twist2D();
+  if (fastest <= max_wheel_speed)
+    return velocity;
+  const double scale = max_wheel_speed / fastest;
+  Twist2D limited;
+  limited.linear = velocity.linear * scale;
+  limited.angular = velocity.angular * scale;
+  return limited;
+}
+
 protocol::BaseControl velocityToBaseControl(double v, double omega, double wheel_base)
 {
   protocol::BaseControl command;

@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "kobuki_bridge/kobuki_driver.h"
 #include "kobuki_bridge/packet_finder.h"
+#include "kobuki_bridge/velocity_command.h"
 
 using namespace kobuki_bridge;
 using namespace kobuki_bridge::protocol;
@@ -56,12 +58,28 @@ Twist2D twist(double v, double w)
 }
 
 // A driver that has seen a supported firmware.
-KobukiDriver ready()
+KobukiDriver ready(const DriverConfig& config = DriverConfig())
 {
-  KobukiDriver driver;
+  KobukiDriver driver(config);
   driver.connected(0.0);
   driver.handleFeedback(withFirmware(basic(0), 1), 0.0);
   return driver;
+}
+
+// Firmware clock [ms] in step with host time now [s].
+uint16_t firmwareMs(double now) { return static_cast<uint16_t>(static_cast<int64_t>(std::llround(now * 1000.0)) & 0xFFFF); }
+
+// A fresh (hazard-free, standing) feedback packet at now [s], then the command the driver answers with.
+Commands commandAt(KobukiDriver& driver, double now)
+{
+  driver.handleFeedback(basic(firmwareMs(now)), now);
+  return decode(driver.commandPacket(now));
+}
+
+double fastestWheel(const Commands& c)
+{
+  const WheelSpeeds w = baseControlToWheelSpeeds(*c.base_control);
+  return std::max(std::fabs(w.left), std::fabs(w.right));
 }
 }  // namespace
 
@@ -119,27 +137,27 @@ TEST(KobukiDriverTest, VelocityIsSentAndClamped)
 {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.1, 0.0), 1.0);
-  Commands c = decode(driver.commandPacket(1.0));
+  Commands c = commandAt(driver, 1.0);
   EXPECT_EQ(c.base_control->speed, 100);
   EXPECT_EQ(c.base_control->radius, 0);
   EXPECT_EQ(driver.lastCommandSource(), CommandSource::Velocity);
   driver.setVelocity(twist(5.0, 0.0), 1.1);
-  EXPECT_EQ(decode(driver.commandPacket(1.1)).base_control->speed, 700);  // 0.7 m/s hardware limit
+  EXPECT_EQ(commandAt(driver, 1.1).base_control->speed, 700);  // 0.7 m/s hardware limit
 }
 
 TEST(KobukiDriverTest, WatchdogStopsTheBaseAfterSilence)
 {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.2, 0.0), 10.0);
-  EXPECT_EQ(decode(driver.commandPacket(10.5)).base_control->speed, 200);
+  EXPECT_EQ(commandAt(driver, 10.5).base_control->speed, 200);
   EXPECT_FALSE(driver.watchdogTripped(10.5));
-  EXPECT_EQ(decode(driver.commandPacket(10.61)).base_control->speed, 0);
+  EXPECT_EQ(commandAt(driver, 10.61).base_control->speed, 0);
   EXPECT_TRUE(driver.watchdogTripped(10.61));
   EXPECT_EQ(driver.watchdogTrips(), 1u);
-  EXPECT_EQ(decode(driver.commandPacket(11.0)).base_control->speed, 0);
+  EXPECT_EQ(commandAt(driver, 11.0).base_control->speed, 0);
   EXPECT_EQ(driver.watchdogTrips(), 1u);  // counted once
   driver.setVelocity(twist(0.2, 0.0), 11.2);
-  EXPECT_EQ(decode(driver.commandPacket(11.2)).base_control->speed, 200);
+  EXPECT_EQ(commandAt(driver, 11.2).base_control->speed, 200);
 }
 
 TEST(KobukiDriverTest, NonFiniteVelocityStops)
@@ -266,4 +284,206 @@ TEST(KobukiDriverTest, EncoderAndGyroOdometryRunSideBySide)
   EXPECT_NEAR(driver.gyroOdometry().pose().theta, 10.0 * M_PI / 180.0, 1e-9);
   ASSERT_TRUE(driver.gyroHeading());
   EXPECT_NEAR(*driver.gyroHeading(), 10.0 * M_PI / 180.0, 1e-9);
+}
+
+// Issue 12: a command at t = 1000 s followed by a clock at 900 s (a step back, a restarted simulation,
+// a looping bag) used to keep sending 300 mm/s: 900 - 1000 is never more than the timeout.
+TEST(KobukiDriverTest, WatchdogFiresWhenTheClockGoesBackwards)
+{
+  KobukiDriver driver = ready();
+  driver.setVelocity(twist(0.3, 0.0), 1000.0);
+  EXPECT_EQ(commandAt(driver, 1000.0).base_control->speed, 300);
+  EXPECT_EQ(commandAt(driver, 900.0).base_control->speed, 0);
+  EXPECT_TRUE(driver.watchdogTripped(900.0));
+  EXPECT_EQ(commandAt(driver, 900.1).base_control->speed, 0);
+  // a new command on the new clock drives again
+  driver.setVelocity(twist(0.3, 0.0), 900.2);
+  EXPECT_EQ(commandAt(driver, 900.2).base_control->speed, 300);
+}
+
+TEST(KobukiDriverTest, SensorTimestampsFromTheFutureAreNotFresh)
+{
+  KobukiDriver driver = ready();
+  driver.handleFeedback(basic(100), 5.0);
+  EXPECT_FALSE(driver.sensorsStale(5.1));
+  EXPECT_TRUE(driver.sensorsStale(4.0));  // clock went back: not fresh
+  EXPECT_TRUE(driver.sensorsStale(5.21));
+}
+
+// Issue 12: valid packets without the basic-sensors sub-payload kept a 400 mm/s motion running forever
+// with stale hazard flags.
+TEST(KobukiDriverTest, MotionAbortsWhenBasicSensorsStopComing)
+{
+  KobukiDriver driver = ready();
+  std::string error;
+  ASSERT_TRUE(driver.startStraight(2.0, error)) << error;
+  std::optional<MotionOutcome> done;
+  double now = 0.0;
+  Feedback inertial_only;
+  inertial_only.inertial = Inertial();
+  while (!done && now < 1.0)
+  {
+    now += 0.02;
+    done = driver.handleFeedback(inertial_only, now);
+  }
+  ASSERT_TRUE(done);
+  EXPECT_FALSE(done->succeeded);
+  EXPECT_NE(done->message.find("stale"), std::string::npos) << done->message;
+  EXPECT_GT(now, 0.2 - 1e-9);
+  EXPECT_LT(now, 0.25);
+  // cmd_vel too is held while the data is stale
+  driver.setVelocity(twist(0.2, 0.0), now);
+  EXPECT_EQ(decode(driver.commandPacket(now)).base_control->speed, 0);
+  EXPECT_EQ(driver.blockReason(), "sensor data stale");
+}
+
+TEST(KobukiDriverTest, MotionAbortsOnAFrozenFirmwareClock)
+{
+  KobukiDriver driver = ready();
+  std::string error;
+  ASSERT_TRUE(driver.startRotate(M_PI, RotationDirection::Clockwise, error)) << error;
+  std::optional<MotionOutcome> done;
+  double now = 0.0;
+  while (!done && now < 1.0)
+  {
+    now += 0.02;
+    done = driver.handleFeedback(basic(0), now);  // the same firmware timestamp every time
+  }
+  ASSERT_TRUE(done);
+  EXPECT_NE(done->message.find("stale"), std::string::npos) << done->message;
+  EXPECT_LT(now, 0.25);
+}
+
+TEST(KobukiDriverTest, MotionAbortsWhenNoPacketArrivesAtAll)
+{
+  KobukiDriver driver = ready();
+  std::string error;
+  ASSERT_TRUE(driver.startStraight(1.0, error)) << error;
+  EXPECT_FALSE(driver.checkTimeouts(0.1));
+  const auto done = driver.checkTimeouts(0.21);
+  ASSERT_TRUE(done);
+  EXPECT_FALSE(driver.motionRunning());
+  EXPECT_EQ(decode(driver.commandPacket(0.21)).base_control->speed, 0);
+}
+
+TEST(KobukiDriverTest, MotionIsRefusedWithoutSensorDataOnThisLink)
+{
+  KobukiDriver driver = ready();
+  driver.connected(1.0);
+  driver.handleFeedback(withFirmware(Feedback(), 1), 1.0);  // versions, but no basic sensors yet
+  std::string error;
+  EXPECT_FALSE(driver.startStraight(0.5, error));
+  EXPECT_NE(error.find("sensor"), std::string::npos) << error;
+}
+
+TEST(KobukiDriverTest, MotionAbortsWhenItTravelsFarBeyondTheGoal)
+{
+  KobukiDriver driver = ready();
+  std::string error;
+  ASSERT_TRUE(driver.startStraight(0.1, error)) << error;
+  // The encoders report 7 cm per 0.1 s whatever is commanded (a runaway base): past the goal without
+  // ever being within its tolerance, then beyond goal + max_overshoot_distance (0.1 m).
+  const auto ticks = static_cast<uint16_t>(0.07 / driver.odometry().metresPerTick());
+  std::optional<MotionOutcome> done;
+  double now = 0.0;
+  uint16_t left = 0;
+  for (int i = 0; i < 10 && !done; ++i)
+  {
+    now += 0.1;
+    left = static_cast<uint16_t>(left + ticks);
+    done = driver.handleFeedback(basic(firmwareMs(now), left, left), now);
+  }
+  ASSERT_TRUE(done);
+  EXPECT_FALSE(done->succeeded);
+  EXPECT_NE(done->message.find("travelled"), std::string::npos) << done->message;
+}
+
+TEST(KobukiDriverTest, GoalsBeyondTheConfiguredDistanceOrAngleAreRefused)
+{
+  DriverConfig config;
+  config.motion.max_distance = 2.0;
+  config.motion.max_angle = M_PI;
+  KobukiDriver driver = ready(config);
+  std::string error;
+  EXPECT_FALSE(driver.startStraight(-2.5, error));
+  EXPECT_NE(error.find("max_distance"), std::string::npos) << error;
+  EXPECT_FALSE(driver.startRotate(3.5, RotationDirection::CounterClockwise, error));
+  EXPECT_NE(error.find("max_angle"), std::string::npos) << error;
+  EXPECT_TRUE(driver.startStraight(2.0, error)) << error;
+}
+
+// Issue 12: cmd_vel/max_linear_speed: -0.5 turned every command, zero included, into +500 mm/s.
+TEST(KobukiDriverTest, InvalidLimitsAreRefusedAndTheBaseIsHeldStill)
+{
+  const double nan = std::nan("");
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {-0.5, 0.0, nan, inf, 0.8})
+  {
+    DriverConfig config;
+    config.max_linear_speed = bad;
+    const std::string problems = validate(config);
+    EXPECT_NE(problems.find("cmd_vel/max_linear_speed"), std::string::npos) << bad << ": " << problems;
+    KobukiDriver driver = ready(config);
+    EXPECT_EQ(driver.configError(), problems);
+    std::string reason;
+    EXPECT_FALSE(driver.setVelocity(twist(0.0, 0.0), 0.0, &reason));
+    EXPECT_NE(reason.find("cmd_vel/max_linear_speed"), std::string::npos);
+    EXPECT_EQ(commandAt(driver, 0.01).base_control->speed, 0) << bad;
+    std::string error;
+    EXPECT_FALSE(driver.startStraight(0.5, error));
+    EXPECT_FALSE(std::isnan(driver.odometry().pose().x));
+  }
+  struct Case
+  {
+    const char* name;
+    void (*set)(DriverConfig&, double);
+  };
+  const Case cases[] = {
+    {"cmd_vel/max_angular_speed", [](DriverConfig& c, double v) { c.max_angular_speed = v; }},
+    {"cmd_vel/timeout", [](DriverConfig& c, double v) { c.cmd_vel_timeout = v; }},
+    {"sensor_timeout", [](DriverConfig& c, double v) { c.sensor_timeout = v; }},
+    {"motion/max_linear_speed", [](DriverConfig& c, double v) { c.motion.max_linear_speed = v; }},
+    {"motion/max_angular_speed", [](DriverConfig& c, double v) { c.motion.max_angular_speed = v; }},
+    {"motion/linear_acceleration", [](DriverConfig& c, double v) { c.motion.linear_acceleration = v; }},
+    {"motion/max_distance", [](DriverConfig& c, double v) { c.motion.max_distance = v; }},
+    {"motion/max_angle", [](DriverConfig& c, double v) { c.motion.max_angle = v; }},
+    {"motion/max_overshoot_distance", [](DriverConfig& c, double v) { c.motion.max_overshoot_distance = v; }},
+    {"motion/timeout_factor", [](DriverConfig& c, double v) { c.motion.timeout_factor = v; }},
+    {"robot/wheel_base", [](DriverConfig& c, double v) { c.odometry.wheel_base = v; }},
+    {"robot/wheel_radius", [](DriverConfig& c, double v) { c.odometry.wheel_radius = v; }},
+  };
+  for (const Case& c : cases)
+  {
+    for (double bad : {-1.0, 0.0, nan, inf})
+    {
+      DriverConfig config;
+      c.set(config, bad);
+      EXPECT_NE(validate(config).find(c.name), std::string::npos) << c.name << " = " << bad << ": " << validate(config);
+    }
+  }
+  // NaN slipped through comparisons like "< 0" before
+  DriverConfig config;
+  config.motion.heading_gain = nan;
+  config.motion.min_linear_speed = nan;
+  const std::string problems = validate(config);
+  EXPECT_NE(problems.find("motion/heading_gain"), std::string::npos) << problems;
+  EXPECT_NE(problems.find("motion/min_linear_speed"), std::string::npos) << problems;
+  EXPECT_TRUE(validate(DriverConfig()).empty()) << validate(DriverConfig());
+}
+
+TEST(KobukiDriverTest, CmdVelNeverDrivesAWheelBeyondTheLimit)
+{
+  KobukiDriver driver = ready();
+  driver.setVelocity(twist(0.7, 1.9), 0.0);  // 0.7 + 1.9 * 0.115 = 0.92 m/s on the outer wheel
+  const Commands c = commandAt(driver, 0.01);
+  EXPECT_LE(fastestWheel(c), 0.7 + 1e-9);
+  EXPECT_GT(fastestWheel(c), 0.69);
+  EXPECT_GT(c.base_control->radius, 0);  // still turning left, on the same curve
+  EXPECT_NEAR(c.base_control->radius, 1000.0 * 0.7 / 1.9, 1.0);
+}
+
+TEST(KobukiDriverTest, StopPacketIsTheDocumentedStop)
+{
+  const std::vector<uint8_t> expected = {0xAA, 0x55, 0x06, 0x01, 0x04, 0x00, 0x00, 0x00, 0x00, 0x03};
+  EXPECT_EQ(KobukiDriver::stopPacket(), expected);
 }

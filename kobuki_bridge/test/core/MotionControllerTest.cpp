@@ -177,11 +177,11 @@ TEST(MotionControllerTest, OvershootDrivesBack)
   MotionController controller;
   Pose2D pose;
   controller.startStraight(1.0, pose, 0.0);
-  pose.x = 1.2;  // pushed past the goal
+  pose.x = 1.05;  // pushed past the goal, within max_overshoot_distance (0.1 m)
   const MotionOutput out = controller.step(pose, 1.0);
   EXPECT_EQ(out.state, MotionState::Running);
   EXPECT_LT(out.command.linear, 0.0);
-  EXPECT_NEAR(out.remaining, -0.2, 1e-12);
+  EXPECT_NEAR(out.remaining, -0.05, 1e-12);
 }
 
 TEST(MotionControllerTest, TimesOutWhenTheBaseDoesNotMove)
@@ -242,4 +242,75 @@ TEST(MotionControllerTest, LimitsAreParameters)
   ASSERT_EQ(r.state, MotionState::Succeeded);
   EXPECT_LE(r.max_linear, 0.2 + 1e-12);
   EXPECT_GT(r.max_linear, 0.19);
+}
+
+// Issue 12: the heading correction came on top of the forward speed, so the outer wheel reached
+// 0.4 + 0.3 * 0.115 = 0.435 m/s under a 0.4 m/s limit.
+TEST(MotionControllerTest, HeadingCorrectionNeverPushesAWheelBeyondTheLimit)
+{
+  MotionConfig config;
+  MotionController controller(config);
+  Pose2D start;
+  ASSERT_TRUE(controller.startStraight(3.0, start, 0.0));
+  for (double heading_error : {-0.5, -0.05, 0.0, 0.02, 0.5})
+  {
+    Pose2D pose;
+    pose.x = 0.5;
+    pose.theta = heading_error;
+    const MotionOutput out = controller.step(pose, 2.0);  // ramp done: the P output is at its ceiling
+    ASSERT_EQ(out.state, MotionState::Running);
+    const double fastest = std::fabs(out.command.linear) + std::fabs(out.command.angular) * config.wheel_base / 2.0;
+    EXPECT_LE(fastest, config.max_linear_speed + 1e-12) << heading_error;
+    if (heading_error == 0.0)
+    {
+      EXPECT_NEAR(out.command.linear, config.max_linear_speed, 1e-12);  // no correction, full speed
+    }
+    else if (std::fabs(heading_error) >= 0.5)
+    {
+      EXPECT_NEAR(fastest, config.max_linear_speed, 1e-12);  // correction at its limit, forward speed reduced
+      EXPECT_NEAR(std::fabs(out.command.angular), config.max_heading_correction, 1e-12);
+    }
+  }
+}
+
+TEST(MotionControllerTest, RotationNeverPushesAWheelBeyondTheLimit)
+{
+  MotionConfig config;
+  config.max_linear_speed = 0.05;  // a slow base: 0.5 pi rad/s would need 0.18 m/s at the wheels
+  MotionController controller(config);
+  ASSERT_TRUE(controller.startRotate(M_PI, RotationDirection::CounterClockwise, Pose2D(), 0.0));
+  const MotionOutput out = controller.step(Pose2D(), 2.0);
+  EXPECT_LE(std::fabs(out.command.angular) * config.wheel_base / 2.0, config.max_linear_speed + 1e-12);
+}
+
+TEST(MotionControllerTest, AbortsWhenTheBaseTravelsBeyondTheGoalPlusTheOvershoot)
+{
+  MotionConfig config;
+  MotionController straight(config);
+  ASSERT_TRUE(straight.startStraight(0.5, Pose2D(), 0.0));
+  Pose2D sideways;  // pushed sideways 0.7 m: projected progress 0, but far from where it should be
+  sideways.y = 0.7;
+  EXPECT_EQ(straight.step(sideways, 1.0).state, MotionState::Aborted);
+  EXPECT_NE(straight.message().find("travelled"), std::string::npos);
+
+  MotionController rotate(config);
+  ASSERT_TRUE(rotate.startRotate(0.5, RotationDirection::Clockwise, Pose2D(), 0.0));
+  Pose2D turned;  // the wrong way, by more than the goal plus 0.35 rad
+  for (double theta = 0.1; theta <= 0.95; theta += 0.1)
+  {
+    turned.theta = theta;
+    rotate.step(turned, theta);
+  }
+  EXPECT_EQ(rotate.state(), MotionState::Aborted);
+  EXPECT_NE(rotate.message().find("travelled"), std::string::npos);
+}
+
+TEST(MotionControllerTest, GoalsBeyondTheLimitsAreRefused)
+{
+  MotionController controller;
+  EXPECT_FALSE(controller.startStraight(5.5, Pose2D(), 0.0));
+  EXPECT_NE(controller.message().find("max_distance"), std::string::npos);
+  EXPECT_FALSE(controller.startRotate(13.0, RotationDirection::Clockwise, Pose2D(), 0.0));
+  EXPECT_NE(controller.message().find("max_angle"), std::string::npos);
+  EXPECT_FALSE(controller.running());
 }
