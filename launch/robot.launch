@@ -1,6 +1,7 @@
-<!-- The TurtleBot 2 on the robot: Kinect driver, visual odometry (front-end, estimator), map server and, with
-     base:=true, the Kobuki bridge, all in one nodelet manager (zero-copy from the driver to the map), plus
-     robot_state_publisher with the URDF (from pipeline.launch).
+<!-- The TurtleBot 2 on the robot: Kinect driver, visual odometry (front-end, estimator) and map server in one
+     nodelet manager (`manager`, zero-copy from the driver to the map), plus robot_state_publisher with the URDF
+     (from pipeline.launch), and with base:=true the Kobuki bridge in a process of its own (respawned), so a
+     crash in the camera/VO/map manager never takes the base with it (kobuki_bridge/launch/kobuki_bridge.launch).
        roslaunch kinect_vo_bringup robot.launch                    Kinect only (handheld; VO owns odom -> base_footprint)
        roslaunch kinect_vo_bringup robot.launch base:=true         with the Kobuki (it owns odom -> base_footprint,
                                                                    VO publishes map -> odom)
@@ -9,7 +10,7 @@
 <launch>
   <arg name="manager" default="robot_manager"/>
   <arg name="manager_threads" default="4"/>
-  <arg name="base" default="false"/>               <!-- Kobuki bridge in the same manager -->
+  <arg name="base" default="false"/>               <!-- Kobuki bridge (its own process, never in `manager`) -->
   <arg name="port" default="/dev/kobuki"/>         <!-- the Kobuki's serial device (kobuki_bridge/udev) -->
   <arg name="config" default="default"/>           <!-- VO configuration: default, thesis, or a YAML file -->
   <arg name="map" default="true"/>                 <!-- octomap_sink/MapServer -->
@@ -48,8 +49,6 @@
   </include>
 
   <include if="$(arg base)" file="$(find kobuki_bridge)/launch/kobuki_bridge.launch">
-    <arg name="manager" value="$(arg manager)"/>
-    <arg name="standalone_manager" value="false"/>
     <arg name="port" value="$(arg port)"/>
   </include>
 

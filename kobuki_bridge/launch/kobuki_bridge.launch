@@ -1,13 +1,15 @@
-<!-- The Kobuki bridge in its own nodelet manager (or an existing one via manager:=...). -->
+<!-- The Kobuki bridge in a process of its own (`nodelet standalone`), respawned if it dies. It never shares a
+     nodelet manager: a crash of the Kinect driver, the visual odometry or the map server must not take the base
+     with it, since the firmware keeps driving at the last command it received. On every (re)start the bridge
+     sends a stop first; the command watchdog stops the base 0.6 s after the last cmd_vel. -->
 <launch>
   <arg name="port" default="/dev/kobuki"/>
-  <arg name="manager" default="kobuki_manager"/>
-  <arg name="standalone_manager" default="true"/>
   <arg name="config" default="$(find kobuki_bridge)/config/kobuki_bridge.yaml"/>
+  <arg name="respawn" default="true"/>
+  <arg name="respawn_delay" default="1.0"/>   <!-- [s] before a dead bridge is started again -->
 
-  <node if="$(arg standalone_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
-  <node pkg="nodelet" type="nodelet" name="kobuki_bridge" args="load kobuki_bridge/KobukiBridge $(arg manager)"
-        output="screen">
+  <node pkg="nodelet" type="nodelet" name="kobuki_bridge" args="standalone kobuki_bridge/KobukiBridge"
+        respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" output="screen">
     <rosparam command="load" file="$(arg config)"/>
     <param name="port" value="$(arg port)"/>
   </node>

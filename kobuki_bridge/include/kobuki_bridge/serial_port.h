@@ -27,6 +27,8 @@ public:
   bool open(const std::string& device, int baud, std::string& error);
   void close();
   bool isOpen() const { return fd_ >= 0; }
+  /// The open descriptor or -1 (for a last stop command written from a signal handler).
+  int fileDescriptor() const { return fd_; }
 
   /// Waits up to timeout_ms [ms] and reads at most capacity bytes into buffer; received is
   /// set to the count. error describes a Disconnected result.

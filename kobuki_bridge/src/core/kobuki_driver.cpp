@@ -130,6 +130,9 @@ void KobukiDriver::connected(double /*now*/)
 
 std::optional<MotionOutcome> KobukiDriver::disconnected(const std::string& reason)
 {
+  // Without a link there is no fresh data: nothing may drive on what came before.
+  last_sensor_timestamp_.reset();
+  last_fresh_sensors_.reset();
   return cancelMotion("link lost: " + reason);
 }
 

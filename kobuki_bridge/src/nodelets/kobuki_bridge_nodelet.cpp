@@ -3,10 +3,13 @@
 // serial port and an I/O thread, and turns driver state into messages, TF, diagnostics and actions.
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
 #include <thread>
+
+#include <unistd.h>
 
 #include <ros/ros.h>
 #include <nodelet/nodelet.h>
@@ -25,6 +28,49 @@
 
 namespace kobuki_bridge
 {
+namespace
+{
+// SIGTERM (roslaunch's second step, systemd, kill) ends the process without unloading the nodelet, so
+// the destructor's stop would never be written. The handler writes the stop itself: write() is
+// async-signal-safe, the bytes are fixed, and the descriptor is published only while the port is open.
+// (SIGINT needs none of this: roscpp turns it into a shutdown that unloads the nodelet.)
+std::atomic<int> g_stop_fd{-1};
+uint8_t g_stop_packet[16];
+std::size_t g_stop_packet_size = 0;
+struct sigaction g_previous_sigterm;
+
+void writeStopAndTerminate(int signal)
+{
+  const int fd = g_stop_fd.load();
+  if (fd >= 0 && g_stop_packet_size > 0)
+  {
+    const ssize_t written = ::write(fd, g_stop_packet, g_stop_packet_size);
+    (void)written;  // nothing more can be done from here
+  }
+  // Then whatever would have happened without us.
+  sigaction(signal, &g_previous_sigterm, nullptr);
+  raise(signal);
+}
+
+void installStopOnSigterm()
+{
+  static bool installed = false;
+  if (installed)
+    return;
+  installed = true;
+  const std::vector<uint8_t> stop = KobukiDriver::stopPacket();
+  g_stop_packet_size = std::min(stop.size(), sizeof(g_stop_packet));
+  std::copy(stop.begin(), stop.begin() + g_stop_packet_size, g_stop_packet);
+  struct sigaction action = {};
+  action.sa_handler = writeStopAndTerminate;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;
+  sigaction(SIGTERM, &action, &g_previous_sigterm);
+}
+
+double steadySeconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+}  // namespace
+
 class KobukiBridgeNodelet : public nodelet::Nodelet
 {
 public:
@@ -41,6 +87,9 @@ private:
   bool waitFor(double seconds);  ///< sleeps unless shutting down; false when stopping
   void handlePayload(const std::vector<uint8_t>& payload);
   void handleDisconnect(const std::string& reason);
+  /// Best effort: a stop command while the port may still be writable (before a close, after an open).
+  void writeStop(const char* when);
+  void closePort();
   void publishFeedback(const protocol::Feedback& feedback, const ros::Time& stamp);
   void finishGoal(std::optional<GoalHandle> goal, const MotionOutcome& outcome);
 
@@ -54,6 +103,7 @@ private:
   void diagnoseFirmware(diagnostic_updater::DiagnosticStatusWrapper& stat);
   void diagnoseSafety(diagnostic_updater::DiagnosticStatusWrapper& stat);
   void diagnoseMotion(diagnostic_updater::DiagnosticStatusWrapper& stat);
+  void diagnoseParameters(diagnostic_updater::DiagnosticStatusWrapper& stat);
 
   // Parameters (see config/kobuki_bridge.yaml).
   std::string port_;
@@ -114,13 +164,23 @@ KobukiBridgeNodelet::~KobukiBridgeNodelet()
   // Leave the base standing still.
   if (serial_.isOpen())
   {
-    std::vector<uint8_t> payload;
-    protocol::BaseControl().serialise(payload);
-    const std::vector<uint8_t> stop = protocol::buildPacket(payload);
-    std::string error;
-    serial_.write(stop.data(), stop.size(), 50, error);
-    serial_.close();
+    writeStop("at shutdown");
+    closePort();
   }
+}
+
+void KobukiBridgeNodelet::writeStop(const char* when)
+{
+  const std::vector<uint8_t> stop = KobukiDriver::stopPacket();
+  std::string error;
+  if (!serial_.write(stop.data(), stop.size(), 50, error))
+    NODELET_WARN("could not send the stop command %s: %s", when, error.c_str());
+}
+
+void KobukiBridgeNodelet::closePort()
+{
+  g_stop_fd = -1;
+  serial_.close();
 }
 
 void KobukiBridgeNodelet::loadParameters()
@@ -160,6 +220,7 @@ void KobukiBridgeNodelet::loadParameters()
   pnh.param("cmd_vel/timeout", driver_config_.cmd_vel_timeout, driver_config_.cmd_vel_timeout);
   pnh.param("cmd_vel/max_linear_speed", driver_config_.max_linear_speed, driver_config_.max_linear_speed);
   pnh.param("cmd_vel/max_angular_speed", driver_config_.max_angular_speed, driver_config_.max_angular_speed);
+  pnh.param("sensor_timeout", driver_config_.sensor_timeout, driver_config_.sensor_timeout);
 
   MotionConfig& m = driver_config_.motion;
   pnh.param("motion/max_linear_speed", m.max_linear_speed, m.max_linear_speed);
@@ -176,6 +237,10 @@ void KobukiBridgeNodelet::loadParameters()
   pnh.param("motion/angle_tolerance", m.angle_tolerance, m.angle_tolerance);
   pnh.param("motion/timeout_factor", m.timeout_factor, m.timeout_factor);
   pnh.param("motion/timeout_margin", m.timeout_margin, m.timeout_margin);
+  pnh.param("motion/max_distance", m.max_distance, m.max_distance);
+  pnh.param("motion/max_angle", m.max_angle, m.max_angle);
+  pnh.param("motion/max_overshoot_distance", m.max_overshoot_distance, m.max_overshoot_distance);
+  pnh.param("motion/max_overshoot_angle", m.max_overshoot_angle, m.max_overshoot_angle);
 
   pnh.param("link/timeout", link_timeout_, link_timeout_);
   pnh.param("link/reconnect_timeout", reconnect_timeout_, reconnect_timeout_);
@@ -188,26 +253,19 @@ void KobukiBridgeNodelet::loadParameters()
   pnh.param("battery/low_voltage", battery_.low, battery_.low);
   pnh.param("battery/dangerous_voltage", battery_.dangerous, battery_.dangerous);
 
-  // Contradictions: warn and fall back to something safe.
-  const std::string motion_problems = MotionController::validate(m);
-  if (!motion_problems.empty())
-  {
-    NODELET_WARN("motion parameters invalid (%s); using the defaults", motion_problems.c_str());
-    m = MotionConfig();
-  }
-  if (m.max_linear_speed > kMaxLinearSpeed)
-    NODELET_WARN("motion/max_linear_speed %.2f m/s exceeds the base's %.2f m/s", m.max_linear_speed, kMaxLinearSpeed);
+  // Limits are never replaced by guesses: an invalid one (negative, zero, non-finite, beyond the base)
+  // makes the driver refuse to drive (every command a stop; cmd_vel and goals refused with the reason,
+  // diagnostics "Parameters" ERROR). Odometry, sensors and diagnostics keep working.
+  const std::string limit_problems = validate(driver_config_);
+  if (!limit_problems.empty())
+    NODELET_ERROR("parameters refused, the base will be held still until they are fixed and the bridge restarted: "
+                  "%s", limit_problems.c_str());
   if (m.max_angular_speed > kMaxReliableAngularSpeed)
     NODELET_WARN("motion/max_angular_speed %.2f rad/s exceeds what the gyro measures reliably (%.2f rad/s)",
                  m.max_angular_speed, kMaxReliableAngularSpeed);
   if (driver_config_.max_angular_speed > kMaxReliableAngularSpeed)
     NODELET_WARN("cmd_vel/max_angular_speed %.2f rad/s exceeds what the gyro measures reliably (%.2f rad/s)",
                  driver_config_.max_angular_speed, kMaxReliableAngularSpeed);
-  if (!(driver_config_.cmd_vel_timeout > 0.0))
-  {
-    NODELET_WARN("cmd_vel/timeout must be > 0; using 0.6 s");
-    driver_config_.cmd_vel_timeout = 0.6;
-  }
   if (!(link_timeout_ > 0.0) || !(reconnect_timeout_ > link_timeout_) || !(retry_period_ > 0.0))
   {
     NODELET_WARN("link/timeout (%.2f s) must be > 0 and < link/reconnect_timeout (%.2f s), retry_period (%.2f s) > 0; "
@@ -216,13 +274,6 @@ void KobukiBridgeNodelet::loadParameters()
     link_timeout_ = 0.1;
     reconnect_timeout_ = 1.0;
     retry_period_ = 0.5;
-  }
-  if (!(odo.wheel_base > 0.0) || !(odo.wheel_radius > 0.0) || !(odo.ticks_per_wheel_revolution > 0.0))
-  {
-    NODELET_WARN("robot/* geometry must be > 0; using the Kobuki's");
-    odo.wheel_base = kWheelBase;
-    odo.wheel_radius = kWheelRadius;
-    odo.ticks_per_wheel_revolution = kTicksPerWheelRevolution;
   }
   if (!(battery_.full > battery_.low && battery_.low > battery_.dangerous))
   {
@@ -261,6 +312,7 @@ void KobukiBridgeNodelet::onInit()
   updater_->add("Firmware", this, &KobukiBridgeNodelet::diagnoseFirmware);
   updater_->add("Safety", this, &KobukiBridgeNodelet::diagnoseSafety);
   updater_->add("Motion", this, &KobukiBridgeNodelet::diagnoseMotion);
+  updater_->add("Parameters", this, &KobukiBridgeNodelet::diagnoseParameters);
   diagnostics_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { updater_->update(); });
 
   const auto& m = driver_config_.motion;
@@ -278,6 +330,7 @@ void KobukiBridgeNodelet::onInit()
                m.max_linear_speed, m.max_angular_speed, m.linear_acceleration, m.angular_acceleration, link_timeout_,
                reconnect_timeout_, retry_period_);
 
+  installStopOnSigterm();
   io_thread_ = std::thread(&KobukiBridgeNodelet::ioLoop, this);
 }
 
@@ -310,9 +363,12 @@ void KobukiBridgeNodelet::ioLoop()
       }
       finder_.reset();
       opened_at = SteadyClock::now();
+      g_stop_fd = serial_.fileDescriptor();
+      // Whatever the base last received (from us before a crash, or another program) stops now.
+      writeStop("after opening the port");
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        driver_->connected(ros::Time::now().toSec());
+        driver_->connected(steadySeconds());
         port_open_ = true;
         link_error_.clear();
         connected_at_ = opened_at;
@@ -338,10 +394,38 @@ void KobukiBridgeNodelet::ioLoop()
     if (!serial_.isOpen())
       continue;
     std::optional<SteadyClock::time_point> last_valid;
+    std::optional<MotionOutcome> stale_outcome;
+    std::optional<GoalHandle> stale_goal;
+    std::vector<uint8_t> stale_stop;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       finder_stats_ = finder_.statistics();
       last_valid = last_valid_packet_;
+      // Feedback stopped or carries no fresh sensors: abort a motion and stop the base now, not only
+      // when (if ever) the next packet comes.
+      const double now = steadySeconds();
+      stale_outcome = driver_->checkTimeouts(now);
+      if (stale_outcome)
+      {
+        stale_goal = active_goal_;
+        active_goal_.reset();
+        last_motion_result_ = stale_outcome->message;
+      }
+      const Twist2D& sent = driver_->lastCommand();
+      if (driver_->sensorsStale(now) && (sent.linear != 0.0 || sent.angular != 0.0))
+        stale_stop = driver_->commandPacket(now);  // a stop: stale data holds the base
+    }
+    if (stale_outcome)
+      finishGoal(stale_goal, *stale_outcome);
+    if (!stale_stop.empty())
+    {
+      NODELET_WARN_THROTTLE(2.0, "no fresh sensor data for %.2f s: stopping the base", driver_config_.sensor_timeout);
+      std::string error;
+      if (!serial_.write(stale_stop.data(), stale_stop.size(), 20, error))
+      {
+        handleDisconnect("write failed: " + error);
+        continue;
+      }
     }
     const SteadyClock::time_point reference = last_valid && *last_valid > opened_at ? *last_valid : opened_at;
     const double silence = std::chrono::duration<double>(SteadyClock::now() - reference).count();
@@ -352,7 +436,10 @@ void KobukiBridgeNodelet::ioLoop()
 
 void KobukiBridgeNodelet::handleDisconnect(const std::string& reason)
 {
-  serial_.close();
+  // The link may be half dead (no valid packets in, or a failed write): try a stop before letting go,
+  // because the firmware keeps driving at the last command it understood.
+  writeStop("before closing the port");
+  closePort();
   finder_.reset();
   std::optional<MotionOutcome> outcome;
   std::optional<GoalHandle> goal;
@@ -391,7 +478,8 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   if (!feedback.malformed_ids.empty())
     NODELET_WARN_THROTTLE(5.0, "skipped sub-payload id %u with an unexpected length", feedback.malformed_ids.front());
 
-  const ros::Time stamp = ros::Time::now();
+  const ros::Time stamp = ros::Time::now();  // message stamps only; every decision runs on the steady clock
+  const double now = steadySeconds();
   std::optional<MotionOutcome> outcome;
   std::optional<GoalHandle> goal;
   std::optional<double> remaining;
@@ -404,7 +492,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     last_valid_packet_ = SteadyClock::now();
-    outcome = driver_->handleFeedback(feedback, stamp.toSec());
+    outcome = driver_->handleFeedback(feedback, now);
     if (outcome)
     {
       goal = active_goal_;
@@ -416,7 +504,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
       goal = active_goal_;
       remaining = driver_->motionRemaining();
     }
-    command = driver_->commandPacket(stamp.toSec());
+    command = driver_->commandPacket(now);
     hazards = driver_->hazards();
     previous_hazards = last_hazards_;
     last_hazards_ = hazards;
@@ -553,7 +641,7 @@ void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& m
   bool accepted;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    accepted = driver_->setVelocity(conversions::fromTwist(*msg), ros::Time::now().toSec(), &reason);
+    accepted = driver_->setVelocity(conversions::fromTwist(*msg), steadySeconds(), &reason);
   }
   if (!accepted)
     NODELET_WARN_THROTTLE(2.0, "cmd_vel ignored: %s", reason.c_str());
@@ -670,7 +758,7 @@ void KobukiBridgeNodelet::diagnoseBattery(diagnostic_updater::DiagnosticStatusWr
 void KobukiBridgeNodelet::diagnoseWatchdog(diagnostic_updater::DiagnosticStatusWrapper& stat)
 {
   std::lock_guard<std::mutex> lock(mutex_);
-  const double now = ros::Time::now().toSec();
+  const double now = steadySeconds();
   if (driver_->motionRunning())
     stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "motion command running");
   else if (driver_->watchdogTripped(now))
@@ -725,6 +813,16 @@ void KobukiBridgeNodelet::diagnoseMotion(diagnostic_updater::DiagnosticStatusWra
     stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "idle");
   stat.add("Last result", last_motion_result_);
   stat.add("Block reason", driver_->blockReason());
+}
+
+void KobukiBridgeNodelet::diagnoseParameters(diagnostic_updater::DiagnosticStatusWrapper& stat)
+{
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (driver_->configError().empty())
+    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "limits valid");
+  else
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "parameters refused, base held still: %s",
+                  driver_->configError().c_str());
 }
 }  // namespace kobuki_bridge
 

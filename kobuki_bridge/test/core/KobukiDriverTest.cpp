@@ -487,3 +487,15 @@ TEST(KobukiDriverTest, StopPacketIsTheDocumentedStop)
   const std::vector<uint8_t> expected = {0xAA, 0x55, 0x06, 0x01, 0x04, 0x00, 0x00, 0x00, 0x00, 0x03};
   EXPECT_EQ(KobukiDriver::stopPacket(), expected);
 }
+
+// Found by kobuki_driver_fuzzer: after disconnected() (and before connected()) the driver still counted
+// the old link's sensor data as fresh, so a command packet asked for then could drive on it.
+TEST(KobukiDriverTest, NothingDrivesOnTheDataOfALostLink)
+{
+  KobukiDriver driver = ready();
+  driver.setVelocity(twist(0.2, 0.0), 0.05);
+  EXPECT_EQ(commandAt(driver, 0.05).base_control->speed, 200);
+  driver.disconnected("hang-up");
+  EXPECT_TRUE(driver.sensorsStale(0.06));
+  EXPECT_EQ(decode(driver.commandPacket(0.06)).base_control->speed, 0);
+}
