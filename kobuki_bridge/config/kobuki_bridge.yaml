@@ -6,6 +6,20 @@
 # REP-145), sensors/state (kobuki_bridge/SensorState: bumper, cliff, wheel drop, buttons, ...),
 # sensors/battery (sensor_msgs/BatteryState, 1 Hz), /diagnostics, TF odom_frame -> base_frame;
 # subscribes cmd_vel (geometry_msgs/Twist); action server motion (kobuki_bridge/Motion).
+#
+# Safety (issue 12):
+# - Limits are checked at load. A negative, zero or non-finite limit, or one beyond the base (0.7 m/s at a
+#   wheel), is REFUSED: the bridge logs an ERROR naming every bad parameter, keeps publishing odometry,
+#   sensors and diagnostics ("Parameters" ERROR), but never drives: every command sent is a stop, cmd_vel
+#   and motion goals are refused with the reason. Fix the value and restart the bridge. (Link timeouts and
+#   battery thresholds do not move the base: bad ones fall back to their defaults with a warning.)
+# - Every timeout (cmd_vel watchdog, sensor_timeout, link) runs on the host's steady clock, never on ROS
+#   time: a clock step, a restarted simulation or a looping bag cannot disable them.
+# - No wheel ever exceeds the limit of the command's source: cmd_vel/max_linear_speed for cmd_vel (a
+#   faster request is scaled down along the same curve), motion/max_linear_speed for the motion commands
+#   (the heading correction takes its share from the forward speed).
+# - A stop is sent right after the port opens, before it is closed (disconnect, shutdown) and from a
+#   SIGTERM handler; the firmware keeps driving at the last command it received otherwise.
 
 port: /dev/kobuki                # string: serial device (the udev rule creates /dev/kobuki); 115200 8N1 raw
 odom_frame: odom                 # string: frame of the odometry pose
@@ -25,26 +39,36 @@ robot:
   wheel_radius: 0.035            # double, m
   ticks_per_wheel_revolution: 2578.33  # double, ticks: 52 per motor revolution * 49.583 gear
 
-cmd_vel:
-  timeout: 0.6                   # double, s: watchdog; the base stops when no cmd_vel came for this long
-  max_linear_speed: 0.7          # double, m/s: cmd_vel is clamped to this (hardware limit 0.7)
-  max_angular_speed: 1.9         # double, rad/s: cmd_vel is clamped to this (gyro reliable below 110 deg/s = 1.92)
+sensor_timeout: 0.2              # double, s, (0, cmd_vel/timeout]: without a basic-sensors sub-payload whose firmware
+                                 #   timestamp moved for this long, hazards and odometry are stale: the base is stopped
+                                 #   and a running motion command aborts
 
-motion:                          # the motion commands (action "motion"): P controller on position, gyro heading
-  max_linear_speed: 0.4          # double, m/s: thesis limit (wheel slip above)
+cmd_vel:
+  timeout: 0.6                   # double, s, (0, 5]: watchdog; the base stops when no cmd_vel came for this long
+  max_linear_speed: 0.7          # double, m/s, (0, 0.7]: cmd_vel is clamped to this, and so is each wheel (hardware limit 0.7)
+  max_angular_speed: 1.9         # double, rad/s, (0, 2*0.7/wheel_base]: cmd_vel is clamped to this (gyro reliable below 110 deg/s = 1.92)
+
+motion:                          # the motion commands (action "motion"): P controller on position, gyro heading;
+                                 # every value finite and > 0 unless said otherwise, else refused
+  max_linear_speed: 0.4          # double, m/s, (0, 0.7]: thesis limit (wheel slip above); no wheel exceeds it
   max_angular_speed: 1.5708      # double, rad/s: thesis limit 0.5*pi
   linear_acceleration: 0.5       # double, m/s^2: start ramp
   angular_acceleration: 2.0      # double, rad/s^2: start ramp
   linear_gain: 1.5               # double, 1/s: P gain on the remaining distance
   angular_gain: 2.0              # double, 1/s: P gain on the remaining angle
   heading_gain: 3.0              # double, 1/s: P gain holding the start heading while driving straight
-  max_heading_correction: 0.3    # double, rad/s: limit of that correction
+  max_heading_correction: 0.3    # double, rad/s, >= 0, * wheel_base/2 < max_linear_speed: limit of that correction
   min_linear_speed: 0.02         # double, m/s: floor of the P output so the goal is reached
   min_angular_speed: 0.1         # double, rad/s: floor of the P output so the goal is reached
   distance_tolerance: 0.003      # double, m: done when this close
   angle_tolerance: 0.0035        # double, rad: done when this close (0.2 deg)
   timeout_factor: 3.0            # double, -: abort after factor * nominal duration + margin
-  timeout_margin: 5.0            # double, s
+  timeout_margin: 5.0            # double, s, >= 0
+  max_distance: 5.0              # double, m: straight goals longer than this are refused
+  max_angle: 12.566              # double, rad: rotation goals larger than this (two turns) are refused
+  max_overshoot_distance: 0.1    # double, m: a straight goal aborts once the base is this much farther from its start
+                                 #   (in any direction) than the goal asked for
+  max_overshoot_angle: 0.35      # double, rad: a rotation aborts once it turned this much more than asked for
 
 link:
   timeout: 0.1                   # double, s: the link counts as alive while valid packets came within this

@@ -102,3 +102,13 @@ class Diagnostics:
             if kv.key == key:
                 return kv.value
         return None
+
+
+def stamp_of_stop(history, after_stamp, speed=0.01):
+    """Stamp [s] of the first message in history (Latest.snapshot() of sim/true_pose) stamped after
+    after_stamp whose true linear and angular speed are both below speed, or None."""
+    for _, msg in history:
+        t = msg.header.stamp.to_sec()
+        if t > after_stamp and abs(msg.twist.twist.linear.x) < speed and abs(msg.twist.twist.angular.z) < speed:
+            return t
+    return None

@@ -233,3 +233,19 @@ TEST(SimulatedBaseTest, GarbledCommandsAreIgnored)
   EXPECT_EQ(base.lastCommand().speed, 0);
   EXPECT_EQ(base.statistics().bad_command_packets, 1u);
 }
+
+// The documented worst case: no firmware-side command timeout. The base keeps its last command for as
+// long as no other comes, so every stop the rostests see is the host's doing.
+TEST(SimulatedBaseTest, KeepsTheLastCommandWhenCommandsStop)
+{
+  sim::SimulatedBase base(exactConfig());
+  Commands c;
+  c.base_control = BaseControl();
+  c.base_control->speed = 200;
+  send(base, c);
+  for (int i = 0; i < 500; ++i)  // 10 s without a command
+    base.step(0.02);
+  EXPECT_NEAR(base.trueTwist().linear, 0.2, 1e-9);
+  EXPECT_NEAR(base.truePose().x, 2.0, 0.02);
+  EXPECT_EQ(base.lastCommand().speed, 200);
+}

@@ -1,6 +1,13 @@
 // A simulated Kobuki: parses command bytes, integrates commanded wheel speeds into true motion,
 // encoder ticks and a biased, noisy gyro, and produces feedback packets with optional faults
 // (corrupt bytes, truncated packets, garbage). ROS-free; the node wraps it in a pseudo-terminal.
+//
+// When commands stop: the simulated base keeps driving at the last base control command it received,
+// forever (also while "unplugged"), until another command arrives. The Kobuki's published protocol
+// description documents no firmware-side command timeout, and the reference driver implements the
+// command timeout on the host (its cmd_vel timeout); so nothing known guarantees that the real base
+// stops by itself. The simulator takes that worst case on purpose: any stop a test observes comes from
+// the host side (the bridge's watchdog, its stale-data stop, the stop it sends on open and close).
 #pragma once
 
 #include <cstdint>
