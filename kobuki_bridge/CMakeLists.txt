@@ -93,7 +93,8 @@ if(CATKIN_ENABLE_TESTING)
   endif()
 
   # rostests with the simulator
-  foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware recorder)
+  foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware recorder
+                       stop_on_exit)
     add_rostest(test/rostest/${rostest_file}.test DEPENDENCIES kobuki_bridge_nodelets kobuki_sim kobuki_recorder)
   endforeach()
 endif()
