@@ -207,11 +207,13 @@ std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedba
     motion_command_ = Twist2D();
     return outcome(out);
   }
-  bool limited = false;
-  const Twist2D allowed = filterVelocity(out.command, hazards_, &limited);
-  if (limited && (allowed.linear != out.command.linear || controller_.type() == MotionType::Rotate))
+  // A hazard aborts the goal whatever it asks for at this step (a zero step, at the start of the ramp, must
+  // not let it survive to resume later). Backing straight away from a bumper or a cliff is the exception,
+  // as for cmd_vel; the filter then removes the heading correction (no turning into the obstacle).
+  const bool backing_away = controller_.type() == MotionType::Straight && controller_.target() < 0.0;
+  if (hazards_.wheel_drop || (hazards_.any() && !backing_away))
     return cancelMotion("stopped: " + hazards_.describe());
-  motion_command_ = allowed;
+  motion_command_ = filterVelocity(out.command, hazards_);
   return std::nullopt;
 }
 

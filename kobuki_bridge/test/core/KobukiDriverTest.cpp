@@ -499,3 +499,37 @@ TEST(KobukiDriverTest, NothingDrivesOnTheDataOfALostLink)
   EXPECT_TRUE(driver.sensorsStale(0.06));
   EXPECT_EQ(decode(driver.commandPacket(0.06)).base_control->speed, 0);
 }
+
+// Found by kobuki_driver_fuzzer: a hazard aborted a motion only when it changed the command of that very
+// step. With motion/min_linear_speed 0, the first step after the start asks for no forward speed (the
+// ramp starts at zero), so a lifted wheel reported then left the goal running (held still, to resume
+// when the wheel came down).
+TEST(KobukiDriverTest, ALiftedWheelAbortsAMotionWhateverItAsksForAtThatMoment)
+{
+  DriverConfig config;
+  config.motion.min_linear_speed = 0.0;
+  KobukiDriver driver = ready(config);
+  std::string error;
+  ASSERT_TRUE(driver.startStraight(1.0, error)) << error;
+  Feedback lifted = basic(0);  // same firmware time as the start: no time elapsed, the ramp is at zero
+  lifted.basic_sensors->wheel_drop = BasicSensors::kWheelDropRight;
+  const auto done = driver.handleFeedback(lifted, 0.01);
+  ASSERT_TRUE(done);
+  EXPECT_FALSE(done->succeeded);
+  EXPECT_NE(done->message.find("wheel lifted"), std::string::npos) << done->message;
+  EXPECT_FALSE(driver.motionRunning());
+}
+
+TEST(KobukiDriverTest, ABumperLetsABackwardsMotionBackAway)
+{
+  KobukiDriver driver = ready();
+  std::string error;
+  ASSERT_TRUE(driver.startStraight(-0.3, error)) << error;
+  Feedback bumped = basic(20);
+  bumped.basic_sensors->bumper = BasicSensors::kBumperCentre;
+  EXPECT_FALSE(driver.handleFeedback(bumped, 0.02));
+  EXPECT_TRUE(driver.motionRunning());
+  const Commands c = decode(driver.commandPacket(0.02));
+  EXPECT_LT(c.base_control->speed, 0);
+  EXPECT_EQ(c.base_control->radius, 0);  // no turning into it
+}

@@ -84,3 +84,26 @@ TEST(VelocityCommandTest, WheelSpeedsInvertTheCommand)
       EXPECT_NEAR(w_back, w, 0.02) << v << " " << w;
     }
 }
+
+TEST(VelocityCommandTest, WheelLimitKeepsTheCurveAndStopsOnNonFinite)
+{
+  Twist2D fast;
+  fast.linear = 0.6;
+  fast.angular = 2.0;  // outer wheel 0.6 + 2.0 * 0.115 = 0.83 m/s
+  EXPECT_NEAR(fastestWheelSpeed(fast), 0.83, 1e-12);
+  const Twist2D limited = limitWheelSpeed(fast, 0.5);
+  EXPECT_NEAR(fastestWheelSpeed(limited), 0.5, 1e-12);
+  EXPECT_NEAR(limited.linear / limited.angular, fast.linear / fast.angular, 1e-12);  // same radius
+  const Twist2D slow = limitWheelSpeed(limited, 0.7);
+  EXPECT_EQ(slow.linear, limited.linear);  // within the limit: unchanged
+  EXPECT_EQ(slow.angular, limited.angular);
+  Twist2D bad;
+  bad.linear = std::nan("");
+  EXPECT_EQ(limitWheelSpeed(bad, 0.5).linear, 0.0);
+  bad.linear = 0.1;
+  bad.angular = std::numeric_limits<double>::infinity();
+  const Twist2D stopped = limitWheelSpeed(bad, 0.5);
+  EXPECT_EQ(stopped.linear, 0.0);
+  EXPECT_EQ(stopped.angular, 0.0);
+  EXPECT_EQ(limitWheelSpeed(fast, 0.0).linear, 0.0);  // no valid limit: stop
+}

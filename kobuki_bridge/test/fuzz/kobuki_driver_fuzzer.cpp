@@ -5,6 +5,7 @@
 //     motion/max_linear_speed), nor the base's 0.7 m/s;
 //   - a lifted wheel gives a stop; a bumper or a cliff never lets the base go forward or turn
 //     (straight reverse, backing away, is the one motion allowed, by cmd_vel or a backwards goal);
+//     a lifted wheel aborts any motion command;
 //   - the watchdog always fires: without an accepted cmd_vel within cmd_vel/timeout (or with the clock
 //     behind the last one) and no motion running, the command is a stop;
 //   - without any basic-sensors sub-payload within sensor_timeout the command is a stop and no
@@ -135,6 +136,8 @@ struct Harness
       last_basic_sensors = now;
     driver.handleFeedback(f, now);
     checkOdometry();
+    if (config_valid && driver.hazards().wheel_drop)
+      check(!driver.motionRunning(), "a motion command survives a lifted wheel");
   }
 
   void checkOdometry()
