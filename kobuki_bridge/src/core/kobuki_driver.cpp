@@ -70,7 +70,10 @@ std::string validate(const DriverConfig& c)
   MotionConfig motion = c.motion;
   motion.wheel_base = c.odometry.wheel_base;  // as the driver uses it
   problems << validateOdometry(c.odometry) << MotionController::validate(motion);
-  return problems.str();
+  std::string text = problems.str();
+  if (text.size() >= 2 && text.compare(text.size() - 2, 2, "; ") == 0)
+    text.resize(text.size() - 2);
+  return text;
 }
 
 KobukiDriver::KobukiDriver(const DriverConfig& config)
