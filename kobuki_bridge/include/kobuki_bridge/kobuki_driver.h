@@ -148,6 +148,7 @@ private:
   Hazards hazards_;
   std::optional<uint16_t> last_sensor_timestamp_;  ///< firmware clock of the last basic sensors [ms]
   std::optional<double> last_fresh_sensors_;      ///< host time of the last one whose timestamp moved [s]
+  std::optional<double> last_sensors_;            ///< host time of the last one, moved or not [s]
   bool have_gyro_ = false;
   double gyro_rate_ = 0.0;
 

@@ -94,7 +94,9 @@ std::vector<uint8_t> KobukiDriver::stopPacket()
 
 bool KobukiDriver::sensorsStale(double now) const
 {
-  return !last_fresh_sensors_ || now < *last_fresh_sensors_ || now - *last_fresh_sensors_ > config_.sensor_timeout;
+  // A clock behind any packet's arrival went backwards: nothing is fresh then.
+  return !last_fresh_sensors_ || now < *last_fresh_sensors_ || (last_sensors_ && now < *last_sensors_) ||
+         now - *last_fresh_sensors_ > config_.sensor_timeout;
 }
 
 std::optional<MotionOutcome> KobukiDriver::checkTimeouts(double now)
@@ -126,6 +128,7 @@ void KobukiDriver::connected(double /*now*/)
   // Sensor data of the previous link says nothing about the base now.
   last_sensor_timestamp_.reset();
   last_fresh_sensors_.reset();
+  last_sensors_.reset();
   // The device behind the path may have changed: check its firmware again.
   firmware_state_ = FirmwareState::Unknown;
   last_version_request_.reset();
@@ -136,6 +139,7 @@ std::optional<MotionOutcome> KobukiDriver::disconnected(const std::string& reaso
   // Without a link there is no fresh data: nothing may drive on what came before.
   last_sensor_timestamp_.reset();
   last_fresh_sensors_.reset();
+  last_sensors_.reset();
   return cancelMotion("link lost: " + reason);
 }
 
@@ -181,6 +185,7 @@ std::optional<MotionOutcome> KobukiDriver::handleFeedback(const protocol::Feedba
     if (!last_sensor_timestamp_ || feedback.basic_sensors->timestamp != *last_sensor_timestamp_)
       last_fresh_sensors_ = now;
     last_sensor_timestamp_ = feedback.basic_sensors->timestamp;
+    last_sensors_ = now;
     OdometrySample sample;
     sample.timestamp = feedback.basic_sensors->timestamp;
     sample.left_encoder = feedback.basic_sensors->left_encoder;

@@ -533,3 +533,18 @@ TEST(KobukiDriverTest, ABumperLetsABackwardsMotionBackAway)
   EXPECT_LT(c.base_control->speed, 0);
   EXPECT_EQ(c.base_control->radius, 0);  // no turning into it
 }
+
+// Found by kobuki_driver_fuzzer: freshness was judged against the last packet whose firmware clock moved
+// only. Fresh data at 5.0 s, a frozen-clock packet at 10.0 s, then the host clock back at 5.1 s: the data
+// counted as 0.1 s old and the base drove. A clock behind any packet's arrival went backwards: stale.
+TEST(KobukiDriverTest, AClockBehindTheLastPacketIsNeverFresh)
+{
+  KobukiDriver driver = ready();
+  driver.setVelocity(twist(0.2, 0.0), 5.0);
+  driver.handleFeedback(basic(100), 5.0);
+  EXPECT_EQ(decode(driver.commandPacket(5.0)).base_control->speed, 200);
+  driver.handleFeedback(basic(100), 10.0);  // frozen firmware clock
+  EXPECT_TRUE(driver.sensorsStale(5.1));
+  driver.setVelocity(twist(0.2, 0.0), 5.1);
+  EXPECT_EQ(decode(driver.commandPacket(5.1)).base_control->speed, 0);
+}
