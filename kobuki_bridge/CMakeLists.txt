@@ -94,7 +94,7 @@ if(CATKIN_ENABLE_TESTING)
 
   # rostests with the simulator
   foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware recorder
-                       stop_on_exit clock_backwards invalid_limits)
+                       stop_on_exit clock_backwards invalid_limits mute_feedback)
     add_rostest(test/rostest/${rostest_file}.test DEPENDENCIES kobuki_bridge_nodelets kobuki_sim kobuki_recorder)
   endforeach()
 endif()

@@ -1,7 +1,8 @@
 // kobuki_sim: a simulated Kobuki behind a pseudo-terminal in raw mode. It streams the real
 // protocol at 50 Hz (optionally faster than real time, publishing /clock), answers version and id
 // requests, publishes its true pose for tests, injects faults, and fakes unplugging by closing the
-// pseudo-terminal and removing the device symlink for a while.
+// pseudo-terminal and removing the device symlink for a while. On sim/mute (std_msgs/Bool) it stops streaming
+// feedback but keeps obeying commands (a stuck firmware or a broken TX line).
 // With ~script (a text file of "t x y theta" [s m m rad] lines, the base relative to its start) the base follows
 // that trajectory instead of the commands, t counted from the ROS time received on ~script_origin_topic
 // (std_msgs/Time; until then it holds the first pose): a test drives it along the same motion a rendered camera
@@ -209,6 +210,12 @@ public:
       clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
     unplug_srv_ = nh_.advertiseService("sim/unplug", &KobukiSimNode::onUnplug, this);
     hazards_srv_ = nh_.advertiseService("sim/set_hazards", &KobukiSimNode::onSetHazards, this);
+    // A mute base still reads and obeys commands but streams no feedback (a stuck firmware, a broken
+    // TX line): only the host's stale-data stop can then stop it.
+    mute_sub_ = nh_.subscribe<std_msgs::Bool>("sim/mute", 1, [this](const std_msgs::Bool::ConstPtr& msg) {
+      if (mute_.exchange(msg->data) != msg->data)
+        ROS_INFO("kobuki_sim: feedback %s", msg->data ? "muted (commands still obeyed)" : "streaming again");
+    });
     ROS_INFO("kobuki_sim: device %s, %.0f Hz, time x%.1f%s, firmware %s, slip %.4f/%.4f, gyro bias %.2e rad/s, "
              "faults corrupt %.2f truncate %.2f garbage %.2f, unplug every %.1f s",
              device_.c_str(), rate_, time_scale_, publish_clock_ ? " (publishing /clock)" : "",
@@ -302,7 +309,7 @@ private:
       }
     }
     const std::vector<uint8_t> packet = script_.empty() ? base_->step(dt) : base_->stepTo(scriptPose(), dt);
-    if (pty_.isOpen())
+    if (pty_.isOpen() && !mute_)
     {
       const ssize_t n = ::write(pty_.fd(), packet.data(), packet.size());
       if (n < static_cast<ssize_t>(packet.size()))
@@ -442,6 +449,8 @@ private:
   std::string script_file_;
   std::vector<ScriptPose> script_;  ///< empty: follow the commands
   ros::Subscriber script_origin_sub_;
+  ros::Subscriber mute_sub_;
+  std::atomic<bool> mute_{false};  ///< sim/mute: no feedback written
   bool script_started_ = false;
   double script_origin_ = 0.0;      ///< [s] ROS time of script time 0
 };
