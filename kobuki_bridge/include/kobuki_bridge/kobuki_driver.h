@@ -91,6 +91,9 @@ public:
   /// Aborts a running motion command; returns its outcome, or nullopt if none ran.
   std::optional<MotionOutcome> cancelMotion(const std::string& reason);
   bool motionRunning() const { return controller_.running(); }
+  /// The running (or last) motion's kind and signed target [m or rad].
+  MotionType motionType() const { return controller_.type(); }
+  double motionTarget() const { return controller_.target(); }
   /// Signed distance [m] or angle [rad] still to go of the running motion.
   double motionRemaining() const { return motion_remaining_; }
 

@@ -5,7 +5,7 @@
 //     motion/max_linear_speed), nor the base's 0.7 m/s;
 //   - a lifted wheel gives a stop; a bumper or a cliff never lets the base go forward or turn
 //     (straight reverse, backing away, is the one motion allowed, by cmd_vel or a backwards goal);
-//     a lifted wheel aborts any motion command;
+//     a lifted wheel aborts any motion command, a bumper or a cliff every one but a backwards straight;
 //   - the watchdog always fires: without an accepted cmd_vel within cmd_vel/timeout (or with the clock
 //     behind the last one) and no motion running, the command is a stop;
 //   - without any basic-sensors sub-payload within sensor_timeout the command is a stop and no
@@ -138,6 +138,9 @@ struct Harness
     checkOdometry();
     if (config_valid && driver.hazards().wheel_drop)
       check(!driver.motionRunning(), "a motion command survives a lifted wheel");
+    if (config_valid && driver.hazards().any() && driver.motionRunning())
+      check(driver.motionType() == MotionType::Straight && driver.motionTarget() < 0.0,
+            "a motion command other than backing straight away survives a bumper or cliff");
   }
 
   void checkOdometry()
