@@ -74,6 +74,9 @@ add_library(kinect_vo_nodelets
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_nodelets kinect_vo_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
 add_dependencies(kinect_vo_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
+# The save services write through octomap_sink's SafeFiles (one atomic writer, paths kept inside a directory).
+target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_nodelets ${octomap_sink_LIBRARIES})
 
 install(TARGETS kinect_vo_core kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -6,6 +6,7 @@
 <launch>
   <arg name="dataset"/>
   <arg name="out" default=""/>
+  <arg name="output_directory" default="$(arg out)"/>  <!-- save services write only here ('': ~/.ros/kinect_vo) -->
   <arg name="rate" default="30"/>                <!-- [Hz] simulated sensor rate -->
   <arg name="start" default="0"/>
   <arg name="end" default="-1"/>
@@ -29,6 +30,7 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
+    <arg name="output_directory" value="$(arg output_directory)"/>
   </include>
 
   <node pkg="nodelet" type="nodelet" name="dataset_player" output="screen"

@@ -12,6 +12,7 @@
   <arg name="landmark_map_file" default=""/>        <!-- a saved landmark map to localise in at start -->
   <arg name="debug_addresses" default="false"/>     <!-- publish message addresses (zero-copy test) -->
   <arg name="robot_state_publisher" default="true"/>
+  <arg name="output_directory" default=""/>         <!-- where save services may write ('': ~/.ros/kinect_vo) -->
   <arg name="fixed_frame" value="$(eval 'map' if publish_map_to_odom else 'odom')"/>
 
   <!-- Every parameter with its default and unit: kinect_vo/config/nodelets.yaml. -->
@@ -40,6 +41,7 @@
     <param name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
     <param name="landmark_map_file" value="$(arg landmark_map_file)"/>
     <param name="debug/publish_addresses" value="$(arg debug_addresses)"/>
+    <param if="$(eval output_directory != '')" name="output_directory" value="$(arg output_directory)"/>
   </node>
 
   <!-- Written by another package; with map:=true and the package missing, only this loader fails. -->

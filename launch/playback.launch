@@ -7,6 +7,7 @@
 <launch>
   <arg name="bag"/>
   <arg name="out" default=""/>
+  <arg name="output_directory" default="$(arg out)"/>  <!-- save services write only here ('': ~/.ros/kinect_vo) -->
   <arg name="rate" default="1.0"/>               <!-- rosbag play speed factor -->
   <arg name="delay" default="2.0"/>              <!-- [s] rosbag play waits this long after advertising -->
   <arg name="loop" default="false"/>             <!-- rosbag play -l (time restarts: the estimator resets) -->
@@ -27,6 +28,7 @@
     <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
+    <arg name="output_directory" value="$(arg output_directory)"/>
     <arg name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
   </include>
 

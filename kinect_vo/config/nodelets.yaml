@@ -62,6 +62,13 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   landmarks/pcd_binary: true      # bool: vo/save_landmarks writes DATA binary (false: ascii)
   path/publish_rate: 2.0          # double [Hz, stamp time]: vo/path at most this often, only while subscribed
   path/max_poses: 10000           # int [-]: vo/path keeps the newest this many poses
+  trajectory/max_poses: 1000000   # int [-]: poses kept for vo/save_trajectory (64 B each: 64 MB, 9.3 h at 30 Hz);
+                                  #   beyond it the oldest are dropped (logged, and noted in the saved header)
+  output_directory: ""            # string: vo/save_trajectory and vo/save_landmarks write only inside this directory
+                                  #   (created if missing; relative request paths are relative to it); a path that
+                                  #   resolves outside it ('..', a symlink, an absolute path elsewhere) is refused.
+                                  #   "": $ROS_HOME/kinect_vo (~/.ros/kinect_vo without ROS_HOME); the launch files'
+                                  #   out argument sets it
   landmark_map_file: ""           # string: PCD written by vo/save_landmarks (descriptors beside it, .desc) to localise
                                   #   in at start; the fixed frame is then that map's frame
   landmark_map/relocalise_frames: 90  # int [-]: frames without a match in the loaded map before starting afresh

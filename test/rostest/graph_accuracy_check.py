@@ -33,7 +33,10 @@ class GraphAccuracy(unittest.TestCase):
         self.assertGreaterEqual(tracked / len(statuses), min_tracked, f"only {tracked}/{len(statuses)} tracked")
         self.assertEqual({s.segment for s in statuses}, {0}, "the estimator restarted during a single pass")
 
-        out = tempfile.mkdtemp(prefix="graph_accuracy_")
+        # The estimator saves only inside its output_directory (the .test sets a fresh one).
+        out_root = rospy.get_param("/pose_estimator/output_directory")
+        os.makedirs(out_root, exist_ok=True)
+        out = tempfile.mkdtemp(prefix="graph_accuracy_", dir=out_root)
         try:
             rospy.wait_for_service("vo/save_trajectory", timeout=10.0)
             path = os.path.join(out, "trajectory.txt")

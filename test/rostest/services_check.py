@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Every service of the graph answers: vo/save_trajectory and vo/save_landmarks write their files (and report an
-unwritable path without losing anything), vo/reset starts a new segment, both nodelets take live
+"""Every service of the graph answers: vo/save_trajectory and vo/save_landmarks write their files inside the
+estimator's output_directory only (a path leading out of it by '..', an absolute path elsewhere or a symlink is
+refused with the reason; an unwritable path is reported without losing anything), vo/reset starts a new segment, both nodelets take live
 dynamic_reconfigure changes, and, with ~map true, the map server's save_map / get_map / reset answer."""
 import os
 import sys
@@ -34,7 +35,10 @@ class Services(unittest.TestCase):
     def setUp(self):
         self.log = StatusLog()
         self.assertTrue(self.log.wait_for(20, timeout=40.0), "the graph does not run")
-        self.out = tempfile.mkdtemp(prefix="services_")
+        # The estimator saves only inside its output_directory (the .test sets a fresh one under /tmp).
+        self.out_root = rospy.get_param("/pose_estimator/output_directory")
+        os.makedirs(self.out_root, exist_ok=True)
+        self.out = tempfile.mkdtemp(prefix="services_", dir=self.out_root)
 
     def test_vo_services(self):
         save_trajectory = service("vo/save_trajectory", SaveFile)
@@ -46,6 +50,24 @@ class Services(unittest.TestCase):
         failed = save_trajectory(UNWRITABLE + ".txt")
         self.assertFalse(failed.success)
         self.assertIn("nonexistent_kinect_vo_dir", failed.message)
+        unwritable = save_trajectory(os.path.join(self.out, "no_such_subdir", "t.txt"))
+        self.assertFalse(unwritable.success, unwritable.message)
+
+        # Nothing outside output_directory: '..', an absolute path elsewhere, a symlink that leads out.
+        outside = tempfile.mkdtemp(prefix="services_outside_")
+        os.symlink(outside, os.path.join(self.out, "link_out"))
+        for request in (os.path.join(self.out, "..", "..", os.path.basename(outside), "escape.txt"),
+                        os.path.join(outside, "escape.txt"),
+                        os.path.join(self.out, "link_out", "escape.txt"),
+                        "../escape.txt"):
+            refused = save_trajectory(request)
+            self.assertFalse(refused.success, f"{request}: {refused.message}")
+            self.assertIn("outside", refused.message, request)
+            refused = service("vo/save_landmarks", SaveFile)(request.replace(".txt", ".pcd"))
+            self.assertFalse(refused.success, f"{request}: {refused.message}")
+        self.assertEqual(os.listdir(outside), [], "a refused save wrote outside output_directory")
+        relative = save_trajectory(os.path.relpath(path, self.out_root))  # relative: inside output_directory
+        self.assertTrue(relative.success, relative.message)
         again = save_trajectory(path)  # nothing was lost by the failure
         self.assertTrue(again.success, again.message)
         self.assertGreaterEqual(len(lines(path)), poses)

@@ -73,7 +73,10 @@ class TfTree(unittest.TestCase):
         # The trajectory's first pose (the first frame, whenever this test subscribed) is the camera optical frame
         # where the URDF puts it with the base at the origin of odom: (-0.087, -0.0125, 0.0102 + 0.287) m, z forward.
         rospy.wait_for_service("vo/save_trajectory", timeout=10.0)
-        with tempfile.TemporaryDirectory() as out:
+        # The estimator saves only inside its output_directory (the .test sets a fresh one).
+        out_root = rospy.get_param("/pose_estimator/output_directory")
+        os.makedirs(out_root, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=out_root) as out:
             path = os.path.join(out, "trajectory.txt")
             reply = rospy.ServiceProxy("vo/save_trajectory", SaveFile)(path)
             self.assertTrue(reply.success, reply.message)

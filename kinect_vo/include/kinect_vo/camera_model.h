@@ -19,7 +19,11 @@ struct CameraModel {
   /// Distortion k1 k2 p1 p2 k3 [-]; all zero for a rectified image.
   std::array<double, 5> distortion{{0, 0, 0, 0, 0}};
 
-  /// Empty when usable; otherwise why not (zero or non-finite focal length, bad size).
+  /// The largest image side accepted [px] (far beyond any RGB-D camera; keeps every pixel count an int).
+  static constexpr int kMaxSide = 16384;
+
+  /// Empty when usable; otherwise why not (bad size, zero, non-finite or absurd focal length, principal
+  /// point far outside the image, non-finite or absurd distortion).
   std::string validate() const;
 
   bool hasDistortion() const;

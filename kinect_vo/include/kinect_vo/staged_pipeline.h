@@ -10,6 +10,7 @@
 #include <functional>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "kinect_vo/feature_frontend.h"
@@ -102,7 +103,11 @@ class StagedPipeline {
   ~StagedPipeline();  // finish() then join
 
   /// Hands a frame to stage 2 (from the caller's thread, stage 1). Thread-compatible with itself only.
-  void submit(std::int64_t index, RgbdFrame&& frame);
+  /// Returns false once a stage has failed (see error()): the frame is not processed.
+  bool submit(std::int64_t index, RgbdFrame&& frame);
+  /// Empty while every stage runs; else the first exception that escaped a stage (or its callback), e.g.
+  /// "motion stage failed: ...". The failed pipeline stops: the other stages drain and end.
+  std::string error() const;
   /// Lets every stage finish what it holds and joins the threads. Idempotent.
   void finish();
 
@@ -120,6 +125,8 @@ class StagedPipeline {
   void frontendLoop();
   void estimatorLoop();
   void mapLoop();
+  // Records the exception being handled as the pipeline's error and wakes every stage to stop.
+  void fail(const char* stage);
 
   FeatureFrontend frontend_;
   PoseEstimator estimator_;
@@ -131,6 +138,9 @@ class StagedPipeline {
       estimated_{0};
   std::thread frontend_thread_, estimator_thread_, map_thread_;
   bool finished_ = false;
+  std::atomic<bool> failed_{false};
+  mutable std::mutex error_mutex_;
+  std::string error_;
 };
 
 }  // namespace kinect_vo

@@ -24,6 +24,10 @@ enum Stage { kStageMask, kStageContrast, kStageCloud, kStageFeatures, kStageLoca
              kStageRansac, kStageIntegrate, kStageCount };
 const char* stageName(int stage);
 
+/// What the exception being handled says (call only inside a catch block): its what() for a
+/// std::exception, else "unknown exception". For the catch-alls that keep a thread alive.
+std::string describeCurrentException();
+
 using StageTimes = std::array<double, kStageCount>;  ///< [ms] per stage
 
 struct FrameResult {

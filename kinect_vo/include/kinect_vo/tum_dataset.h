@@ -1,6 +1,7 @@
 #pragma once
 // Reading a TUM-format RGB-D directory (associations.txt, rgb/, depth/) with its dataset.yaml.
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,32 @@ struct DatasetEntry {
   std::string depth_file;    ///< relative to the directory
 };
 
+/// One line of a dataset's odometry.txt: the base's planar pose.
+struct BaseOdometry {
+  double stamp = 0.0;  ///< [s]
+  double x = 0.0;      ///< [m]
+  double y = 0.0;      ///< [m]
+  double theta = 0.0;  ///< [rad]
+};
+
+/// The latest stamp a dataset may carry [s]: ros::Time holds unsigned 32-bit seconds, and a player adds
+/// loops and offsets on top, so stamps stay well below (year 2096).
+constexpr double kMaxDatasetStamp = 4.0e9;
+
+/// Whether `path` is relative, has no '..' component and no control character (a lexical check: a dataset
+/// whose rgb/ folder is a symlink is fine, a line naming ../../etc/passwd is not).
+bool isSafeRelativePath(const std::string& path);
+
+/// Parses associations.txt ("t_rgb rgb_file t_depth depth_file" per line, '#' comments). Lines that are
+/// malformed, have a negative, non-finite or absurd stamp, or an image path that is absolute or contains
+/// '..' are skipped; returns their count and the first one's reason in `first_problem`.
+int parseAssociations(std::istream& in, std::vector<DatasetEntry>& entries, std::string& first_problem);
+
+/// Parses odometry.txt ("t x y theta" per line, '#' comments), skipping malformed lines, stamps that are
+/// negative, non-finite, absurd or go back in time, and non-finite or absurd poses; returns the count
+/// skipped and the first reason.
+int parseBaseOdometry(std::istream& in, std::vector<BaseOdometry>& poses, std::string& first_problem);
+
 class TumDataset {
  public:
   /// Reads `dir`/dataset.yaml and `dir`/associations.txt. Returns an empty string on success, else why not.
@@ -47,6 +74,8 @@ class TumDataset {
   const DatasetInfo& info() const { return info_; }
   const std::vector<DatasetEntry>& entries() const { return entries_; }
   int skippedLines() const { return skipped_lines_; }
+  /// Why the first skipped line was skipped ("line N: reason"); empty when none was.
+  const std::string& firstSkipReason() const { return first_skip_reason_; }
   const std::string& directory() const { return dir_; }
   /// True when load() resamples depth onto the colour grid.
   bool registersDepth() const { return registrar_.configured(); }
@@ -63,6 +92,7 @@ class TumDataset {
   DatasetInfo info_;
   std::vector<DatasetEntry> entries_;
   int skipped_lines_ = 0;
+  std::string first_skip_reason_;
   DepthRegistrar registrar_;
   std::string registration_note_;
   CameraModel colour_camera_;  // what frames carry: the colour camera's intrinsics
@@ -72,6 +102,11 @@ class TumDataset {
 
 /// Parses a dataset.yaml file (schema of the shared data: fx fy cx cy width height distortion depth_scale
 /// depth_invalid (a number or a list) depth_registered_to_rgb groundtruth name).
+/// Values are checked too: CameraModel::validate(), depth_scale positive and at most 1e6, depth_invalid
+/// within 0..65535, finite depth_to_rgb shifts, a relative groundtruth path without '..'.
 std::string readDatasetInfo(const std::string& path, DatasetInfo& info);
+
+/// The same from the file's text; `path` only names it in messages.
+std::string parseDatasetInfo(const std::string& text, const std::string& path, DatasetInfo& info);
 
 }  // namespace kinect_vo

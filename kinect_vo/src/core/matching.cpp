@@ -76,17 +76,29 @@ void matchDescriptorsGuided(const cv::Mat& query, const std::vector<Eigen::Vecto
   std::unordered_map<long long, std::vector<int>> grid;
   grid.reserve(train.rows);
   auto key = [](int cx, int cy) { return (static_cast<long long>(cx) << 32) ^ static_cast<unsigned int>(cy); };
+  // A pixel from a point at (or behind) the camera is infinite or huge; casting its cell to int would be
+  // undefined, so such pixels take no cell (no image is a billion cells wide).
+  const float max_cell = 1e9f;
+  auto cellOf = [&](const Eigen::Vector2f& p, int& cx, int& cy) {
+    if (!p.allFinite()) return false;
+    const float fx = std::floor(p.x() / cell), fy = std::floor(p.y() / cell);
+    if (!(std::fabs(fx) < max_cell && std::fabs(fy) < max_cell)) return false;
+    cx = static_cast<int>(fx);
+    cy = static_cast<int>(fy);
+    return true;
+  };
   for (int t = 0; t < train.rows; ++t) {
-    const Eigen::Vector2f& p = projected[t];
-    if (!p.allFinite()) continue;
-    grid[key(static_cast<int>(std::floor(p.x() / cell)), static_cast<int>(std::floor(p.y() / cell)))].push_back(t);
+    int cx = 0, cy = 0;
+    if (!cellOf(projected[t], cx, cy)) continue;
+    grid[key(cx, cy)].push_back(t);
   }
   const float r2 = static_cast<float>(radius * radius);
   std::vector<DescriptorMatch> best;
   best.reserve(query.rows);
   for (int q = 0; q < query.rows; ++q) {
     const Eigen::Vector2f& u = query_pixels[q];
-    const int cx = static_cast<int>(std::floor(u.x() / cell)), cy = static_cast<int>(std::floor(u.y() / cell));
+    int cx = 0, cy = 0;
+    if (!cellOf(u, cx, cy)) continue;
     int best_distance = max_distance + 1, best_train = -1;
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy) {

@@ -67,7 +67,8 @@ void PoseEstimator::matchToModel(const FrameFeatures& frame) {
     }
     query_pixels_.clear();
     for (const Eigen::Vector3f& p : features.points)
-      query_pixels_.emplace_back(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy);
+      query_pixels_.push_back(p.z() > 0.0f ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
+                                           : Eigen::Vector2f(nan, nan));  // no pixel: matched unguided only
     matchDescriptorsGuided(features.descriptors, query_pixels_, model_.descriptors, projected_,
                            config_.matching.guided_radius, max_distance, matches_);
     if (static_cast<int>(matches_.size()) >= config_.matching.guided_min_matches) return;
@@ -121,6 +122,18 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
   }
 
   const FeatureSet& features = frame.features;
+  // Whoever filled the frame (a message, a file, a test), its arrays must agree and every point must have
+  // measured depth: a point at z <= 0 projects to an infinite pixel.
+  if (features.points.size() != features.keypoints.size() ||
+      (features.size() > 0 && features.descriptors.rows != static_cast<int>(features.size())))
+    return unmeasured(TrackingState::kRejected, "feature arrays disagree in length");
+  for (std::size_t i = 0; i < features.points.size(); ++i)
+    if (!features.points[i].allFinite() || !(features.points[i].z() > 0.0f))
+      return unmeasured(TrackingState::kRejected, "feature point " + std::to_string(i) + " has no positive finite depth");
+  if (features.size() > 0) {
+    const std::string camera_error = frame.camera.validate();
+    if (!camera_error.empty()) return unmeasured(TrackingState::kRejected, camera_error);
+  }
   const int needed = config_.ransac.min_correspondences;
   if (!initialised()) {
     if (result.features < needed)

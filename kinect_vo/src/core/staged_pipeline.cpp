@@ -29,13 +29,32 @@ StagedPipeline::StagedPipeline(const VoConfig& config, bool drop_when_busy, Pose
 
 StagedPipeline::~StagedPipeline() { finish(); }
 
-void StagedPipeline::submit(std::int64_t index, RgbdFrame&& frame) {
+bool StagedPipeline::submit(std::int64_t index, RgbdFrame&& frame) {
+  if (failed_) return false;
   PipelineItem item;
   item.index = index;
   item.arrival = now();
   item.frame = std::move(frame);
   ++submitted_;
   handOver(to_frontend_, std::move(item), dropped_frontend_);
+  return !failed_;
+}
+
+void StagedPipeline::fail(const char* stage) {
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (error_.empty()) error_ = std::string(stage) + " stage failed: " + describeCurrentException();
+  }
+  failed_ = true;
+  // Every hand-over wakes up: the stages before stop waiting for room, the ones after drain and end.
+  to_frontend_.close();
+  to_estimator_.close();
+  to_map_.close();
+}
+
+std::string StagedPipeline::error() const {
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  return error_;
 }
 
 void StagedPipeline::handOver(HandoverSlot<PipelineItem>& slot, PipelineItem&& item, std::atomic<std::int64_t>& drops) {
@@ -46,37 +65,51 @@ void StagedPipeline::handOver(HandoverSlot<PipelineItem>& slot, PipelineItem&& i
   }
 }
 
+// Each stage's thread catches whatever escapes it (an exception leaving a thread ends the process): the
+// pipeline then stops with the reason in error(), and the caller keeps what was done so far.
 void StagedPipeline::frontendLoop() {
-  PipelineItem item;
-  while (to_frontend_.take(item)) {
-    const double cpu_start = threadCpuMs();
-    frontend_.process(item.frame, item.features);
-    item.frontend_cpu_ms = threadCpuMs() - cpu_start;
-    item.frame = RgbdFrame();  // the images are not needed downstream
-    item.frontend_done = now();
-    handOver(to_estimator_, std::move(item), dropped_estimator_);
+  try {
+    PipelineItem item;
+    while (to_frontend_.take(item)) {
+      const double cpu_start = threadCpuMs();
+      frontend_.process(item.frame, item.features);
+      item.frontend_cpu_ms = threadCpuMs() - cpu_start;
+      item.frame = RgbdFrame();  // the images are not needed downstream
+      item.frontend_done = now();
+      handOver(to_estimator_, std::move(item), dropped_estimator_);
+    }
+  } catch (...) {
+    fail("front-end");
   }
   to_estimator_.close();
 }
 
 void StagedPipeline::estimatorLoop() {
-  PipelineItem item;
-  while (to_estimator_.take(item)) {
-    const double cpu_start = threadCpuMs();
-    item.result = estimator_.estimate(item.features);
-    item.estimator_cpu_ms = threadCpuMs() - cpu_start;
-    item.pose_done = now();
-    ++estimated_;
-    if (on_pose_) on_pose_(item);
-    handOver(to_map_, std::move(item), dropped_map_);
+  try {
+    PipelineItem item;
+    while (to_estimator_.take(item)) {
+      const double cpu_start = threadCpuMs();
+      item.result = estimator_.estimate(item.features);
+      item.estimator_cpu_ms = threadCpuMs() - cpu_start;
+      item.pose_done = now();
+      ++estimated_;
+      if (on_pose_) on_pose_(item);
+      handOver(to_map_, std::move(item), dropped_map_);
+    }
+  } catch (...) {
+    fail("motion");
   }
   to_map_.close();
 }
 
 void StagedPipeline::mapLoop() {
-  PipelineItem item;
-  while (to_map_.take(item))
-    if (on_map_) on_map_(item);
+  try {
+    PipelineItem item;
+    while (to_map_.take(item))
+      if (on_map_) on_map_(item);
+  } catch (...) {
+    fail("map");
+  }
 }
 
 void StagedPipeline::finish() {

@@ -1,5 +1,7 @@
 #include "kinect_vo/tum_dataset.h"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <sys/stat.h>
@@ -18,9 +20,17 @@ bool fileExists(const std::string& path) {
 }  // namespace
 
 std::string readDatasetInfo(const std::string& path, DatasetInfo& info) {
+  std::ifstream in(path);
+  if (!in) return "cannot read '" + path + "'";
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseDatasetInfo(text.str(), path, info);
+}
+
+std::string parseDatasetInfo(const std::string& text, const std::string& path, DatasetInfo& info) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(text);
   } catch (const std::exception& e) {
     return "cannot read '" + path + "': " + e.what();
   }
@@ -49,6 +59,10 @@ std::string readDatasetInfo(const std::string& path, DatasetInfo& info) {
         for (const auto& v : inv) result.depth.invalid_values.push_back(v.as<int>());
       else
         result.depth.invalid_values.push_back(inv.as<int>());
+      if (result.depth.invalid_values.size() > 65536)
+        return "'" + path + "': depth_invalid lists more values than a 16-bit image has";
+      for (int v : result.depth.invalid_values)
+        if (v < 0 || v > 65535) return "'" + path + "': depth_invalid value " + std::to_string(v) + " is outside 0..65535";
     }
     if (root["depth_registered_to_rgb"]) result.depth_registered_to_rgb = root["depth_registered_to_rgb"].as<bool>();
     if (root["groundtruth"]) result.groundtruth = root["groundtruth"].as<std::string>();
@@ -60,10 +74,17 @@ std::string readDatasetInfo(const std::string& path, DatasetInfo& info) {
       result.depth_to_rgb.shift_v = m["shift_v"] ? m["shift_v"].as<double>() : 0.0;
       if (!(result.depth_to_rgb.scale > 0.5 && result.depth_to_rgb.scale < 2.0))
         return "'" + path + "': depth_to_rgb/scale must be within 0.5..2";
+      // A shift beyond the image moves every depth pixel off it: a typo, not a calibration.
+      if (!(std::fabs(result.depth_to_rgb.shift_u) <= CameraModel::kMaxSide &&
+            std::fabs(result.depth_to_rgb.shift_v) <= CameraModel::kMaxSide))
+        return "'" + path + "': depth_to_rgb shifts must be finite and within the image";
     }
     const std::string camera_error = result.camera.validate();
     if (!camera_error.empty()) return "'" + path + "': " + camera_error;
-    if (!(result.depth.depth_scale > 0.0)) return "'" + path + "': depth_scale must be positive";
+    if (!(result.depth.depth_scale > 0.0 && result.depth.depth_scale <= 1e6))
+      return "'" + path + "': depth_scale must be positive and finite (raw units per metre, at most 1e6)";
+    if (!result.groundtruth.empty() && !isSafeRelativePath(result.groundtruth))
+      return "'" + path + "': groundtruth '" + result.groundtruth + "' is not a relative path without '..'";
     info = result;
   } catch (const YAML::Exception& e) {
     return "'" + path + "': " + e.what();
@@ -71,28 +92,126 @@ std::string readDatasetInfo(const std::string& path, DatasetInfo& info) {
   return {};
 }
 
+bool isSafeRelativePath(const std::string& path) {
+  if (path.empty() || path[0] == '/') return false;
+  for (char c : path)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
+  std::size_t start = 0;
+  while (start <= path.size()) {
+    const std::size_t end = std::min(path.find('/', start), path.size());
+    if (path.compare(start, end - start, "..") == 0 && end - start == 2) return false;
+    start = end + 1;
+  }
+  return true;
+}
+
+namespace {
+
+// A stamp ros::Time can hold (unsigned 32-bit seconds) and that is not garbage.
+std::string checkStamp(double stamp) {
+  if (!std::isfinite(stamp)) return "stamp is not finite";
+  if (stamp < 0.0) return "stamp " + std::to_string(stamp) + " is negative";
+  if (stamp > kMaxDatasetStamp) return "stamp " + std::to_string(stamp) + " is beyond " +
+                                       std::to_string(static_cast<long long>(kMaxDatasetStamp)) + " s";
+  return {};
+}
+
+// Whether the rest of a line holds only white space (a fifth field is a malformed line, not ignored).
+bool onlySpaceLeft(std::istringstream& fields) {
+  std::string extra;
+  return !(fields >> extra) || extra[0] == '#';
+}
+
+}  // namespace
+
+int parseAssociations(std::istream& in, std::vector<DatasetEntry>& entries, std::string& first_problem) {
+  entries.clear();
+  first_problem.clear();
+  int skipped = 0, line_number = 0;
+  std::string line;
+  auto skip = [&](const std::string& why) {
+    if (first_problem.empty()) first_problem = "line " + std::to_string(line_number) + ": " + why;
+    ++skipped;
+  };
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    DatasetEntry e;
+    if (!(fields >> e.rgb_stamp >> e.rgb_file >> e.depth_stamp >> e.depth_file) || !onlySpaceLeft(fields)) {
+      skip("not 't_rgb rgb_file t_depth depth_file'");
+      continue;
+    }
+    std::string error = checkStamp(e.rgb_stamp);
+    if (error.empty()) error = checkStamp(e.depth_stamp);
+    if (!error.empty()) {
+      skip(error);
+      continue;
+    }
+    if (!isSafeRelativePath(e.rgb_file) || !isSafeRelativePath(e.depth_file)) {
+      skip("image paths must be relative to the dataset without '..'");
+      continue;
+    }
+    entries.push_back(e);
+  }
+  return skipped;
+}
+
+int parseBaseOdometry(std::istream& in, std::vector<BaseOdometry>& poses, std::string& first_problem) {
+  poses.clear();
+  first_problem.clear();
+  int skipped = 0, line_number = 0;
+  std::string line;
+  auto skip = [&](const std::string& why) {
+    if (first_problem.empty()) first_problem = "line " + std::to_string(line_number) + ": " + why;
+    ++skipped;
+  };
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    BaseOdometry o;
+    if (!(fields >> o.stamp >> o.x >> o.y >> o.theta) || !onlySpaceLeft(fields)) {
+      skip("not 't x y theta'");
+      continue;
+    }
+    const std::string error = checkStamp(o.stamp);
+    if (!error.empty()) {
+      skip(error);
+      continue;
+    }
+    if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.theta) || std::fabs(o.x) > 1e6 ||
+        std::fabs(o.y) > 1e6 || std::fabs(o.theta) > 1e6) {
+      skip("pose is not finite or absurd (beyond 1e6 m or rad)");
+      continue;
+    }
+    // The player publishes poses in stamp order while it walks through the frames.
+    if (!poses.empty() && o.stamp < poses.back().stamp) {
+      skip("stamp goes back in time");
+      continue;
+    }
+    poses.push_back(o);
+  }
+  return skipped;
+}
+
 std::string TumDataset::open(const std::string& dir, RegistrationMode mode) {
   dir_ = dir;
   entries_.clear();
   skipped_lines_ = 0;
+  first_skip_reason_.clear();
   registrar_ = DepthRegistrar();
   registration_note_.clear();
   const std::string error = readDatasetInfo(dir + "/dataset.yaml", info_);
   if (!error.empty()) return error;
   std::ifstream in(dir + "/associations.txt");
   if (!in) return "cannot open '" + dir + "/associations.txt'";
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream fields(line);
-    DatasetEntry e;
-    if (!(fields >> e.rgb_stamp >> e.rgb_file >> e.depth_stamp >> e.depth_file)) {
-      ++skipped_lines_;
-      continue;
-    }
-    entries_.push_back(e);
-  }
-  if (entries_.empty()) return "'" + dir + "/associations.txt' lists no frames";
+  skipped_lines_ = parseAssociations(in, entries_, first_skip_reason_);
+  if (entries_.empty())
+    return "'" + dir + "/associations.txt' lists no frames" +
+           (first_skip_reason_.empty() ? std::string() : " (" + first_skip_reason_ + ")");
   colour_camera_ = info_.camera;
   if (info_.depth_registered_to_rgb) return {};
   if (mode == RegistrationMode::kOff) {

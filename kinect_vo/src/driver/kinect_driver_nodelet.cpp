@@ -284,16 +284,39 @@ void KinectDriverNodelet::setState(const std::string& state, const std::string& 
 void KinectDriverNodelet::onDeviceConnected(const openni::DeviceInfo*) { wake(); }
 
 void KinectDriverNodelet::onDeviceDisconnected(const openni::DeviceInfo* info) {
-  {
-    std::lock_guard<std::mutex> lock(status_mutex_);
-    if (open_uri_.empty() || !info || open_uri_ != info->getUri()) return;
+  // Runs in OpenNI's thread: nothing may escape into it.
+  try {
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      if (open_uri_.empty() || !info || !info->getUri() || open_uri_ != info->getUri()) return;
+    }
+    device_lost_ = true;
+    wake();
+  } catch (...) {
+    device_lost_ = true;  // the safe guess: reopen
   }
-  device_lost_ = true;
-  wake();
 }
+
+namespace {
+
+// What the exception being handled says (inside a catch block only).
+std::string currentExceptionText() {
+  try {
+    throw;
+  } catch (const std::exception& ex) {
+    return ex.what();
+  } catch (...) {
+    return "unknown exception";
+  }
+}
+
+}  // namespace
 
 void KinectDriverNodelet::run() {
   while (!stop_) {
+   // The device thread is ours: an exception leaving it would end the manager (and everything in it), so a
+   // failing iteration closes the device and starts over like a reconnect.
+   try {
     if (!openni_ready_ && !initializeOpenNI()) {
       waitFor(retry_period_);
       continue;
@@ -336,8 +359,22 @@ void KinectDriverNodelet::run() {
       continue;
     }
     handleFrame(ready == 0 ? driver::StreamKind::kDepth : driver::StreamKind::kColour, *streams[ready]);
+   } catch (...) {
+    const std::string what = currentExceptionText();
+    NODELET_ERROR_THROTTLE(5.0, "device thread: %s; closing the device and reconnecting", what.c_str());
+    try {
+      closeDevice();
+      setState("no device", "failure: " + what);
+    } catch (...) {
+    }
+    waitFor(retry_period_);
+   }
   }
-  closeDevice();
+  try {
+    closeDevice();
+  } catch (...) {
+    NODELET_ERROR("closing the device failed: %s", currentExceptionText().c_str());
+  }
   if (openni_ready_) {
     openni::OpenNI::removeDeviceConnectedListener(this);
     openni::OpenNI::removeDeviceDisconnectedListener(this);

@@ -35,12 +35,9 @@ class DatasetPlayerNodelet : public nodelet::Nodelet {
   ~DatasetPlayerNodelet() override;
 
  private:
-  struct BaseOdometry {
-    double stamp, x, y, theta;  // [s], [m], [m], [rad]
-  };
-
   void onInit() override;
   void run();
+  void play();
   bool sleepUntil(const ros::WallTime& when);
   void publishFrame(const RgbdFrame& frame, const ros::Time& stamp);
   void publishOdometry(const BaseOdometry& o, const ros::Time& stamp);
@@ -136,17 +133,22 @@ void DatasetPlayerNodelet::onInit() {
 
 std::string DatasetPlayerNodelet::readOdometry(const std::string& path) {
   std::ifstream in(path);
-  std::string line;
-  int bad = 0;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream fields(line);
-    BaseOdometry o;
-    if (fields >> o.stamp >> o.x >> o.y >> o.theta) odometry_.push_back(o);
-    else ++bad;
-  }
-  return bad > 0 ? std::to_string(bad) + " malformed lines skipped" : std::string();
+  std::string first_problem;
+  const int bad = parseBaseOdometry(in, odometry_, first_problem);
+  return bad > 0 ? std::to_string(bad) + " lines skipped (first: " + first_problem + ")" : std::string();
 }
+
+namespace {
+
+// ros::Time(double) throws outside 0 .. 2^32 s (a negative stamp_offset, very many loops): the frame is
+// skipped with a reason instead.
+bool toRosTime(double seconds, ros::Time& out) {
+  if (!(seconds >= 0.0 && seconds < 4294967295.0)) return false;
+  out = ros::Time(seconds);
+  return true;
+}
+
+}  // namespace
 
 bool DatasetPlayerNodelet::sleepUntil(const ros::WallTime& when) {
   // Short sleeps, so unloading the nodelet never waits long.
@@ -159,15 +161,33 @@ bool DatasetPlayerNodelet::sleepUntil(const ros::WallTime& when) {
 }
 
 void DatasetPlayerNodelet::run() {
-  TumDataset dataset;
-  const std::string error = dataset_dir_.empty() ? "the parameter 'dataset' is not set" : dataset.open(dataset_dir_);
+  // The player's own thread: whatever escapes must end playback with a reason, not the manager.
+  try {
+    play();
+  } catch (const std::exception& ex) {
+    NODELET_ERROR("playback stopped: %s", ex.what());
+  } catch (...) {
+    NODELET_ERROR("playback stopped by an unknown exception");
+  }
   std_msgs::Bool done;
   done.data = true;
+  done_pub_.publish(done);
+  if (shutdown_when_done_ && !stop_) {
+    NODELET_INFO("shutdown_when_done: shutting the manager down");
+    ros::requestShutdown();
+  }
+}
+
+void DatasetPlayerNodelet::play() {
+  TumDataset dataset;
+  const std::string error = dataset_dir_.empty() ? "the parameter 'dataset' is not set" : dataset.open(dataset_dir_);
   if (!error.empty()) {
     NODELET_ERROR("cannot play the dataset: %s", error.c_str());
-    done_pub_.publish(done);
     return;
   }
+  if (dataset.skippedLines() > 0)
+    NODELET_WARN("associations.txt: %d lines skipped (first: %s)", dataset.skippedLines(),
+                 dataset.firstSkipReason().c_str());
   const int size = static_cast<int>(dataset.size());
   const int first = std::max(0, std::min(start_, size - 1));
   const int last = end_ < 0 ? size : std::max(first + 1, std::min(end_, size));  // one past the last frame
@@ -191,8 +211,7 @@ void DatasetPlayerNodelet::run() {
   if (publish_clock_ && stamp_mode_ == "dataset") {
     // Time starts at the first frame's stamp right away, not at 0: nodes waiting for time see a sensible one.
     rosgraph_msgs::Clock clock;
-    clock.clock = ros::Time(dataset.entries()[first].rgb_stamp + stamp_offset_);
-    clock_pub_.publish(clock);
+    if (toRosTime(dataset.entries()[first].rgb_stamp + stamp_offset_, clock.clock)) clock_pub_.publish(clock);
   }
   if (wait_for_subscribers_) {
     bool told = false;
@@ -230,14 +249,21 @@ void DatasetPlayerNodelet::run() {
         continue;
       }
       const double shift = pass * pass_length + stamp_offset_;
-      const ros::Time stamp = stamp_mode_ == "now" ? ros::Time::now() : ros::Time(f->stamp + shift);
+      ros::Time stamp = ros::Time::now();
+      if (stamp_mode_ != "now" && !toRosTime(f->stamp + shift, stamp)) {
+        ++failures;
+        NODELET_WARN_THROTTLE(5.0, "frame %d skipped: stamp %.3f s (dataset stamp plus offset and loops) is "
+                              "outside what ros::Time holds", i, f->stamp + shift);
+        continue;
+      }
       if (publish_clock_) {
         rosgraph_msgs::Clock clock;
         clock.clock = stamp;
         clock_pub_.publish(clock);
       }
       for (; next_odom < odometry_.size() && odometry_[next_odom].stamp <= f->stamp; ++next_odom) {
-        const ros::Time odom_stamp = stamp_mode_ == "now" ? stamp : ros::Time(odometry_[next_odom].stamp + shift);
+        ros::Time odom_stamp = stamp;
+        if (stamp_mode_ != "now" && !toRosTime(odometry_[next_odom].stamp + shift, odom_stamp)) continue;
         publishOdometry(odometry_[next_odom], odom_stamp);
       }
       publishFrame(*f, stamp);
@@ -249,11 +275,6 @@ void DatasetPlayerNodelet::run() {
   NODELET_INFO("done: %u frames in %d passes over %.1f s (%.1f Hz)%s", published_.load(), passes, wall,
                wall > 0 ? published_.load() / wall : 0.0,
                failures ? (", " + std::to_string(failures) + " unreadable frames skipped").c_str() : "");
-  done_pub_.publish(done);
-  if (shutdown_when_done_ && !stop_) {
-    NODELET_INFO("shutdown_when_done: shutting the manager down");
-    ros::requestShutdown();
-  }
 }
 
 void DatasetPlayerNodelet::publishFrame(const RgbdFrame& frame, const ros::Time& stamp) {

@@ -69,6 +69,8 @@ class FeatureFrontendNodelet : public nodelet::Nodelet {
   void workerLoop(Worker* worker);
   kinect_vo_msgs::FeatureFramePtr process(Worker& worker, const Input& input, sensor_msgs::PointCloud2Ptr& cloud,
                                           sensor_msgs::ImagePtr& image);
+  // A REJECTED frame with `why`, for when processing itself failed.
+  kinect_vo_msgs::FeatureFramePtr rejectedFrame(const Input& input, const std::string& why);
   void reconfigure(FeatureFrontendConfig& values, uint32_t level);
   void checkInput(const ros::WallTimerEvent&);
 
@@ -324,7 +326,8 @@ void FeatureFrontendNodelet::workerLoop(Worker* worker) {
     FrameFeatures ignored;
     try {
       worker->frontend->process(warm_up, ignored);
-    } catch (const std::exception&) {
+    } catch (...) {
+      // Only a warm-up: the real frames report their own failures.
     }
     if (--warming_up_ == 0) connectCallback();  // subscribe now if someone is already listening
   }
@@ -345,7 +348,18 @@ void FeatureFrontendNodelet::workerLoop(Worker* worker) {
     }
     sensor_msgs::PointCloud2Ptr cloud;
     sensor_msgs::ImagePtr image;
-    const kinect_vo_msgs::FeatureFramePtr msg = process(*worker, *input, cloud, image);
+    kinect_vo_msgs::FeatureFramePtr msg;
+    try {
+      msg = process(*worker, *input, cloud, image);
+    } catch (...) {
+      // An exception escaping a worker thread would end the whole manager, and a worker that stops would
+      // hold up every later ticket: the frame goes out REJECTED with the reason instead.
+      msg = rejectedFrame(*input, "front-end failed: " + describeCurrentException());
+      cloud.reset();
+      image.reset();
+      worker->frame = RgbdFrame();
+      worker->features = FrameFeatures();
+    }
     {
       // In arrival order: wait for the workers that took earlier frames.
       std::unique_lock<std::mutex> lock(mutex_);
@@ -354,25 +368,42 @@ void FeatureFrontendNodelet::workerLoop(Worker* worker) {
     }
     msg->frame_index = published_.load();
     msg->dropped_input = dropped_.load();
-    // Shared pointer in, never touched again: subscribers in this manager get this very object.
-    frame_pub_.publish(msg);
-    ++published_;
-    diagnostics_.tick(msg->header.stamp);
-    if (debug_addresses_) {
-      kinect_vo_msgs::MessageAddress address;
-      address.header = msg->header;
-      address.topic = frame_pub_.getTopic();
-      address.address = reinterpret_cast<uintptr_t>(msg.get());
-      address_pub_.publish(address);
+    try {
+      // Shared pointer in, never touched again: subscribers in this manager get this very object.
+      frame_pub_.publish(msg);
+      ++published_;
+      diagnostics_.tick(msg->header.stamp);
+      if (debug_addresses_) {
+        kinect_vo_msgs::MessageAddress address;
+        address.header = msg->header;
+        address.topic = frame_pub_.getTopic();
+        address.address = reinterpret_cast<uintptr_t>(msg.get());
+        address_pub_.publish(address);
+      }
+      if (cloud) cloud_pub_.publish(cloud);
+      if (image) image_pub_.publish(image);
+    } catch (...) {
+      NODELET_ERROR_THROTTLE(5.0, "publishing the frame at %.3f failed: %s", msg->header.stamp.toSec(),
+                             describeCurrentException().c_str());
     }
-    if (cloud) cloud_pub_.publish(cloud);
-    if (image) image_pub_.publish(image);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       ++tickets_published_;
     }
     published_turn_.notify_all();
   }
+}
+
+kinect_vo_msgs::FeatureFramePtr FeatureFrontendNodelet::rejectedFrame(const Input& input, const std::string& why) {
+  NODELET_ERROR_THROTTLE(5.0, "frame at %.3f rejected: %s", input.stamp.toSec(), why.c_str());
+  const kinect_vo_msgs::FeatureFramePtr msg = boost::make_shared<kinect_vo_msgs::FeatureFrame>();
+  msg->header.stamp = input.stamp;
+  msg->header.frame_id = frame_id_.empty() ? input.frame_id : frame_id_;
+  while (!msg->header.frame_id.empty() && msg->header.frame_id[0] == '/') msg->header.frame_id.erase(0, 1);
+  if (msg->header.frame_id.empty()) msg->header.frame_id = "camera_rgb_optical_frame";
+  msg->problem = why;
+  msg->rejected = true;
+  return msg;
 }
 
 kinect_vo_msgs::FeatureFramePtr FeatureFrontendNodelet::process(Worker& worker, const Input& input,

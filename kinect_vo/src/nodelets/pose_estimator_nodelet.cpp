@@ -7,6 +7,7 @@
 // anchor * world_T_camera. A clean start anchors at the URDF's base_footprint -> camera transform (the mount),
 // so the base starts at the fixed frame's origin and the first camera pose sits where the URDF puts the camera.
 
+#include <cstdlib>
 #include <deque>
 #include <memory>
 #include <sstream>
@@ -33,6 +34,8 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <octomap_sink/SafeFiles.h>
+
 #include "kinect_vo/landmark_io.h"
 #include "kinect_vo/pose_estimator.h"
 #include "kinect_vo/ros/conversions.h"
@@ -43,14 +46,21 @@ namespace kinect_vo {
 
 class PoseEstimatorNodelet : public nodelet::Nodelet {
  private:
+  // Compact (64 bytes): the record grows by one entry per published pose until trajectory/max_poses.
   struct TrajectoryEntry {
     double stamp;                    // [s]
-    Eigen::Isometry3d fixed_T_camera;
+    Eigen::Vector3d position;        // [m] camera in the fixed frame
+    Eigen::Quaterniond orientation;  // camera in the fixed frame
   };
 
   void onInit() override;
   void frameCallback(const kinect_vo_msgs::FeatureFrameConstPtr& msg);
-  bool resolveMount(const std::string& camera_frame);
+  void handleFrame(const kinect_vo_msgs::FeatureFrameConstPtr& msg);
+  void publishRejected(const kinect_vo_msgs::FeatureFrame& msg, const std::string& reason);
+  // Resolves `requested` inside output_directory (created if missing); the reason when it cannot.
+  std::string outputPath(const std::string& requested, std::string& resolved) const;
+  // False while the mount is unknown or invalid; `why` then says what is missing.
+  bool resolveMount(const std::string& camera_frame, std::string& why);
   void restart(bool keep_pose, const std::string& why);
   void loadLandmarkMap(const CameraModel& camera);
   void publish(const kinect_vo_msgs::FeatureFrame& msg, const FrameResult& result);
@@ -77,6 +87,8 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   double landmarks_period_ = 1.0;         // [s]
   double path_period_ = 0.5;              // [s]
   int path_max_poses_ = 10000;            // [-]
+  int trajectory_max_poses_ = 1000000;    // [-] poses kept for save_trajectory (64 bytes each)
+  std::string output_directory_;          // save_trajectory / save_landmarks write only inside it
   std::string landmark_map_file_;
   int relocalise_max_frames_ = 90;        // [-]
   bool pcd_binary_ = true;
@@ -105,7 +117,8 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   bool have_mount_ = false;
   ros::WallTime mount_wait_start_;
   uint32_t segment_ = 0;
-  std::vector<TrajectoryEntry> trajectory_;
+  std::deque<TrajectoryEntry> trajectory_;
+  uint64_t trajectory_dropped_ = 0;  // oldest poses dropped at trajectory/max_poses in this segment
   std::deque<geometry_msgs::PoseStamped> path_;
   bool have_last_ = false;
   ros::Time last_stamp_, last_landmarks_pub_, last_path_pub_;
@@ -149,6 +162,19 @@ void PoseEstimatorNodelet::onInit() {
   pnh.param("landmarks/pcd_binary", pcd_binary_, pcd_binary_);
   pnh.param("path/publish_rate", path_rate, path_rate);
   pnh.param("path/max_poses", path_max_poses_, path_max_poses_);
+  pnh.param("trajectory/max_poses", trajectory_max_poses_, trajectory_max_poses_);
+  if (trajectory_max_poses_ < 1) {
+    NODELET_WARN("trajectory/max_poses %d is not positive: using 1000000", trajectory_max_poses_);
+    trajectory_max_poses_ = 1000000;
+  }
+  output_directory_ = defaultOutputDirectory();
+  pnh.param("output_directory", output_directory_, output_directory_);
+  if (output_directory_.empty()) output_directory_ = defaultOutputDirectory();
+  if (output_directory_.compare(0, 2, "~/") == 0 && std::getenv("HOME") != nullptr)
+    output_directory_ = std::getenv("HOME") + output_directory_.substr(1);
+  const std::string no_directory = makeDirectories(output_directory_);
+  if (!no_directory.empty())
+    NODELET_WARN("output_directory: %s (saving fails until it can be created)", no_directory.c_str());
   landmarks_period_ = landmarks_rate > 0 ? 1.0 / landmarks_rate : 1e9;
   path_period_ = path_rate > 0 ? 1.0 / path_rate : 1e9;
   pnh.param("landmark_map_file", landmark_map_file_, std::string());
@@ -219,6 +245,8 @@ void PoseEstimatorNodelet::onInit() {
                status_pub_.getTopic().c_str(), landmarks_pub_.getTopic().c_str(), camera_pose_pub_.getTopic().c_str(),
                debug_addresses_ ? (", " + address_pub_.getTopic()).c_str() : "", reset_srv_.getService().c_str(),
                save_trajectory_srv_.getService().c_str(), save_landmarks_srv_.getService().c_str());
+  NODELET_INFO("saves only inside output_directory %s; keeps at most %d trajectory poses",
+               output_directory_.c_str(), trajectory_max_poses_);
   NODELET_INFO("TF: %s %s -> %s (camera mount from %s -> <camera frame>, %.1f s timeout); fixed frame %s; "
                "covariance tracked %g m^2 / %g rad^2, lost %g; landmarks %.1f Hz (%s PCD), path %.1f Hz max %d poses%s%s",
                publish_tf_ ? "publishes" : "does not publish",
@@ -238,12 +266,22 @@ void PoseEstimatorNodelet::onInit() {
                                                           : "off (needs publish_map_to_odom)");
 }
 
-bool PoseEstimatorNodelet::resolveMount(const std::string& camera_frame) {
+bool PoseEstimatorNodelet::resolveMount(const std::string& camera_frame, std::string& why) {
   if (have_mount_ && camera_frame == mount_camera_frame_) return true;
+  why = "waiting for the transform " + base_frame_ + " -> " + camera_frame;
   std::string error;
   if (tf_buffer_->canTransform(base_frame_, camera_frame, ros::Time(0), &error)) {
     try {
-      mount_ = tf2::transformToEigen(tf_buffer_->lookupTransform(base_frame_, camera_frame, ros::Time(0)));
+      Eigen::Isometry3d mount;
+      const std::string invalid =
+          convert::fromMsg(tf_buffer_->lookupTransform(base_frame_, camera_frame, ros::Time(0)).transform, mount);
+      if (!invalid.empty()) {
+        // A broken URDF or a rogue TF publisher: never fall back silently, keep refusing until it is fixed.
+        why = "the camera mount " + base_frame_ + " -> " + camera_frame + " from TF is refused: " + invalid;
+        NODELET_ERROR_THROTTLE(5.0, "%s", why.c_str());
+        return false;
+      }
+      mount_ = mount;
       have_mount_ = true;
       mount_camera_frame_ = camera_frame;
       const Eigen::Vector3d t = mount_.translation();
@@ -277,6 +315,7 @@ void PoseEstimatorNodelet::restart(bool keep_pose, const std::string& why) {
     anchor_at_mount_ = true;
     if (have_mount_) anchor_ = mount_;
     trajectory_.clear();
+    trajectory_dropped_ = 0;
     path_.clear();
     have_previous_base_ = false;
   }
@@ -314,6 +353,39 @@ void PoseEstimatorNodelet::loadLandmarkMap(const CameraModel& camera) {
 }
 
 void PoseEstimatorNodelet::frameCallback(const kinect_vo_msgs::FeatureFrameConstPtr& msg) {
+  // The callback thread is the manager's: nothing may escape it.
+  try {
+    handleFrame(msg);
+  } catch (...) {
+    const std::string what = describeCurrentException();
+    NODELET_ERROR_THROTTLE(5.0, "frame at %.3f failed: %s", msg->header.stamp.toSec(), what.c_str());
+    try {
+      restart(false, "failure while handling a frame");
+      publishRejected(*msg, "pose estimator failed: " + what);
+    } catch (...) {
+      NODELET_ERROR_THROTTLE(5.0, "cannot even report the failure: %s", describeCurrentException().c_str());
+    }
+  }
+}
+
+void PoseEstimatorNodelet::publishRejected(const kinect_vo_msgs::FeatureFrame& msg, const std::string& reason) {
+  FrameResult result;
+  result.state = TrackingState::kRejected;
+  result.reason = reason;
+  result.world_T_camera = estimator_->pose();
+  kinect_vo_msgs::VoStatus status;
+  convert::toMsg(result, status);
+  status.header.stamp = msg.header.stamp;
+  status.header.frame_id = fixed_frame_;
+  status.segment = segment_;
+  status.frame_index = msg.frame_index;
+  status.frames_processed = processed_;
+  status.dropped_frames = gaps_ + upstream_dropped_;
+  status_pub_.publish(status);
+  last_status_ = status;
+}
+
+void PoseEstimatorNodelet::handleFrame(const kinect_vo_msgs::FeatureFrameConstPtr& msg) {
   last_frame_wall_ = ros::WallTime::now();
   if (debug_addresses_) {
     kinect_vo_msgs::MessageAddress address;
@@ -338,19 +410,9 @@ void PoseEstimatorNodelet::frameCallback(const kinect_vo_msgs::FeatureFrameConst
   std::string camera_frame = msg->header.frame_id;
   while (!camera_frame.empty() && camera_frame[0] == '/') camera_frame.erase(0, 1);
   FrameResult result;
-  if (!resolveMount(camera_frame)) {
-    result.state = TrackingState::kRejected;
-    result.reason = "waiting for the transform " + base_frame_ + " -> " + camera_frame;
-    result.world_T_camera = estimator_->pose();
-    kinect_vo_msgs::VoStatus status;
-    convert::toMsg(result, status);
-    status.header.stamp = stamp;
-    status.header.frame_id = fixed_frame_;
-    status.segment = segment_;
-    status.frame_index = msg->frame_index;
-    status.frames_processed = processed_;
-    status.dropped_frames = gaps_ + upstream_dropped_;
-    status_pub_.publish(status);
+  std::string no_mount;
+  if (!resolveMount(camera_frame, no_mount)) {
+    publishRejected(*msg, no_mount);
     return;
   }
   if (anchor_at_mount_) anchor_ = mount_;
@@ -375,13 +437,15 @@ void PoseEstimatorNodelet::frameCallback(const kinect_vo_msgs::FeatureFrameConst
   estimator_->setPlanarFrames(anchor_, mount_);
   try {
     result = estimator_->estimate(features_, have_prior ? &prior : nullptr);
-  } catch (const std::exception& ex) {
+  } catch (...) {
     // Never expected (the core reports bad input as REJECTED); a clean restart beats killing the manager.
-    NODELET_ERROR("estimator failed on the frame at %.3f: %s", stamp.toSec(), ex.what());
+    const std::string what = describeCurrentException();
+    NODELET_ERROR_THROTTLE(5.0, "estimator failed on the frame at %.3f: %s", stamp.toSec(), what.c_str());
     restart(false, "estimator failure");
     result = FrameResult();
     result.state = TrackingState::kRejected;
-    result.reason = std::string("estimator failed: ") + ex.what();
+    result.reason = "estimator failed: " + what;
+    result.world_T_camera = estimator_->pose();
   }
   ++processed_;
   if (relocalising_) {
@@ -405,13 +469,18 @@ bool PoseEstimatorNodelet::baseMotionPrior(const ros::Time& stamp, Eigen::Isomet
   try {
     // The base's odometry of this stamp may not have arrived yet: then its newest is the best guess.
     const ros::Time when = tf_buffer_->canTransform(odom_frame_, base_frame_, stamp) ? stamp : ros::Time(0);
-    odom_base = tf2::transformToEigen(tf_buffer_->lookupTransform(odom_frame_, base_frame_, when));
+    const std::string invalid =
+        convert::fromMsg(tf_buffer_->lookupTransform(odom_frame_, base_frame_, when).transform, odom_base);
+    if (!invalid.empty()) {
+      NODELET_WARN_THROTTLE(5.0, "%s -> %s refused for the motion prior: %s", odom_frame_.c_str(),
+                            base_frame_.c_str(), invalid.c_str());
+      return false;
+    }
   } catch (const tf2::TransformException& ex) {
     NODELET_DEBUG_THROTTLE(5.0, "no %s -> %s for the motion prior: %s", odom_frame_.c_str(), base_frame_.c_str(),
                            ex.what());
     return false;
   }
-  if (!odom_base.matrix().allFinite()) return false;
   const bool had = have_odom_base_;
   const Eigen::Isometry3d previous = odom_base_;
   odom_base_ = odom_base;
@@ -461,7 +530,15 @@ void PoseEstimatorNodelet::publish(const kinect_vo_msgs::FeatureFrame& msg, cons
   last_status_ = *status;
   if (!finite) return;
 
-  trajectory_.push_back({stamp.toSec(), fixed_T_camera});
+  trajectory_.push_back({stamp.toSec(), fixed_T_camera.translation(),
+                         Eigen::Quaterniond(fixed_T_camera.linear()).normalized()});
+  if (static_cast<int64_t>(trajectory_.size()) > trajectory_max_poses_) {
+    if (trajectory_dropped_ == 0)
+      NODELET_WARN("trajectory/max_poses %d reached: save_trajectory keeps only the newest poses from now on",
+                   trajectory_max_poses_);
+    trajectory_.pop_front();
+    ++trajectory_dropped_;
+  }
 
   if (publish_tf_) {
     if (publish_map_to_odom_) {
@@ -557,7 +634,14 @@ void PoseEstimatorNodelet::publishMapToOdom(const ros::Time& stamp, const Eigen:
                           ex.what());
     return;
   }
-  const Eigen::Isometry3d map_T_odom = map_T_base * tf2::transformToEigen(odom_T_base).inverse();
+  Eigen::Isometry3d odom_base;
+  const std::string invalid = convert::fromMsg(odom_T_base.transform, odom_base);
+  if (!invalid.empty()) {
+    NODELET_WARN_THROTTLE(5.0, "%s -> %s refused (%s): map -> odom not published", odom_frame_.c_str(),
+                          base_frame_.c_str(), invalid.c_str());
+    return;
+  }
+  const Eigen::Isometry3d map_T_odom = map_T_base * odom_base.inverse();
   geometry_msgs::TransformStamped t = tf2::eigenToTransform(map_T_odom);
   t.header.stamp = stamp;
   t.header.frame_id = map_frame_;
@@ -572,39 +656,63 @@ bool PoseEstimatorNodelet::resetService(std_srvs::Trigger::Request&, std_srvs::T
   return true;
 }
 
+std::string PoseEstimatorNodelet::outputPath(const std::string& requested, std::string& resolved) const {
+  if (requested.empty()) return "no path given";
+  const std::string created = makeDirectories(output_directory_);
+  if (!created.empty()) return "cannot create output_directory: " + created;
+  return octomap_sink::resolveInsideDirectory(output_directory_, requested, resolved);
+}
+
 bool PoseEstimatorNodelet::saveTrajectoryService(kinect_vo_msgs::SaveFile::Request& req,
                                                  kinect_vo_msgs::SaveFile::Response& res) {
-  std::ostringstream out;
-  out << "# kinect_vo trajectory: " << (mount_camera_frame_.empty() ? "camera optical frame" : mount_camera_frame_)
-      << " in " << fixed_frame_ << ", segment " << segment_ << ": t tx ty tz qx qy qz qw\n";
-  out << std::fixed;
-  for (const TrajectoryEntry& e : trajectory_) {
-    const Eigen::Quaterniond q = Eigen::Quaterniond(e.fixed_T_camera.linear()).normalized();
-    const Eigen::Vector3d p = e.fixed_T_camera.translation();
-    out.precision(6);
-    out << e.stamp;
-    out.precision(7);
-    out << " " << p.x() << " " << p.y() << " " << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w()
-        << "\n";
+  std::string path;
+  std::string error = outputPath(req.path, path);
+  if (error.empty()) {
+    // Frame ids come from outside (any peer can publish feature frames): no control character may reach the
+    // file, where a newline would start a line of the sender's choosing.
+    std::ostringstream out;
+    out << "# kinect_vo trajectory: "
+        << octomap_sink::withoutControlCharacters(mount_camera_frame_.empty() ? "camera optical frame" : mount_camera_frame_)
+        << " in " << octomap_sink::withoutControlCharacters(fixed_frame_) << ", segment " << segment_;
+    if (trajectory_dropped_ > 0) out << " (the oldest " << trajectory_dropped_ << " poses dropped at trajectory/max_poses)";
+    out << ": t tx ty tz qx qy qz qw\n";
+    out << std::fixed;
+    for (const TrajectoryEntry& e : trajectory_) {
+      const Eigen::Quaterniond& q = e.orientation;
+      const Eigen::Vector3d& p = e.position;
+      out.precision(6);
+      out << e.stamp;
+      out.precision(7);
+      out << " " << p.x() << " " << p.y() << " " << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " "
+          << q.w() << "\n";
+    }
+    error = octomap_sink::writeFileAtomically(path, out.str());
   }
-  const std::string error = writeFileAtomically(req.path, out.str());
   res.success = error.empty();
-  res.message = res.success ? "wrote " + std::to_string(trajectory_.size()) + " poses to " + req.path : error;
-  if (!res.success) NODELET_WARN("save_trajectory: %s", error.c_str());
+  res.message = res.success ? "wrote " + std::to_string(trajectory_.size()) + " poses to " + path
+                            : "save_trajectory refused '" + octomap_sink::withoutControlCharacters(req.path) + "': " + error;
+  if (!res.success) NODELET_WARN("%s", res.message.c_str());
   else NODELET_INFO("save_trajectory: %s", res.message.c_str());
   return true;
 }
 
 bool PoseEstimatorNodelet::saveLandmarksService(kinect_vo_msgs::SaveFile::Request& req,
                                                 kinect_vo_msgs::SaveFile::Response& res) {
+  std::string path, descriptor_path;
+  std::string error = outputPath(req.path, path);
+  // The descriptor file sits beside the cloud: it must resolve inside the directory as well (a symlink
+  // named like it could lead out).
+  if (error.empty()) error = outputPath(descriptorPathFor(path), descriptor_path);
   SavedLandmarks saved;
-  collectLandmarks(estimator_->map(), anchor_, saved);
-  const std::string error = saveLandmarks(req.path, saved, pcd_binary_);
+  if (error.empty()) {
+    collectLandmarks(estimator_->map(), anchor_, saved);
+    error = saveLandmarks(path, saved, pcd_binary_);
+  }
   res.success = error.empty();
-  res.message = res.success ? "wrote " + std::to_string(saved.size()) + " landmarks to " + req.path + " and " +
-                                  descriptorPathFor(req.path)
-                            : error;
-  if (!res.success) NODELET_WARN("save_landmarks: %s", error.c_str());
+  res.message = res.success ? "wrote " + std::to_string(saved.size()) + " landmarks to " + path + " and " +
+                                  descriptor_path
+                            : "save_landmarks refused '" + octomap_sink::withoutControlCharacters(req.path) + "': " + error;
+  if (!res.success) NODELET_WARN("%s", res.message.c_str());
   else NODELET_INFO("save_landmarks: %s", res.message.c_str());
   return true;
 }

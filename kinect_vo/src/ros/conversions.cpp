@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -13,16 +14,45 @@ namespace convert {
 namespace enc = sensor_msgs::image_encodings;
 namespace {
 
+// The largest image side accepted from a message [px]: far beyond any RGB-D camera, small enough that
+// every size below fits an int (OpenCV's) with room to spare.
+constexpr uint64_t kMaxImageSide = 16384;
+// The farthest feature point accepted [m]: a Kinect measures up to ~10 m; anything beyond 1 km is garbage.
+constexpr float kMaxPointDepth = 1000.0f;
+// How far from unit length a quaternion from outside may be before it is refused rather than normalised
+// (float rounding in publishers leaves ~1e-7; anything near 1 % is a bug or an attack).
+constexpr double kQuaternionNormTolerance = 0.01;
+// The farthest translation accepted from a pose or transform [m]: no indoor robot is 1000 km from its origin.
+constexpr double kMaxTranslation = 1e6;
+
 // Checks that the message's buffer holds what its header promises, so wrapping it cannot read out of bounds.
+// All arithmetic in 64 bits: width, height and step are 32-bit fields from the wire.
 std::string checkLayout(const sensor_msgs::Image& msg, int bytes_per_pixel) {
   if (msg.width == 0 || msg.height == 0) return "image is empty (" + std::to_string(msg.width) + "x" +
                                                  std::to_string(msg.height) + ")";
-  const std::size_t row = static_cast<std::size_t>(msg.width) * bytes_per_pixel;
+  if (msg.width > kMaxImageSide || msg.height > kMaxImageSide)
+    return "image size " + std::to_string(msg.width) + "x" + std::to_string(msg.height) + " exceeds " +
+           std::to_string(kMaxImageSide) + " px per side";
+  const uint64_t row = static_cast<uint64_t>(msg.width) * static_cast<uint64_t>(bytes_per_pixel);
   if (msg.step < row) return "step " + std::to_string(msg.step) + " is shorter than a row of " + std::to_string(row) + " bytes";
-  const std::size_t needed = static_cast<std::size_t>(msg.step) * (msg.height - 1) + row;
-  if (msg.data.size() < needed)
+  // OpenCV addresses rows in whole pixels: a step between them would make it throw (or misread).
+  if (msg.step % bytes_per_pixel != 0)
+    return "step " + std::to_string(msg.step) + " is not a multiple of the " + std::to_string(bytes_per_pixel) +
+           "-byte pixel";
+  if (msg.step > static_cast<uint64_t>(std::numeric_limits<int>::max()))
+    return "step " + std::to_string(msg.step) + " is absurd";
+  const uint64_t needed = static_cast<uint64_t>(msg.step) * (static_cast<uint64_t>(msg.height) - 1) + row;
+  if (static_cast<uint64_t>(msg.data.size()) < needed)
     return "data holds " + std::to_string(msg.data.size()) + " bytes, " + msg.encoding + " " +
            std::to_string(msg.width) + "x" + std::to_string(msg.height) + " needs " + std::to_string(needed);
+  return {};
+}
+
+// A decoded image no larger than a message may be (a PNG header may promise gigapixels).
+std::string checkDecodedSize(const cv::Mat& image) {
+  if (static_cast<uint64_t>(image.cols) > kMaxImageSide || static_cast<uint64_t>(image.rows) > kMaxImageSide)
+    return "decoded image size " + std::to_string(image.cols) + "x" + std::to_string(image.rows) + " exceeds " +
+           std::to_string(kMaxImageSide) + " px per side";
   return {};
 }
 
@@ -35,6 +65,70 @@ cv::Mat wrap(const sensor_msgs::Image& msg, int type) {
 bool isPng(const uint8_t* p, std::size_t n) {
   static const uint8_t kMagic[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   return n >= 8 && std::memcmp(p, kMagic, 8) == 0;
+}
+
+uint32_t bigEndian(const uint8_t* p, int bytes) {
+  uint32_t v = 0;
+  for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+// The size a PNG or JPEG promises in its header, read before decoding so that a small message cannot make
+// the decoder allocate gigabytes. Returns the reason when the header is neither or is cut short.
+std::string compressedImageSize(const uint8_t* p, std::size_t n, uint64_t& width, uint64_t& height) {
+  if (isPng(p, n)) {
+    // Signature, then the IHDR chunk: length (4), "IHDR" (4), width (4), height (4), all big-endian.
+    if (n < 24 || std::memcmp(p + 12, "IHDR", 4) != 0) return "PNG header is cut short";
+    width = bigEndian(p + 16, 4);
+    height = bigEndian(p + 20, 4);
+    return {};
+  }
+  if (n < 4 || p[0] != 0xFF || p[1] != 0xD8) return "neither PNG nor JPEG";
+  // JPEG: walk the marker segments up to the first start-of-frame (SOF0..SOF15 but DHT, JPG and DAC).
+  std::size_t i = 2;
+  while (i + 4 <= n) {
+    if (p[i] != 0xFF) return "JPEG marker expected at byte " + std::to_string(i);
+    const uint8_t marker = p[i + 1];
+    if (marker == 0xFF) {  // fill byte
+      ++i;
+      continue;
+    }
+    if (marker == 0xD8 || (marker >= 0xD0 && marker <= 0xD7) || marker == 0x01) {  // no length field
+      i += 2;
+      continue;
+    }
+    const std::size_t length = bigEndian(p + i + 2, 2);
+    if (length < 2) return "JPEG segment length " + std::to_string(length) + " is invalid";
+    if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+      if (i + 9 > n) return "JPEG frame header is cut short";
+      height = bigEndian(p + i + 5, 2);
+      width = bigEndian(p + i + 7, 2);
+      return {};
+    }
+    if (marker == 0xD9 || marker == 0xDA) break;  // end of image / scan data before any frame header
+    i += 2 + length;
+  }
+  return "JPEG has no frame header";
+}
+
+// Decodes a PNG/JPEG buffer after checking its promised size; empty on success, else the reason.
+std::string decodeCompressed(const uint8_t* p, std::size_t n, int flags, cv::Mat& out) {
+  out.release();
+  if (n > static_cast<std::size_t>(std::numeric_limits<int>::max())) return std::to_string(n) + " bytes is absurd";
+  uint64_t width = 0, height = 0;
+  const std::string header = compressedImageSize(p, n, width, height);
+  if (!header.empty()) return header;
+  if (width == 0 || height == 0 || width > kMaxImageSide || height > kMaxImageSide)
+    return "header promises " + std::to_string(width) + "x" + std::to_string(height) + " px (0 or more than " +
+           std::to_string(kMaxImageSide) + " per side)";
+  try {
+    out = cv::imdecode(cv::Mat(1, static_cast<int>(n), CV_8UC1, const_cast<uint8_t*>(p)), flags);
+  } catch (const cv::Exception& ex) {
+    out.release();
+    return std::string("cannot decode: ") + ex.what();
+  }
+  if (out.empty()) return "cannot decode (corrupt or truncated)";
+  return checkDecodedSize(out);
 }
 
 void addField(sensor_msgs::PointCloud2& out, const char* name, uint32_t offset) {
@@ -96,14 +190,11 @@ std::string depthToMetres(const sensor_msgs::Image& msg, cv::Mat& depth_m) {
 
 std::string compressedColourToBgr(const sensor_msgs::CompressedImage& msg, cv::Mat& bgr) {
   if (msg.data.empty()) return "compressed colour image is empty";
-  try {
-    const cv::Mat buffer(1, static_cast<int>(msg.data.size()), CV_8UC1, const_cast<uint8_t*>(msg.data.data()));
-    bgr = cv::imdecode(buffer, cv::IMREAD_COLOR);
-  } catch (const cv::Exception& ex) {
+  const std::string error = decodeCompressed(msg.data.data(), msg.data.size(), cv::IMREAD_COLOR, bgr);
+  if (!error.empty()) {
     bgr.release();
-    return std::string("cannot decode compressed colour image: ") + ex.what();
+    return "compressed colour image (format '" + msg.format + "'): " + error;
   }
-  if (bgr.empty()) return "cannot decode compressed colour image (format '" + msg.format + "')";
   return {};
 }
 
@@ -116,15 +207,10 @@ std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv:
   if (!isPng(data, size) && size > 12 && isPng(data + 12, size - 12)) data += 12, size -= 12;
   if (!isPng(data, size)) return "compressed depth image is not a PNG (format '" + msg.format + "')";
   cv::Mat raw;
-  try {
-    raw = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data)), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& ex) {
+  const std::string error = decodeCompressed(data, size, cv::IMREAD_UNCHANGED, raw);
+  if (!error.empty()) {
     depth_m.release();
-    return std::string("cannot decode compressed depth image: ") + ex.what();
-  }
-  if (raw.empty()) {
-    depth_m.release();
-    return "cannot decode compressed depth image";
+    return "compressed depth image: " + error;
   }
   if (raw.type() != CV_16UC1) {
     depth_m.release();
@@ -137,6 +223,12 @@ std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv:
 }
 
 std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& camera) {
+  if (info.width == 0 || info.height == 0 || info.width > kMaxImageSide || info.height > kMaxImageSide)
+    return "camera_info size " + std::to_string(info.width) + "x" + std::to_string(info.height) +
+           " is outside 1.." + std::to_string(kMaxImageSide) + " px per side";
+  // K is row-major [fx s cx; 0 fy cy; 0 0 1]: a last row other than (0 0 1) is not a pinhole camera matrix.
+  if (info.K[6] != 0.0 || info.K[7] != 0.0 || info.K[8] != 1.0)
+    return "camera_info K's last row is not (0 0 1)";
   CameraModel c;
   c.width = static_cast<int>(info.width);
   c.height = static_cast<int>(info.height);
@@ -203,32 +295,59 @@ void toMsg(const FrameFeatures& in, kinect_vo_msgs::FeatureFrame& out) {
 
 std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out) {
   const std::size_t n = in.keypoints.size();
+  // A front-end keeps a few thousand features of at most 64-byte descriptors; far more is not a frame.
+  constexpr std::size_t kMaxFeatures = 1000000;
+  constexpr uint32_t kMaxDescriptorBytes = 1024;
+  if (n > kMaxFeatures) return "feature frame has " + std::to_string(n) + " keypoints (more than " +
+                               std::to_string(kMaxFeatures) + ")";
+  if (in.descriptor_cols > kMaxDescriptorBytes)
+    return "feature frame descriptors are " + std::to_string(in.descriptor_cols) + " bytes wide (more than " +
+           std::to_string(kMaxDescriptorBytes) + ")";
   if (in.points.size() != n || in.descriptor_rows != n)
     return "feature frame is inconsistent: " + std::to_string(n) + " keypoints, " + std::to_string(in.points.size()) +
            " points, " + std::to_string(in.descriptor_rows) + " descriptor rows";
-  if (static_cast<std::size_t>(in.descriptor_rows) * in.descriptor_cols != in.descriptors.size())
+  if (static_cast<uint64_t>(in.descriptor_rows) * in.descriptor_cols != static_cast<uint64_t>(in.descriptors.size()))
     return "feature frame descriptors hold " + std::to_string(in.descriptors.size()) + " bytes, not " +
            std::to_string(in.descriptor_rows) + " x " + std::to_string(in.descriptor_cols);
   if (n > 0 && in.descriptor_cols == 0) return "feature frame descriptors have zero width";
 
+  if (in.width == 0 || in.height == 0 || in.width > kMaxImageSide || in.height > kMaxImageSide)
+    return "feature frame image size " + std::to_string(in.width) + "x" + std::to_string(in.height) +
+           " is outside 1.." + std::to_string(kMaxImageSide) + " px per side";
+  CameraModel camera;
+  camera.width = static_cast<int>(in.width);
+  camera.height = static_cast<int>(in.height);
+  camera.fx = in.fx;
+  camera.fy = in.fy;
+  camera.cx = in.cx;
+  camera.cy = in.cy;
+  for (std::size_t i = 0; i < in.distortion.size(); ++i) camera.distortion[i] = in.distortion[i];
+  const std::string camera_error = camera.validate();
+  if (!camera_error.empty()) return "feature frame camera: " + camera_error;
+
   out.stamp = in.header.stamp.toSec();
-  out.camera.width = static_cast<int>(in.width);
-  out.camera.height = static_cast<int>(in.height);
-  out.camera.fx = in.fx;
-  out.camera.fy = in.fy;
-  out.camera.cx = in.cx;
-  out.camera.cy = in.cy;
-  for (std::size_t i = 0; i < in.distortion.size(); ++i) out.camera.distortion[i] = in.distortion[i];
+  out.camera = camera;
 
   FeatureSet& f = out.features;
   f.keypoints.resize(n);
   f.points.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const kinect_vo_msgs::Keypoint& k = in.keypoints[i];
+    if (!std::isfinite(k.x) || !std::isfinite(k.y) || !std::isfinite(k.size) || !std::isfinite(k.angle) ||
+        !std::isfinite(k.response))
+      return "feature frame keypoint " + std::to_string(i) + " is not finite";
+    if (k.octave < 0 || k.octave > 31) return "feature frame keypoint " + std::to_string(i) + " has octave " +
+                                                  std::to_string(k.octave) + " (outside 0..31)";
     f.keypoints[i] = cv::KeyPoint(k.x, k.y, k.size, k.angle, k.response, k.octave);
     const geometry_msgs::Point32& p = in.points[i];
     f.points[i] = Eigen::Vector3f(p.x, p.y, p.z);
     if (!f.points[i].allFinite()) return "feature frame point " + std::to_string(i) + " is not finite";
+    // Features carry measured depth: z <= 0 would project to an infinite pixel.
+    if (!(p.z > 0.0f) || p.z > kMaxPointDepth)
+      return "feature frame point " + std::to_string(i) + " has depth z = " + std::to_string(p.z) +
+             " m (outside 0 < z <= " + std::to_string(static_cast<int>(kMaxPointDepth)) + " m)";
+    if (std::fabs(p.x) > kMaxPointDepth || std::fabs(p.y) > kMaxPointDepth)
+      return "feature frame point " + std::to_string(i) + " lies absurdly far off the optical axis";
   }
   f.detected = static_cast<int>(in.detected);
   if (n == 0) {
@@ -328,6 +447,46 @@ void toMsg(const FrameResult& in, kinect_vo_msgs::VoStatus& out) {
   double total = 0.0;
   for (double ms : in.stage_ms) total += ms;
   out.total_ms = static_cast<float>(total);
+}
+
+namespace {
+
+std::string toIsometry(double x, double y, double z, double qx, double qy, double qz, double qw,
+                       Eigen::Isometry3d& out) {
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return "translation is not finite";
+  if (std::fabs(x) > kMaxTranslation || std::fabs(y) > kMaxTranslation || std::fabs(z) > kMaxTranslation)
+    return "translation exceeds " + std::to_string(static_cast<long>(kMaxTranslation)) + " m";
+  if (!std::isfinite(qx) || !std::isfinite(qy) || !std::isfinite(qz) || !std::isfinite(qw))
+    return "rotation is not finite";
+  const Eigen::Quaterniond q(qw, qx, qy, qz);
+  const double norm = q.norm();
+  if (!(std::fabs(norm - 1.0) <= kQuaternionNormTolerance))
+    return "rotation quaternion has length " + std::to_string(norm) + " (not within " +
+           std::to_string(kQuaternionNormTolerance) + " of 1)";
+  out = Eigen::Isometry3d::Identity();
+  out.linear() = q.normalized().toRotationMatrix();
+  out.translation() = Eigen::Vector3d(x, y, z);
+  return {};
+}
+
+}  // namespace
+
+std::string fromMsg(const geometry_msgs::Pose& in, Eigen::Isometry3d& out) {
+  Eigen::Isometry3d result;
+  const std::string error = toIsometry(in.position.x, in.position.y, in.position.z, in.orientation.x,
+                                       in.orientation.y, in.orientation.z, in.orientation.w, result);
+  if (!error.empty()) return "pose: " + error;
+  out = result;
+  return {};
+}
+
+std::string fromMsg(const geometry_msgs::Transform& in, Eigen::Isometry3d& out) {
+  Eigen::Isometry3d result;
+  const std::string error = toIsometry(in.translation.x, in.translation.y, in.translation.z, in.rotation.x,
+                                       in.rotation.y, in.rotation.z, in.rotation.w, result);
+  if (!error.empty()) return "transform: " + error;
+  out = result;
+  return {};
 }
 
 bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out) {

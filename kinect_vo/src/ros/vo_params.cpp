@@ -1,5 +1,12 @@
 #include "kinect_vo/ros/vo_params.h"
 
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
 namespace kinect_vo {
 namespace {
 
@@ -14,6 +21,30 @@ void override(const ros::NodeHandle& pnh, const std::string& name, std::uint32_t
 }
 
 }  // namespace
+
+std::string defaultOutputDirectory() {
+  const char* ros_home = std::getenv("ROS_HOME");
+  if (ros_home != nullptr && ros_home[0] != '\0') return std::string(ros_home) + "/kinect_vo";
+  const char* home = std::getenv("HOME");
+  if (home != nullptr && home[0] != '\0') return std::string(home) + "/.ros/kinect_vo";
+  return "/tmp/kinect_vo";
+}
+
+std::string makeDirectories(const std::string& path) {
+  if (path.empty()) return "empty directory name";
+  std::string partial;
+  std::size_t start = 0;
+  while (start <= path.size()) {
+    const std::size_t end = std::min(path.find('/', start), path.size());
+    partial = path.substr(0, end);
+    if (!partial.empty() && ::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST)
+      return "cannot create '" + partial + "': " + std::strerror(errno);
+    start = end + 1;
+  }
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return "'" + path + "' is not a directory";
+  return {};
+}
 
 const char* claheModeName(ClaheMode mode) {
   switch (mode) {

@@ -17,6 +17,7 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -28,6 +29,7 @@
 #include "percentile.h"
 #include "kinect_vo/visual_odometry.h"
 #include "map_stage.h"
+#include <octomap_sink/SafeFiles.h>
 
 namespace {
 
@@ -57,7 +59,11 @@ const char* const kUsage =
     "  --rss-every N     record the resident memory every N estimated frames in rss.csv (default 100)\n"
     "  --registration M  auto (default): depth not registered to colour is registered with dataset.yaml's\n"
     "                    depth_to_rgb or a mapping estimated from the frames; off: treat it as registered\n"
-    "  --quiet           no progress bar\n";
+    "  --quiet           no progress bar\n"
+    "  --inject-failure STAGE:N  for tests of the failure path: the motion or map stage throws at frame N\n"
+    "                    (the run then stops, writes what it has and exits 3 with the reason)\n"
+    "exit status: 0 done, 1 map.bt not written, 2 unusable arguments or dataset, 3 a stage failed (outputs\n"
+    "hold the frames before the failure; summary.json's \"error\" says why)\n";
 
 struct Options {
   std::string dataset, out, config, preset;
@@ -73,6 +79,8 @@ struct Options {
   long rss_every = 100;
   bool preload = false;
   bool quiet = false;
+  std::string inject_stage;  // "motion" or "map": that stage throws at frame inject_frame (tests only)
+  long inject_frame = -1;
 };
 
 bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
@@ -93,13 +101,30 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
       else if (a == "--config") { if (!value(o.config)) return false; }
       else if (a == "--preset") { if (!value(o.preset)) return false; }
       else if (a == "--seed") { if (!value(v)) return false; o.seed = std::stol(v); }
-      else if (a == "--frames") { if (!value(v)) return false; o.max_frames = std::stol(v); }
+      else if (a == "--frames") {
+        if (!value(v)) return false;
+        o.max_frames = std::stol(v);
+        if (o.max_frames < 1) {
+          error = "--frames takes a count >= 1";
+          return false;
+        }
+      }
+      else if (a == "--inject-failure") {
+        if (!value(v)) return false;
+        const std::size_t colon = v.find(':');
+        o.inject_stage = v.substr(0, colon);
+        if (colon == std::string::npos || (o.inject_stage != "motion" && o.inject_stage != "map")) {
+          error = "--inject-failure takes motion:N or map:N";
+          return false;
+        }
+        o.inject_frame = std::stol(v.substr(colon + 1));
+      }
       else if (a == "--threads") { if (!value(v)) return false; o.threads = std::stoi(v); }
       else if (a == "--loops") {
         if (!value(v)) return false;
         o.loops = std::stoi(v);
-        if (o.loops < 1) {
-          error = "--loops takes a count >= 1";
+        if (o.loops < 1 || o.loops > 100000) {
+          error = "--loops takes a count 1 .. 100000";
           return false;
         }
       }
@@ -252,7 +277,8 @@ int main(int argc, char** argv) {
   }
   if (!dataset.registrationNote().empty() && !opt.quiet) std::cerr << "kinect_vo_offline: " << dataset.registrationNote() << "\n";
   if (dataset.skippedLines() > 0)
-    std::cerr << "kinect_vo_offline: skipped " << dataset.skippedLines() << " malformed lines in associations.txt\n";
+    std::cerr << "kinect_vo_offline: skipped " << dataset.skippedLines() << " malformed lines in associations.txt (first: "
+              << dataset.firstSkipReason() << ")\n";
   if (!makeDirs(opt.out)) {
     std::cerr << "kinect_vo_offline: cannot create output directory '" << opt.out << "': " << std::strerror(errno) << "\n";
     return 2;
@@ -287,7 +313,9 @@ int main(int argc, char** argv) {
     }
   }
 
-  trajectory << "# kinect_vo " << config.name << " on " << dataset.info().name
+  // The dataset's name comes from its dataset.yaml: no control character may start a line of its own.
+  trajectory << "# kinect_vo " << octomap_sink::withoutControlCharacters(config.name) << " on "
+             << octomap_sink::withoutControlCharacters(dataset.info().name)
              << ": t tx ty tz qx qy qz qw (camera optical frame in the first camera's frame)\n";
   trajectory << std::fixed;
   frames_csv << "index,stamp,state,reason,features,model_size,matches,inliers,iterations,clahe,mask_fraction";
@@ -328,6 +356,8 @@ int main(int argc, char** argv) {
   // The motion stage's result for frame `index` (motion thread, or the caller's with --sequential).
   auto on_pose = [&](std::int64_t index, const FrameResult& result, double latency_ms, double cpu_frontend_ms,
                      double cpu_estimator_ms, const kinect_vo::LandmarkMap& landmarks) {
+    if (opt.inject_stage == "motion" && index == opt.inject_frame)
+      throw std::runtime_error("injected failure at frame " + std::to_string(index));
     std::lock_guard<std::mutex> lock(records_mutex);
     Record& rec = records[index];
     rec.kind = Record::kEstimated;
@@ -343,6 +373,8 @@ int main(int argc, char** argv) {
   };
   // The map stage (map thread, or the caller's with --sequential): only it touches map_stage until finish().
   auto on_map = [&](std::int64_t index, const FrameResult& result, const cv::Mat& cloud) {
+    if (opt.inject_stage == "map" && index == opt.inject_frame)
+      throw std::runtime_error("injected failure at frame " + std::to_string(index));
     if (!map_stage || !map_stage->add(result, cloud)) return;
     std::lock_guard<std::mutex> lock(records_mutex);
     records[index].map_ms = map_stage->lastInsertMs();
@@ -367,6 +399,9 @@ int main(int argc, char** argv) {
 
   kinect_vo::RgbdFrame frame;
   run_start = Clock::now();
+  // Whatever a stage throws stops the run but not the outputs: the frames before it are written below.
+  std::string run_error;
+  try {
   for (std::size_t i = 0; i < total; ++i) {
     if (paced) {
       // The sensor's clock: frame i is due at i / rate after the start, whatever the stages are doing.
@@ -406,8 +441,8 @@ int main(int argc, char** argv) {
       on_pose(static_cast<std::int64_t>(i), result, (kinect_vo::StagedPipeline::now() - arrival) * 1000.0,
               kinect_vo::StagedPipeline::threadCpuMs() - cpu_start, 0.0, sequential_vo->map());
       on_map(static_cast<std::int64_t>(i), result, sequential_vo->lastFrame().cloud);
-    } else {
-      pipeline->submit(static_cast<std::int64_t>(i), std::move(frame));
+    } else if (!pipeline->submit(static_cast<std::int64_t>(i), std::move(frame))) {
+      break;  // a stage failed: its reason is in pipeline->error()
     }
     frame = kinect_vo::RgbdFrame();
     if (show_progress && (i % 5 == 0 || i + 1 == total)) {
@@ -415,7 +450,17 @@ int main(int argc, char** argv) {
       progressBar(i + 1, total, elapsed > 0 ? estimated_count / elapsed : 0.0, lost_count);
     }
   }
-  if (pipeline) pipeline->finish();
+  } catch (...) {
+    run_error = "stopped: " + kinect_vo::describeCurrentException();
+  }
+  if (pipeline) {
+    pipeline->finish();
+    if (run_error.empty() && !pipeline->error().empty()) run_error = "stopped: " + pipeline->error();
+  }
+  if (!run_error.empty()) {
+    if (show_progress) std::fprintf(stderr, "\n");
+    std::cerr << "kinect_vo_offline: " << run_error << "\n";
+  }
   const double wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
   const kinect_vo::PipelineCounts counts = pipeline ? pipeline->counts() : kinect_vo::PipelineCounts();
   const kinect_vo::LandmarkMap& landmarks = pipeline ? pipeline->estimator().map() : sequential_vo->map();
@@ -425,16 +470,18 @@ int main(int argc, char** argv) {
   std::vector<std::vector<double>> stage_ms(kinect_vo::kStageCount);
   std::vector<double> vo_ms, latency_ms, cpu_vo_ms, cpu_map_ms;
   int state_counts[5] = {0, 0, 0, 0, 0};
-  int skipped = 0, written = 0, dropped = 0;
+  int skipped = 0, written = 0, dropped = 0, not_processed = 0;
   double vo_total_ms = 0.0;
   for (std::size_t i = 0; i < total; ++i) {
     const Record& rec = records[i];
     frames_csv << i << "," << std::setprecision(6) << std::fixed << rec.stamp << ",";
     if (rec.kind != Record::kEstimated) {
       const bool was_skipped = rec.kind == Record::kSkipped;
-      (was_skipped ? skipped : dropped) += 1;
-      frames_csv << (was_skipped ? "SKIPPED," : "DROPPED,") << csvField(was_skipped ? rec.error : "a stage was busy")
-                 << ",0,0,0,0,0,0,0";
+      // After a stage failed, frames without a result were never processed, not dropped for being late.
+      const bool stopped = !was_skipped && !run_error.empty();
+      (was_skipped ? skipped : stopped ? not_processed : dropped) += 1;
+      frames_csv << (was_skipped ? "SKIPPED," : stopped ? "STOPPED," : "DROPPED,")
+                 << csvField(was_skipped ? rec.error : stopped ? run_error : "a stage was busy") << ",0,0,0,0,0,0,0";
       for (int s = 0; s < kinect_vo::kStageCount; ++s) frames_csv << ",0";
       frames_csv << ",0," << std::setprecision(3) << load_ms[i] << ",0,0,0,0,0\n";
       continue;
@@ -488,7 +535,8 @@ int main(int argc, char** argv) {
   const std::vector<double>& insert_ms = map_stage ? map_stage->insertMs() : no_inserts;
   std::ofstream summary(opt.out + "/summary.json");
   summary << std::fixed << std::setprecision(3);
-  summary << "{\n  \"dataset\": \"" << jsonEscape(dataset.info().name) << "\",\n"
+  summary << "{\n  \"dataset\": \"" << jsonEscape(octomap_sink::withoutControlCharacters(dataset.info().name)) << "\",\n"
+          << "  \"error\": \"" << jsonEscape(run_error) << "\",\n"
           << "  \"config\": \"" << jsonEscape(config.name) << "\",\n"
           << "  \"ransac_seed\": " << config.ransac.seed << ",\n"
           << "  \"depth_registration\": \"" << jsonEscape(dataset.registrationNote()) << "\",\n"
@@ -502,6 +550,7 @@ int main(int argc, char** argv) {
           << "  \"frames_processed\": " << processed << ",\n"
           << "  \"frames_skipped\": " << skipped << ",\n"
           << "  \"frames_dropped\": " << dropped << ",\n"
+          << "  \"frames_not_processed\": " << not_processed << ",\n"
           << "  \"frames_map_dropped\": " << counts.dropped_before_map << ",\n"
           << "  \"realtime_hz\": " << opt.realtime_hz << ",\n"
           << "  \"poses_written\": " << written << ",\n"
@@ -551,5 +600,9 @@ int main(int argc, char** argv) {
             << state_counts[1] << " static, " << state_counts[2] << " lost, " << state_counts[3] << " recovered, "
             << state_counts[4] << " rejected, " << skipped << " unreadable), VO " << std::fixed << std::setprecision(1)
             << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << " fps; wrote " << opt.out << "\n";
+  if (!run_error.empty()) {
+    std::cerr << "kinect_vo_offline: " << run_error << " (outputs hold the frames before it)\n";
+    return 3;
+  }
   return map_error.empty() ? 0 : 1;
 }

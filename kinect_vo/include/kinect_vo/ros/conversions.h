@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <geometry_msgs/Pose.h>
+#include <geometry_msgs/Transform.h>
 #include <kinect_vo_msgs/FeatureFrame.h>
 #include <kinect_vo_msgs/VoStatus.h>
 #include <opencv2/core.hpp>
@@ -38,6 +39,8 @@ std::string compressedColourToBgr(const sensor_msgs::CompressedImage& msg, cv::M
 std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv::Mat& depth_m);
 
 /// K and D (plumb_bob / rational_polynomial: the first five, k1 k2 p1 p2 k3) and the size -> CameraModel.
+/// Refuses sizes of 0 or beyond 16384 px, a K that is not a pinhole matrix and what CameraModel::validate()
+/// refuses (zero, non-finite or absurd intrinsics); `camera` is untouched on error.
 std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& camera);
 
 /// Front-end result -> feature frame message (copies keypoints, points, descriptors; header, frame_index and
@@ -45,7 +48,8 @@ std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& 
 void toMsg(const FrameFeatures& in, kinect_vo_msgs::FeatureFrame& out);
 
 /// Feature frame message -> front-end result (copies into `out`'s reused buffers; `out.cloud` is left empty,
-/// the estimator does not need it). A message whose arrays disagree in length is refused with the reason.
+/// the estimator does not need it). A message whose arrays disagree in length, whose camera is not valid,
+/// or with a non-finite keypoint or a point without positive depth is refused with the reason.
 std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out);
 
 /// Organised cloud (CV_32FC3 [m], NaN invalid) -> PointCloud2 with float32 x y z, width x height as the image,
@@ -62,6 +66,13 @@ uint8_t stateToMsg(TrackingState state);
 /// Per-frame result -> status message (state, reason, counts, stage times); header, segment, frame_index,
 /// landmarks, frames_processed and dropped_frames are the caller's.
 void toMsg(const FrameResult& in, kinect_vo_msgs::VoStatus& out);
+
+/// Pose (e.g. of a PoseStamped) -> isometry. Refuses non-finite values, translations beyond 1000 km and
+/// quaternions more than 1 % from unit length (a near-unit one is normalised); `out` is untouched on error.
+std::string fromMsg(const geometry_msgs::Pose& in, Eigen::Isometry3d& out);
+
+/// Transform (a TF lookup, e.g. the camera mount) -> isometry, with the same checks as for a pose.
+std::string fromMsg(const geometry_msgs::Transform& in, Eigen::Isometry3d& out);
 
 /// Isometry -> pose; a non-finite isometry gives false and leaves `out` unchanged.
 bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out);

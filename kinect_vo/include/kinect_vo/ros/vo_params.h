@@ -18,6 +18,14 @@ namespace kinect_vo {
 /// else why not (`config` is then untouched).
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config);
 
+/// The default of the `output_directory` parameter: $ROS_HOME/kinect_vo, or ~/.ros/kinect_vo when ROS_HOME
+/// is unset (ROS's own rule for its home), or /tmp/kinect_vo without a home at all.
+std::string defaultOutputDirectory();
+
+/// Creates `path` and its missing parents (mode 0755); empty on success or if it is a directory already,
+/// else the reason.
+std::string makeDirectories(const std::string& path);
+
 /// "off", "on" or "auto".
 const char* claheModeName(ClaheMode mode);
 
