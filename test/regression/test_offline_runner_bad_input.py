@@ -1,6 +1,7 @@
 """kinect_vo_offline on a sequence with broken frames: every bad frame gets a clear reason in frames.csv, the
 run goes on to the end, and no pose is NaN. Built from the sample sequence shipped in bags/."""
 import csv
+import json
 import math
 import os
 import shutil
@@ -103,3 +104,102 @@ def test_unusable_arguments_exit_2_with_a_message(tmp_path):
         run = subprocess.run([runner(), *args], capture_output=True, text=True, timeout=60)
         assert run.returncode == 2, args
         assert needle in run.stderr, (args, run.stderr)
+
+
+def small_dataset(tmp_path, frames=12, name="sample", extra_lines=()):
+    """The first `frames` sample frames, with `extra_lines` appended to associations.txt."""
+    rows = read_rows(os.path.join(SAMPLE, "associations.txt"))[:frames]
+    data = tmp_path / "small"
+    (data / "rgb").mkdir(parents=True)
+    (data / "depth").mkdir()
+    with open(os.path.join(SAMPLE, "dataset.yaml")) as f:
+        yaml = [l for l in f if not l.startswith("name:")]
+    with open(data / "dataset.yaml", "w") as f:
+        f.write("name: %s\n" % name + "".join(yaml))
+    for _, rgb, _, depth in rows:
+        shutil.copy(os.path.join(SAMPLE, rgb), data / rgb)
+        shutil.copy(os.path.join(SAMPLE, depth), data / depth)
+    with open(data / "associations.txt", "w") as f:
+        for r in rows:
+            f.write(" ".join(r) + "\n")
+        for line in extra_lines:
+            f.write(line + "\n")
+    return data, rows
+
+
+def test_frames_zero_is_refused_not_a_crash(tmp_path):
+    # Before: --frames 0 indexed entries()[-1] (out of bounds) and crashed.
+    run = subprocess.run([runner(), "--dataset", SAMPLE, "--out", str(tmp_path / "o"), "--frames", "0"],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2, run.stderr
+    assert "--frames takes a count >= 1" in run.stderr
+
+
+def test_negative_stamps_and_paths_leaving_the_dataset_are_skipped(tmp_path):
+    # Before: a negative stamp reached ros::Time in the player's thread (the manager died) and '..' paths were
+    # opened as given. Now both lines are skipped with the reason and the run goes on.
+    secret = tmp_path / "secret.png"
+    shutil.copy(os.path.join(SAMPLE, read_rows(os.path.join(SAMPLE, "associations.txt"))[0][1]), secret)
+    data, rows = small_dataset(tmp_path, extra_lines=(
+        "-3.0 %s -3.0 %s" % (rows[0][1], rows[0][3]),
+        "9.0 ../secret.png 9.0 %s" % rows[0][3],
+        "9.5 %s 9.5 %s" % (str(secret), rows[0][3]),
+    ))
+    out = tmp_path / "out"
+    run = subprocess.run([runner(), "--dataset", str(data), "--out", str(out), "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "skipped 3 malformed lines" in run.stderr, run.stderr
+    assert "negative" in run.stderr, run.stderr
+    with open(out / "frames.csv") as f:
+        assert len(list(csv.DictReader(f))) == len(rows)
+
+
+def test_control_characters_from_the_dataset_never_reach_a_file(tmp_path):
+    # Before: the dataset's name went verbatim into trajectory.txt's header, so a newline in it wrote a line of
+    # the dataset author's choosing. YAML's "\n" escape puts a real newline into the name.
+    data, rows = small_dataset(tmp_path, frames=5, name='"evil\\n0 1 2 3 4 5 6 7\\r\\x1b[2J"')
+    out = tmp_path / "out"
+    run = subprocess.run([runner(), "--dataset", str(data), "--out", str(out), "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    with open(out / "trajectory.txt", "rb") as f:
+        text = f.read()
+    header = text.split(b"\n")[0]
+    assert header.startswith(b"# kinect_vo") and b"evil0 1 2 3 4 5 6 7" in header, header
+    assert b"\r" not in text and b"\x1b" not in text
+    assert len(read_rows(out / "trajectory.txt")) == len(rows)  # no extra pose line
+    with open(out / "summary.json") as f:
+        summary = json.load(f)
+    assert "\n" not in summary["dataset"] and "\x1b" not in summary["dataset"]
+
+
+def test_a_stage_that_fails_keeps_the_outputs_and_exits_3(tmp_path):
+    # Before: an exception in a stage thread ended the process and every output was lost. Now the run stops,
+    # writes the frames before the failure, and exits 3 with the reason (here an injected failure at frame 8).
+    data, rows = small_dataset(tmp_path, frames=20)
+    for stage in ("motion", "map"):
+        out = tmp_path / ("out_" + stage)
+        run = subprocess.run([runner(), "--dataset", str(data), "--out", str(out), "--quiet",
+                              "--inject-failure", "%s:8" % stage], capture_output=True, text=True, timeout=300)
+        assert run.returncode == 3, (stage, run.returncode, run.stderr)
+        assert "%s stage failed: injected failure at frame 8" % stage in run.stderr, run.stderr
+        with open(out / "summary.json") as f:
+            summary = json.load(f)
+        assert "injected failure at frame 8" in summary["error"]
+        poses = read_rows(out / "trajectory.txt")
+        with open(out / "frames.csv") as f:
+            frames = list(csv.DictReader(f))
+        assert len(frames) == len(rows)
+        if stage == "motion":
+            assert len(poses) == 8  # frames 0..7 had their pose before the failure
+            assert all(f["state"] == "STOPPED" for f in frames[8:]), [f["state"] for f in frames]
+        else:
+            assert len(poses) >= 9  # the motion stage got at least as far as the map stage
+        assert (out / "rss.csv").exists()
+    # --sequential: the same failure in the caller's thread.
+    out = tmp_path / "out_sequential"
+    run = subprocess.run([runner(), "--dataset", str(data), "--out", str(out), "--quiet", "--sequential",
+                          "--inject-failure", "motion:5"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 3, run.stderr
+    assert len(read_rows(out / "trajectory.txt")) == 5

@@ -179,3 +179,177 @@ TEST(Conversions, PoseRefusesNonFinite) {
   EXPECT_FALSE(convert::toMsg(bad, pose));
   EXPECT_DOUBLE_EQ(pose.position.x, 1.0);
 }
+
+// Before: a 16UC1 image whose step is not a multiple of 2 made cv::Mat throw in a front-end worker thread,
+// which ended the whole manager. Now it is refused with the reason (and a padded even step still works).
+TEST(Conversions, DepthStepThatIsNoMultipleOfThePixelIsRefused) {
+  sensor_msgs::Image odd = image(enc::TYPE_16UC1, 4, 2, 2);
+  odd.step = 9;
+  odd.data.assign(18, 0);
+  cv::Mat depth;
+  const std::string error = convert::depthToMetres(odd, depth);
+  EXPECT_NE(error.find("not a multiple of the 2-byte pixel"), std::string::npos) << error;
+  sensor_msgs::Image colour = image(enc::RGBA8, 3, 2, 4);
+  colour.step = 14;
+  colour.data.assign(28, 0);
+  cv::Mat bgr;
+  EXPECT_NE(convert::colourToBgr(colour, bgr), "");
+
+  sensor_msgs::Image padded = image(enc::TYPE_16UC1, 4, 2, 2);
+  padded.step = 10;
+  padded.data.assign(20, 0);
+  padded.data[10] = 0xE8, padded.data[11] = 0x03;  // row 1, column 0: 1000 mm
+  ASSERT_EQ(convert::depthToMetres(padded, depth), "");
+  EXPECT_FLOAT_EQ(depth.at<float>(1, 0), 1.0f);
+}
+
+TEST(Conversions, SizesThatOverflowAreRefused) {
+  sensor_msgs::Image huge = image(enc::BGR8, 1, 1, 3);
+  huge.width = 0xFFFFFFFFu;
+  huge.height = 3;
+  huge.step = 0xFFFFFFFFu;
+  cv::Mat out;
+  EXPECT_NE(convert::colourToBgr(huge, out).find("exceeds"), std::string::npos);
+  sensor_msgs::Image wraps = image(enc::TYPE_32FC1, 1, 1, 4);
+  wraps.width = 0x40000000u;  // x 4 bytes wraps 32 bits to 0
+  wraps.height = 1;
+  wraps.step = 0;
+  EXPECT_NE(convert::depthToMetres(wraps, out), "");
+
+  // A PNG header that promises 100000 x 100000 px is refused before decoding allocates for it.
+  const cv::Mat small(4, 4, CV_16UC1, cv::Scalar(1000));
+  std::vector<uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", small, png));
+  for (int i = 0; i < 2; ++i) {
+    const uint32_t v = 100000;
+    const uint8_t be[4] = {static_cast<uint8_t>(v >> 24), static_cast<uint8_t>(v >> 16), static_cast<uint8_t>(v >> 8),
+                           static_cast<uint8_t>(v)};
+    std::memcpy(&png[16 + 4 * i], be, 4);
+  }
+  sensor_msgs::CompressedImage compressed;
+  compressed.format = "16UC1; compressedDepth png";
+  compressed.data = png;
+  EXPECT_NE(convert::compressedDepthToMetres(compressed, out).find("promises"), std::string::npos);
+}
+
+TEST(Conversions, CameraInfoWithAbsurdValuesIsRefused) {
+  sensor_msgs::CameraInfo good;
+  good.width = 640;
+  good.height = 480;
+  good.K = {525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0};
+  CameraModel camera;
+  ASSERT_EQ(convert::cameraInfoToModel(good, camera), "");
+  auto refused = [&](sensor_msgs::CameraInfo info) { return !convert::cameraInfoToModel(info, camera).empty(); };
+  sensor_msgs::CameraInfo bad = good;
+  bad.K[0] = 1e12;
+  EXPECT_TRUE(refused(bad));
+  bad = good;
+  bad.K[4] = NAN;
+  EXPECT_TRUE(refused(bad));
+  bad = good;
+  bad.K[8] = 0.0;
+  EXPECT_TRUE(refused(bad));
+  bad = good;
+  bad.width = 0;
+  EXPECT_TRUE(refused(bad));
+  bad = good;
+  bad.height = 1u << 31;
+  EXPECT_TRUE(refused(bad));
+  bad = good;
+  bad.K[2] = 1e7;
+  EXPECT_TRUE(refused(bad));
+  bad = good;
+  bad.distortion_model = "plumb_bob";
+  bad.D = {INFINITY, 0, 0, 0, 0};
+  EXPECT_TRUE(refused(bad));
+}
+
+namespace {
+
+kinect_vo_msgs::FeatureFrame goodFrame() {
+  kinect_vo_msgs::FeatureFrame msg;
+  msg.width = 640;
+  msg.height = 480;
+  msg.fx = msg.fy = 525.0;
+  msg.cx = 319.5;
+  msg.cy = 239.5;
+  msg.keypoints.resize(2);
+  msg.points.resize(2);
+  for (int i = 0; i < 2; ++i) {
+    msg.keypoints[i].x = 100.0f + i;
+    msg.keypoints[i].y = 50.0f;
+    msg.points[i].z = 1.5f;
+  }
+  msg.descriptor_rows = 2;
+  msg.descriptor_cols = 32;
+  msg.descriptors.assign(64, 0x5a);
+  return msg;
+}
+
+}  // namespace
+
+// Before: a point with z = 0 reached the estimator and became an infinite pixel cast to int in the guided matcher.
+TEST(Conversions, FeatureFrameWithZeroDepthOrGarbageIsRefused) {
+  FrameFeatures out;
+  ASSERT_EQ(convert::fromMsg(goodFrame(), out), "");
+  kinect_vo_msgs::FeatureFrame bad = goodFrame();
+  bad.points[1].z = 0.0f;
+  EXPECT_NE(convert::fromMsg(bad, out).find("depth z = 0"), std::string::npos) << convert::fromMsg(bad, out);
+  bad = goodFrame();
+  bad.points[0].z = -1.0f;
+  EXPECT_NE(convert::fromMsg(bad, out), "");
+  bad = goodFrame();
+  bad.keypoints[0].x = NAN;
+  EXPECT_NE(convert::fromMsg(bad, out).find("not finite"), std::string::npos);
+  bad = goodFrame();
+  bad.keypoints[1].octave = -5;
+  EXPECT_NE(convert::fromMsg(bad, out).find("octave"), std::string::npos);
+  bad = goodFrame();
+  bad.fx = 0.0;
+  EXPECT_NE(convert::fromMsg(bad, out).find("camera"), std::string::npos);
+  bad = goodFrame();
+  bad.width = 0;
+  EXPECT_NE(convert::fromMsg(bad, out), "");
+  bad = goodFrame();
+  bad.descriptor_rows = 0x80000000u;  // rows x cols overflows 32 bits to 0 (with cols 2)
+  bad.descriptor_cols = 2;
+  bad.descriptors.clear();
+  EXPECT_NE(convert::fromMsg(bad, out), "");
+}
+
+TEST(Conversions, PosesAndTransformsFromOutsideAreChecked) {
+  geometry_msgs::Pose pose;
+  pose.orientation.w = 1.0;
+  pose.position.x = 2.0;
+  Eigen::Isometry3d t;
+  ASSERT_EQ(convert::fromMsg(pose, t), "");
+  EXPECT_DOUBLE_EQ(t.translation().x(), 2.0);
+  pose.orientation.w = 1.004;  // float rounding in a publisher: normalised
+  ASSERT_EQ(convert::fromMsg(pose, t), "");
+  EXPECT_NEAR(Eigen::Quaterniond(t.linear()).norm(), 1.0, 1e-12);
+
+  const Eigen::Isometry3d untouched = t;
+  geometry_msgs::Pose bad = pose;
+  bad.orientation.w = 2.0;  // far from unit length
+  EXPECT_NE(convert::fromMsg(bad, t).find("length"), std::string::npos);
+  bad.orientation.w = 0.0;  // all zero
+  EXPECT_NE(convert::fromMsg(bad, t), "");
+  bad = pose;
+  bad.position.y = NAN;
+  EXPECT_NE(convert::fromMsg(bad, t).find("not finite"), std::string::npos);
+  bad = pose;
+  bad.position.z = 1e9;
+  EXPECT_NE(convert::fromMsg(bad, t), "");
+  EXPECT_TRUE(t.isApprox(untouched));
+
+  // The camera mount from TF goes through the same checks.
+  geometry_msgs::Transform mount;
+  mount.translation.z = 0.3;
+  mount.rotation.x = mount.rotation.y = mount.rotation.z = mount.rotation.w = 0.5;
+  ASSERT_EQ(convert::fromMsg(mount, t), "");
+  mount.rotation.w = INFINITY;
+  EXPECT_NE(convert::fromMsg(mount, t).find("transform"), std::string::npos);
+  mount.rotation.w = 0.5;
+  mount.rotation.x = 5.0;
+  EXPECT_NE(convert::fromMsg(mount, t), "");
+}
