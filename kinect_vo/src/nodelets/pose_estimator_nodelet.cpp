@@ -667,7 +667,7 @@ bool PoseEstimatorNodelet::saveTrajectoryService(kinect_vo_msgs::SaveFile::Reque
                                                  kinect_vo_msgs::SaveFile::Response& res) {
   std::string path;
   std::string error = outputPath(req.path, path);
-  if (error.empty()) {
+  if (error.empty()) try {
     // Frame ids come from outside (any peer can publish feature frames): no control character may reach the
     // file, where a newline would start a line of the sender's choosing.
     std::ostringstream out;
@@ -687,6 +687,8 @@ bool PoseEstimatorNodelet::saveTrajectoryService(kinect_vo_msgs::SaveFile::Reque
           << q.w() << "\n";
     }
     error = octomap_sink::writeFileAtomically(path, out.str());
+  } catch (...) {
+    error = describeCurrentException();  // e.g. out of memory: the service answers, the manager lives
   }
   res.success = error.empty();
   res.message = res.success ? "wrote " + std::to_string(trajectory_.size()) + " poses to " + path
@@ -704,9 +706,11 @@ bool PoseEstimatorNodelet::saveLandmarksService(kinect_vo_msgs::SaveFile::Reques
   // named like it could lead out).
   if (error.empty()) error = outputPath(descriptorPathFor(path), descriptor_path);
   SavedLandmarks saved;
-  if (error.empty()) {
+  if (error.empty()) try {
     collectLandmarks(estimator_->map(), anchor_, saved);
     error = saveLandmarks(path, saved, pcd_binary_);
+  } catch (...) {
+    error = describeCurrentException();
   }
   res.success = error.empty();
   res.message = res.success ? "wrote " + std::to_string(saved.size()) + " landmarks to " + path + " and " +

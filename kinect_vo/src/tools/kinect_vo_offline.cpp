@@ -224,8 +224,10 @@ std::string jsonEscape(const std::string& s) {
   return out;
 }
 
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+std::string csvField(const std::string& text) {
+  // Reasons may quote outside text (file names, messages): no control character reaches the file.
+  const std::string s = octomap_sink::withoutControlCharacters(text);
+  if (s.find_first_of(",\"") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
   return out + "\"";
