@@ -138,12 +138,13 @@ def test_frames_zero_is_refused_not_a_crash(tmp_path):
 def test_negative_stamps_and_paths_leaving_the_dataset_are_skipped(tmp_path):
     # Before: a negative stamp reached ros::Time in the player's thread (the manager died) and '..' paths were
     # opened as given. Now both lines are skipped with the reason and the run goes on.
+    first = read_rows(os.path.join(SAMPLE, "associations.txt"))[0]
     secret = tmp_path / "secret.png"
-    shutil.copy(os.path.join(SAMPLE, read_rows(os.path.join(SAMPLE, "associations.txt"))[0][1]), secret)
+    shutil.copy(os.path.join(SAMPLE, first[1]), secret)
     data, rows = small_dataset(tmp_path, extra_lines=(
-        "-3.0 %s -3.0 %s" % (rows[0][1], rows[0][3]),
-        "9.0 ../secret.png 9.0 %s" % rows[0][3],
-        "9.5 %s 9.5 %s" % (str(secret), rows[0][3]),
+        "-3.0 %s -3.0 %s" % (first[1], first[3]),
+        "9.0 ../secret.png 9.0 %s" % first[3],
+        "9.5 %s 9.5 %s" % (str(secret), first[3]),
     ))
     out = tmp_path / "out"
     run = subprocess.run([runner(), "--dataset", str(data), "--out", str(out), "--quiet"],
