@@ -311,7 +311,8 @@ std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out) 
            std::to_string(in.descriptor_rows) + " x " + std::to_string(in.descriptor_cols);
   if (n > 0 && in.descriptor_cols == 0) return "feature frame descriptors have zero width";
 
-  if (in.width == 0 || in.height == 0 || in.width > kMaxImageSide || in.height > kMaxImageSide)
+  // Without features nothing is projected: a frame the front-end rejected carries no camera, only its reason.
+  if (n > 0 && (in.width == 0 || in.height == 0 || in.width > kMaxImageSide || in.height > kMaxImageSide))
     return "feature frame image size " + std::to_string(in.width) + "x" + std::to_string(in.height) +
            " is outside 1.." + std::to_string(kMaxImageSide) + " px per side";
   CameraModel camera;
@@ -322,7 +323,7 @@ std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out) 
   camera.cx = in.cx;
   camera.cy = in.cy;
   for (std::size_t i = 0; i < in.distortion.size(); ++i) camera.distortion[i] = in.distortion[i];
-  const std::string camera_error = camera.validate();
+  const std::string camera_error = n > 0 ? camera.validate() : std::string();
   if (!camera_error.empty()) return "feature frame camera: " + camera_error;
 
   out.stamp = in.header.stamp.toSec();

@@ -353,3 +353,13 @@ TEST(Conversions, PosesAndTransformsFromOutsideAreChecked) {
   mount.rotation.x = 5.0;
   EXPECT_NE(convert::fromMsg(mount, t), "");
 }
+
+TEST(Conversions, RejectedFrameWithoutCameraKeepsItsReason) {
+  kinect_vo_msgs::FeatureFrame rejected;  // what the front-end publishes for a frame it could not use
+  rejected.problem = "no camera_info received yet";
+  rejected.rejected = true;
+  FrameFeatures out;
+  ASSERT_EQ(convert::fromMsg(rejected, out), "");
+  EXPECT_EQ(out.problem, "no camera_info received yet");
+  EXPECT_TRUE(out.rejected);
+}
