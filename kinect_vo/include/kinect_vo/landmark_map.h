@@ -26,7 +26,9 @@ struct Landmark {
 struct PoseRecord {
   double stamp = 0.0;                                          ///< [s]
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();  ///< camera optical frame in world [m]
-  std::vector<int> landmark_ids;                               ///< landmarks observed from this pose
+  /// Landmarks observed from this pose; emptied once the pose is culled (out of the local-model window and
+  /// not a keyframe), since nothing reads it again.
+  std::vector<int> landmark_ids;
 };
 
 /// The landmarks a frame is matched against: the ones observed from the last few poses.

@@ -69,8 +69,6 @@ void LandmarkMap::cullStale(int window) {
   for (int p = std::max(0, culled_up_to_); p <= old; ++p) {
     if (std::find(keyframes_.begin(), keyframes_.end(), p) != keyframes_.end()) continue;
     std::vector<int>& ids = poses_[p].landmark_ids;
-    std::vector<int> kept;
-    kept.reserve(ids.size());
     for (int id : ids) {
       Landmark& landmark = landmarks_[id];
       // Last seen by a pose that will never be in a local model again, and no keyframe holds it: nothing
@@ -79,11 +77,12 @@ void LandmarkMap::cullStale(int window) {
         landmark.observations = 0;
         free_slots_.push_back(id);
         --live_landmarks_;
-      } else {
-        kept.push_back(id);
       }
     }
-    ids.swap(kept);
+    // Nothing reads a culled pose's observations again (it is neither recent nor a keyframe, and only the
+    // newest pose can become one): freeing them keeps the pose vector at ~160 bytes per frame instead of
+    // ~2 KB (measured: 230 MB per hour at 30 Hz before, see config/nodelets.yaml).
+    std::vector<int>().swap(ids);
   }
   culled_up_to_ = old + 1;
 }

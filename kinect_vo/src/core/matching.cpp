@@ -73,9 +73,13 @@ void matchDescriptorsGuided(const cv::Mat& query, const std::vector<Eigen::Vecto
   CV_Assert(static_cast<int>(query_pixels.size()) == query.rows && static_cast<int>(projected.size()) == train.rows);
   // Bucket the projected landmarks in square cells of one radius, so a query looks at 3x3 cells.
   const float cell = static_cast<float>(std::max(1.0, radius));
-  std::unordered_map<long long, std::vector<int>> grid;
+  std::unordered_map<unsigned long long, std::vector<int>> grid;
   grid.reserve(train.rows);
-  auto key = [](int cx, int cy) { return (static_cast<long long>(cx) << 32) ^ static_cast<unsigned int>(cy); };
+  // Cells left of or above the image are negative: shifting a negative value is undefined (found by the
+  // feature_frame fuzzer), so the two 32-bit halves are packed as unsigned.
+  auto key = [](int cx, int cy) {
+    return (static_cast<unsigned long long>(static_cast<unsigned int>(cx)) << 32) | static_cast<unsigned int>(cy);
+  };
   // A pixel from a point at (or behind) the camera is infinite or huge; casting its cell to int would be
   // undefined, so such pixels take no cell (no image is a billion cells wide).
   const float max_cell = 1e9f;

@@ -223,3 +223,38 @@ TEST(SafeInput, AMapStageThatThrowsStopsThePipelineToo) {
   pipeline.finish();
   EXPECT_TRUE(contains(pipeline.error(), "map stage failed: unknown exception")) << pipeline.error();
 }
+
+// Before: every pose kept the ids of all landmarks it observed forever (~2 KB per frame, measured 230 MB per hour
+// at 30 Hz with the offline runner's --loops). Culled poses, which nothing reads again, now free them.
+TEST(SafeInput, CulledPosesFreeTheirObservations) {
+  LandmarkMap map;
+  cv::Mat descriptors(2, 32, CV_8UC1, cv::Scalar(1));
+  map.addPose(0.0, Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}}, descriptors, {-1, -1});
+  ASSERT_TRUE(map.considerKeyframe(0, LocalModelParams()));
+  for (int k = 1; k < 40; ++k) {
+    map.addPose(k, Eigen::Translation3d(0.0, 0.0, 0.0) * Eigen::Isometry3d::Identity(), {{0, 0, 1}, {1, 0, 1}},
+                descriptors, {0, -1});
+    map.cullStale(5);
+  }
+  EXPECT_EQ(map.poseCount(), 40u);
+  EXPECT_FALSE(map.poses()[0].landmark_ids.empty());  // a keyframe keeps what it saw
+  for (int p = 1; p < 34; ++p) EXPECT_TRUE(map.poses()[p].landmark_ids.empty()) << p;
+  for (int p = 34; p < 40; ++p) EXPECT_FALSE(map.poses()[p].landmark_ids.empty()) << p;
+  LocalModel model;
+  map.extractLocalModel({3, 1}, model);
+  EXPECT_FALSE(model.landmark_ids.empty());
+}
+
+// Found by the feature_frame fuzzer on its first seed: a landmark projected left of or above the image (a
+// normal case) has a negative grid cell, and the cell key shifted that negative value left (undefined
+// behaviour, reported by UBSan). Matching across negative cells must work like anywhere else. (Without UBSan
+// the old code happened to work; the fuzz target's seed corpus replays the case under UBSan.)
+TEST(SafeInput, GuidedMatchingAcrossNegativeCells) {
+  cv::Mat query(2, 32, CV_8UC1, cv::Scalar(3)), train(2, 32, CV_8UC1, cv::Scalar(3));
+  const std::vector<Eigen::Vector2f> query_pixels = {{-12.0f, -7.0f}, {-200.5f, 40.0f}};
+  const std::vector<Eigen::Vector2f> projected = {{-11.0f, -6.0f}, {-201.0f, 41.0f}};
+  std::vector<DescriptorMatch> matches;
+  matchDescriptorsGuided(query, query_pixels, train, projected, 5.0, 64, matches);
+  ASSERT_EQ(matches.size(), 2u);
+  for (const DescriptorMatch& m : matches) EXPECT_EQ(m.query, m.train);
+}
