@@ -35,12 +35,13 @@ include_directories(include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 # ROS-free core: everything the visual odometry computes.
 # Core sources and tests are globbed (re-checked at every build) so adding a core file needs no CMake edit.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
-add_library(kinect_vo_core ${CORE_SOURCES})
-target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp)
-
-# The offline runner's map stage: octomap_sink's ROS-free occupancy map core (octomap_sink does not depend on
-# kinect_vo, so there is no cycle).
+# octomap_sink's ROS-free core holds the project's one atomic file writer (SafeFiles.h) and the offline
+# runner's map stage (octomap_sink does not depend on kinect_vo, so there is no cycle).
 find_package(octomap_sink REQUIRED)
+add_library(kinect_vo_core ${CORE_SOURCES})
+target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
 target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIES})

@@ -58,9 +58,9 @@ target_link_libraries(octomap_sink_benchmark octomap_sink_core ${OpenCV_LIBS})
 
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo)
+  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles)
     catkin_add_gtest(octomap_sink_${name}Test test/core/${name}Test.cpp)
-    target_link_libraries(octomap_sink_${name}Test octomap_sink_core GTest::gtest_main)
+    target_link_libraries(octomap_sink_${name}Test octomap_sink_core GTest::gtest_main pthread)
   endforeach()
 
   # Conversions without a master; the nodelet's wiring with rostest.

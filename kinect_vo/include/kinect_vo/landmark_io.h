@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <octomap_sink/SafeFiles.h>
 #include <opencv2/core.hpp>
 
 #include "kinect_vo/feature_frontend.h"
@@ -31,14 +32,25 @@ void collectLandmarks(const LandmarkMap& map, const Eigen::Isometry3d& target_T_
 std::string descriptorPathFor(const std::string& pcd_path);
 
 /// Writes `landmarks` as a PCD v0.7 file at `pcd_path` (fields x y z [m] float, observations uint32; DATA binary
-/// or ascii) and its descriptors at descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 1 <rows>
-/// <cols>" followed by rows x cols raw bytes). Both files are written atomically (temporary file beside them,
-/// then rename), descriptors first. Returns an empty string on success, else why not (nothing is replaced then).
+/// or ascii) and its descriptors at descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 2 <rows>
+/// <cols> <save id>" followed by rows x cols raw bytes). The PCD header carries the same save id in a comment
+/// ("# kinect_vo_save_id <id>"), so loadLandmarks refuses a .pcd and a .desc of different saves. Both files go
+/// through octomap_sink::writeFilesAtomically: both temporaries are written and flushed before either is
+/// renamed (a failure replaces neither), then the descriptors are renamed, then the positions. A crash between
+/// the two renames leaves new descriptors beside old positions: the ids differ and the pair is refused with the
+/// reason, never loaded mismatched. Returns an empty string on success, else why not.
 std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& landmarks, bool binary = true);
 
-/// Reads what saveLandmarks wrote (binary or ascii PCD with x y z first; observations optional, 1 if absent).
-/// Returns an empty string on success, else why not (`out` is then untouched).
+/// Reads what saveLandmarks wrote (binary or ascii PCD with x y z first; observations optional, 1 if absent;
+/// also the id-less version 1 descriptor files of earlier saves). Returns an empty string on success, else why
+/// not (`out` is then untouched).
 std::string loadLandmarks(const std::string& pcd_path, SavedLandmarks& out);
+
+/// loadLandmarks on the two files' bytes (what the fuzzer drives). Every count and size is checked with 64-bit
+/// arithmetic against the bytes there are before anything is allocated; positions must be finite; `source`
+/// names the pair in messages.
+std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc_bytes, const std::string& source,
+                           SavedLandmarks& out);
 
 /// A front-end result that carries the saved landmarks as if one frame had observed them from the origin
 /// of the frame they were saved in. Handing it to a fresh PoseEstimator first makes that estimator's world
@@ -47,8 +59,7 @@ std::string loadLandmarks(const std::string& pcd_path, SavedLandmarks& out);
 void seedFrameFromLandmarks(const SavedLandmarks& landmarks, const CameraModel& camera, double stamp,
                             FrameFeatures& out);
 
-/// Writes `content` to `path` atomically: a temporary file in the same directory, flushed, then renamed over
-/// `path`. Returns an empty string on success, else why not (the old file, if any, is left as it was).
-std::string writeFileAtomically(const std::string& path, const std::string& content);
+/// The project's one atomic writer (octomap_sink/SafeFiles.h), also under this namespace for kinect_vo's callers.
+using octomap_sink::writeFileAtomically;
 
 }  // namespace kinect_vo

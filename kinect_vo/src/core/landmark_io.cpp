@@ -1,51 +1,74 @@
 #include "kinect_vo/landmark_io.h"
 
-#include <sys/stat.h>
-#include <unistd.h>
-
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <mutex>
+#include <random>
 #include <sstream>
 
 namespace kinect_vo {
 namespace {
 
 const char* const kDescriptorMagic = "KINECT_VO_DESCRIPTORS";
-
-// Writes `content` into a new temporary file beside `path`; returns its name in `temp`, or an error.
-std::string writeTemporary(const std::string& path, const std::string& content, std::string& temp) {
-  // The rename would replace a device (/dev/full, /dev/null) or a pipe by a regular file when run as root.
-  struct stat existing;
-  if (::stat(path.c_str(), &existing) == 0 && !S_ISREG(existing.st_mode))
-    return "'" + path + "' exists and is not a regular file: not replaced";
-  temp = path + ".tmp." + std::to_string(::getpid());
-  FILE* f = std::fopen(temp.c_str(), "wb");
-  if (!f) return "cannot create '" + temp + "': " + std::strerror(errno);
-  const bool written = std::fwrite(content.data(), 1, content.size(), f) == content.size();
-  const int write_errno = errno;
-  // fsync so a crash right after the rename cannot leave an empty file under the final name.
-  const bool flushed = std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  const bool closed = std::fclose(f) == 0;
-  if (!written || !flushed || !closed) {
-    std::remove(temp.c_str());
-    return "cannot write '" + temp + "': " + std::strerror(written ? errno : write_errno);
-  }
-  return {};
-}
-
-std::string renameOver(const std::string& temp, const std::string& path) {
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string error = "cannot rename '" + temp + "' to '" + path + "': " + std::strerror(errno);
-    std::remove(temp.c_str());
-    return error;
-  }
-  return {};
-}
+const char* const kSaveIdComment = "# kinect_vo_save_id ";
+// Bounds of what a landmark file may declare; beyond them it is not one of ours (or not sane).
+constexpr std::uint64_t kMaxFields = 64;
+constexpr std::uint64_t kMaxDescriptorBytes = 4096;  // per landmark; ORB has 32
+constexpr std::uint64_t kMaxHeaderLines = 1000;
 
 bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// A decimal number without sign, leading spaces or trailing characters, at most `max`.
+bool parseCount(const std::string& word, std::uint64_t max, std::uint64_t& out) {
+  if (word.empty() || word.size() > 20) return false;
+  std::uint64_t value = 0;
+  for (const char c : word) {
+    if (c < '0' || c > '9') return false;
+    const std::uint64_t digit = static_cast<std::uint64_t>(c - '0');
+    if (value > (max - digit) / 10) return false;  // value * 10 + digit > max
+    value = value * 10 + digit;
+  }
+  out = value;
+  return true;
+}
+
+std::string newSaveId() {
+  static std::mt19937_64 random{std::random_device{}() ^
+                                static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count())};
+  static std::mutex mutex;
+  std::lock_guard<std::mutex> lock(mutex);
+  char text[20];
+  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(random()));
+  return text;
+}
+
+/// Reads one header line from `bytes` at `pos` (without the newline); false at the end.
+bool nextLine(const std::string& bytes, std::size_t& pos, std::string& line) {
+  if (pos >= bytes.size()) return false;
+  const std::size_t end = bytes.find('\n', pos);
+  line = bytes.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  pos = end == std::string::npos ? bytes.size() : end + 1;
+  return true;
+}
+
+std::string readWholeFile(const std::string& path, std::string& bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::strerror(errno);
+  std::ostringstream all;
+  all << in.rdbuf();
+  if (in.bad()) return "read error";
+  bytes = all.str();
+  return {};
 }
 
 }  // namespace
@@ -72,14 +95,6 @@ std::string descriptorPathFor(const std::string& pcd_path) {
   return pcd_path + ".desc";
 }
 
-std::string writeFileAtomically(const std::string& path, const std::string& content) {
-  if (path.empty()) return "empty file name";
-  std::string temp;
-  const std::string error = writeTemporary(path, content, temp);
-  if (!error.empty()) return error;
-  return renameOver(temp, path);
-}
-
 std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& landmarks, bool binary) {
   if (pcd_path.empty()) return "empty file name";
   const std::size_t n = landmarks.size();
@@ -88,9 +103,16 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
            std::to_string(landmarks.observations.size()) + " counts, " +
            std::to_string(landmarks.descriptors.rows) + " descriptors";
   if (n > 0 && landmarks.descriptors.type() != CV_8UC1) return "descriptors must be CV_8UC1";
+  if (n > 0 && (landmarks.descriptors.cols <= 0 ||
+                static_cast<std::uint64_t>(landmarks.descriptors.cols) > kMaxDescriptorBytes))
+    return "descriptors must be 1.." + std::to_string(kMaxDescriptorBytes) + " bytes wide";
+  for (const Eigen::Vector3f& p : landmarks.positions)
+    if (!p.allFinite()) return "a landmark position is not finite: nothing saved";
 
+  const std::string save_id = newSaveId();
   std::ostringstream pcd;
-  pcd << "# .PCD v0.7 - kinect_vo landmark map\nVERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\n"
+  pcd << "# .PCD v0.7 - kinect_vo landmark map\n"
+      << kSaveIdComment << save_id << "\nVERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\n"
       << "TYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n
       << "\nDATA " << (binary ? "binary" : "ascii") << "\n";
   std::string pcd_text = pcd.str();
@@ -112,127 +134,191 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
     pcd_text += rows.str();
   }
 
-  const int cols = n > 0 ? landmarks.descriptors.cols : 0;
-  std::string desc_text = std::string(kDescriptorMagic) + " 1 " + std::to_string(n) + " " + std::to_string(cols) + "\n";
+  const std::size_t cols = n > 0 ? static_cast<std::size_t>(landmarks.descriptors.cols) : 0;
+  std::string desc_text = std::string(kDescriptorMagic) + " 2 " + std::to_string(n) + " " + std::to_string(cols) +
+                          " " + save_id + "\n";
   const std::size_t header = desc_text.size();
   desc_text.resize(header + n * cols);
   for (std::size_t i = 0; i < n; ++i)
     std::memcpy(&desc_text[header + i * cols], landmarks.descriptors.ptr<uint8_t>(static_cast<int>(i)), cols);
 
-  // Both temporary files first, so a failure (full disk, unwritable directory) replaces neither.
-  const std::string desc_path = descriptorPathFor(pcd_path);
-  std::string desc_temp, pcd_temp;
-  std::string error = writeTemporary(desc_path, desc_text, desc_temp);
-  if (!error.empty()) return error;
-  error = writeTemporary(pcd_path, pcd_text, pcd_temp);
-  if (!error.empty()) {
-    std::remove(desc_temp.c_str());
-    return error;
-  }
-  error = renameOver(desc_temp, desc_path);
-  if (!error.empty()) {
-    std::remove(pcd_temp.c_str());
-    return error;
-  }
-  return renameOver(pcd_temp, pcd_path);
+  // Descriptors renamed first, positions last: the .pcd is what a user points map files at.
+  return octomap_sink::writeFilesAtomically({{descriptorPathFor(pcd_path), desc_text}, {pcd_path, pcd_text}});
 }
 
-std::string loadLandmarks(const std::string& pcd_path, SavedLandmarks& out) {
-  std::ifstream in(pcd_path, std::ios::binary);
-  if (!in) return "cannot open '" + pcd_path + "'";
+std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc_bytes, const std::string& source,
+                           SavedLandmarks& out) {
+  const std::string where = "'" + source + "'";
   std::vector<std::string> fields;
-  std::vector<int> sizes;
+  std::vector<std::uint64_t> sizes;
   std::vector<char> types;
-  long points = -1;
-  std::string data, line;
-  while (data.empty() && std::getline(in, line)) {
+  std::uint64_t points = 0, width = 0, height = 1;
+  bool have_points = false, have_width = false;
+  std::string data, line, save_id;
+  std::size_t pos = 0;
+  for (std::uint64_t lines = 0; data.empty() && nextLine(pcd_bytes, pos, line); ++lines) {
+    if (lines >= kMaxHeaderLines) return where + ": no DATA line in the first " + std::to_string(kMaxHeaderLines) + " lines";
+    if (line.compare(0, std::strlen(kSaveIdComment), kSaveIdComment) == 0) {
+      save_id = line.substr(std::strlen(kSaveIdComment));
+      continue;
+    }
     if (line.empty() || line[0] == '#') continue;
     std::istringstream words(line);
     std::string key;
     words >> key;
+    std::vector<std::string> values;
+    for (std::string w; words >> w;) values.push_back(w);
+    if (values.size() > kMaxFields) return where + ": " + key + " has more than " + std::to_string(kMaxFields) + " entries";
+    auto single = [&](std::uint64_t& value) {
+      return values.size() == 1 && parseCount(values[0], std::numeric_limits<std::uint64_t>::max(), value);
+    };
     if (key == "FIELDS") {
-      for (std::string w; words >> w;) fields.push_back(w);
+      fields = values;
     } else if (key == "SIZE") {
-      for (int s; words >> s;) sizes.push_back(s);
+      sizes.clear();
+      for (const std::string& w : values) {
+        std::uint64_t s = 0;
+        if (!parseCount(w, 8, s) || (s != 1 && s != 2 && s != 4 && s != 8)) return where + ": SIZE " + w + " is not 1, 2, 4 or 8";
+        sizes.push_back(s);
+      }
     } else if (key == "TYPE") {
-      for (char c; words >> c;) types.push_back(c);
+      types.clear();
+      for (const std::string& w : values) {
+        if (w.size() != 1 || (w[0] != 'F' && w[0] != 'U' && w[0] != 'I')) return where + ": TYPE " + w + " is not F, U or I";
+        types.push_back(w[0]);
+      }
     } else if (key == "COUNT") {
-      for (int c; words >> c;)
-        if (c != 1) return "'" + pcd_path + "': COUNT other than 1 is not supported";
+      for (const std::string& w : values)
+        if (w != "1") return where + ": COUNT other than 1 is not supported";
     } else if (key == "POINTS") {
-      words >> points;
+      if (!single(points)) return where + ": POINTS is not a count";
+      have_points = true;
+    } else if (key == "WIDTH") {
+      if (!single(width)) return where + ": WIDTH is not a count";
+      have_width = true;
+    } else if (key == "HEIGHT") {
+      if (!single(height)) return where + ": HEIGHT is not a count";
     } else if (key == "DATA") {
-      words >> data;
+      if (values.size() != 1) return where + ": bad DATA line";
+      data = values[0];
     }
   }
-  if (data.empty()) return "'" + pcd_path + "' has no DATA line";
-  if (data != "ascii" && data != "binary") return "'" + pcd_path + "': DATA " + data + " is not supported";
+  if (data.empty()) return where + " has no DATA line";
+  if (data != "ascii" && data != "binary") return where + ": DATA " + data + " is not supported";
   if (fields.size() < 3 || fields[0] != "x" || fields[1] != "y" || fields[2] != "z")
-    return "'" + pcd_path + "': the first fields must be x y z";
+    return where + ": the first fields must be x y z";
   if (sizes.size() != fields.size() || types.size() != fields.size())
-    return "'" + pcd_path + "': FIELDS, SIZE and TYPE differ in length";
+    return where + ": FIELDS, SIZE and TYPE differ in length";
   for (int k = 0; k < 3; ++k)
-    if (sizes[k] != 4 || types[k] != 'F') return "'" + pcd_path + "': x y z must be 4-byte floats";
-  if (points < 0) return "'" + pcd_path + "' lacks POINTS";
-  int observations_field = -1, row_bytes = 0;
-  std::vector<int> offsets;
+    if (sizes[k] != 4 || types[k] != 'F') return where + ": x y z must be 4-byte floats";
+  if (!have_points) return where + " lacks POINTS";
+  if (have_width) {
+    // 64-bit product without wrapping: width x height must be POINTS exactly.
+    if (height != 0 && width > std::numeric_limits<std::uint64_t>::max() / height)
+      return where + ": WIDTH x HEIGHT overflows";
+    if (width * height != points)
+      return where + ": WIDTH x HEIGHT (" + std::to_string(width) + " x " + std::to_string(height) +
+             ") is not POINTS (" + std::to_string(points) + ")";
+  }
+  std::uint64_t row_bytes = 0;
+  std::vector<std::uint64_t> offsets;
+  int observations_field = -1;
   for (std::size_t k = 0; k < fields.size(); ++k) {
     offsets.push_back(row_bytes);
-    row_bytes += sizes[k];
+    row_bytes += sizes[k];  // at most 64 fields of 8 bytes: no overflow
     if (fields[k] == "observations") observations_field = static_cast<int>(k);
   }
   if (observations_field >= 0 && (sizes[observations_field] != 4 || types[observations_field] == 'F'))
     observations_field = -1;  // an unexpected layout: counts are optional, so fall back to 1
 
+  // The declared count must fit in the bytes there are before anything is allocated: a binary row is
+  // row_bytes long, an ascii row at least two characters per field ("0 0 0\n").
+  const std::uint64_t body = pcd_bytes.size() - pos;
+  const std::uint64_t min_row = data == "binary" ? row_bytes : 2 * fields.size();
+  if (points > body / min_row)
+    return where + " declares " + std::to_string(points) + " points but holds " + std::to_string(body) +
+           " bytes of data: it is truncated or its header is wrong";
+
+  // The descriptor file: header, then rows x cols bytes.
+  const std::string desc_where = "the descriptor file of " + where;
+  std::size_t desc_pos = 0;
+  if (!nextLine(desc_bytes, desc_pos, line) || desc_pos > desc_bytes.size()) return desc_where + " is empty";
+  std::istringstream header(line);
+  std::vector<std::string> words;
+  for (std::string w; header >> w;) words.push_back(w);
+  std::uint64_t version = 0, rows = 0, cols = 0;
+  if (words.size() < 4 || words[0] != kDescriptorMagic || !parseCount(words[1], 2, version) || version < 1 ||
+      !parseCount(words[2], std::numeric_limits<std::uint64_t>::max(), rows) ||
+      !parseCount(words[3], kMaxDescriptorBytes, cols) || words.size() != (version == 1 ? 4u : 5u))
+    return desc_where + " is not a kinect_vo descriptor file";
+  const std::string desc_id = version >= 2 ? words[4] : std::string();
+  if (desc_id != save_id)
+    return desc_where + " belongs to another save (save id '" + desc_id + "', the positions have '" + save_id +
+           "'): the pair is mismatched, e.g. a save was interrupted between its two files; save again";
+  if (rows != points)
+    return desc_where + " has " + std::to_string(rows) + " descriptors for " + std::to_string(points) + " landmarks";
+  if (cols == 0 && rows > 0) return desc_where + ": bad descriptor width";
+  const std::uint64_t desc_body = desc_bytes.size() - desc_pos;
+  if (rows > 0 && rows > desc_body / cols) return desc_where + " is truncated";
+  if (rows * cols != desc_body)
+    return desc_where + " has " + std::to_string(desc_body - rows * cols) + " bytes after its descriptors";
+  if (rows > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
+    return where + ": too many landmarks";
+
   SavedLandmarks result;
   result.positions.resize(points);
   result.observations.assign(points, 1);
   if (data == "binary") {
-    std::vector<char> row(row_bytes);
-    for (long i = 0; i < points; ++i) {
-      if (!in.read(row.data(), row_bytes)) return "'" + pcd_path + "' is truncated";
-      std::memcpy(result.positions[i].data(), row.data(), 12);
+    const char* row = pcd_bytes.data() + pos;
+    for (std::uint64_t i = 0; i < points; ++i, row += row_bytes) {
+      std::memcpy(result.positions[i].data(), row, 12);
       if (observations_field >= 0) {
         uint32_t count = 0;
-        std::memcpy(&count, row.data() + offsets[observations_field], 4);
-        result.observations[i] = static_cast<int>(count);
+        std::memcpy(&count, row + offsets[observations_field], 4);
+        // An int in memory; a count beyond (a signed field's negative values, or > INT_MAX) is clamped.
+        const std::int64_t value = types[observations_field] == 'I' ? static_cast<std::int64_t>(static_cast<std::int32_t>(count))
+                                                                   : static_cast<std::int64_t>(count);
+        result.observations[i] = static_cast<int>(std::clamp<std::int64_t>(value, 0, std::numeric_limits<int>::max()));
       }
     }
   } else {
-    for (long i = 0; i < points; ++i) {
-      if (!std::getline(in, line)) return "'" + pcd_path + "' is truncated";
+    for (std::uint64_t i = 0; i < points; ++i) {
+      if (!nextLine(pcd_bytes, pos, line)) return where + " is truncated";
       std::istringstream values(line);
       std::vector<double> v(fields.size(), 0.0);
       for (std::size_t k = 0; k < fields.size(); ++k)
-        if (!(values >> v[k])) return "'" + pcd_path + "': bad point line " + std::to_string(i);
+        if (!(values >> v[k])) return where + ": bad point line " + std::to_string(i);
+      for (int k = 0; k < 3; ++k)  // a double beyond float's range has no float value (undefined cast)
+        if (!(std::abs(v[k]) <= std::numeric_limits<float>::max())) return where + " holds a non-finite position";
       result.positions[i] = Eigen::Vector3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
-      if (observations_field >= 0) result.observations[i] = static_cast<int>(v[observations_field]);
+      if (observations_field >= 0) {
+        const double count = v[observations_field];
+        if (!std::isfinite(count)) return where + ": observation count of point " + std::to_string(i) + " is not finite";
+        result.observations[i] = static_cast<int>(std::clamp(count, 0.0, double(std::numeric_limits<int>::max())));
+      }
     }
   }
+  for (const Eigen::Vector3f& p : result.positions)
+    if (!p.allFinite()) return where + " holds a non-finite position";
 
-  const std::string desc_path = descriptorPathFor(pcd_path);
-  std::ifstream desc(desc_path, std::ios::binary);
-  if (!desc) return "cannot open the descriptor file '" + desc_path + "'";
-  std::string magic;
-  int version = 0;
-  long rows = -1, cols = -1;
-  if (!std::getline(desc, line)) return "'" + desc_path + "' is empty";
-  std::istringstream header(line);
-  if (!(header >> magic >> version >> rows >> cols) || magic != kDescriptorMagic || version != 1)
-    return "'" + desc_path + "' is not a kinect_vo descriptor file";
-  if (rows != points) return "'" + desc_path + "' has " + std::to_string(rows) + " descriptors for " +
-                             std::to_string(points) + " landmarks";
-  if (cols <= 0 && rows > 0) return "'" + desc_path + "': bad descriptor width";
-  result.descriptors.create(static_cast<int>(rows), static_cast<int>(std::max(1L, cols)), CV_8UC1);
   if (rows == 0) {
     result.descriptors.release();
-  } else if (!desc.read(reinterpret_cast<char*>(result.descriptors.data), rows * cols)) {
-    return "'" + desc_path + "' is truncated";
+  } else {
+    result.descriptors.create(static_cast<int>(rows), static_cast<int>(cols), CV_8UC1);
+    std::memcpy(result.descriptors.data, desc_bytes.data() + desc_pos, rows * cols);
   }
-  for (const Eigen::Vector3f& p : result.positions)
-    if (!p.allFinite()) return "'" + pcd_path + "' holds a non-finite position";
   out = std::move(result);
   return {};
+}
+
+std::string loadLandmarks(const std::string& pcd_path, SavedLandmarks& out) {
+  std::string pcd_bytes, desc_bytes;
+  std::string why = readWholeFile(pcd_path, pcd_bytes);
+  if (!why.empty()) return "cannot open '" + pcd_path + "': " + why;
+  const std::string desc_path = descriptorPathFor(pcd_path);
+  why = readWholeFile(desc_path, desc_bytes);
+  if (!why.empty()) return "cannot open the descriptor file '" + desc_path + "': " + why;
+  return parseLandmarks(pcd_bytes, desc_bytes, pcd_path, out);
 }
 
 void seedFrameFromLandmarks(const SavedLandmarks& landmarks, const CameraModel& camera, double stamp,

@@ -48,35 +48,46 @@ std::string viewXyz(const sensor_msgs::PointCloud2& cloud, CloudView& view)
       return "cloud field " + field->name + " is not float32 (datatype " +
              std::to_string(int(field->datatype)) + ")";
   }
-  std::ostringstream why;
-  if (x->offset % 4 != 0 || y->offset != x->offset + 4 || z->offset != x->offset + 8)
+  for (const sensor_msgs::PointField* field : {x, y, z})
   {
-    why << "cloud fields x, y, z are not consecutive floats (offsets " << x->offset << ", "
-        << y->offset << ", " << z->offset << ")";
+    if (field->count != 1)
+      return "cloud field " + field->name + " has count " + std::to_string(field->count) + ", 1 expected";
+  }
+  // Every size, step and offset in 64 bits: offsets near 2^32 must not wrap around to look valid
+  // (x at 0xfffffffc would pass "y == x + 4" in 32-bit arithmetic and read 4 GiB past the data).
+  const std::uint64_t x_offset = x->offset, y_offset = y->offset, z_offset = z->offset;
+  const std::uint64_t point_step = cloud.point_step, row_step = cloud.row_step;
+  const std::uint64_t width = cloud.width, height = cloud.height;
+  std::ostringstream why;
+  if (x_offset % 4 != 0 || y_offset != x_offset + 4 || z_offset != x_offset + 8)
+  {
+    why << "cloud fields x, y, z are not consecutive floats (offsets " << x_offset << ", " << y_offset << ", "
+        << z_offset << ")";
     return why.str();
   }
-  if (cloud.point_step % 4 != 0 || cloud.point_step < x->offset + 12)
+  if (point_step % 4 != 0 || point_step < x_offset + 12)
   {
-    why << "cloud point_step " << cloud.point_step << " is not a multiple of 4 holding x, y, z";
+    why << "cloud point_step " << point_step << " is not a multiple of 4 holding x, y, z (x at offset "
+        << x_offset << ")";
     return why.str();
   }
   if (bool(cloud.is_bigendian) != hostIsBigEndian())
     return "the cloud's byte order is not this machine's";
 
-  const std::uint64_t row_bytes = std::uint64_t(cloud.width) * cloud.point_step;
+  const std::uint64_t row_bytes = width * point_step;  // < 2^64: both are below 2^32
   // With more than one row the float stride must run on across rows.
-  if (cloud.row_step < row_bytes || (cloud.height > 1 && cloud.row_step != row_bytes))
+  if (row_step < row_bytes || (height > 1 && row_step != row_bytes))
   {
-    why << "cloud row_step " << cloud.row_step << " is not width x point_step (" << row_bytes
+    why << "cloud row_step " << row_step << " is not width x point_step (" << row_bytes
         << "): padded rows are not supported";
     return why.str();
   }
-  const std::uint64_t count = std::uint64_t(cloud.width) * cloud.height;
-  const std::uint64_t needed = count == 0 ? 0 : std::uint64_t(cloud.height - 1) * cloud.row_step + row_bytes;
-  if (cloud.data.size() < needed)
+  const std::uint64_t count = width * height;
+  const std::uint64_t needed = count == 0 ? 0 : (height - 1) * row_step + row_bytes;
+  if (std::uint64_t(cloud.data.size()) < needed)
   {
-    why << "cloud data holds " << cloud.data.size() << " bytes, " << needed << " expected for "
-        << cloud.width << " x " << cloud.height << " points";
+    why << "cloud data holds " << cloud.data.size() << " bytes, " << needed << " expected for " << width
+        << " x " << height << " points";
     return why.str();
   }
   const std::uint8_t* first = cloud.data.data() + x->offset;
@@ -85,7 +96,7 @@ std::string viewXyz(const sensor_msgs::PointCloud2& cloud, CloudView& view)
 
   view.xyz = count == 0 ? nullptr : reinterpret_cast<const float*>(first);
   view.count = std::size_t(count);
-  view.stride_floats = cloud.point_step / 4;
+  view.stride_floats = std::size_t(point_step / 4);
   return {};
 }
 
@@ -96,8 +107,14 @@ std::string toIsometry(const geometry_msgs::Pose& msg, Eigen::Isometry3d& pose)
   if (!t.allFinite() || !q.coeffs().allFinite())
     return "the pose has a non-finite value";
   const double norm = q.norm();
-  if (norm < 1e-6)
-    return "the pose's quaternion is zero";
+  // Far from 1 the message is not a rotation (a zero quaternion, a scaled one, a mix-up of fields):
+  // normalising it would make up an orientation. Rounding in the publisher stays well within this.
+  if (std::abs(norm - 1.0) > kQuaternionNormTolerance)
+  {
+    std::ostringstream why;
+    why << "the pose's quaternion has norm " << norm << ", not 1 (tolerance " << kQuaternionNormTolerance << ")";
+    return why.str();
+  }
   q.coeffs() /= norm;
   pose = Eigen::Isometry3d::Identity();
   pose.linear() = q.toRotationMatrix();

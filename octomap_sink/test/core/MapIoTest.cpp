@@ -6,6 +6,10 @@
 #include <octomap/OcTree.h>
 
 #include <csignal>
+#include <functional>
+#include <grp.h>
+#include <pwd.h>
+#include <sys/wait.h>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -130,16 +134,64 @@ TEST_F(MapIo, SavingIntoAnUnwritableDirectoryFailsAndKeepsTheMap)
   EXPECT_EQ(filesIn(dir_), 1u);
 }
 
+/// Runs `check` as an unprivileged user and returns what it returned (a reason, empty when fine). As
+/// root (CI runs as root, and root writes into read-only directories) it forks, and the child drops
+/// to `nobody` before the check; otherwise the check runs in this process, already unprivileged.
+static std::string asUnprivilegedUser(const std::function<std::string()>& check)
+{
+  if (::geteuid() != 0)
+    return check();
+  const passwd* nobody = ::getpwnam("nobody");
+  const uid_t uid = nobody != nullptr ? nobody->pw_uid : 65534;
+  const gid_t gid = nobody != nullptr ? nobody->pw_gid : 65534;
+  int result_pipe[2];
+  if (::pipe(result_pipe) != 0)
+    return "pipe failed";
+  const pid_t child = ::fork();
+  if (child < 0)
+    return "fork failed";
+  if (child == 0)
+  {
+    ::close(result_pipe[0]);
+    std::string answer;
+    if (::setgroups(0, nullptr) != 0 || ::setgid(gid) != 0 || ::setuid(uid) != 0 || ::geteuid() == 0)
+      answer = "could not drop to the user nobody";
+    else
+      answer = check();
+    const ssize_t ignored = ::write(result_pipe[1], answer.data(), answer.size());
+    (void)ignored;
+    ::_exit(0);
+  }
+  ::close(result_pipe[1]);
+  std::string answer;
+  char buffer[512];
+  for (ssize_t n; (n = ::read(result_pipe[0], buffer, sizeof(buffer))) > 0;)
+    answer.append(buffer, std::size_t(n));
+  ::close(result_pipe[0]);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return "the unprivileged check did not finish";
+  return answer;
+}
+
 TEST_F(MapIo, SavingIntoAReadOnlyDirectoryFails)
 {
-  if (::geteuid() == 0)
-    GTEST_SKIP() << "root writes into read-only directories";
   const fs::path locked = dir_ / "locked";
   fs::create_directory(locked);
-  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
+  // Everyone may enter the test directory, nobody may write into `locked`.
+  fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                            fs::perms::others_read | fs::perms::others_exec);
+  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                              fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
   const OccupancyMap map = wallMap();
-  const std::string why = map.saveBt((locked / "map.bt").string());
+  const std::string target = (locked / "map.bt").string();
+  const std::string why = asUnprivilegedUser([&] {
+    const std::string reason = map.saveBt(target);
+    return reason.empty() ? std::string("saved into a read-only directory") : reason;
+  });
   EXPECT_NE(why.find("Permission denied"), std::string::npos) << why;
+  EXPECT_EQ(filesIn(locked), 0u);
 }
 
 TEST_F(MapIo, FailedRenameKeepsTheOldFileAndLeavesNoTemporary)

@@ -29,15 +29,21 @@ struct CloudView
 };
 
 /// Points `view` at the x, y, z of `cloud` without copying; valid while `cloud` lives and is not
-/// changed. The cloud must have float32 fields x, y, z at consecutive offsets (x + 4, x + 8), a
-/// point_step that is a multiple of 4, rows without padding (row_step = width x point_step), the
-/// host's byte order, and data of at least height x row_step bytes. Returns an empty string when
-/// it does, else the reason; then `view` is untouched. NaN points are left in: insertCloud skips them.
+/// changed. The cloud must have float32 fields x, y, z (count 1) at consecutive offsets (x + 4,
+/// x + 8), a point_step that is a multiple of 4 holding them, rows without padding (row_step =
+/// width x point_step), the host's byte order, and data of at least height x row_step bytes; all
+/// of it is checked in 64-bit arithmetic, so no offset or step near 2^32 wraps into a valid-looking
+/// one. Returns an empty string when it does, else the reason; then `view` is untouched. NaN points
+/// are left in: insertCloud skips them.
 std::string viewXyz(const sensor_msgs::PointCloud2& cloud, CloudView& view);
 
-/// Pose message [m, quaternion] -> isometry. The quaternion is normalised; a non-finite value or
-/// a quaternion of norm below 1e-6 is refused. Returns an empty string on success, else the
-/// reason; then `pose` is untouched.
+/// How far a pose's quaternion norm may be from 1 [-] and still be taken (and normalised).
+constexpr double kQuaternionNormTolerance = 0.01;
+
+/// Pose message [m, quaternion] -> isometry. A non-finite value or a quaternion whose norm is more
+/// than kQuaternionNormTolerance from 1 is refused; within it the quaternion is normalised. Returns
+/// an empty string on success, else the reason; then `pose` is untouched. Whether the position lies
+/// inside the map is OccupancyMap::checkSensorPose's question.
 std::string toIsometry(const geometry_msgs::Pose& msg, Eigen::Isometry3d& pose);
 
 /// Octomap message of the map: binary (occupancy bits only, OccupancyMap::toBinaryBytes()) or
