@@ -29,6 +29,7 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
+    <arg name="output_directory" value="$(arg out)"/>
   </include>
 
   <node pkg="nodelet" type="nodelet" name="dataset_player" output="screen"

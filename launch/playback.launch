@@ -27,6 +27,7 @@
     <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
+    <arg name="output_directory" value="$(arg out)"/>
     <arg name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
   </include>
 

@@ -6,6 +6,10 @@
 # camera optical frame, NaN = no return) and vo/camera_pose (geometry_msgs/PoseStamped, that optical
 # frame's pose in the fixed frame). They are paired by exact stamp; a cloud without a pose of its
 # stamp (a frame the pose estimator did not track) is never inserted.
+# Bad input (a cloud whose sizes, steps or offsets do not fit its data, non-float or non-consecutive x y z, a
+# pose with a non-finite value or a quaternion whose norm is more than 0.01 from 1, a sensor outside the map's
+# extent of +-32767 voxels per axis) is refused with a throttled warning naming the reason, counted in the
+# diagnostics, and the next good pair is inserted. Points outside the map's extent or non-finite are skipped.
 # Outputs (latched, rebuilt at most once per publish_period while subscribed): octomap_binary and
 # octomap_full (kinect_vo_msgs/Octomap), occupied_cells_vis_array (visualization_msgs/MarkerArray),
 # projected_map (nav_msgs/OccupancyGrid). Services: map_server/save_map, map_server/reset,
@@ -34,10 +38,17 @@ publish_period: 1.0       # double [s]: outputs are rebuilt at most this often, 
 projected_min_z: 0.1      # double [m], fixed frame: lowest voxel centre that counts in projected_map (leaves out the floor); live
 projected_max_z: 2.0      # double [m], fixed frame: highest voxel centre that counts in projected_map (leaves out the ceiling); live
 
-# ---- files (.bt: occupancy only; .ot: full probabilities; "~/" is expanded; relative paths are
-#      relative to the nodelet manager's working directory, ROS_HOME under roslaunch) ----
-map_file: ""              # string: map loaded at start; if unreadable, an error is logged and the map starts empty
-save_on_shutdown: ""      # string: the map is written here (atomically) when the nodelet is destroyed; empty: off
+# ---- files (.bt: occupancy only; .ot: full probabilities; "~/" is expanded) ----
+output_directory: ""      # string: the only directory the map server writes into: map_server/save_map and
+                          # save_on_shutdown paths are relative to it, and a path that resolves outside it
+                          # ("..", an absolute path elsewhere, a symlink leading out) is refused with the reason.
+                          # Created if missing. Empty: $ROS_HOME/kinect_vo (~/.ros/kinect_vo without ROS_HOME),
+                          # the VO nodelet's default too; the launch files' out argument sets it.
+map_file: ""              # string: map loaded at start (read from anywhere; relative: the nodelet manager's working
+                          # directory, ROS_HOME under roslaunch); if unreadable or malformed, an error is logged
+                          # and the map starts empty
+save_on_shutdown: ""      # string: the map is written here (atomically, inside output_directory) when the nodelet
+                          # is destroyed; empty: off
 
 # ---- debugging ----
 debug:

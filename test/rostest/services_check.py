@@ -34,7 +34,9 @@ class Services(unittest.TestCase):
     def setUp(self):
         self.log = StatusLog()
         self.assertTrue(self.log.wait_for(20, timeout=40.0), "the graph does not run")
-        self.out = tempfile.mkdtemp(prefix="services_")
+        # The graph's output directory when the test sets one (the services write only inside it).
+        self.out = rospy.get_param("~output_directory", "") or tempfile.mkdtemp(prefix="services_")
+        os.makedirs(self.out, exist_ok=True)
 
     def test_vo_services(self):
         save_trajectory = service("vo/save_trajectory", SaveFile)

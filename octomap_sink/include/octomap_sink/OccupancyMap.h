@@ -103,9 +103,21 @@ public:
   /// pass, and with discretize on OctoMap snaps the end point to the voxel centre anyway (so the
   /// centre is what is handed over). Rays longer than max_range mark free space up to max_range
   /// and no hit. Costs ~2 ms for a 640x480 Kinect cloud at 0.10 m (octomap_sink_benchmark).
-  /// Throws std::invalid_argument for a null cloud with count > 0 or a stride below 3.
+  /// Points outside the map's extent (see checkSensorPose) count as invalid, so a ray of 1e30 m is
+  /// never cast, and with max_range > 0 no ray is longer than max_range.
+  /// Throws std::invalid_argument for a null cloud with count > 0, a stride below 3, or a pose
+  /// checkSensorPose() refuses; then the map is unchanged.
   InsertStats insertCloud(const float* xyz, std::size_t count, std::size_t stride_floats,
                           const Eigen::Isometry3d& world_T_sensor);
+
+  /// Empty when insertCloud() can take `world_T_sensor`, else the reason: every value finite, the
+  /// linear part a rotation (orthonormal within 1e-3, determinant +1), and the origin at least one
+  /// voxel inside the map's extent, |x|, |y|, |z| < 32767 x resolution (OctoMap's 16-bit keys;
+  /// 3276.7 m at 0.10 m). Outside it OctoMap can cast no ray and logs a warning per point.
+  std::string checkSensorPose(const Eigen::Isometry3d& world_T_sensor) const;
+
+  /// Half the edge of the cube the map can hold, centred on the origin [m].
+  double extent() const;
 
   /// Forgets everything; parameters are kept.
   void reset();

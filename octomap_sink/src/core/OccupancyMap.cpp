@@ -70,6 +70,9 @@ InsertStats OccupancyMap::insertCloud(const float* xyz, std::size_t count, std::
     return stats;
   if (xyz == nullptr || stride_floats < 3)
     throw std::invalid_argument("OccupancyMap::insertCloud: null cloud or stride below 3 floats");
+  const std::string bad_pose = checkSensorPose(world_T_sensor);
+  if (!bad_pose.empty())
+    throw std::invalid_argument("OccupancyMap::insertCloud: " + bad_pose);
 
   // Single precision is what OctoMap stores points in, and it doubles the width of the key pass.
   const Eigen::Matrix3f rotation = world_T_sensor.linear().cast<float>();
@@ -149,6 +152,34 @@ InsertStats OccupancyMap::insertCloud(const float* xyz, std::size_t count, std::
   tree_->insertPointCloud(scan_, octomap::point3d(origin.x(), origin.y(), origin.z()),
                           limited ? params_.max_range : -1.0, /*lazy_eval=*/false, params_.discretize);
   return stats;
+}
+
+double OccupancyMap::extent() const
+{
+  return double(detail::kKeyOffset) * tree_->getResolution();
+}
+
+std::string OccupancyMap::checkSensorPose(const Eigen::Isometry3d& world_T_sensor) const
+{
+  const Eigen::Matrix4d& m = world_T_sensor.matrix();
+  if (!m.allFinite())
+    return "the sensor pose has a non-finite value";
+  const Eigen::Matrix3d r = world_T_sensor.linear();
+  constexpr double kRotationTolerance = 1e-3;
+  if (!(r.transpose() * r).isApprox(Eigen::Matrix3d::Identity(), kRotationTolerance) ||
+      std::abs(r.determinant() - 1.0) > kRotationTolerance)
+    return "the sensor pose's rotation is not a rotation (not orthonormal, or a reflection)";
+  const Eigen::Vector3d t = world_T_sensor.translation();
+  // One voxel of margin: the origin's own key must exist, and float rounding must not push it out.
+  const double limit = extent() - tree_->getResolution();
+  if (t.cwiseAbs().maxCoeff() >= limit)
+  {
+    std::ostringstream why;
+    why << "the sensor at (" << t.x() << ", " << t.y() << ", " << t.z() << ") m is outside the map's extent (+-"
+        << limit << " m per axis at resolution " << tree_->getResolution() << " m)";
+    return why.str();
+  }
+  return {};
 }
 
 void OccupancyMap::reset()

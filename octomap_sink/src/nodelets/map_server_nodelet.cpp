@@ -10,6 +10,7 @@
 
 #include <octomap_sink/MapServerConfig.h>
 #include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/SafeFiles.h>
 #include <octomap_sink/ros/conversions.h>
 
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -39,6 +40,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <deque>
+#include <exception>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <shared_mutex>
@@ -69,6 +72,17 @@ std::string expandHome(const std::string& path)
 bool endsWith(const std::string& s, const std::string& suffix)
 {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// Where save_map writes when output_directory is not set: $ROS_HOME/kinect_vo, ~/.ros/kinect_vo
+/// without ROS_HOME (the directory the VO nodelet's saves go to as well).
+std::string defaultOutputDirectory()
+{
+  const char* ros_home = std::getenv("ROS_HOME");
+  if (ros_home != nullptr && *ros_home != '\0')
+    return std::string(ros_home) + "/kinect_vo";
+  const char* home = std::getenv("HOME");
+  return std::string(home != nullptr ? home : ".") + "/.ros/kinect_vo";
 }
 
 // Defaults of the settings MapParams does not hold.
@@ -118,6 +132,7 @@ private:
   void loadMapFile();
   void insertFrame(const Frame& frame);
   void warnAboutFrame(const ros::Time& stamp, const std::string& problem);
+  void refuseFrame(const ros::Time& stamp, const std::string& problem);
   void publishOutdated();
   void requestPublish();
   std_msgs::Header mapHeader() const;  // caller holds map_mutex_
@@ -126,6 +141,8 @@ private:
   bool getMap(kinect_vo_msgs::GetOctomap::Request& request,
               kinect_vo_msgs::GetOctomap::Response& response);
   std::string saveTo(const std::string& path) const;  // caller holds map_mutex_
+  std::string resolveOutputPath(const std::string& requested, std::string& resolved) const;
+  void setUpOutputDirectory();
   void reconfigure(MapServerConfig& config, uint32_t level);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   void checkInput(const ros::WallTimerEvent& event);
@@ -138,6 +155,8 @@ private:
   int queue_size_ = 5;
   std::string map_file_;
   std::string save_on_shutdown_;
+  std::string output_directory_;  // save_map and save_on_shutdown write only inside it
+  std::string output_directory_problem_;  // why it is unusable; empty when fine
   std::string cloud_topic_, pose_topic_;
   bool debug_addresses_ = false;
 
@@ -168,6 +187,7 @@ private:
   std::uint64_t counted_revision_ = 0;
   std::string last_problem_;
   std::chrono::steady_clock::time_point last_problem_time_;
+  std::chrono::steady_clock::time_point last_any_problem_time_;
 
   // Statistics for the diagnostics, guarded by stats_mutex_.
   std::mutex stats_mutex_;
@@ -212,10 +232,15 @@ MapServerNodelet::~MapServerNodelet()
 
   if (!save_on_shutdown_.empty() && map_)
   {
-    std::shared_lock<std::shared_mutex> read(map_mutex_);
-    const std::string why = saveTo(save_on_shutdown_);
+    std::string path;
+    std::string why = resolveOutputPath(save_on_shutdown_, path);
     if (why.empty())
-      NODELET_INFO("saved the map to %s (save_on_shutdown)", save_on_shutdown_.c_str());
+    {
+      std::shared_lock<std::shared_mutex> read(map_mutex_);
+      why = saveTo(path);
+    }
+    if (why.empty())
+      NODELET_INFO("saved the map to %s (save_on_shutdown)", path.c_str());
     else
       NODELET_ERROR("save_on_shutdown: could not save the map to %s: %s", save_on_shutdown_.c_str(),
                     why.c_str());
@@ -285,6 +310,10 @@ void MapServerNodelet::readParameters(ros::NodeHandle& pnh)
   map_file_ = expandHome(map_file_);
   pnh.param("save_on_shutdown", save_on_shutdown_, save_on_shutdown_);
   save_on_shutdown_ = expandHome(save_on_shutdown_);
+  pnh.param("output_directory", output_directory_, std::string());
+  output_directory_ = expandHome(output_directory_);
+  if (output_directory_.empty())
+    output_directory_ = defaultOutputDirectory();
   const bool known_type = endsWith(save_on_shutdown_, ".bt") || endsWith(save_on_shutdown_, ".ot");
   if (!save_on_shutdown_.empty() && !known_type)
     NODELET_WARN("save_on_shutdown %s does not end in .bt or .ot: nothing will be saved",
@@ -296,6 +325,7 @@ void MapServerNodelet::onInit()
   ros::NodeHandle& nh = getNodeHandle();
   ros::NodeHandle& pnh = getPrivateNodeHandle();
   readParameters(pnh);
+  setUpOutputDirectory();
   map_ = std::make_unique<OccupancyMap>(params_);
   insert_ms_.reserve(kTimingWindow);
   diag_time_ = ros::WallTime::now();
@@ -351,13 +381,13 @@ void MapServerNodelet::onInit()
                get_srv_.getService().c_str());
   NODELET_INFO("resolution %.3f m, range %.2f..%.2f m, prob_hit %.2f, prob_miss %.2f, clamping %.2f..%.2f, "
                "discretize %s, downsample %s; frame_id %s, sensor_frame_id %s; projected_map z %.2f..%.2f m; "
-               "map_file %s; save_on_shutdown %s%s",
+               "map_file %s; save_on_shutdown %s; output_directory %s%s",
                params_.resolution, params_.min_range, params_.max_range, params_.prob_hit, params_.prob_miss,
                params_.clamping_thres_min, params_.clamping_thres_max, params_.discretize ? "on" : "off",
                params_.downsample ? "on" : "off", frame_id_.c_str(),
                sensor_frame_id_.empty() ? "(any)" : sensor_frame_id_.c_str(), projected_min_z_.load(),
                projected_max_z_.load(), map_file_.empty() ? "(none)" : map_file_.c_str(),
-               save_on_shutdown_.empty() ? "(off)" : save_on_shutdown_.c_str(),
+               save_on_shutdown_.empty() ? "(off)" : save_on_shutdown_.c_str(), output_directory_.c_str(),
                debug_addresses_ ? "; debug: publishing received cloud addresses" : "");
 }
 
@@ -408,7 +438,16 @@ void MapServerNodelet::requestPublish()
 void MapServerNodelet::workerLoop()
 {
   if (!map_file_.empty())
-    loadMapFile();
+  {
+    try
+    {
+      loadMapFile();
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_ERROR("cannot load map_file %s: %s; starting with an empty map", map_file_.c_str(), e.what());
+    }
+  }
   map_ready_ = true;
 
   using Clock = std::chrono::steady_clock;
@@ -426,7 +465,20 @@ void MapServerNodelet::workerLoop()
       const Frame frame = std::move(pending_.front());
       pending_.pop_front();
       lock.unlock();
-      insertFrame(frame);
+      // Whatever escapes one frame (OctoMap's bad_alloc, a check this code lacks) costs that frame,
+      // never the worker: without it the manager and every nodelet in it would terminate.
+      try
+      {
+        insertFrame(frame);
+      }
+      catch (const std::exception& e)
+      {
+        refuseFrame(frame.cloud->header.stamp, std::string("failed: ") + e.what());
+      }
+      catch (...)
+      {
+        refuseFrame(frame.cloud->header.stamp, "failed: unknown exception");
+      }
       lock.lock();
     }
     const auto now = Clock::now();
@@ -434,7 +486,14 @@ void MapServerNodelet::workerLoop()
     {
       publish_requested_ = false;
       lock.unlock();
-      publishOutdated();
+      try
+      {
+        publishOutdated();
+      }
+      catch (const std::exception& e)
+      {
+        NODELET_ERROR_THROTTLE(5.0, "publishing the map failed: %s", e.what());
+      }
       lock.lock();
       next_publish = now + period;
     }
@@ -467,21 +526,25 @@ void MapServerNodelet::insertFrame(const Frame& frame)
   const std::string cloud_frame = withoutLeadingSlash(cloud.header.frame_id);
   conversions::CloudView view;
   Eigen::Isometry3d world_T_sensor;
+  // Frame ids come from any peer: without control characters they cannot forge log lines.
   if (pose_frame != frame_id_)
-    problem = "the pose is in frame '" + pose_frame + "', not in the fixed frame '" + frame_id_ +
-              "' (frame_id)";
+    problem = "the pose is in frame '" + withoutControlCharacters(pose_frame) + "', not in the fixed frame '" +
+              frame_id_ + "' (frame_id)";
   else if (!sensor_frame_id_.empty() && cloud_frame != sensor_frame_id_)
-    problem = "the cloud is in frame '" + cloud_frame + "', not in '" + sensor_frame_id_ +
-              "' (sensor_frame_id)";
+    problem = "the cloud is in frame '" + withoutControlCharacters(cloud_frame) + "', not in '" +
+              sensor_frame_id_ + "' (sensor_frame_id)";
   else
     problem = conversions::toIsometry(frame.pose->pose, world_T_sensor);
+  if (problem.empty())
+  {
+    std::shared_lock<std::shared_mutex> read(map_mutex_);
+    problem = map_->checkSensorPose(world_T_sensor);
+  }
   if (problem.empty())
     problem = conversions::viewXyz(cloud, view);
   if (!problem.empty())
   {
-    warnAboutFrame(cloud.header.stamp, "skipped: " + problem);
-    std::lock_guard<std::mutex> lock(stats_mutex_);
-    ++frames_rejected_;
+    refuseFrame(cloud.header.stamp, "skipped: " + problem);
     return;
   }
 
@@ -508,14 +571,26 @@ void MapServerNodelet::insertFrame(const Frame& frame)
   insert_ms_next_ = (insert_ms_next_ + 1) % kTimingWindow;
 }
 
+void MapServerNodelet::refuseFrame(const ros::Time& stamp, const std::string& problem)
+{
+  warnAboutFrame(stamp, problem);
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  ++frames_rejected_;
+}
+
 void MapServerNodelet::warnAboutFrame(const ros::Time& stamp, const std::string& problem)
 {
-  // Throttled per problem: a new one shows at once, a repeat of the last one every 5 s.
+  // Throttled: a repeat of the last problem every 5 s, a new one at once but at most one message a
+  // second, so a peer alternating bad frames cannot flood the log. The steady clock: a bag that
+  // loops or a clock step must not silence (or unthrottle) the warnings.
   const auto now = std::chrono::steady_clock::now();
   if (problem == last_problem_ && now - last_problem_time_ < std::chrono::seconds(5))
     return;
+  if (now - last_any_problem_time_ < std::chrono::seconds(1))
+    return;
   last_problem_ = problem;
   last_problem_time_ = now;
+  last_any_problem_time_ = now;
   NODELET_WARN("frame of %.3f s %s", stamp.toSec(), problem.c_str());
 }
 
@@ -594,6 +669,25 @@ std::string MapServerNodelet::saveTo(const std::string& path) const
   return "unknown map file type (expected .bt or .ot): " + path;
 }
 
+void MapServerNodelet::setUpOutputDirectory()
+{
+  std::error_code error;
+  std::filesystem::create_directories(output_directory_, error);
+  if (error)
+    output_directory_problem_ = "cannot create the output directory " + output_directory_ + ": " + error.message();
+  else if (!std::filesystem::is_directory(output_directory_, error))
+    output_directory_problem_ = "the output directory " + output_directory_ + " is not a directory";
+  if (!output_directory_problem_.empty())
+    NODELET_ERROR("%s: save_map and save_on_shutdown will refuse to save", output_directory_problem_.c_str());
+}
+
+std::string MapServerNodelet::resolveOutputPath(const std::string& requested, std::string& resolved) const
+{
+  if (!output_directory_problem_.empty())
+    return output_directory_problem_;
+  return resolveInsideDirectory(output_directory_, requested, resolved);
+}
+
 namespace
 {
 constexpr const char* kStillLoading = "the map is still being loaded from map_file: try again";
@@ -608,20 +702,27 @@ bool MapServerNodelet::saveMap(kinect_vo_msgs::SaveFile::Request& request,
     response.message = kStillLoading;
     return true;
   }
-  const std::string path = expandHome(request.path);
-  std::shared_lock<std::shared_mutex> read(map_mutex_);
-  const std::string why = saveTo(path);
+  // Any peer may call this service: it writes only inside output_directory (a relative path is
+  // relative to it; "..", an absolute path elsewhere or a symlink that leads out are refused).
+  std::string path;
+  std::string why = resolveOutputPath(expandHome(request.path), path);
+  if (why.empty())
+  {
+    std::shared_lock<std::shared_mutex> read(map_mutex_);
+    why = saveTo(path);
+  }
   response.success = why.empty();
   if (response.success)
   {
+    std::shared_lock<std::shared_mutex> read(map_mutex_);
     const LeafCounts counts = map_->leafCounts();
     response.message = "saved " + path + " (" + std::to_string(counts.occupied) + " occupied leaves)";
     NODELET_INFO("%s", response.message.c_str());
   }
   else
   {
-    response.message = why;
-    NODELET_WARN("save_map: %s", why.c_str());
+    response.message = withoutControlCharacters(why);
+    NODELET_WARN("save_map refused: %s", response.message.c_str());
   }
   return true;
 }

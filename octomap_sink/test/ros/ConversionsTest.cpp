@@ -124,6 +124,10 @@ TEST(Conversions, BadCloudsAreRefusedWithAReason)
   c.is_bigendian = true;
   EXPECT_TRUE(refused(c));
 
+  c = good;
+  c.fields[0].count = 0;
+  EXPECT_TRUE(refused(c));
+
   // An empty cloud is fine and inserts nothing.
   c = good;
   c.width = c.height = 0;
@@ -133,13 +137,46 @@ TEST(Conversions, BadCloudsAreRefusedWithAReason)
   EXPECT_EQ(view.count, 0u);
 }
 
+// Offsets and steps near 2^32: in 32-bit arithmetic x at 0xfffffffc makes y = x + 4 = 0 and
+// z = x + 8 = 4 look consecutive and point_step 16 look large enough, and the view started 4 GiB
+// past the data (what the map server did before). Checked in 64 bits, each is refused.
+TEST(Conversions, OffsetsThatWrapThirtyTwoBitArithmeticAreRefused)
+{
+  const sensor_msgs::PointCloud2 good = makeCloud(wall(), 100, 100);
+  auto refused = [&](const sensor_msgs::PointCloud2& cloud) {
+    conv::CloudView v;
+    const std::string why = conv::viewXyz(cloud, v);
+    EXPECT_EQ(v.xyz, nullptr) << why;
+    return !why.empty();
+  };
+  sensor_msgs::PointCloud2 c = good;
+  c.fields = {field("x", 0xfffffffcu), field("y", 0), field("z", 4)};
+  EXPECT_TRUE(refused(c));
+  c.fields = {field("x", 0xfffffff4u), field("y", 0xfffffff8u), field("z", 0xfffffffcu)};
+  EXPECT_TRUE(refused(c));  // consecutive, but point_step 16 < x + 12 (which wraps to 0 in 32 bits)
+  c = good;
+  c.point_step = 0xfffffff0u;
+  c.row_step = 0;  // width x point_step wraps to 0xfffff9c0 x ... in 32 bits
+  EXPECT_TRUE(refused(c));
+  c = good;
+  c.width = 0x40000000u;  // width x point_step = 2^34: wraps to 0 in 32 bits
+  c.height = 1;
+  c.row_step = 0;
+  EXPECT_TRUE(refused(c));
+  c.row_step = 0xffffffffu;
+  EXPECT_TRUE(refused(c));
+  c = good;
+  c.height = 0xffffffffu;  // (height - 1) x row_step needs 64 bits
+  EXPECT_TRUE(refused(c));
+}
+
 TEST(Conversions, PoseIsNormalisedAndNonFinitePosesAreRefused)
 {
   geometry_msgs::Pose msg;
   msg.position.x = 1.0;
   msg.position.y = 2.0;
   msg.position.z = 3.0;
-  msg.orientation.z = 2.0;  // 180 deg about z, not normalised
+  msg.orientation.z = 1.005;  // 180 deg about z, rounded by its publisher: within the tolerance
   Eigen::Isometry3d pose;
   ASSERT_EQ(conv::toIsometry(msg, pose), "");
   EXPECT_TRUE(pose.translation().isApprox(Eigen::Vector3d(1, 2, 3)));
@@ -154,6 +191,11 @@ TEST(Conversions, PoseIsNormalisedAndNonFinitePosesAreRefused)
   EXPECT_NE(conv::toIsometry(bad, pose), "");
   bad = msg;
   bad.orientation.z = 0.0;  // all four zero
+  EXPECT_NE(conv::toIsometry(bad, pose), "");
+  bad = msg;
+  bad.orientation.z = 2.0;  // far from unit length: not a rotation, not made into one
+  EXPECT_NE(conv::toIsometry(bad, pose).find("norm 2"), std::string::npos);
+  bad.orientation.z = 0.9;
   EXPECT_NE(conv::toIsometry(bad, pose), "");
   EXPECT_TRUE(pose.isApprox(before));
 }

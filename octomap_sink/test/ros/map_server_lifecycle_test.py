@@ -35,6 +35,7 @@ class MapServerLifecycleTest(unittest.TestCase):
     def load(self, name, **params):
         """Loads a MapServer called `name` with these private parameters; returns the loader process,
         which unloads it when interrupted."""
+        params.setdefault('output_directory', self.tmp)  # save_on_shutdown writes only inside it
         for key, value in params.items():
             rospy.set_param('/%s/%s' % (name, key), value)
         loader = subprocess.Popen(['rosrun', 'nodelet', 'nodelet', 'load', 'octomap_sink/MapServer', MANAGER,

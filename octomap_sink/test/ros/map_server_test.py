@@ -40,7 +40,9 @@ class MapServerTest(unittest.TestCase):
         cls.get_map = rospy.ServiceProxy('map_server/get_map', GetOctomap)
         cls.save_map = rospy.ServiceProxy('map_server/save_map', SaveFile)
         cls.reset = rospy.ServiceProxy('map_server/reset', Trigger)
-        cls.tmp = tempfile.mkdtemp(prefix='map_server_test_')
+        # The map server writes only inside its output_directory (created at start).
+        cls.tmp = rospy.get_param('map_server/output_directory')
+        cls.outside = tempfile.mkdtemp(prefix='map_server_test_outside_')
         cls.stamps = []
         deadline = time.time() + 10.0
         while (cls.cloud_pub.get_num_connections() == 0 or cls.pose_pub.get_num_connections() == 0) \
@@ -50,6 +52,7 @@ class MapServerTest(unittest.TestCase):
     @classmethod
     def tearDownClass(cls):
         shutil.rmtree(cls.tmp, ignore_errors=True)
+        shutil.rmtree(cls.outside, ignore_errors=True)
 
     @classmethod
     def _keep(cls, msg, key):
@@ -180,9 +183,31 @@ class MapServerTest(unittest.TestCase):
         response = self.save_map(os.path.join(self.tmp, 'map.png'))
         self.assertFalse(response.success)
 
+        # A relative path is relative to output_directory.
+        response = self.save_map('relative.bt')
+        self.assertTrue(response.success, response.message)
+        self.assertTrue(os.path.isfile(os.path.join(self.tmp, 'relative.bt')))
+
+    def test_07b_save_outside_the_output_directory_is_refused(self):
+        victim = os.path.join(self.outside, 'victim.bt')
+        with open(victim, 'w') as f:
+            f.write('keep')
+        os.symlink(self.outside, os.path.join(self.tmp, 'escape'))
+        for path in ('../' + os.path.basename(self.outside) + '/x.bt', '../../../../../../../tmp/x.bt',
+                     os.path.join(self.outside, 'x.bt'), 'escape/x.bt', 'escape/victim.bt',
+                     os.path.join(self.tmp, 'escape', 'victim.bt')):
+            response = self.save_map(path)
+            self.assertFalse(response.success, path)
+            self.assertIn('outside the output directory', response.message)
+        with open(victim) as f:
+            self.assertEqual(f.read(), 'keep')
+        self.assertEqual(sorted(os.listdir(self.outside)), ['victim.bt'])
+        os.remove(os.path.join(self.tmp, 'escape'))
+
     def test_08_unwritable_path_fails_and_keeps_the_map(self):
         (before, _), data_before, _ = self.map_leaves()
-        response = self.save_map('/proc/forbidden/x.bt')
+        os.mkdir(os.path.join(self.tmp, 'plain_dir.bt'))  # a directory where the file should go
+        response = self.save_map('plain_dir.bt')
         self.assertFalse(response.success)
         self.assertTrue(response.message)
         (after, _), data_after, _ = self.map_leaves()
@@ -241,6 +266,24 @@ class MapServerTest(unittest.TestCase):
         cloud = scene.make_cloud(stamp, position)
         cloud.fields = cloud.fields[:2]
         bad_pairs.append((stamp, cloud, None))
+        # Field offsets that wrap 32-bit arithmetic (x at 2^32 - 4: y = 0 and z = 4 look consecutive).
+        stamp = base + rospy.Duration(0.21)
+        cloud = scene.make_cloud(stamp, position)
+        cloud.fields[0].offset, cloud.fields[1].offset, cloud.fields[2].offset = 0xfffffffc, 0, 4
+        bad_pairs.append((stamp, cloud, None))
+        # A quaternion far from unit length.
+        stamp = base + rospy.Duration(0.22)
+        pose = scene.make_pose(stamp, position)
+        pose.pose.orientation.x *= 3.0
+        pose.pose.orientation.y *= 3.0
+        pose.pose.orientation.z *= 3.0
+        pose.pose.orientation.w *= 3.0
+        bad_pairs.append((stamp, None, pose))
+        # A sensor far outside the map (1e30 m).
+        stamp = base + rospy.Duration(0.23)
+        pose = scene.make_pose(stamp, position)
+        pose.pose.position.x = 1e30
+        bad_pairs.append((stamp, None, pose))
         for stamp, cloud, pose in bad_pairs:
             self.publish_pair(stamp, position, cloud=cloud, pose=pose)
             time.sleep(0.1)
@@ -254,9 +297,9 @@ class MapServerTest(unittest.TestCase):
         (occupied, _), _, _ = self.map_leaves()
         self.assertGreater(occupied, 100)
         diagnostics = self.wait_for(lambda: self.latest.get('diagnostics') if int(
-            self.latest.get('diagnostics', {}).get('frames skipped (bad input)', 0)) >= 3 else None,
+            self.latest.get('diagnostics', {}).get('frames skipped (bad input)', 0)) >= len(bad_pairs) else None,
             what='diagnostics counting the skipped frames')
-        self.assertEqual(int(diagnostics['frames skipped (bad input)']), 3)
+        self.assertEqual(int(diagnostics['frames skipped (bad input)']), len(bad_pairs))
 
 
 if __name__ == '__main__':
