@@ -18,6 +18,20 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/regression ${CMAKE_CURRENT_SOURCE_DIR}/test/fault_injection ${CMAKE_CURRENT_SOURCE_DIR}/test/sim --junitxml=${_results}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
+  # Every package's libFuzzer targets (*/test/fuzz/*_fuzzer.build, ASan + UBSan): a short pass that replays
+  # the committed seed corpora and runs a few thousand more inputs each. The campaign is
+  # test/fuzz/run_fuzzers.sh --campaign (not a test: it runs for up to 10 minutes per target).
+  find_program(KINECT_VO_CLANGXX clang++)
+  if(KINECT_VO_CLANGXX)
+    # run_tests.py runs each COMMAND argument as its own shell line: keep it one string.
+    catkin_run_tests_target(fuzz ci fuzz-ci.xml
+      COMMAND "env CXX=${KINECT_VO_CLANGXX} KINECT_VO_WS=${CATKIN_DEVEL_PREFIX}/.. ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/run_fuzzers.sh --ci --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-ci.xml")
+  elseif("$ENV{CI}" STREQUAL "true")
+    message(FATAL_ERROR "clang++ not found: CI must run the fuzz targets (Debian: clang libclang-rt-14-dev)")
+  else()
+    message(WARNING "clang++ not found: the fuzz test is not registered (Debian: clang libclang-rt-14-dev)")
+  endif()
+
   # The nodelet graph on the sample bag (accuracy, rates, zero-copy, TF, services): one rostest per file.
   # Tests of the map server's outputs are named *_map.test and run only when the octomap_sink package is there.
   find_package(rostest REQUIRED)

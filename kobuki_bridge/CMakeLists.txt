@@ -82,15 +82,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kobuki_bridge_TumWriterTest test/recorder/TumWriterTest.cpp src/recorder/tum_writer.cpp)
   target_link_libraries(kobuki_bridge_TumWriterTest ${catkin_LIBRARIES} ${OpenCV_LIBRARIES} gtest_main)
 
-  # Short libFuzzer run (20,000 executions) as a test; the full run is scripts/fuzz_packet_parser.sh.
-  find_program(KOBUKI_BRIDGE_CLANGXX clang++)
-  if(KOBUKI_BRIDGE_CLANGXX)
-    catkin_run_tests_target("fuzz" "packet_parser" "fuzz-packet_parser.xml"
-      # run_tests.py runs each COMMAND argument as its own shell line: keep it one string.
-      COMMAND "env CXX=${KOBUKI_BRIDGE_CLANGXX} FUZZ_WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fuzz FUZZ_JUNIT=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-packet_parser.xml ${PROJECT_SOURCE_DIR}/scripts/fuzz_packet_parser.sh 20000")
-  else()
-    message(WARNING "clang++ not found: the fuzz test is not registered (Debian: clang libclang-rt-14-dev)")
-  endif()
+  # The packet-parser fuzz target (test/fuzz/packet_parser_fuzzer.*) runs with every other one from
+  # test/fuzz/run_fuzzers.sh, registered in the root package.
 
   # rostests with the simulator
   foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware recorder)

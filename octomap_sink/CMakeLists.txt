@@ -58,7 +58,7 @@ target_link_libraries(octomap_sink_benchmark octomap_sink_core ${OpenCV_LIBS})
 
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles)
+  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness)
     catkin_add_gtest(octomap_sink_${name}Test test/core/${name}Test.cpp)
     target_link_libraries(octomap_sink_${name}Test octomap_sink_core GTest::gtest_main pthread)
   endforeach()

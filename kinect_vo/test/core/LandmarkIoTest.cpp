@@ -2,6 +2,8 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
+#include <limits>
 #include <fstream>
 #include <string>
 
@@ -34,6 +36,20 @@ SavedLandmarks threeLandmarks() {
 std::string readAll(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The save id saveLandmarks puts in the PCD header ("# kinect_vo_save_id <id>").
+std::string saveIdOf(const std::string& pcd) {
+  const std::string key = "# kinect_vo_save_id ";
+  const auto at = pcd.find(key);
+  if (at == std::string::npos) return "";
+  return pcd.substr(at + key.size(), pcd.find('\n', at) - at - key.size());
+}
+
+// A binary PCD header of our layout with the given POINTS line and `body` after it; no save id.
+std::string pcdWith(const std::string& points_line, const std::string& body, const std::string& extra = "") {
+  return "VERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n" + extra +
+         points_line + "\nDATA binary\n" + body;
 }
 
 }  // namespace
@@ -69,7 +85,7 @@ TEST(LandmarkIo, FailedSaveLeavesTheOldFileAndReportsWhy) {
   EXPECT_EQ(readAll(path), before);
   // A directory that does not exist: a reason, no exception.
   const std::string error = saveLandmarks(dir + "/missing/map.pcd", threeLandmarks());
-  EXPECT_NE(error.find("cannot create"), std::string::npos) << error;
+  EXPECT_NE(error.find("cannot open the directory"), std::string::npos) << error;
   EXPECT_NE(writeFileAtomically(dir + "/missing/x.txt", "x"), "");
 }
 
@@ -83,7 +99,10 @@ TEST(LandmarkIo, RejectsTruncatedAndMismatchedFiles) {
   EXPECT_NE(loadLandmarks(path, out).find("truncated"), std::string::npos);
   EXPECT_EQ(out.size(), 0u);
   ASSERT_EQ(saveLandmarks(path, threeLandmarks()), "");
-  ASSERT_EQ(writeFileAtomically(descriptorPathFor(path), "KINECT_VO_DESCRIPTORS 1 2 32\n"), "");
+  const std::string id = saveIdOf(readAll(path));
+  ASSERT_EQ(id.size(), 16u);
+  ASSERT_EQ(writeFileAtomically(descriptorPathFor(path), "KINECT_VO_DESCRIPTORS 2 2 32 " + id + "\n" +
+                                                              std::string(64, 'd')), "");
   EXPECT_NE(loadLandmarks(path, out).find("2 descriptors for 3"), std::string::npos);
   EXPECT_NE(loadLandmarks(dir + "/nothing.pcd", out), "");
 }
@@ -116,4 +135,80 @@ TEST(LandmarkIo, SeededEstimatorLocalisesInTheSavedMap) {
   ASSERT_TRUE(r.tracked()) << toString(r.state) << ": " << r.reason;
   EXPECT_NEAR(r.world_T_camera.translation().x(), 1.05, 0.02);
   EXPECT_NEAR(r.world_T_camera.translation().y(), 0.0, 0.02);
+}
+
+// The trigger of issue 12: a landmark file declaring 9e18 points made the reader resize a vector to it
+// (std::length_error in the VO's subscription callback). Now every count is checked against the bytes
+// there are, in 64-bit arithmetic, before anything is allocated.
+TEST(LandmarkIo, AbsurdCountsAreRefusedBeforeAnythingIsAllocated) {
+  SavedLandmarks out;
+  const std::string desc = "KINECT_VO_DESCRIPTORS 1 0 32\n";
+  std::string why = parseLandmarks(pcdWith("POINTS 9000000000000000000", std::string(32, '\0')), desc, "x.pcd", out);
+  EXPECT_NE(why.find("declares 9000000000000000000 points"), std::string::npos) << why;
+  // Beyond 64 bits, negative, not a number, WIDTH x HEIGHT wrapping to POINTS.
+  for (const std::string& line : {"POINTS 99999999999999999999999", "POINTS -1", "POINTS 3x", "POINTS"})
+    EXPECT_NE(parseLandmarks(pcdWith(line, ""), desc, "x.pcd", out), "") << line;
+  why = parseLandmarks(pcdWith("POINTS 0", "", "WIDTH 4294967296\nHEIGHT 4294967296\n"), desc, "x.pcd", out);
+  EXPECT_NE(why.find("WIDTH x HEIGHT"), std::string::npos) << why;
+  // Field sizes that would make a row wrap, or are not a C type.
+  EXPECT_NE(parseLandmarks("FIELDS x y z\nSIZE 4 4 4294967300\nTYPE F F F\nPOINTS 0\nDATA binary\n", desc, "x", out), "");
+  EXPECT_NE(parseLandmarks("FIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nPOINTS 0\nDATA binary\n", desc, "x", out), "");
+  // The descriptor file's counts too.
+  const std::string one_point = pcdWith("POINTS 1", std::string(16, '\0'));
+  why = parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 9000000000000000000\n", "x.pcd", out);
+  EXPECT_NE(why, "");
+  why = parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 32\n" + std::string(31, 'd'), "x.pcd", out);
+  EXPECT_NE(why.find("truncated"), std::string::npos) << why;
+  why = parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 32\n" + std::string(33, 'd'), "x.pcd", out);
+  EXPECT_NE(why.find("after its descriptors"), std::string::npos) << why;
+  ASSERT_EQ(parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 32\n" + std::string(32, 'd'), "x.pcd", out), "");
+  EXPECT_EQ(out.size(), 1u);  // an id-less pair of an earlier version still loads
+}
+
+TEST(LandmarkIo, NonFiniteAndOutOfRangeValuesAreRefusedOrClamped) {
+  SavedLandmarks out;
+  const std::string desc = "KINECT_VO_DESCRIPTORS 1 1 1\nd";
+  const std::string ascii = "FIELDS x y z observations\nSIZE 4 4 4 4\nTYPE F F F U\nPOINTS 1\nDATA ascii\n";
+  EXPECT_NE(parseLandmarks(ascii + "1e300 0 1 2\n", desc, "x", out).find("non-finite"), std::string::npos);
+  EXPECT_NE(parseLandmarks(ascii + "nan 0 1 2\n", desc, "x", out), "");
+  EXPECT_NE(parseLandmarks(ascii + "0 0 1 nan\n", desc, "x", out), "");
+  ASSERT_EQ(parseLandmarks(ascii + "0 0 1 1e20\n", desc, "x", out), "");
+  EXPECT_EQ(out.observations[0], std::numeric_limits<int>::max());
+  ASSERT_EQ(parseLandmarks(ascii + "0 0 1 -5\n", desc, "x", out), "");
+  EXPECT_EQ(out.observations[0], 0);
+  float inf = std::numeric_limits<float>::infinity();
+  std::string row(16, '\0');
+  std::memcpy(&row[0], &inf, 4);
+  EXPECT_NE(parseLandmarks(pcdWith("POINTS 1", row), desc, "x", out), "");
+  SavedLandmarks bad = threeLandmarks();
+  bad.positions[1].x() = std::numeric_limits<float>::quiet_NaN();
+  const std::string dir = tempDir();
+  EXPECT_NE(saveLandmarks(dir + "/nan.pcd", bad), "");
+}
+
+// The pair is written through one writeFilesAtomically call (.desc renamed first, then .pcd), and both
+// headers carry the save's id. A crash between the two renames leaves the new .desc beside the old
+// .pcd: simulated here by putting a later save's .desc beside an earlier .pcd. It is refused with the
+// reason instead of pairing landmarks with another map's descriptors.
+TEST(LandmarkIo, APcdAndADescOfDifferentSavesAreNeverLoadedTogether) {
+  const std::string dir = tempDir();
+  const std::string first = dir + "/first.pcd", second = dir + "/second.pcd";
+  SavedLandmarks other = threeLandmarks();
+  other.descriptors.setTo(7);
+  ASSERT_EQ(saveLandmarks(first, threeLandmarks()), "");
+  ASSERT_EQ(saveLandmarks(second, other), "");  // same count and width: only the id tells them apart
+  EXPECT_NE(saveIdOf(readAll(first)), saveIdOf(readAll(second)));
+  ASSERT_EQ(writeFileAtomically(descriptorPathFor(first), readAll(descriptorPathFor(second))), "");
+  SavedLandmarks out;
+  const std::string why = loadLandmarks(first, out);
+  EXPECT_NE(why.find("belongs to another save"), std::string::npos) << why;
+  EXPECT_EQ(out.size(), 0u);
+  // An old .desc (no id) beside a new .pcd is refused too.
+  ASSERT_EQ(saveLandmarks(first, threeLandmarks()), "");
+  ASSERT_EQ(writeFileAtomically(descriptorPathFor(first), "KINECT_VO_DESCRIPTORS 1 3 32\n" + std::string(96, 'd')), "");
+  EXPECT_NE(loadLandmarks(first, out), "");
+  // Saved again, the pair loads.
+  ASSERT_EQ(saveLandmarks(first, threeLandmarks()), "");
+  ASSERT_EQ(loadLandmarks(first, out), "");
+  EXPECT_EQ(out.size(), 3u);
 }

@@ -116,3 +116,18 @@ TEST(RobustnessFiles, DevicesAndPathsBelowAFileAreRefused) {
   EXPECT_EQ(readAll(dir + "/somefile"), "x");
   EXPECT_EQ(entries(dir), 1);
 }
+
+// A symlink planted where a save goes (e.g. trajectory.txt -> ~/.ssh/authorized_keys) is refused, for the
+// trajectory and for both landmark files; what it points to is untouched.
+TEST(RobustnessFiles, ASymlinkWhereASaveGoesIsRefusedAndItsTargetKept) {
+  const std::string dir = tempDir();
+  const std::string victim = dir + "/victim";
+  std::ofstream(victim) << "keep\n";
+  for (const std::string& name : {"trajectory.txt", "landmarks.pcd", "other.desc"})
+    ASSERT_EQ(::symlink(victim.c_str(), (dir + "/" + name).c_str()), 0);
+  EXPECT_NE(writeFileAtomically(dir + "/trajectory.txt", "x").find("symbolic link"), std::string::npos);
+  EXPECT_NE(saveLandmarks(dir + "/landmarks.pcd", manyLandmarks(3)), "");
+  EXPECT_NE(saveLandmarks(dir + "/other.pcd", manyLandmarks(3)), "");  // the .desc is the link
+  EXPECT_EQ(readAll(victim), "keep\n");
+  EXPECT_EQ(entries(dir), 4);  // the victim and three links: no temporaries, no .pcd beside a refused .desc
+}

@@ -51,6 +51,8 @@ struct ProjectedGrid
   std::uint32_t height = 0; ///< cells along y [cells]
   /// Row-major, row = y index: cells[y * width + x]; kUnknown, kFree or kOccupied.
   std::vector<std::int8_t> cells;
+  /// Why the grid is empty although voxels lie in the window (more than the cell limit); else empty.
+  std::string problem;
 
   std::int8_t at(std::uint32_t x, std::uint32_t y) const { return cells[std::size_t(y) * width + x]; }
 };
@@ -147,7 +149,12 @@ public:
   /// ceiling can be left out. A cell is kOccupied when any such voxel projects into it, kFree
   /// when only free ones do, kUnknown otherwise. The grid spans the x-y extent of all known
   /// voxels in the window; empty (width 0) when there are none. Returns a new grid (copy).
-  ProjectedGrid projectedMap(double min_z, double max_z) const;
+  /// A grid of more than `max_cells` cells is not built (empty, with `problem` set): two voxels
+  /// at opposite ends of the map's extent would otherwise ask for 65536 x 65536 cells (4 GiB).
+  ProjectedGrid projectedMap(double min_z, double max_z, std::uint64_t max_cells = kMaxProjectedCells) const;
+
+  /// Default cell limit of projectedMap() [cells]: 2^26, 64 MiB, an 819 m square at 0.10 m.
+  static constexpr std::uint64_t kMaxProjectedCells = std::uint64_t(1) << 26;
 
   /// Occupied leaves grouped by depth, for depth 0..max_depth (entry i has depth i; most are
   /// empty). With max_depth < 16 the tree is read as if cut at that depth: a coarse cube is

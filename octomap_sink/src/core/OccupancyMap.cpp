@@ -243,7 +243,7 @@ Eigen::AlignedBox3d OccupancyMap::occupiedBounds() const
   return box;
 }
 
-ProjectedGrid OccupancyMap::projectedMap(double min_z, double max_z) const
+ProjectedGrid OccupancyMap::projectedMap(double min_z, double max_z, std::uint64_t max_cells) const
 {
   ProjectedGrid grid;
   grid.resolution = tree_->getResolution();
@@ -276,8 +276,17 @@ ProjectedGrid OccupancyMap::projectedMap(double min_z, double max_z) const
   if (footprints.empty())
     return grid;
 
-  grid.width = max_x - min_x + 1;
-  grid.height = max_y - min_y + 1;
+  const std::uint64_t width = std::uint64_t(max_x) - min_x + 1, height = std::uint64_t(max_y) - min_y + 1;
+  if (width * height > max_cells)
+  {
+    std::ostringstream why;
+    why << "the projected map would be " << width << " x " << height << " cells (" << width * res << " x "
+        << height * res << " m), more than " << max_cells << ": not built";
+    grid.problem = why.str();
+    return grid;
+  }
+  grid.width = std::uint32_t(width);
+  grid.height = std::uint32_t(height);
   grid.origin_x = tree_->keyToCoord(octomap::key_type(min_x)) - res / 2.0;
   grid.origin_y = tree_->keyToCoord(octomap::key_type(min_y)) - res / 2.0;
   grid.cells.assign(std::size_t(grid.width) * grid.height, ProjectedGrid::kUnknown);

@@ -629,7 +629,12 @@ void MapServerNodelet::publishOutdated()
     if (wanted[kMarkers])
       markers = conversions::toMarkerArray(map_->occupiedCellsByDepth(), header);
     if (wanted[kGrid])
-      grid = conversions::toOccupancyGrid(map_->projectedMap(projected_min_z_, projected_max_z_), header);
+    {
+      ProjectedGrid projected = map_->projectedMap(projected_min_z_, projected_max_z_);
+      if (!projected.problem.empty())
+        NODELET_WARN_THROTTLE(30.0, "projected_map: %s (an empty grid is published)", projected.problem.c_str());
+      grid = conversions::toOccupancyGrid(std::move(projected), header);
+    }
     if (counted_revision_ != revision)
     {
       const LeafCounts counts = map_->leafCounts();
