@@ -60,8 +60,13 @@ add_dependencies(kobuki_sim ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(kobuki_teleop_key src/teleop/kobuki_teleop_key.cpp)
 target_link_libraries(kobuki_teleop_key ${catkin_LIBRARIES})
 
+# The recorder writes its files through octomap_sink's ROS-free core (SafeFiles.h, the project's one atomic
+# writer); only it links that package, the bridge does not.
+find_package(octomap_sink REQUIRED)
 add_executable(kobuki_recorder src/recorder/kobuki_recorder_node.cpp src/recorder/tum_writer.cpp)
-target_link_libraries(kobuki_recorder kobuki_bridge_conversions ${catkin_LIBRARIES} ${OpenCV_LIBRARIES})
+target_include_directories(kobuki_recorder SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
+target_link_libraries(kobuki_recorder kobuki_bridge_conversions ${catkin_LIBRARIES} ${OpenCV_LIBRARIES}
+  ${octomap_sink_LIBRARIES})
 add_dependencies(kobuki_recorder ${PROJECT_NAME}_generate_messages_cpp)
 
 if(CATKIN_ENABLE_TESTING)
@@ -80,7 +85,9 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kobuki_bridge_ConversionsTest test/ConversionsTest.cpp)
   target_link_libraries(kobuki_bridge_ConversionsTest kobuki_bridge_conversions gtest_main)
   catkin_add_gtest(kobuki_bridge_TumWriterTest test/recorder/TumWriterTest.cpp src/recorder/tum_writer.cpp)
-  target_link_libraries(kobuki_bridge_TumWriterTest ${catkin_LIBRARIES} ${OpenCV_LIBRARIES} gtest_main)
+  target_include_directories(kobuki_bridge_TumWriterTest SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
+  target_link_libraries(kobuki_bridge_TumWriterTest ${catkin_LIBRARIES} ${OpenCV_LIBRARIES} ${octomap_sink_LIBRARIES}
+    gtest_main)
 
   # The packet-parser fuzz target (test/fuzz/packet_parser_fuzzer.*) runs with every other one from
   # test/fuzz/run_fuzzers.sh, registered in the root package.

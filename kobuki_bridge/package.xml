@@ -30,6 +30,8 @@
   <depend>actionlib_msgs</depend>
   <depend>cv_bridge</depend>
   <depend>message_filters</depend>
+  <!-- only for the recorder: octomap_sink's core holds the project's atomic file writer -->
+  <depend>octomap_sink</depend>
 
   <build_depend>message_generation</build_depend>
   <build_export_depend>message_runtime</build_export_depend>

@@ -1,11 +1,17 @@
 #include "kobuki_bridge/tum_writer.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
 
+#include <octomap_sink/SafeFiles.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -20,6 +26,48 @@ std::string stampName(double t)
   char text[64];
   std::snprintf(text, sizeof(text), "%.6f", t);
   return text;
+}
+
+/// The dataset name as it may appear in the files: no control characters (a newline in it would add a
+/// line to rgb.txt or a key to dataset.yaml), no quotes or backslashes (it is quoted in both).
+std::string safeName(const std::string& name)
+{
+  std::string out;
+  for (const char c : octomap_sink::withoutControlCharacters(name))
+    if (c != '\'' && c != '"' && c != '\\')
+      out.push_back(c);
+  return out;
+}
+
+/// Creates `path` as a new, empty file: refuses one that exists already, a symlink included (an
+/// ofstream would follow it and truncate whatever it points to).
+bool createNewFile(const std::string& path, std::string& error)
+{
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0)
+  {
+    error = "cannot create " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  ::close(fd);
+  return true;
+}
+
+/// PNG bytes of `image`, written through the project's atomic writer: a reader (or a crash) never
+/// sees half an image, and a planted symlink is not followed. Not flushed to disk one by one (at
+/// 30 Hz that would stall the recorder); a power cut may lose the last frames, never mix them.
+bool writePng(const std::string& path, const cv::Mat& image, std::string& error)
+{
+  // Fast PNG compression: the recorder must keep up with 30 Hz on a laptop CPU.
+  const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, 1};
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", image, bytes, png))
+  {
+    error = "cannot encode " + path;
+    return false;
+  }
+  error = octomap_sink::writeFileAtomically(path, std::string(bytes.begin(), bytes.end()), false);
+  return error.empty();
 }
 
 cv::Mat depthToMillimetres(const cv::Mat& depth)
@@ -62,19 +110,25 @@ bool TumWriter::open(const std::string& directory, const std::string& name, std:
     return false;
   }
   directory_ = directory;
-  name_ = name;
+  name_ = safeName(name);
   frames_ = 0;
-  rgb_txt_.open(dir / "rgb.txt");
-  depth_txt_.open(dir / "depth.txt");
-  associations_txt_.open(dir / "associations.txt");
-  odometry_txt_.open(dir / "odometry.txt");
+  // The index files grow by a line per frame, so they are appended to, not replaced; each must be new.
+  for (const char* index : {"rgb.txt", "depth.txt", "associations.txt", "odometry.txt"})
+  {
+    if (!createNewFile((dir / index).string(), error))
+      return false;
+  }
+  rgb_txt_.open(dir / "rgb.txt", std::ios::app);
+  depth_txt_.open(dir / "depth.txt", std::ios::app);
+  associations_txt_.open(dir / "associations.txt", std::ios::app);
+  odometry_txt_.open(dir / "odometry.txt", std::ios::app);
   if (!rgb_txt_ || !depth_txt_ || !associations_txt_ || !odometry_txt_)
   {
     error = "cannot write the index files in " + directory;
     return false;
   }
-  rgb_txt_ << "# color images\n# file: '" << name << "'\n# timestamp filename\n";
-  depth_txt_ << "# depth maps\n# file: '" << name << "'\n# timestamp filename\n";
+  rgb_txt_ << "# color images\n# file: '" << name_ << "'\n# timestamp filename\n";
+  depth_txt_ << "# depth maps\n# file: '" << name_ << "'\n# timestamp filename\n";
   associations_txt_ << "# t_rgb rgb_file t_depth depth_file\n";
   odometry_txt_ << "# base odometry per frame: t x y theta [s m m rad]\n";
   for (std::ofstream* f : {&rgb_txt_, &depth_txt_, &associations_txt_, &odometry_txt_})
@@ -117,14 +171,9 @@ bool TumWriter::addFrame(double t_rgb, const cv::Mat& rgb, double t_depth, const
   const fs::path dir(directory_);
   try
   {
-    // Fast PNG compression: the recorder must keep up with 30 Hz on a laptop CPU.
-    const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, 1};
-    if (!cv::imwrite((dir / rgb_file).string(), bgr, png) ||
-        !cv::imwrite((dir / depth_file).string(), depthToMillimetres(depth), png))
-    {
-      error = "cannot write PNGs in " + directory_;
+    if (!writePng((dir / rgb_file).string(), bgr, error) ||
+        !writePng((dir / depth_file).string(), depthToMillimetres(depth), error))
       return false;
-    }
   }
   catch (const cv::Exception& e)
   {
@@ -152,13 +201,7 @@ bool TumWriter::addFrame(double t_rgb, const cv::Mat& rgb, double t_depth, const
 bool TumWriter::writeYaml(std::string& error) const
 {
   const fs::path path = fs::path(directory_) / "dataset.yaml";
-  const fs::path tmp = fs::path(directory_) / "dataset.yaml.tmp";
-  std::ofstream yaml(tmp);
-  if (!yaml)
-  {
-    error = "cannot write " + path.string();
-    return false;
-  }
+  std::ostringstream yaml;
   const CameraIntrinsics c = camera_ ? *camera_ : CameraIntrinsics();
   yaml << std::setprecision(10);
   yaml << "name: \"" << name_ << "\"\n";
@@ -174,15 +217,9 @@ bool TumWriter::writeYaml(std::string& error) const
   yaml << "depth_scale: " << kDepthScale << "  # depth PNG units per metre (16-bit millimetres)\n";
   yaml << "depth_invalid: 0\n";
   yaml << "depth_registered_to_rgb: " << (registered_ ? "true" : "false") << "\n";
-  yaml.close();
-  std::error_code ec;
-  fs::rename(tmp, path, ec);  // atomic: a reader never sees half a file
-  if (ec)
-  {
-    error = "cannot replace " + path.string() + ": " + ec.message();
-    return false;
-  }
-  return true;
+  // Atomic: a reader never sees half a file.
+  error = octomap_sink::writeFileAtomically(path.string(), yaml.str());
+  return error.empty();
 }
 
 void TumWriter::close()

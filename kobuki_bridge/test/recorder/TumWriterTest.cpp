@@ -145,3 +145,49 @@ TEST(TumWriterTest, RejectsWrongImageTypes)
   writer.close();
   fs::remove_all(dir);
 }
+
+// A dataset name from outside with a newline and quotes: it must not add a line to the index files or a
+// key to dataset.yaml.
+TEST(TumWriterTest, ControlCharactersAndQuotesInTheNameStayOutOfTheFiles)
+{
+  const fs::path dir = freshDirectory("name");
+  TumWriter writer;
+  std::string error;
+  ASSERT_TRUE(writer.open(dir.string(), "lab'\n0.0 rgb/../../x.png\nfx: \"1\"", error)) << error;
+  writer.close();
+  const std::string yaml = slurp(dir / "dataset.yaml");
+  EXPECT_NE(yaml.find("name: \"lab0.0 rgb/../../x.pngfx: 1\"\n"), std::string::npos) << yaml;
+  EXPECT_EQ(yaml.find("\nfx: \"1\""), std::string::npos);
+  EXPECT_TRUE(dataLines(dir / "rgb.txt").empty());  // the header is comments only
+  fs::remove_all(dir);
+}
+
+// Symlinks planted where the recorder writes: an index file (an ofstream would have truncated the
+// target) or a frame's PNG. Both are refused and the target is kept.
+TEST(TumWriterTest, PlantedSymlinksAreNotFollowed)
+{
+  const fs::path victim = fs::temp_directory_path() / ("kobuki_tum_writer_victim_" + std::to_string(::getpid()));
+  std::ofstream(victim) << "keep";
+  const fs::path dir = freshDirectory("symlinks");
+  fs::create_directories(dir);
+  fs::create_symlink(victim, dir / "odometry.txt");
+  TumWriter writer;
+  std::string error;
+  EXPECT_FALSE(writer.open(dir.string(), "links", error));
+  EXPECT_NE(error.find("odometry.txt"), std::string::npos) << error;
+  EXPECT_EQ(slurp(victim), "keep");
+  fs::remove_all(dir);
+
+  ASSERT_TRUE(writer.open(dir.string(), "links", error)) << error;
+  fs::create_symlink(victim, dir / "rgb" / "1.000000.png");
+  const cv::Mat rgb(4, 4, CV_8UC3, cv::Scalar(1, 2, 3));
+  const cv::Mat depth(4, 4, CV_16UC1, cv::Scalar(1000));
+  EXPECT_FALSE(writer.addFrame(1.0, rgb, 1.0, depth, BasePose(), error));
+  EXPECT_NE(error.find("symbolic link"), std::string::npos) << error;
+  EXPECT_EQ(slurp(victim), "keep");
+  EXPECT_TRUE(writer.addFrame(2.0, rgb, 2.0, depth, BasePose(), error)) << error;
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "rgb"), fs::directory_iterator()), 2);  // no temporaries
+  writer.close();
+  fs::remove_all(dir);
+  fs::remove(victim);
+}

@@ -18,15 +18,18 @@ namespace octomap_sink
 /// 0644. Refused: a `path` that is a symlink (even one into the same directory: the link would be
 /// replaced, not followed, which is never what the caller meant), a directory, a device, a pipe or
 /// a socket. Returns an empty string on success, else the reason with the system's error text; on
-/// failure the temporary file is removed and `path` is untouched.
-std::string writeFileAtomically(const std::string& path, const std::string& bytes);
+/// failure the temporary file is removed and `path` is untouched. With `flush_to_disk` false the two
+/// fsyncs are left out (for streams of many files, e.g. camera frames at 30 Hz, where a power cut may
+/// lose the last few but never leaves a part of one); everything else is the same.
+std::string writeFileAtomically(const std::string& path, const std::string& bytes, bool flush_to_disk = true);
 
 /// Several files (path, bytes) replaced as one save: every temporary file is written and flushed
 /// before the first rename, so a failure (full disk, unwritable directory, a refused target)
 /// replaces none of them. The renames then run in the given order; a crash between two of them
 /// leaves the earlier files new and the later ones old, so a reader of a set of files must check
 /// that they belong together (kinect_vo's landmark pair carries a common save id for that).
-std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
+std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files,
+                                 bool flush_to_disk = true);
 
 /// Resolves `requested` (absolute, or relative to `directory`) and accepts it only if the result lies
 /// inside `directory` once `..` components and the symlinks of every existing component are resolved;

@@ -73,7 +73,7 @@ std::string writeAll(int fd, const std::string& bytes)
 }
 
 /// Writes `bytes` to a new temporary file beside file.path and flushes it; on failure nothing is left.
-std::string prepare(const std::string& path, const std::string& bytes, PendingFile& file)
+std::string prepare(const std::string& path, const std::string& bytes, bool flush_to_disk, PendingFile& file)
 {
   file.path = path;
   if (path.empty())
@@ -148,7 +148,7 @@ std::string prepare(const std::string& path, const std::string& bytes, PendingFi
     return "cannot write a temporary file for " + path + ": " + write_error;
   }
   // Without fsync a crash after the rename can leave an empty file under the final name.
-  if (::fsync(fd) != 0)
+  if (flush_to_disk && ::fsync(fd) != 0)
     return fail("cannot flush to disk a temporary file for " + path, errno);
   if (::close(fd) != 0)  // network file systems report a full disk here
   {
@@ -159,7 +159,7 @@ std::string prepare(const std::string& path, const std::string& bytes, PendingFi
   return {};
 }
 
-std::string commit(PendingFile& file)
+std::string commit(PendingFile& file, bool flush_to_disk)
 {
   // The target may have changed since prepare(): renameat never follows a symlink in the last
   // component, so the worst a racing peer achieves is that its link is replaced by our file.
@@ -171,18 +171,19 @@ std::string commit(PendingFile& file)
   }
   file.temp_name.clear();
   // Makes the rename itself durable. A failure here loses nothing already written: not an error.
-  ::fsync(file.directory_fd);
+  if (flush_to_disk)
+    ::fsync(file.directory_fd);
   discard(file);
   return {};
 }
 }  // namespace
 
-std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files)
+std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files, bool flush_to_disk)
 {
   std::vector<PendingFile> pending(files.size());
   for (std::size_t i = 0; i < files.size(); ++i)
   {
-    const std::string why = prepare(files[i].first, files[i].second, pending[i]);
+    const std::string why = prepare(files[i].first, files[i].second, flush_to_disk, pending[i]);
     if (!why.empty())
     {
       for (std::size_t j = 0; j <= i; ++j)
@@ -192,7 +193,7 @@ std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::s
   }
   for (std::size_t i = 0; i < pending.size(); ++i)
   {
-    const std::string why = commit(pending[i]);
+    const std::string why = commit(pending[i], flush_to_disk);
     if (!why.empty())
     {
       for (std::size_t j = i + 1; j < pending.size(); ++j)
@@ -203,9 +204,9 @@ std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::s
   return {};
 }
 
-std::string writeFileAtomically(const std::string& path, const std::string& bytes)
+std::string writeFileAtomically(const std::string& path, const std::string& bytes, bool flush_to_disk)
 {
-  return writeFilesAtomically({{path, bytes}});
+  return writeFilesAtomically({{path, bytes}}, flush_to_disk);
 }
 
 namespace
