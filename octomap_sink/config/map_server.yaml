@@ -17,7 +17,8 @@
 
 # ---- map (sensor model); checked together, on a bad value all of them fall back to the defaults ----
 resolution: 0.10          # double [m]: edge of a leaf voxel; a map_file's own resolution wins
-max_range: 5.0            # double [m]: longer rays only clear space up to here, no hit; <= 0: no limit
+max_range: 5.0            # double [m]: longer rays only clear space up to here, no hit; <= 0: no limit (then a ray
+                          # costs its length in voxels, up to the map's extent: keep a limit on a robot)
 min_range: 0.3            # double [m]: nearer points are dropped (Kinect v1 is unreliable below ~0.5 m)
 prob_hit: 0.7             # double [-], (0.5, 1): occupancy probability given a hit; live (dynamic_reconfigure)
 prob_miss: 0.4            # double [-], (0, 0.5): occupancy probability given a pass; live (dynamic_reconfigure)

@@ -146,7 +146,7 @@ TEST(LandmarkIo, AbsurdCountsAreRefusedBeforeAnythingIsAllocated) {
   std::string why = parseLandmarks(pcdWith("POINTS 9000000000000000000", std::string(32, '\0')), desc, "x.pcd", out);
   EXPECT_NE(why.find("declares 9000000000000000000 points"), std::string::npos) << why;
   // Beyond 64 bits, negative, not a number, WIDTH x HEIGHT wrapping to POINTS.
-  for (const std::string& line : {"POINTS 99999999999999999999999", "POINTS -1", "POINTS 3x", "POINTS"})
+  for (const char* line : {"POINTS 99999999999999999999999", "POINTS -1", "POINTS 3x", "POINTS"})
     EXPECT_NE(parseLandmarks(pcdWith(line, ""), desc, "x.pcd", out), "") << line;
   why = parseLandmarks(pcdWith("POINTS 0", "", "WIDTH 4294967296\nHEIGHT 4294967296\n"), desc, "x.pcd", out);
   EXPECT_NE(why.find("WIDTH x HEIGHT"), std::string::npos) << why;

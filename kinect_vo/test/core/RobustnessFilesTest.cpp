@@ -123,7 +123,7 @@ TEST(RobustnessFiles, ASymlinkWhereASaveGoesIsRefusedAndItsTargetKept) {
   const std::string dir = tempDir();
   const std::string victim = dir + "/victim";
   std::ofstream(victim) << "keep\n";
-  for (const std::string& name : {"trajectory.txt", "landmarks.pcd", "other.desc"})
+  for (const char* name : {"trajectory.txt", "landmarks.pcd", "other.desc"})
     ASSERT_EQ(::symlink(victim.c_str(), (dir + "/" + name).c_str()), 0);
   EXPECT_NE(writeFileAtomically(dir + "/trajectory.txt", "x").find("symbolic link"), std::string::npos);
   EXPECT_NE(saveLandmarks(dir + "/landmarks.pcd", manyLandmarks(3)), "");
