@@ -51,6 +51,8 @@ struct ProjectedGrid
   std::uint32_t height = 0; ///< cells along y [cells]
   /// Row-major, row = y index: cells[y * width + x]; kUnknown, kFree or kOccupied.
   std::vector<std::int8_t> cells;
+  /// Why the grid is empty although voxels lie in the window (more than the cell limit); else empty.
+  std::string problem;
 
   std::int8_t at(std::uint32_t x, std::uint32_t y) const { return cells[std::size_t(y) * width + x]; }
 };
@@ -103,9 +105,21 @@ public:
   /// pass, and with discretize on OctoMap snaps the end point to the voxel centre anyway (so the
   /// centre is what is handed over). Rays longer than max_range mark free space up to max_range
   /// and no hit. Costs ~2 ms for a 640x480 Kinect cloud at 0.10 m (octomap_sink_benchmark).
-  /// Throws std::invalid_argument for a null cloud with count > 0 or a stride below 3.
+  /// Points outside the map's extent (see checkSensorPose) count as invalid, so a ray of 1e30 m is
+  /// never cast, and with max_range > 0 no ray is longer than max_range.
+  /// Throws std::invalid_argument for a null cloud with count > 0, a stride below 3, or a pose
+  /// checkSensorPose() refuses; then the map is unchanged.
   InsertStats insertCloud(const float* xyz, std::size_t count, std::size_t stride_floats,
                           const Eigen::Isometry3d& world_T_sensor);
+
+  /// Empty when insertCloud() can take `world_T_sensor`, else the reason: every value finite, the
+  /// linear part a rotation (orthonormal within 1e-3, determinant +1), and the origin at least one
+  /// voxel inside the map's extent, |x|, |y|, |z| < 32767 x resolution (OctoMap's 16-bit keys;
+  /// 3276.7 m at 0.10 m). Outside it OctoMap can cast no ray and logs a warning per point.
+  std::string checkSensorPose(const Eigen::Isometry3d& world_T_sensor) const;
+
+  /// Half the edge of the cube the map can hold, centred on the origin [m].
+  double extent() const;
 
   /// Forgets everything; parameters are kept.
   void reset();
@@ -135,7 +149,12 @@ public:
   /// ceiling can be left out. A cell is kOccupied when any such voxel projects into it, kFree
   /// when only free ones do, kUnknown otherwise. The grid spans the x-y extent of all known
   /// voxels in the window; empty (width 0) when there are none. Returns a new grid (copy).
-  ProjectedGrid projectedMap(double min_z, double max_z) const;
+  /// A grid of more than `max_cells` cells is not built (empty, with `problem` set): two voxels
+  /// at opposite ends of the map's extent would otherwise ask for 65536 x 65536 cells (4 GiB).
+  ProjectedGrid projectedMap(double min_z, double max_z, std::uint64_t max_cells = kMaxProjectedCells) const;
+
+  /// Default cell limit of projectedMap() [cells]: 2^26, 64 MiB, an 819 m square at 0.10 m.
+  static constexpr std::uint64_t kMaxProjectedCells = std::uint64_t(1) << 26;
 
   /// Occupied leaves grouped by depth, for depth 0..max_depth (entry i has depth i; most are
   /// empty). With max_depth < 16 the tree is read as if cut at that depth: a coarse cube is
