@@ -6,6 +6,11 @@
 #   ./setup.sh build     install + build (catkin_make in .ws/)
 #   ./setup.sh demo      install + build + run the main job on the sample data in bags/
 #   ./setup.sh test      install + build + run every test, exit non-zero on any failure
+#   ./setup.sh test NAME...   the same gate on part of the suite: NAME is a package (kinect_vo) or one of its
+#                        test targets as `make help` in .ws/build lists them without run_tests_
+#                        (kinect_vo_pytest_evaluate)
+# With CI=true in the environment a test that cannot be built or registered is a configure error, and an
+# unexpected skip (not in test/gate/expected_skips.txt) is a failure.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -13,6 +18,8 @@ WS="${KINECT_VO_WS:-$ROOT/.ws}"
 # catkin and rospy need Debian's interpreter, not whatever python3 comes first on PATH.
 export PATH="/usr/bin:/bin:$PATH"
 PY=/usr/bin/python3
+# Handed to CMake as -DCI at every configure, so the cache follows the environment of the current run.
+case "${CI:-}" in true|TRUE|True|1|yes|on|ON) CI_FLAG=ON ;; *) CI_FLAG=OFF ;; esac
 
 DEB_PACKAGES=(
   # build tools and ROS 1 from Debian
@@ -62,34 +69,35 @@ build() {
   assemble_workspace
   # ROS's setup files read unset variables, so they run without -u.
   set +u; source /opt/ros/*/setup.bash 2>/dev/null || true; set -u
-  (cd "$WS" && catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=$PY -DCATKIN_ENABLE_TESTING=ON -j"$(nproc)")
+  (cd "$WS" && catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=$PY -DCATKIN_ENABLE_TESTING=ON -DCI=$CI_FLAG -j"$(nproc)")
 }
 
 source_ws() { set +u; source "$WS/devel/setup.bash"; set -u; }
 
+# The one gate: every check adds to the failures that test/count_results.py prints in its last line,
+# 'N passed, N failed', and its exit status is the exit status of `./setup.sh test`.
 run_tests() {
   source_ws
+  local targets=(run_tests)
+  [ $# -gt 0 ] && targets=("${@/#/run_tests_}")
   rm -rf "$WS/build/test_results"
-  # catkin_make run_tests exits 0 when tests fail (catkin_test_results is that gate), but non-zero when a
-  # test target does not build: that is a failure too, not "0 tests".
+  local extra_failures=0
   set +e
-  (cd "$WS" && catkin_make run_tests -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY)
+  # Two tests writing one result file: one result overwrites the other, so a failure can vanish.
+  "$PY" "$ROOT/test/gate/check_result_names.py" "$WS/build" --source-root "$ROOT" || extra_failures=$((extra_failures + 1))
+  # catkin_make run_tests exits 0 when tests fail (the result files say so), but non-zero when a test
+  # target does not build: that is a failure too, not "0 tests".
+  (cd "$WS" && catkin_make "${targets[@]}" -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY -DCI=$CI_FLAG)
   local build_rc=$?
-  local summary
-  summary=$(catkin_test_results --all "$WS/build/test_results")
+  if [ $build_rc -ne 0 ]; then
+    echo "[setup] FAILED: building or starting the tests failed (catkin_make ${targets[*]} exit $build_rc)"
+    extra_failures=$((extra_failures + 1))
+  fi
+  local ci_arg=()
+  [ "$CI_FLAG" = ON ] && ci_arg=(--ci)
+  "$PY" "$ROOT/test/count_results.py" "$WS/build/test_results" --extra-failures "$extra_failures" "${ci_arg[@]}"
   local rc=$?
   set -e
-  echo "$summary" | tail -n 40
-  local extra_failures=0
-  if [ $build_rc -ne 0 ]; then
-    echo "[setup] FAILED: building or starting the tests failed (catkin_make run_tests exit $build_rc)"
-    extra_failures=1; rc=1
-  elif ! echo "$summary" | grep -qE "^Summary: [1-9][0-9]* tests"; then
-    echo "[setup] FAILED: no test results were found"
-    extra_failures=1; rc=1
-  fi
-  # The last line: 'N passed, N failed'.
-  "$PY" "$ROOT/test/count_results.py" "$WS/build/test_results" --extra-failures "$extra_failures"
   return $rc
 }
 
@@ -103,6 +111,6 @@ case "$cmd" in
   install) install_packages ;;
   build) install_packages; build ;;
   demo) install_packages; build; run_demo ;;
-  test) install_packages; build; run_tests ;;
-  *) echo "usage: $0 install|build|demo|test" >&2; exit 2 ;;
+  test) install_packages; build; shift; run_tests "$@" ;;
+  *) echo "usage: $0 install|build|demo|test [package|test target ...]" >&2; exit 2 ;;
 esac

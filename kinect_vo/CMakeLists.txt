@@ -92,6 +92,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+  elseif(CI)  # catkin_add_gtest only warns without googletest
+    message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
   endif()
 
   # The offline runner's map stage, and the staged pipeline with it against the sequential path.
@@ -99,6 +101,8 @@ if(CATKIN_ENABLE_TESTING)
   if(TARGET kinect_vo_map_stage_test)
     target_include_directories(kinect_vo_map_stage_test PRIVATE src/tools test/core)
     target_link_libraries(kinect_vo_map_stage_test kinect_vo_map_stage)
+  elseif(CI)
+    message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_map_stage_test would not be built")
   endif()
 
   # The conversions between messages and core types, without a master.
@@ -106,6 +110,8 @@ if(CATKIN_ENABLE_TESTING)
   if(TARGET kinect_vo_conversions_test)
     target_include_directories(kinect_vo_conversions_test SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
     target_link_libraries(kinect_vo_conversions_test kinect_vo_nodelets ${catkin_LIBRARIES})
+  elseif(CI)
+    message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_conversions_test would not be built")
   endif()
 
   # Wiring tests of the nodelets: one rostest per .test file.
