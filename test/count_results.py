@@ -88,8 +88,9 @@ class Count:
             if problem is None:
                 problem = case.find("error")
             if problem is not None:
-                message = (problem.get("message") or problem.text or "").strip().splitlines()
-                self.failed.append((rel, "%s: %s" % (case_id, message[0][:200] if message else problem.tag)))
+                message = " ".join(line.strip() for line in
+                                   (problem.get("message") or problem.text or problem.tag).strip().splitlines()[:3])
+                self.failed.append((rel, "%s: %s" % (case_id, message[:200])))
             elif wrapper:
                 continue
             elif case.find("skipped") is not None or case.get("status") == "notrun":
