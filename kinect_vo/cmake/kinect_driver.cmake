@@ -7,6 +7,8 @@
 # Debian packages: libopenni2-dev (OpenNI2 2.2, with Driver/OniDriverAPI.h), libnodeletlib-dev,
 #   libimage-transport-dev, libcamera-info-manager-dev, libdiagnostic-updater-dev, libopencv-dev;
 #   tests also googletest, python3-rostest, python3-sensor-msgs, python3-diagnostic-msgs, python3-numpy.
+# With -DCI=ON (./setup.sh passes it when CI=true) a missing piece that would leave the driver or one of its
+# tests out is a configure error instead of a warning.
 #
 # Layout in the devel (and install) space:
 #   lib/libkinect_vo_driver.so                          the nodelet (driver_plugins.xml)
