@@ -7,6 +7,8 @@
 # Debian packages: libopenni2-dev (OpenNI2 2.2, with Driver/OniDriverAPI.h), libnodeletlib-dev,
 #   libimage-transport-dev, libcamera-info-manager-dev, libdiagnostic-updater-dev, libopencv-dev;
 #   tests also googletest, python3-rostest, python3-sensor-msgs, python3-diagnostic-msgs, python3-numpy.
+# With -DCI=ON (./setup.sh passes it when CI=true) a missing piece that would leave the driver or one of its
+# tests out is a configure error instead of a warning.
 #
 # Layout in the devel (and install) space:
 #   lib/libkinect_vo_driver.so                          the nodelet (driver_plugins.xml)
@@ -26,6 +28,10 @@ get_filename_component(KINECT_DRIVER_REPO_DIR ${KINECT_DRIVER_REPO_DIR} DIRECTOR
 find_path(KINECT_OPENNI2_INCLUDE_DIR NAMES OpenNI.h Driver/OniDriverAPI.h PATH_SUFFIXES openni2)
 find_library(KINECT_OPENNI2_LIBRARY NAMES OpenNI2)
 if(NOT KINECT_OPENNI2_INCLUDE_DIR OR NOT KINECT_OPENNI2_LIBRARY)
+  # Without it the driver and its 2 gtests and 5 rostests vanish: a warning for a user, an error for CI.
+  if(CI)
+    message(FATAL_ERROR "kinect_driver: OpenNI2 not found (Debian: libopenni2-dev): under CI the driver and its tests must be built")
+  endif()
   message(WARNING "kinect_driver: OpenNI2 not found (Debian: libopenni2-dev); the Kinect driver is not built")
   return()
 endif()
@@ -91,6 +97,8 @@ if(CATKIN_ENABLE_TESTING)
   if(TARGET kinect_vo_driver_tests)
     target_include_directories(kinect_vo_driver_tests PRIVATE ${KINECT_DRIVER_PKG_DIR}/openni2_standin)
     target_link_libraries(kinect_vo_driver_tests kinect_vo_driver_core kinect_vo_core ${OpenCV_LIBS})
+  elseif(CI)  # catkin_add_gtest only warns without googletest
+    message(FATAL_ERROR "kinect_driver: googletest not found: kinect_vo_driver_tests would not be built")
   endif()
 
   # The stand-in through the real libOpenNI2, as the driver uses it. The test finds libOpenNI2 through its
@@ -107,6 +115,8 @@ if(CATKIN_ENABLE_TESTING)
       BUILD_RPATH ${KINECT_STANDIN_DEVEL_DIR} SKIP_BUILD_RPATH OFF CXX_STANDARD 17)
     target_link_options(kinect_vo_standin_openni2_test PRIVATE -Wl,--disable-new-dtags)
     add_dependencies(kinect_vo_standin_openni2_test kinect_standin_openni2)
+  elseif(CI)
+    message(FATAL_ERROR "kinect_driver: googletest not found: kinect_vo_standin_openni2_test would not be built")
   endif()
 
   # The nodelet on the stand-in: one rostest per file. They start it through the bringup package's
@@ -115,11 +125,17 @@ if(CATKIN_ENABLE_TESTING)
   file(GLOB KINECT_DRIVER_ROSTESTS CONFIGURE_DEPENDS ${KINECT_DRIVER_PKG_DIR}/test/driver/*.test)
   foreach(t ${KINECT_DRIVER_ROSTESTS})
     if(NOT EXISTS ${KINECT_DRIVER_REPO_DIR}/launch/kinect_driver.launch)
+      if(CI)
+        message(FATAL_ERROR "kinect_driver: launch/kinect_driver.launch not found beside kinect_vo: ${t} would not run")
+      endif()
       message(STATUS "kinect_driver: launch/kinect_driver.launch not found beside kinect_vo, skipping ${t}")
       continue()
     endif()
     if(t MATCHES "robot_standin\\.test$" AND NOT (EXISTS ${KINECT_DRIVER_REPO_DIR}/launch/robot.launch AND
        EXISTS ${KINECT_DRIVER_REPO_DIR}/octomap_sink/package.xml))
+      if(CI)
+        message(FATAL_ERROR "kinect_driver: launch/robot.launch or octomap_sink not found: ${t} would not run")
+      endif()
       message(STATUS "kinect_driver: launch/robot.launch or octomap_sink not found, skipping ${t}")
       continue()
     endif()
