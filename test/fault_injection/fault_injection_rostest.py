@@ -8,8 +8,9 @@ stamps, and unreadable files become messages whose data is shorter than their si
 Checks: the graph survives every kind (no crash), no NaN or Inf in vo/odometry, vo/camera_pose, vo/landmarks, and
 vo/cloud only as the organised cloud's marker of invalid pixels (all three coordinates NaN, is_dense false); no
 corrupted frame that must not enter the map gets a vo/camera_pose (the map server integrates a cloud only with
-the camera pose of its stamp); every corrupted frame gets a state its kind allows; tracking resumes within 3 good
-frames after a single corrupted one. Prints the table.
+the camera pose of its stamp); every frame gets a vo/status (none: a failure); every corrupted frame gets a state
+its kind allows and tracking resumes within the frames its kind allows (fault_report.LIMITS); no kind is missing.
+Prints the table.
 
 Parameters: ~frames (int, 30: source frames per kind), ~spacing (int, 12), ~source (string, the sample sequence in
 bags/), ~kinds (string, "": all), ~frame_timeout (double [s, wall], 3.0: wait this long for a frame's status),
@@ -201,6 +202,7 @@ class FaultInjection(unittest.TestCase):
             builders = make_corpus.build_kinds(src, spacing)
             # The offline runner's own refusal (dataset.yaml with fx = 0) has no ROS form: camera_info_k_zero is it.
             kinds = [k for k in (wanted or builders) if k != "intrinsics_zero"]
+            cls.expected = [k for k in kinds if k in fault_report.expected_kinds(True)] if wanted else None
             outputs = Outputs()
             player = Player(work)
             cls.rows = cls.play(builders, kinds, work, player, outputs, timeout, src.depth_scale)
@@ -293,8 +295,14 @@ class FaultInjection(unittest.TestCase):
             self.assertEqual(r["missing_reason"], 0, r)  # LOST and REJECTED always say why
 
     def test_states_and_recovery(self):
-        bad = {r["kind"]: fault_report.problems(r) for r in self.rows if fault_report.problems(r)}
+        # fault_report.LIMITS: allowed states, frames to recover; a frame without vo/status is a failure, and so
+        # is a kind that did not run.
+        bad = fault_report.all_problems(self.rows, ros=True, expected=self.expected)
         self.assertFalse(bad, bad)
+
+    def test_every_frame_was_answered(self):
+        for r in self.rows:
+            self.assertEqual(r["no_answer"], 0, f"{r['kind']}: {r['no_answer']} frames without vo/status")
 
     def test_ros_only_faults_are_rejected_with_a_reason(self):
         by_kind = {r["kind"]: r for r in self.rows}

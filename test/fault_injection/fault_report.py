@@ -5,8 +5,99 @@ LOST, REJECTED, or SKIPPED for a frame that could not be read), the camera posit
 published) and whether the frame went into the map. Shared by the offline fault run and the rostest."""
 import math
 import statistics
+from collections import namedtuple
 
 TRACKED = ("TRACKING", "STATIC", "RECOVERED")
+NO_ANSWER = "NO_ANSWER"  # the graph gave a frame no vo/status within the wait: always a failure
+
+# What every kind may do, from what the method can do with such input (METHOD.md: frame-to-model matching against
+# the recent poses and keyframes, RANSAC with a 100 mm inlier threshold, the static gate, every keyframe joins the
+# local model while lost), not from today's output alone:
+#   states: the states a corrupted frame may get (one set for the core and the graph: the offline runner says
+#     SKIPPED for a file it cannot read, the graph REJECTED for the message that is cut short);
+#   max_recover: good frames until tracking is back after a corrupted run (0: the corrupted frame was tracked);
+#   max_deviation_mm: the largest distance of a tracked camera position after the first fault from the same frame
+#     of the clean run (core only; the graph has no reference run).
+# The deviation scale: on fr1/rpy the clean run is 25 mm RMSE from the motion capture and two RANSAC seeds of it
+# differ by up to 5.5 mm. One frame in 12 that cannot be measured leaves the next frame matched against the same
+# model with two frames' motion; that must not move the estimate farther from the clean run than the method's
+# own error band (50 mm; today 37-41 mm, in the fast part of fr1/rpy). A fault that only repeats or restamps
+# frames adds no information, so its run stays within the seed spread. Known limitations (input the method
+# cannot tell from motion, or that it follows by design) get a limit at today's figure plus the seed spread, so
+# that a regression fails.
+Limits = namedtuple("Limits", "states max_recover max_deviation_mm why")
+LOST_OR_TRACKED = ("LOST", "TRACKING", "RECOVERED")
+UNREADABLE = ("REJECTED", "SKIPPED")
+ONE_FRAME = 50.0  # [mm] see above
+SEED_SPREAD = 6.0  # [mm] two RANSAC seeds of the clean fr1/rpy run differ by up to 5.5 mm
+LIMITS = {
+    # No depth anywhere: nothing to measure, so LOST, and the next good frame is tracked again.
+    "depth_all_zero": Limits(("LOST",), 1, ONE_FRAME, "no depth: nothing to measure"),
+    "depth_all_nan_32f": Limits(("LOST",), 1, ONE_FRAME, "no depth: nothing to measure"),
+    "depth_out_of_range": Limits(("LOST",), 1, ONE_FRAME, "12 m is beyond the depth range: nothing to measure"),
+    # Partial or noisy depth: a measurement may or may not be possible; never STATIC (the camera moves) and
+    # never REJECTED (the input is well formed).
+    "depth_few_rows": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "4 rows of depth: too few 3D features, or a few"),
+    "depth_nan_inf_32f": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "60 % of the depth is valid"),
+    "depth_speckle": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "half the depth, 30 mm noise: under the 100 mm threshold"),
+    # Half the image still holds ~250 features with depth: the method must track the frame itself.
+    "depth_half_missing": Limits(("TRACKING", "RECOVERED"), 0, ONE_FRAME, "half the features keep their depth"),
+    # Unreadable input: the runner skips the file, the graph rejects the message; the next frame is tracked.
+    "depth_8bit": Limits(UNREADABLE, 1, ONE_FRAME, "an encoding the front-end does not take"),
+    "depth_truncated_file": Limits(UNREADABLE, 1, ONE_FRAME, "a file or message cut short"),
+    "rgb_missing_file": Limits(UNREADABLE, 1, ONE_FRAME, "no colour file, or a message cut short"),
+    "size_mismatch": Limits(UNREADABLE, 1, ONE_FRAME, "depth and colour of different sizes"),
+    "rgb_unknown_encoding": Limits(("REJECTED",), 1, ONE_FRAME, "an encoding the front-end does not take"),
+    "depth_unknown_encoding": Limits(("REJECTED",), 1, ONE_FRAME, "an encoding the front-end does not take"),
+    "camera_info_k_zero": Limits(("REJECTED",), 1, ONE_FRAME, "no camera model"),
+    "intrinsics_zero": Limits(("REJECTED",), None, None, "the offline runner refuses the directory"),
+    # No texture: no ORB corner at all.
+    "rgb_saturated": Limits(("LOST",), 1, ONE_FRAME, "no corner in a white image"),
+    "rgb_black": Limits(("LOST",), 1, ONE_FRAME, "no corner in a black image"),
+    # Degraded colour: fewer corners; tracked or lost, never longer than one frame.
+    "rgb_overexposed": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "fewer corners after clipping"),
+    "rgb_underexposed": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "fewer corners, more noise"),
+    "motion_blur": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "corners smeared along x"),
+    # Frames that are missing: the next one carries the motion of 6 (dropped_frames) or 16 (the gap) frames; the
+    # local model still holds the views, so it is tracked or, at worst, relocalised on the next frame.
+    "dropped_frames": Limits(LOST_OR_TRACKED, 1, ONE_FRAME + 10.0,
+                             "5 of every 12 frames missing: 40 % less data for the landmark map"),
+    "gap_half_second": Limits(LOST_OR_TRACKED, 1, ONE_FRAME + 10.0, "0.5 s of motion in one step"),
+    # The same images again: the static gate holds the pose (or a tracked frame finds no motion).
+    "repeated_frame": Limits(("STATIC", "TRACKING"), 0, 2 * SEED_SPREAD + 3.0,
+                             "identical images: no motion, no new information"),
+    # Only the stamp is wrong; the images are good and tracked.
+    "stamps_backwards": Limits(("TRACKING", "RECOVERED"), 0, SEED_SPREAD, "good images with a wrong stamp"),
+    # A textured object over 13 % of the view: RANSAC keeps the scene's majority of inliers.
+    "moving_object": Limits(LOST_OR_TRACKED, 1, 40.0, "the object's features are RANSAC outliers"),
+    "repetitive_pattern": Limits(LOST_OR_TRACKED, 1, ONE_FRAME, "ambiguous descriptors over 60 % of the view"),
+    # 1 s without depth, the camera keeping its view: every keyframe joins the model, so the first good frame
+    # relocalises at the pose of the clean run.
+    "long_loss_1s": Limits(("LOST",), 1, 2 * SEED_SPREAD, "no depth for 1 s, same view afterwards"),
+    # Offline a revisit with time running on, on ROS stamps that restart: tracked again at the first pass's pose.
+    "bag_loop": Limits(LOST_OR_TRACKED + ("STATIC",), 1, 30.0, "the view of frame 0 again, from the end pose"),
+    # Known limitations: what the method cannot tell from motion, limited at today's figure (README, 200 frames
+    # of fr1/rpy) plus the seed spread.
+    "rgb_depth_desync": Limits(("TRACKING", "RECOVERED"), 0, 41.1 + SEED_SPREAD,
+                               "colour 6 frames ahead of depth looks like valid input (limitation)"),
+    "frozen_depth": Limits(("TRACKING", "RECOVERED"), 0, 40.9 + SEED_SPREAD,
+                           "depth frozen while colour moves looks like valid input (limitation)"),
+    "moving_object_high_contrast": Limits(("TRACKING", "RECOVERED", "LOST"), 1, 442.4 + SEED_SPREAD,
+                                          "the pose follows the object (known limitation)"),
+}
+
+
+def missing_kinds(rows, expected):
+    """The kinds of `expected` without a row: a kind that vanished from the run is a failure, not a pass."""
+    have = {r["kind"] for r in rows}
+    return sorted(k for k in expected if k not in have)
+
+
+def expected_kinds(ros):
+    """Every kind with limits that runs through the graph (ros) or the core (not ros)."""
+    ros_only = {"rgb_unknown_encoding", "depth_unknown_encoding", "camera_info_k_zero"}
+    offline_only = {"intrinsics_zero"}
+    return sorted(set(LIMITS) - (offline_only if ros else ros_only))
 
 
 def bad_runs(frames):
@@ -50,8 +141,9 @@ def judge(meta, states, positions, integrated, clean_positions=None, nan_outputs
     run's camera positions by source frame index (for the deviation); nan_outputs: non-finite numbers seen."""
     frames = meta["frames"]
     expect = meta["expect"]
+    limits = LIMITS.get(meta["kind"])
     bad = [i for i, f in enumerate(frames) if f["bad"]]
-    wrong_state = [i for i in bad if expect["states"] and states[i] not in expect["states"]]
+    wrong_state = [i for i in bad if limits is None or states[i] not in limits.states]
     wrongly_integrated = [i for i in bad if not expect["integrate"] and integrated[i]]
     recover = frames_to_recover(frames, states)
     finite = [r for r in recover if r is not None]
@@ -69,37 +161,52 @@ def judge(meta, states, positions, integrated, clean_positions=None, nan_outputs
     return {
         "kind": meta["kind"],
         "limitation": expect.get("limitation", ""),
+        "has_limits": limits is not None,
         "frames": len(frames),
         "bad_frames": len(bad),
         "crashes": int(crashed),
         "nan_outputs": nan_outputs,
         "wrongly_integrated": len(wrongly_integrated),
         "unexpected_states": len(wrong_state),
+        "no_answer": sum(1 for s in states if s == NO_ANSWER),
         "bad_states": counts,
         "recover": recover,
         "never_recovered": sum(1 for r in recover if r is None),
         "median_recover": statistics.median(finite) if finite else None,
         "max_recover": max(finite) if finite else None,
         "deviation_mm": 1000.0 * max(deviations) if clean_positions else None,
+        "deviation_samples": len(deviations) - 1,
         "median_deviation_mm": 1000.0 * statistics.median(deviations) if clean_positions else None,
     }
 
 
-def problems(row, max_single_recover=3, max_long_recover=10):
-    """What is wrong with one kind's figures (empty: nothing)."""
+def problems(row):
+    """What is wrong with one kind's figures against its LIMITS (empty: nothing). Applies to known limitations too:
+    theirs are at today's figure."""
     out = []
-    # A known limitation must still not crash, output NaN or corrupt the map; its tracking quality is only reported.
-    keys = ("crashes", "nan_outputs", "wrongly_integrated") if row.get("limitation") else \
-        ("crashes", "nan_outputs", "wrongly_integrated", "unexpected_states", "never_recovered")
-    for key in keys:
+    limits = LIMITS.get(row["kind"])
+    if limits is None:
+        return [f"no limits for kind {row['kind']} (add it to fault_report.LIMITS)"]
+    for key in ("crashes", "nan_outputs", "wrongly_integrated", "no_answer", "never_recovered"):
         if row[key]:
             out.append(f"{key} {row[key]}")
-    if row.get("limitation"):
-        return out
-    limit = max_long_recover if row["kind"].startswith("long_loss") else max_single_recover
-    if row["max_recover"] is not None and row["max_recover"] > limit:
-        out.append(f"recovery took {row['max_recover']} frames (limit {limit})")
+    if row["unexpected_states"]:
+        out.append(f"{row['unexpected_states']} corrupted frames in states {row['bad_states']} "
+                   f"(allowed {', '.join(limits.states)})")
+    if limits.max_recover is not None and row["max_recover"] is not None and row["max_recover"] > limits.max_recover:
+        out.append(f"recovery took {row['max_recover']} frames (limit {limits.max_recover})")
+    if limits.max_deviation_mm is not None and row.get("deviation_mm") is not None \
+            and row["deviation_mm"] > limits.max_deviation_mm:
+        out.append(f"deviation from the clean run {row['deviation_mm']:.1f} mm (limit {limits.max_deviation_mm:.1f})")
     return out
+
+
+def all_problems(rows, ros, expected=None):
+    """Problems of every kind, plus every expected kind (default: all of LIMITS for this run) without a row."""
+    bad = {r["kind"]: problems(r) for r in rows if problems(r)}
+    for kind in missing_kinds(rows, expected_kinds(ros) if expected is None else expected):
+        bad[kind] = ["missing from the run"]
+    return bad
 
 
 def table(rows):

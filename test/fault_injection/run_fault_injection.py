@@ -7,7 +7,7 @@ outputs, corrupted frames wrongly integrated into the map, frames to recover, de
     test/fault_injection/run_fault_injection.py [--source DIR] [--frames N] [--work DIR] [--json FILE]
 
 Default: all 200 frames of ../shared/data/tum_fr1_rpy_a when it is there, else the 60 of bags/tum_fr1_rpy_sample.
-Exits 1 when any kind shows a problem (see fault_report.problems). The CI version is
+Exits 1 when any kind breaks its limits (fault_report.LIMITS) or is missing. The CI version is
 test_fault_injection_core.py (30 frames per kind)."""
 import argparse
 import csv
@@ -153,7 +153,10 @@ def main():
     print(f"source {os.path.relpath(a.source, REPO)}, {a.frames} frames per kind, single faults every "
           f"{a.spacing} frames\n")
     print(fault_report.table(rows))
-    bad = {r["kind"]: fault_report.problems(r) for r in rows if fault_report.problems(r)}
+    # The limits of fault_report.LIMITS, and every kind of the run there (a kind that vanished fails too).
+    wanted = [k for k in a.kinds.split(",") if k]
+    bad = fault_report.all_problems(rows, ros=False,
+                                    expected=[k for k in wanted if k in fault_report.expected_kinds(False)] or None)
     for kind, what in bad.items():
         print(f"PROBLEM {kind}: {'; '.join(what)}")
     if a.json:

@@ -2,9 +2,10 @@
 # The full fault-injection run: the corpus from every frame of the real sequence through the core
 # (kinect_vo_offline, 200 frames per kind of ../shared/data/tum_fr1_rpy_a, or the 60 of the sample in bags/) and
 # through the nodelet graph (rostest, 60 frames per kind of the sample), then the 2-minute static-drift run.
-# Prints the tables; exits non-zero when any part reports a problem.
+# Prints the tables; exits non-zero when any part breaks its limits (fault_report.LIMITS) or reports a problem.
 #   source <ws>/devel/setup.bash && test/fault_injection/run_fault_injection.sh [OUT_DIR]
 set -u
+set -o pipefail  # a failing run must fail the script, not the `tee` behind it
 here="$(cd "$(dirname "$0")" && pwd)"
 out="${1:-$(mktemp -d -t fault_injection.XXXXXX)}"
 mkdir -p "$out"

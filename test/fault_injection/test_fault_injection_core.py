@@ -1,7 +1,7 @@
 """CI version of the fault-injection run over the core: every kind of the corpus, built from the first 30 frames of
 the sample sequence in bags/, through kinect_vo_offline. No crash, no NaN, no corrupted frame in the map, every
-corrupted frame answered as its kind allows, and tracking back within 3 good frames after a single corrupted
-frame (10 after the 1 s loss). The full run: run_fault_injection.py."""
+corrupted frame in a state its kind allows, tracking back within the frames and the camera within the distance
+of the clean run that its kind allows (fault_report.LIMITS), and no kind missing. The full run: run_fault_injection.py."""
 import os
 import sys
 
@@ -29,16 +29,26 @@ def test_the_corpus_has_at_least_20_kinds(rows):
     assert len(rows) >= 20, [r["kind"] for r in rows]
 
 
-def test_no_kind_shows_a_problem(rows):
-    bad = {r["kind"]: fault_report.problems(r) for r in rows if fault_report.problems(r)}
+def test_every_kind_keeps_its_limits_and_none_is_missing(rows):
+    # States allowed, frames to recover and deviation from the clean run (fault_report.LIMITS); a kind of the
+    # corpus without limits, or a kind with limits that did not run, fails too.
+    bad = fault_report.all_problems(rows, ros=False)
     assert not bad, bad
 
 
-def test_single_corrupted_frames_are_followed_by_tracking_within_3_frames(rows):
-    singles = [r for r in rows if not r["kind"].startswith("long_loss") and r["recover"] and not r["limitation"]]
-    assert singles
+def test_single_corrupted_frames_are_followed_by_tracking_within_1_frame(rows):
+    singles = [r for r in rows if r["recover"] and fault_report.LIMITS[r["kind"]].max_recover is not None]
+    assert len(singles) >= 20
     for r in singles:
-        assert all(x is not None and x <= 3 for x in r["recover"]), (r["kind"], r["recover"])
+        assert all(x is not None and x <= 1 for x in r["recover"]), (r["kind"], r["recover"])
+
+
+def test_the_deviation_from_the_clean_run_is_measured(rows):
+    # The deviation limit means nothing when the clean run gave no reference: every kind with a deviation limit
+    # has a figure, from tracked frames after its first fault.
+    for r in rows:
+        if fault_report.LIMITS[r["kind"]].max_deviation_mm is not None:
+            assert r["deviation_mm"] is not None and r["deviation_samples"] > 0, r
 
 
 def test_unusable_frames_are_lost_or_rejected(rows):

@@ -1,12 +1,14 @@
 """After a long loss the estimator relocalises against its landmark map when the camera sees a mapped place
 again: frames 0-100 of fr1/rpy, 1 s of corrupted frames (no depth), then frames 0-50 again. Expects the
-recovery within 10 frames, at the pose it had for the same view in the first pass. Two kinds of corruption: no
-depth (the camera sees nothing it can measure) and black colour with valid depth (no features)."""
+recovery within 10 frames, at the pose where the motion capture puts the camera for that view (not only where
+the first pass put it: a first pass that was wrong and a revisit that repeats it would agree with each other).
+Two kinds of corruption: no depth (the camera sees nothing it can measure) and black colour with valid depth
+(no features)."""
 import csv
-import math
 import os
 import shutil
 import subprocess
+import sys
 
 import cv2
 import numpy as np
@@ -15,6 +17,13 @@ import pytest
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 SOURCE = os.path.join(os.path.dirname(REPO), "shared", "data", "tum_fr1_rpy_a")
 FIRST_PASS, CORRUPTED, SECOND_PASS = 101, 30, 51
+sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+from kinect_vo_tools import trajectory_metrics as tm  # noqa: E402
+
+# Against the motion capture, with the estimate anchored at frame 0 (its world is the first camera): the first
+# pass drifts by at most a few centimetres over these 100 frames of fr1/rpy (ATE RMSE 25 mm over 200), so a
+# revisit relocalised at the right place is within that drift of the truth, and the first pass sets the scale.
+MAX_REVISIT_ERROR_M, MAX_REVISIT_ERROR_DEG = 0.05, 3.0
 
 
 def runner():
@@ -22,11 +31,6 @@ def runner():
     if path is None:
         pytest.fail("kinect_vo_offline is not on PATH: source the workspace's devel/setup.bash")
     return path
-
-
-def quaternion_angle_deg(a, b):
-    dot = abs(float(np.dot(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)))
-    return math.degrees(2.0 * math.acos(min(1.0, dot)))
 
 
 @pytest.mark.parametrize("corruption", ["no_depth", "black_colour"])
@@ -67,7 +71,32 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path, corruption):
 
     poses = [list(map(float, line.split())) for line in open(out / "trajectory.txt") if not line.startswith("#")]
     assert len(poses) == len(sequence)
-    for k in range(recovered[0] - revisit, SECOND_PASS):
-        first, again = np.array(poses[k]), np.array(poses[revisit + k])
-        assert np.linalg.norm(first[1:4] - again[1:4]) < 0.05, k  # same view, same place within 5 cm
-        assert quaternion_angle_deg(first[4:8], again[4:8]) < 3.0, k
+    estimate = tm.poses_from_positions_quaternions(np.array([p[1:4] for p in poses]), np.array([p[4:8] for p in poses]))
+    truth = groundtruth_at([float(r[0]) for r in rows[:FIRST_PASS]])
+    # One rigid transform from the estimate's world to the motion capture's, fixed by frame 0 alone.
+    anchor = truth[0] @ np.linalg.inv(estimate[0])
+    first_errors, revisit_errors = [], []
+    for k in range(SECOND_PASS):
+        first_errors.append(pose_error(truth[k], anchor @ estimate[k]))
+        if k >= recovered[0] - revisit:
+            revisit_errors.append((k, pose_error(truth[k], anchor @ estimate[revisit + k])))
+    print("first pass against the motion capture, max %.1f mm / %.2f deg; revisit max %.1f mm / %.2f deg" % (
+        1000 * max(e[0] for e in first_errors), max(e[1] for e in first_errors),
+        1000 * max(e[0] for _, e in revisit_errors), max(e[1] for _, e in revisit_errors)))
+    for k, (metres, degrees) in revisit_errors:
+        assert metres < MAX_REVISIT_ERROR_M, (k, metres)  # where the camera really is, within 5 cm
+        assert degrees < MAX_REVISIT_ERROR_DEG, (k, degrees)
+
+
+def groundtruth_at(stamps):
+    """Motion-capture poses (4x4) at the source frames' colour stamps (nearest within 20 ms)."""
+    gt = tm.load_tum_trajectory(os.path.join(SOURCE, "groundtruth.txt"))
+    gt_index, query_index = tm.associate_nearest(gt.stamps_s, np.array(stamps), tm.DEFAULT_MAX_DT_S)
+    assert len(query_index) == len(stamps), "frames without motion capture"
+    return gt.poses()[gt_index]
+
+
+def pose_error(truth, estimate):
+    """Position [m] and rotation [deg] between two poses."""
+    delta = np.linalg.inv(truth) @ estimate
+    return float(np.linalg.norm(truth[:3, 3] - estimate[:3, 3])), float(tm.rotation_angles_deg(delta[None, :3, :3])[0])

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The nodelet graph on the sample bag keeps its accuracy: after the bag, vo/save_trajectory writes a TUM file
-whose rotation RPE per second (kinect_vo_evaluate against the motion capture) is within ~max_rpe_rotation
-[deg/s] (the measured value + 20 %), with no NaN and most frames tracked."""
+whose ATE RMSE (~max_ate [m]), translation RPE per second (~max_rpe_translation [m/s]) and rotation RPE per
+second (~max_rpe_rotation [deg/s]), by kinect_vo_evaluate against the motion capture, are within their limits
+(the measured values plus a margin, see graph_accuracy.test), with no NaN and most frames tracked."""
 import json
 import math
 import os
@@ -20,9 +21,11 @@ from graph_helpers import TRACKED, StatusLog  # noqa: E402
 
 
 class GraphAccuracy(unittest.TestCase):
-    def test_rotation_rpe_within_tolerance(self):
+    def test_ate_and_rpe_within_tolerance(self):
         groundtruth = rospy.get_param("~groundtruth")
         max_rpe = float(rospy.get_param("~max_rpe_rotation"))
+        max_rpe_translation = float(rospy.get_param("~max_rpe_translation"))
+        max_ate = float(rospy.get_param("~max_ate"))
         min_tracked = float(rospy.get_param("~min_tracked", 0.9))
         min_frames = int(rospy.get_param("~min_frames", 60))
         log = StatusLog()
@@ -51,9 +54,19 @@ class GraphAccuracy(unittest.TestCase):
             with open(os.path.join(out, "eval", "metrics.json")) as f:
                 metrics = json.load(f)
             rpe = metrics["rpe_per_second_rotation_rmse_deg_per_s"]
-            rospy.loginfo("graph accuracy: %d frames, %d tracked, ATE %.4f m, rotation RPE %.3f deg/s (limit %.3f)",
-                          len(statuses), tracked, metrics["ate_rmse_m"], rpe, max_rpe)
-            self.assertLessEqual(rpe, max_rpe)
+            rpe_translation = metrics["rpe_per_second_translation_rmse_m_per_s"]
+            ate = metrics["ate_rmse_m"]
+            rospy.loginfo("graph accuracy: %d frames, %d tracked, %d associated, ATE %.4f m (limit %.4f), "
+                          "RPE %.4f m/s (limit %.4f), %.3f deg/s (limit %.3f)", len(statuses), tracked,
+                          metrics["associated_poses"], ate, max_ate, rpe_translation, max_rpe_translation, rpe,
+                          max_rpe)
+            # Every pose of the trajectory is judged, not a lucky subset of it.
+            self.assertGreaterEqual(metrics["associated_poses"], 0.95 * len(rows))
+            for value in (ate, rpe_translation, rpe):
+                self.assertTrue(math.isfinite(value), metrics)
+            self.assertLessEqual(ate, max_ate, "ATE RMSE [m]")
+            self.assertLessEqual(rpe_translation, max_rpe_translation, "translation RPE [m/s]")
+            self.assertLessEqual(rpe, max_rpe, "rotation RPE [deg/s]")
         finally:
             shutil.rmtree(out, ignore_errors=True)
 

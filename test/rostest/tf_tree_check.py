@@ -58,14 +58,18 @@ class TfTree(unittest.TestCase):
                 self.assertIn(child, parents, f"nobody publishes {parent} -> {child}")
                 self.assertEqual(parents[child], {parent}, f"{child} has parents {parents[child]}")
             for child, ps in parents.items():
+                self.assertEqual(len(ps), 1, f"{child} has parents {ps}")
                 for frame in list(ps) + [child]:
                     self.assertFalse(frame.startswith("/"), f"frame id '{frame}' starts with '/'")
-            # Every expected frame reaches the root.
-            for child in EXPECTED:
-                frame, hops = child, 0
-                while frame in EXPECTED and hops < 10:
-                    frame, hops = EXPECTED[frame], hops + 1
-                self.assertEqual(frame, "odom")
+            # Every frame TF knows reaches the root through the parents TF reported (not through EXPECTED, which
+            # would make this check pass whatever was published), with no cycle on the way.
+            reported = {child: next(iter(ps)) for child, ps in parents.items() if len(ps) == 1}
+            for child in parents:
+                frame, path = child, [child]
+                while frame in reported and len(path) <= len(reported):
+                    frame = reported[frame]
+                    path.append(frame)
+                self.assertEqual(frame, "odom", f"{child} does not reach odom: {' -> '.join(path)}")
             self.assertEqual(odom_frames, {("odom", "base_footprint")})
             mount = first["camera_rgb_frame"].transform.translation
             self.assertAlmostEqual(mount.x, -0.087, places=6)

@@ -1,6 +1,6 @@
 // Robustness of the core on a scene with known poses: one corrupted frame of each kind in a moving sequence is
 // answered LOST or REJECTED (never NaN, never into the map) and tracking resumes within 3 good frames; after a
-// 1 s loss the estimator relocalises on a revisited view within 10 frames at the pose it had there.
+// 1 s loss the estimator relocalises on a revisited view within 10 frames at the view's true pose.
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -100,6 +100,10 @@ TEST(Robustness, AfterALongLossARevisitRelocalisesWithin10Frames) {
     ASSERT_TRUE(r.tracked()) << i;
     first_pass.push_back(r.world_T_camera);
   }
+  // The estimate's world is its first camera; one fixed transform, from frame 0 alone, takes it to the scene's.
+  const Eigen::Isometry3d anchor = truthAt(0) * first_pass[0].inverse();
+  for (int i = 0; i <= 20; ++i)  // the first pass is where the scene says too
+    EXPECT_LT((truthAt(i).inverse() * anchor * first_pass[i]).translation().norm(), 0.02) << i;
   const std::size_t poses = vo.map().poseCount();
   double t = 41 / 30.0;
   for (int k = 0; k < 30; ++k, t += 1 / 30.0) {  // 1 s of frames without depth
@@ -116,8 +120,11 @@ TEST(Robustness, AfterALongLossARevisitRelocalisesWithin10Frames) {
     if (recovered_at < 0 && r.state == TrackingState::kRecovered) recovered_at = i;
     if (recovered_at >= 0) {
       ASSERT_TRUE(r.tracked()) << i;
-      EXPECT_LT((first_pass[i].inverse() * r.world_T_camera).translation().norm(), 0.02) << i;
-      EXPECT_LT(rotationAngle(first_pass[i].inverse() * r.world_T_camera), 1.0 * M_PI / 180) << i;
+      // Against the scene's true pose, not the first pass's: a revisit that repeats a wrong first pass would
+      // agree with it.
+      const Eigen::Isometry3d error = truthAt(i).inverse() * anchor * r.world_T_camera;
+      EXPECT_LT(error.translation().norm(), 0.02) << i;
+      EXPECT_LT(rotationAngle(error), 1.0 * M_PI / 180) << i;
     }
   }
   ASSERT_GE(recovered_at, 0);
