@@ -28,9 +28,15 @@ OCTOMAP_READER = r"""
 #include <octomap/octomap.h>
 int main(int argc, char** argv) {
   octomap::OcTree tree(0.1);
-  if (argc < 2 || !tree.readBinary(argv[1])) { std::cerr << "cannot read " << (argc > 1 ? argv[1] : "") << "\n"; return 1; }
+  if (argc < 2 || !tree.readBinary(argv[1])) {
+    std::cerr << "cannot read " << (argc > 1 ? argv[1] : "") << "\n";
+    return 1;
+  }
   std::size_t leaves = 0, occupied = 0;
-  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) { ++leaves; if (tree.isNodeOccupied(*it)) ++occupied; }
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    ++leaves;
+    if (tree.isNodeOccupied(*it)) ++occupied;
+  }
   std::cout << tree.getResolution() << " " << leaves << " " << occupied << "\n";
   return 0;
 }

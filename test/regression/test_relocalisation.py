@@ -71,7 +71,8 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path, corruption):
 
     poses = [list(map(float, line.split())) for line in open(out / "trajectory.txt") if not line.startswith("#")]
     assert len(poses) == len(sequence)
-    estimate = tm.poses_from_positions_quaternions(np.array([p[1:4] for p in poses]), np.array([p[4:8] for p in poses]))
+    estimate = tm.poses_from_positions_quaternions(np.array([p[1:4] for p in poses]),
+                                                   np.array([p[4:8] for p in poses]))
     truth = groundtruth_at([float(r[0]) for r in rows[:FIRST_PASS]])
     # One rigid transform from the estimate's world to the motion capture's, fixed by frame 0 alone.
     anchor = truth[0] @ np.linalg.inv(estimate[0])

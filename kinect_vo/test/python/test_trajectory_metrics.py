@@ -342,3 +342,108 @@ def test_cli_writes_report_metrics_and_plots_for_a_real_pair(tmp_path):
     for name in pngs:
         assert f"({name})" in report
         assert (out_dir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --------------------------------------------------------------------------------------------
+# Hand-computed cases: a closed-form answer for each metric (independent of the implementation)
+# --------------------------------------------------------------------------------------------
+
+def _poses_from(rotations, positions_m):
+    poses = np.tile(np.eye(4), (len(rotations), 1, 1))
+    poses[:, :3, :3] = rotations
+    poses[:, :3, 3] = positions_m
+    return poses
+
+
+def test_rotation_only_drift_gives_known_rpe_ate_and_ones_vector_errors():
+    # Camera turning in place about z at 3 deg per frame (30 Hz); the estimate turns 3.1 deg per frame.
+    # By hand: RPE per frame = 0.1 deg, per second (30 frames) = 3.0 deg, every translation error 0, ATE 0 (no
+    # position ever differs). [1,1,1] angle between Rz(a)[1,1,1] and Rz(b)[1,1,1]: the vectors are
+    # (cos a - sin a, sin a + cos a, 1), their dot product 2 cos(a - b) + 1 over |v|^2 = 3, so frame n's absolute
+    # error is acos((2 cos(0.1 n deg) + 1) / 3) and the iterative one acos((2 cos 0.1 deg + 1) / 3).
+    count = 91
+    truth = _poses_from([_rotation_z(math.radians(3.0 * i)) for i in range(count)], np.zeros((count, 3)))
+    estimate = _poses_from([_rotation_z(math.radians(3.1 * i)) for i in range(count)], np.zeros((count, 3)))
+    stamps_s = np.arange(count) / 30.0
+    evaluation = tm.evaluate_trajectories(_trajectory_from_poses(stamps_s, truth, "gt"),
+                                          _trajectory_from_poses(stamps_s, estimate, "est"))
+    np.testing.assert_allclose(evaluation.rpe_per_frame.rotation_errors_deg, 0.1, atol=1e-9)
+    np.testing.assert_allclose(evaluation.rpe_per_second.rotation_errors_deg, 3.0, atol=1e-9)
+    assert np.all(np.diff(evaluation.rpe_per_second.pairs, axis=1) == 30)
+    assert np.max(evaluation.rpe_per_second.translation_errors_m) < 1e-12
+    assert evaluation.ate["rmse"] < 1e-12
+    by_hand = np.degrees(np.arccos((2 * np.cos(np.radians(0.1 * np.arange(count))) + 1) / 3))
+    np.testing.assert_allclose(evaluation.abs_rotation_errors_deg, by_hand, atol=1e-6)
+    np.testing.assert_allclose(evaluation.iterative_rotation_errors_deg,
+                               math.degrees(math.acos((2 * math.cos(math.radians(0.1)) + 1) / 3)), atol=1e-6)
+
+
+def test_heading_drift_at_constant_velocity_gives_the_chord_error():
+    # Ground truth drives straight along x at 0.03 m per frame; the estimate drives 0.03 m per frame along its
+    # own x but turns 0.2 deg per frame (a yaw drift). Over k frames the estimate's motion is
+    # v * sum_{m<k} (cos m e, sin m e) in the first camera's frame, the truth's (k v, 0); the RPE translation is
+    # the distance between the two, |sum_m exp(i m e) - k| v, with sum_m exp(i m e) = exp(i (k-1) e / 2)
+    # sin(k e / 2) / sin(e / 2), and the RPE rotation is k e.
+    count, step_m, drift = 120, 0.03, math.radians(0.2)
+    truth_positions = np.zeros((count, 3))
+    truth_positions[:, 0] = step_m * np.arange(count)
+    truth = _poses_from([np.eye(3)] * count, truth_positions)
+    headings = drift * np.arange(count)
+    est_positions = np.zeros((count, 3))
+    est_positions[1:, 0] = step_m * np.cumsum(np.cos(headings[:-1]))
+    est_positions[1:, 1] = step_m * np.cumsum(np.sin(headings[:-1]))
+    estimate = _poses_from([_rotation_z(h) for h in headings], est_positions)
+    stamps_s = np.arange(count) / 30.0
+    evaluation = tm.evaluate_trajectories(_trajectory_from_poses(stamps_s, truth, "gt"),
+                                          _trajectory_from_poses(stamps_s, estimate, "est"))
+    k = 30
+    chord = complex(math.cos((k - 1) * drift / 2), math.sin((k - 1) * drift / 2)) * \
+        math.sin(k * drift / 2) / math.sin(drift / 2)
+    by_hand_m = abs(chord - k) * step_m
+    # For small angles |chord - k| is about e k (k - 1) / 2: 4.55 cm in this second.
+    assert by_hand_m == pytest.approx(step_m * drift * k * (k - 1) / 2, rel=1e-3)
+    np.testing.assert_allclose(evaluation.rpe_per_second.translation_errors_m, by_hand_m, rtol=1e-9)
+    np.testing.assert_allclose(evaluation.rpe_per_second.rotation_errors_deg, 0.2 * k, atol=1e-9)
+    # One frame: the step is along the estimate's own x for both, so no translation error at all.
+    np.testing.assert_allclose(evaluation.rpe_per_frame.translation_errors_m, 0.0, atol=1e-12)
+    np.testing.assert_allclose(evaluation.rpe_per_frame.rotation_errors_deg, 0.2, atol=1e-9)
+
+
+def test_scale_drift_along_a_line_gives_the_known_ate():
+    # The estimate moves 11 mm per frame where the truth moves 10 mm, along one line. The rigid fit (no scale)
+    # can only slide the estimate along the line: the residuals are 1 mm * (n - mean n), whose RMSE is
+    # 1 mm * sqrt((N^2 - 1) / 12) for n = 0..N-1; for N = 101, 29.155 mm.
+    count = 101
+    truth_positions = np.zeros((count, 3))
+    truth_positions[:, 1] = 0.010 * np.arange(count)
+    est_positions = truth_positions * 1.1
+    rotations = [np.eye(3)] * count
+    stamps_s = 0.1 * np.arange(count)
+    truth = _trajectory_from_poses(stamps_s, _poses_from(rotations, truth_positions), "gt")
+    estimate = _trajectory_from_poses(stamps_s, _poses_from(rotations, est_positions), "est")
+    evaluation = tm.evaluate_trajectories(truth, estimate)
+    by_hand_m = 0.001 * math.sqrt((count ** 2 - 1) / 12.0)
+    assert by_hand_m == pytest.approx(0.029155, abs=1e-6)
+    assert evaluation.ate["rmse"] == pytest.approx(by_hand_m, rel=1e-9)
+    assert evaluation.ate["max"] == pytest.approx(0.001 * (count - 1) / 2, rel=1e-9)
+    # RPE: 1 mm per frame, 10 mm per second (10 frames at 10 Hz), no rotation.
+    np.testing.assert_allclose(evaluation.rpe_per_frame.translation_errors_m, 0.001, rtol=1e-9)
+    np.testing.assert_allclose(evaluation.rpe_per_second.translation_errors_m, 0.010, rtol=1e-9)
+
+
+def test_rpe_per_second_summaries_are_the_rmse_of_the_pairs(tmp_path):
+    # Through the command line's metrics.json: a constant error per pair has that error as RMSE, mean and max.
+    count = 91
+    truth = _poses_from([_rotation_z(math.radians(3.0 * i)) for i in range(count)], np.zeros((count, 3)))
+    estimate = _poses_from([_rotation_z(math.radians(3.1 * i)) for i in range(count)], np.zeros((count, 3)))
+    stamps_s = 1000.0 + np.arange(count) / 30.0
+    for name, poses in (("gt.txt", truth), ("est.txt", estimate)):
+        _write(tmp_path / name, [f"{t:.6f} " + " ".join(f"{v:.12f}" for v in
+                                                          list(p[:3, 3]) + list(_quaternion_xyzw(p[:3, :3])))
+                                 for t, p in zip(stamps_s, poses)])
+    result = _run_cli(str(tmp_path / "gt.txt"), str(tmp_path / "est.txt"), "--out", str(tmp_path / "o"), "--no-plots")
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert metrics["rpe_per_second_rotation_rmse_deg_per_s"] == pytest.approx(3.0, abs=1e-6)
+    assert metrics["rpe_per_frame_rotation_rmse_deg"] == pytest.approx(0.1, abs=1e-6)
+    assert metrics["ate_rmse_m"] == pytest.approx(0.0, abs=1e-9)
