@@ -25,7 +25,7 @@ NO_ANSWER = "NO_ANSWER"  # the graph gave a frame no vo/status within the wait: 
 # frames adds no information, so its run stays within the seed spread. Known limitations (input the method
 # cannot tell from motion, or that it follows by design) get a limit at today's figure plus the seed spread, so
 # that a regression fails.
-Limits = namedtuple("Limits", "states max_recover max_deviation_mm why")
+Limits = namedtuple("Limits", "states max_recover max_deviation_mm why may_stay_lost", defaults=(False,))
 LOST_OR_TRACKED = ("LOST", "TRACKING", "RECOVERED")
 UNREADABLE = ("REJECTED", "SKIPPED")
 ONE_FRAME = 50.0  # [mm] see above
@@ -87,6 +87,34 @@ LIMITS = {
 }
 
 
+# Short sources (the CI's 30 frames of the sample): the moving objects appear at frame 4 instead of 8 and stay for
+# 20 of the 30 frames, so only frames 0-3 are mapped before them; measured on 30 frames of the sample:
+SHORT_SOURCE_FRAMES = 60
+SHORT_SOURCE_LIMITS = {
+    # The object's texture is the last frame's centre: in a 30-frame run a part of the scene the camera maps in
+    # the same run, so its features match mapped landmarks at the wrong depth and the pose follows the object
+    # (131.6 / 133.2 mm; 21 / 26 mm on 200 frames, where that view is far away). A known limitation here.
+    "moving_object": LIMITS["moving_object"]._replace(
+        max_deviation_mm=133.2 + SEED_SPREAD, why="the copied texture matches the run's own map (limitation)"),
+    # The object takes every feature for 20 frames (LOST 20); afterwards the camera has turned away from the only
+    # mapped view (frames 0-3), so there is nothing to relocalise on in the 6 frames left: it may stay lost.
+    "moving_object_high_contrast": LIMITS["moving_object_high_contrast"]._replace(
+        max_recover=None, may_stay_lost=True, why="nothing mapped to relocalise on after the object (limitation)"),
+}
+
+
+def limits_for(kind, source_frames):
+    """The limits of `kind` for a corpus made from `source_frames` source frames."""
+    if source_frames < SHORT_SOURCE_FRAMES and kind in SHORT_SOURCE_LIMITS:
+        return SHORT_SOURCE_LIMITS[kind]
+    return LIMITS.get(kind)
+
+
+def source_frames(meta):
+    """How many source frames the kind was made from (its highest source index + 1)."""
+    return 1 + max((f["source"] for f in meta["frames"]), default=-1)
+
+
 def missing_kinds(rows, expected):
     """The kinds of `expected` without a row: a kind that vanished from the run is a failure, not a pass."""
     have = {r["kind"] for r in rows}
@@ -141,7 +169,7 @@ def judge(meta, states, positions, integrated, clean_positions=None, nan_outputs
     run's camera positions by source frame index (for the deviation); nan_outputs: non-finite numbers seen."""
     frames = meta["frames"]
     expect = meta["expect"]
-    limits = LIMITS.get(meta["kind"])
+    limits = limits_for(meta["kind"], source_frames(meta))
     bad = [i for i, f in enumerate(frames) if f["bad"]]
     wrong_state = [i for i in bad if limits is None or states[i] not in limits.states]
     wrongly_integrated = [i for i in bad if not expect["integrate"] and integrated[i]]
@@ -162,6 +190,7 @@ def judge(meta, states, positions, integrated, clean_positions=None, nan_outputs
         "kind": meta["kind"],
         "limitation": expect.get("limitation", ""),
         "has_limits": limits is not None,
+        "source_frames": source_frames(meta),
         "frames": len(frames),
         "bad_frames": len(bad),
         "crashes": int(crashed),
@@ -184,10 +213,12 @@ def problems(row):
     """What is wrong with one kind's figures against its LIMITS (empty: nothing). Applies to known limitations too:
     theirs are at today's figure."""
     out = []
-    limits = LIMITS.get(row["kind"])
+    limits = limits_for(row["kind"], row["source_frames"])
     if limits is None:
         return [f"no limits for kind {row['kind']} (add it to fault_report.LIMITS)"]
     for key in ("crashes", "nan_outputs", "wrongly_integrated", "no_answer", "never_recovered"):
+        if key == "never_recovered" and limits.may_stay_lost:
+            continue
         if row[key]:
             out.append(f"{key} {row[key]}")
     if row["unexpected_states"]:

@@ -36,8 +36,12 @@ def test_every_kind_keeps_its_limits_and_none_is_missing(rows):
     assert not bad, bad
 
 
+def limits(row):
+    return fault_report.limits_for(row["kind"], row["source_frames"])
+
+
 def test_single_corrupted_frames_are_followed_by_tracking_within_1_frame(rows):
-    singles = [r for r in rows if r["recover"] and fault_report.LIMITS[r["kind"]].max_recover is not None]
+    singles = [r for r in rows if r["recover"] and limits(r).max_recover is not None]
     assert len(singles) >= 20
     for r in singles:
         assert all(x is not None and x <= 1 for x in r["recover"]), (r["kind"], r["recover"])
@@ -47,7 +51,7 @@ def test_the_deviation_from_the_clean_run_is_measured(rows):
     # The deviation limit means nothing when the clean run gave no reference: every kind with a deviation limit
     # has a figure, from tracked frames after its first fault.
     for r in rows:
-        if fault_report.LIMITS[r["kind"]].max_deviation_mm is not None:
+        if limits(r).max_deviation_mm is not None and not limits(r).may_stay_lost:
             assert r["deviation_mm"] is not None and r["deviation_samples"] > 0, r
 
 

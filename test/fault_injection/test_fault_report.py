@@ -8,7 +8,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import fault_report  # noqa: E402
 
 
-def meta(kind, bad_at=(8, 20), frames=30):
+def meta(kind, bad_at=(8, 20), frames=200):
     return {"kind": kind, "expect": {"integrate": False},
             "frames": [{"source": i, "stamp": i / 30.0, "bad": i in bad_at} for i in range(frames)]}
 
@@ -28,28 +28,28 @@ def test_a_run_within_its_limits_has_no_problem():
 
 
 def test_a_state_the_kind_does_not_allow_fails():
-    states = ["TRACKING"] * 30  # a frame without depth tracked: impossible, so wrong
+    states = ["TRACKING"] * 200  # a frame without depth tracked: impossible, so wrong
     assert any("allowed LOST" in p for p in fault_report.problems(run("depth_all_zero", states)))
 
 
 def test_a_frame_without_an_answer_fails():
-    states = ["LOST" if i in (8, 20) else "TRACKING" for i in range(30)]
+    states = ["LOST" if i in (8, 20) else "TRACKING" for i in range(200)]
     states[15] = fault_report.NO_ANSWER
     assert any(p.startswith("no_answer") for p in fault_report.problems(run("depth_all_zero", states)))
 
 
 def test_a_slow_recovery_fails():
-    states = ["LOST" if i in (8, 9, 10, 20) else "TRACKING" for i in range(30)]  # tracked on the 3rd good frame
+    states = ["LOST" if i in (8, 9, 10, 20) else "TRACKING" for i in range(200)]  # tracked on the 3rd good frame
     assert any("recovery took 3" in p for p in fault_report.problems(run("depth_all_zero", states)))
 
 
 def test_a_deviation_above_the_limit_fails_even_for_a_known_limitation():
     limit = fault_report.LIMITS["moving_object_high_contrast"].max_deviation_mm
-    positions = [(0.0, 0.0, 0.01 * i + (0.001 * (limit + 5) if i > 10 else 0.0)) for i in range(30)]
-    states = ["TRACKING"] * 30
+    positions = [(0.0, 0.0, 0.01 * i + (0.001 * (limit + 5) if i > 10 else 0.0)) for i in range(200)]
+    states = ["TRACKING"] * 200
     problems = fault_report.problems(run("moving_object_high_contrast", states, positions))
     assert any("deviation" in p for p in problems), problems
-    near = [(0.0, 0.0, 0.01 * i + (0.001 * (limit - 5) if i > 10 else 0.0)) for i in range(30)]
+    near = [(0.0, 0.0, 0.01 * i + (0.001 * (limit - 5) if i > 10 else 0.0)) for i in range(200)]
     assert fault_report.problems(run("moving_object_high_contrast", states, near)) == []
 
 
@@ -76,3 +76,15 @@ def test_every_kind_of_the_corpus_has_limits():
 
     kinds = set(make_corpus.build_kinds(FakeSource(), 12))
     assert kinds == set(fault_report.LIMITS), kinds ^ set(fault_report.LIMITS)
+
+
+def test_the_short_source_limits_apply_to_short_sources_only():
+    # moving_object 100 mm off the clean run: a known limitation on 30 source frames, a failure on 200.
+    def shifted(frames):
+        m = meta("moving_object", bad_at=tuple(range(4, 24)), frames=frames)
+        m["expect"]["integrate"] = True  # a degraded frame may enter the map
+        positions = [(0.0, 0.0, 0.01 * i + (0.1 if i > 4 else 0.0)) for i in range(frames)]
+        clean = {i: (0.0, 0.0, 0.01 * i) for i in range(frames)}
+        return fault_report.judge(m, ["TRACKING"] * frames, positions, [True] * frames, clean)
+    assert fault_report.problems(shifted(30)) == []
+    assert any("deviation" in p for p in fault_report.problems(shifted(200)))
