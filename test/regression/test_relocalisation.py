@@ -20,11 +20,15 @@ FIRST_PASS, CORRUPTED, SECOND_PASS = 101, 30, 51
 sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
 from kinect_vo_tools import trajectory_metrics as tm  # noqa: E402
 
-# Against the motion capture, with the estimate anchored at frame 0 (its world is the first camera): the first
-# pass drifts by at most a few centimetres over these 100 frames of fr1/rpy (ATE RMSE 25 mm over 200), so a
-# revisit relocalised at the right place is within that drift of the truth, and the first pass sets the scale.
-MAX_REVISIT_ERROR_M, MAX_REVISIT_ERROR_DEG = 0.05, 3.0
-
+# Against the motion capture. One rigid transform takes the estimate's world (its first camera) to the motion
+# capture's, fitted on the first pass only (orientation: the rotation closest to every pose's; position: the mean
+# offset; a position-only fit leaves orientation free on a camera that mostly turns in place), so the revisit is
+# judged by the truth and not by a fit to itself. Measured: the first pass is up to 54.6 mm / 2.20 deg from the
+# motion capture over frames 0-50, the relocalised revisit 54.7 mm / 2.20 deg (and 23.5 mm / 0.98 deg from the
+# first pass). The revisit must be as close to the truth as the first pass was (+10 mm, +0.5 deg) and within an
+# absolute bound (measured + 25 %).
+MAX_REVISIT_ERROR_M, MAX_REVISIT_ERROR_DEG = 0.070, 3.0
+MARGIN_OVER_FIRST_PASS_M, MARGIN_OVER_FIRST_PASS_DEG = 0.010, 0.5
 
 def runner():
     path = shutil.which("kinect_vo_offline")
@@ -74,20 +78,28 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path, corruption):
     estimate = tm.poses_from_positions_quaternions(np.array([p[1:4] for p in poses]),
                                                    np.array([p[4:8] for p in poses]))
     truth = groundtruth_at([float(r[0]) for r in rows[:FIRST_PASS]])
-    # One rigid transform from the estimate's world to the motion capture's, fixed by frame 0 alone.
-    anchor = truth[0] @ np.linalg.inv(estimate[0])
-    first_errors, revisit_errors = [], []
-    for k in range(SECOND_PASS):
-        first_errors.append(pose_error(truth[k], anchor @ estimate[k]))
-        if k >= recovered[0] - revisit:
-            revisit_errors.append((k, pose_error(truth[k], anchor @ estimate[revisit + k])))
+    alignment = fit_world(truth, estimate[:FIRST_PASS])
+    first_errors = [pose_error(truth[k], alignment @ estimate[k]) for k in range(SECOND_PASS)]
+    revisit_errors = [(k, pose_error(truth[k], alignment @ estimate[revisit + k]))
+                      for k in range(recovered[0] - revisit, SECOND_PASS)]
+    first_m, first_deg = max(e[0] for e in first_errors), max(e[1] for e in first_errors)
     print("first pass against the motion capture, max %.1f mm / %.2f deg; revisit max %.1f mm / %.2f deg" % (
-        1000 * max(e[0] for e in first_errors), max(e[1] for e in first_errors),
-        1000 * max(e[0] for _, e in revisit_errors), max(e[1] for _, e in revisit_errors)))
+        1000 * first_m, first_deg, 1000 * max(e[0] for _, e in revisit_errors), max(e[1] for _, e in revisit_errors)))
     for k, (metres, degrees) in revisit_errors:
-        assert metres < MAX_REVISIT_ERROR_M, (k, metres)  # where the camera really is, within 5 cm
-        assert degrees < MAX_REVISIT_ERROR_DEG, (k, degrees)
+        # Where the camera really is: as close as the first pass came to it, and within the absolute bound.
+        assert metres < min(MAX_REVISIT_ERROR_M, first_m + MARGIN_OVER_FIRST_PASS_M), (k, metres, first_m)
+        assert degrees < min(MAX_REVISIT_ERROR_DEG, first_deg + MARGIN_OVER_FIRST_PASS_DEG), (k, degrees, first_deg)
 
+
+def fit_world(truth, estimate):
+    """The rigid transform (4x4) from the estimate's world to the truth's that best matches the poses: rotation
+    from the SVD of sum(R_truth R_estimate^T), translation the mean offset after it."""
+    u, _, vt = np.linalg.svd(np.einsum("nij,nkj->ik", truth[:, :3, :3], estimate[:, :3, :3]))
+    rotation = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+    alignment = np.eye(4)
+    alignment[:3, :3] = rotation
+    alignment[:3, 3] = np.mean(truth[:, :3, 3] - estimate[:, :3, 3] @ rotation.T, axis=0)
+    return alignment
 
 def groundtruth_at(stamps):
     """Motion-capture poses (4x4) at the source frames' colour stamps (nearest within 20 ms)."""
