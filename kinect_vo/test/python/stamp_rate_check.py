@@ -11,7 +11,8 @@ checks:
 
 Parameters: ~topic (string), ~hz (double [Hz], 0: only order and wall bound), ~tolerance (double [-], 0.1),
 ~max_gap_fraction (double [-], 0.5), ~messages (int, 90), ~min_wall_hz (double [Hz], 2.0), ~wait_time (double
-[s, wall], 30: for the first message)."""
+[s, wall], 30: for the first message), ~allow_leading_zero_stamps (bool, false: messages stamped 0 before the
+first stamped one, i.e. sent before simulated time started, are not counted)."""
 import statistics
 import sys
 import threading
@@ -32,16 +33,20 @@ class StampRate(unittest.TestCase):
         count = int(rospy.get_param("~messages", 90))
         min_wall_hz = float(rospy.get_param("~min_wall_hz", 2.0))
         wait_time = float(rospy.get_param("~wait_time", 30.0))
+        allow_leading_zero = bool(rospy.get_param("~allow_leading_zero_stamps", False))
 
         lock = threading.Lock()
-        stamps, first_wall = [], []
+        stamps, first_wall, leading_zero = [], [], []
 
         def on_message(msg):
             with lock:
                 if not first_wall:
                     first_wall.append(time.time())
-                if len(stamps) < count:
-                    stamps.append(msg.header.stamp.to_sec())
+                stamp = msg.header.stamp.to_sec()
+                if allow_leading_zero and stamp == 0 and not stamps:
+                    leading_zero.append(stamp)  # sent before the clock ran (e.g. a latched first message)
+                elif len(stamps) < count:
+                    stamps.append(stamp)
 
         msg_class, real_topic, _ = rostopic.get_topic_class(rospy.resolve_name(topic), blocking=False)
         deadline = time.time() + wait_time
