@@ -15,9 +15,9 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__
 DEMO = os.path.join(REPO, "test", "run_demo.sh")
 BAG_FRAMES = 120  # colour/depth pairs in bags/tum_fr1_rpy_sample.bag
 # Measured from a clean clone (README): 119 poses (the synchroniser never releases the bag's last pair), ATE
-# 0.0249 m, 5,959 occupied leaves. Limits: a busy machine may drop a few frames on the bag's clock (10 %), and
-# the ATE of 120 frames of fr1/rpy may move by a few millimetres with them (limit 0.035 m, the issue-3 target on
-# the 200 frames); a map of a room seen from 120 frames has thousands of occupied 0.10 m cells, not a handful.
+# 0.0249 m, 5,959 occupied leaves. Limits: a busy machine may still drop a few frames (10 %), and the ATE of 120
+# frames of fr1/rpy may move by a few millimetres with them (limit 0.035 m, the issue-3 target on the 200 frames);
+# a map of a room seen from 120 frames has thousands of occupied 0.10 m cells, not a handful.
 MIN_POSES = int(0.9 * BAG_FRAMES)
 MAX_ATE_M = 0.035
 MIN_OCCUPIED_LEAVES = 3000
@@ -62,7 +62,9 @@ def demo(tmp_path_factory):
         if shutil.which(tool) is None:
             pytest.fail(f"{tool} is not on PATH: source the workspace's devel/setup.bash")
     out = tmp_path_factory.mktemp("demo_out")
-    env = dict(os.environ, PATH="/usr/bin:" + os.environ.get("PATH", ""))
+    # A quarter of the bag's speed: at full speed a machine with a load average of 12 dropped 65 % of the frames
+    # on the bag's clock (40 poses), and this test is about what the demo produces, not how fast (benchmarks).
+    env = dict(os.environ, PATH="/usr/bin:" + os.environ.get("PATH", ""), DEMO_RATE="0.25")
     run = subprocess.run(["bash", DEMO, str(out)], capture_output=True, text=True, timeout=600, env=env)
     log = os.path.join(out, "roslaunch.log")
     assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-2000:],
