@@ -32,8 +32,10 @@ def default_source():
 
 RATE = 30.0  # [Hz] the Kinect's frame rate; stamps of new frames are spaced by 1 / RATE
 
-# What the system may say to a corrupted frame. "integrate": whether a corrupted frame may enter the map
-# (a blurred or partly occluded frame may still be measured correctly; a frame without depth or colour may not).
+# What the system may say to a corrupted frame, as the corpus describes it in fault.json. "integrate": whether a
+# corrupted frame may enter the map (a blurred or partly occluded frame may still be measured correctly; a frame
+# without depth or colour may not). The runs are judged by fault_report.LIMITS (states, frames to recover and
+# deviation per kind).
 NO_DEPTH = {"states": ["LOST"], "integrate": False}
 UNUSABLE = {"states": ["LOST", "REJECTED", "SKIPPED"], "integrate": False}
 DEGRADED = {"states": [], "integrate": True}  # any state; if tracked, the pose must stay near the clean run's
