@@ -4,9 +4,10 @@
 //   camera/depth_registered/image_raw (16UC1 [mm], 0 = no measurement, registered to colour) + its camera_info,
 // both in camera_rgb_optical_frame. Without depth-to-colour registration (unsupported, or registration: false)
 // depth goes to camera/depth/image_raw + camera/depth/camera_info in camera_depth_optical_frame instead.
-// 640x480 at 30 Hz. Depth and colour are paired by host arrival time (the Kinect plugin has no frame sync and
-// stamps frames with a device counter); both images and infos of a pair carry one stamp: the host time at
-// which the colour frame was read, minus time_offset. Messages are published as shared pointers and never
+// 640x480 at 30 Hz. Depth and colour are paired by arrival time (the Kinect plugin has no frame sync), each
+// frame's arrival taken from its device timestamp plus the least delay seen (driver::ArrivalClock), so
+// a frame held up on a loaded host still finds its own partner; both images and infos of a pair carry one
+// stamp: the host time at which the colour frame was read, minus time_offset. Messages are published as shared pointers and never
 // touched again, so subscribers in this manager get them without a copy.
 // Streams run only while any of these topics has a subscriber. Every OpenNI call happens on one device
 // thread: onInit returns at once; no device, an unplug or a silent device lead to a throttled message and
@@ -79,7 +80,8 @@ class KinectDriverNodelet : public nodelet::Nodelet,
   /// A frame copied out of OpenNI into the message it will be published as, waiting for its partner.
   struct PendingImage {
     sensor_msgs::ImagePtr image;
-    double cost_ms = 0.0;  ///< time spent on it so far [ms]
+    double cost_ms = 0.0;    ///< time spent on it so far [ms]
+    double host_time = 0.0;  ///< when it was read, minus time_offset [s]: the pair's stamp
   };
   using Pairer = driver::FramePairer<PendingImage>;
 
@@ -140,6 +142,7 @@ class KinectDriverNodelet : public nodelet::Nodelet,
   double depth_hfov_ = 0.0, depth_vfov_ = 0.0, colour_hfov_ = 0.0, colour_vfov_ = 0.0;  // [rad]
   Pairer pairer_;
   driver::FrameIndexGaps depth_gaps_, colour_gaps_;
+  driver::ArrivalClock arrival_clock_;  // device timestamps -> undelayed arrival, for the pairer
   SteadyClock::time_point last_frame_;
 
   // Shared between threads.
@@ -467,6 +470,7 @@ void KinectDriverNodelet::stopStreams() {
   depth_stream_.stop();
   colour_stream_.stop();
   pairer_.reset();
+  arrival_clock_.reset();
   streaming_ = false;
   setState("connected, idle (no subscriber)");
 }
@@ -479,6 +483,7 @@ void KinectDriverNodelet::handleFrame(driver::StreamKind kind, openni::VideoStre
     return;
   }
   const double host_time = (ros::Time::now() - ros::Duration(time_offset_)).toSec();
+  const double device_time = frame.getTimestamp() * 1e-6;  // [us] of the device clock
   last_frame_ = started;
   const bool depth = kind == driver::StreamKind::kDepth;
   const std::uint64_t gap = (depth ? depth_gaps_ : colour_gaps_).add(frame.getFrameIndex());
@@ -513,8 +518,11 @@ void KinectDriverNodelet::handleFrame(driver::StreamKind kind, openni::VideoStre
   image.data.assign(data, data + static_cast<std::size_t>(image.step) * kHeight);  // one copy, no zero-fill
   frame.release();  // back to OpenNI at once
   pending.cost_ms = msSince(started);
+  pending.host_time = host_time;
 
-  auto pair = pairer_.add(kind, std::move(pending), host_time);
+  // Paired on the undelayed arrival: the host time alone pairs a frame held up by load with its neighbour.
+  const double arrival = arrival_clock_.arrival(device_time, host_time);
+  auto pair = pairer_.add(kind, std::move(pending), arrival);
   if (pair) publishPair(*pair, kind, started);
   std::lock_guard<std::mutex> lock(status_mutex_);
   status_.paired = pairer_.paired();
@@ -552,7 +560,7 @@ sensor_msgs::CameraInfoPtr KinectDriverNodelet::cameraInfo(camera_info_manager::
 
 void KinectDriverNodelet::publishPair(Pairer::Pair& pair, driver::StreamKind completed_by,
                                       SteadyClock::time_point started) {
-  const ros::Time stamp(pair.colour_time);
+  const ros::Time stamp(pair.colour.host_time);
   sensor_msgs::ImagePtr rgb = pair.colour.image, depth = pair.depth.image;
   rgb->header.stamp = stamp;
   rgb->header.frame_id = rgb_frame_id_;
