@@ -5,7 +5,10 @@ trajectory (test/sim/sim_robot.launch, launched into this rostest's master), and
 truth. Tolerances (private parameters, any subset): max_drift_m, max_drift_deg (static: deviation from the start
 pose at any time of the run), max_heading_error_per_turn_deg (rotation), max_end_error_m (translation: where the
 base ends vs where it truly ends). The gyro odometry is checked to follow the same motion (max_odometry_end_error_m,
-max_odometry_heading_error_deg), which shows the simulator was in step with the camera."""
+max_odometry_heading_error_deg), which shows the simulator was in step with the camera. Every colour/depth pair
+the driver published must be of one frame (the recorder tells both images apart). colour_lag_ms (double [ms], 0)
+makes the stand-in hand over colour frames up to that much late, as a loaded host does
+(KINECT_STANDIN_COLOUR_LAG_MS)."""
 import json
 import math
 import os
@@ -35,6 +38,9 @@ class SimulatedRun(unittest.TestCase):
         cache = os.path.join(tempfile.gettempdir(), "kinect_vo_sim_cache", scenario + "_short")
         info = render_scenario.write_tum(cache, scenario, True, seed=1, log=rospy.loginfo)
         run = tempfile.mkdtemp(prefix=f"sim_{scenario}_")
+        colour_lag_ms = limit("colour_lag_ms") or 0.0
+        # Inherited by roslaunch and so by the stand-in in the nodelet manager.
+        os.environ["KINECT_STANDIN_COLOUR_LAG_MS"] = f"{colour_lag_ms:g}"
         try:
             code = run_experiments.run_scenario(cache, run, timeout_s=90.0, log=rospy.loginfo)
             with open(os.path.join(run, "roslaunch.log")) as f:
@@ -52,6 +58,11 @@ class SimulatedRun(unittest.TestCase):
             # How many frames the VO keeps up with depends on the machine's load; that is not tested here, only
             # that there are poses to measure the motion with.
             self.assertGreaterEqual(r["vo"].get("poses", 0), 10, "the VO published almost no pose in the run")
+            # Colour and depth of two moments give the VO wrong 3D points; in a turn that once cost 19.5 deg.
+            self.assertGreaterEqual(sync.get("pairs_checked") or 0, 10, "almost no colour/depth pair was checked")
+            self.assertEqual(sync["pairs_mispaired"], 0,
+                             f"{sync['pairs_mispaired']} of {sync['pairs_checked']} colour/depth pairs are of different "
+                             f"frames (colour, depth): {sync['mispaired_examples']}")
             tracked = sum(v for k, v in r["vo_status"].items() if k in ("TRACKING", "STATIC", "RECOVERED"))
             self.assertGreaterEqual(tracked, 0.95 * sync["vo_frames"], f"states {r['vo_status']}")
             vo, odom = r["vo"], r["odometry"]

@@ -13,7 +13,8 @@ Writes into DIR: rgb/*.jpg, depth/*.png (16-bit, mm), rgb.txt, depth.txt, associ
 bags/tum_fr1_rpy_sample/ has them), groundtruth.txt (camera optical frame in the world, TUM format, frame times
 from 0), base_groundtruth.txt (the base's true pose, TUM format, 100 Hz), base_script.txt (t x y theta of the base
 relative to its start, 100 Hz: what kobuki_sim follows), frame_signatures.npy (depth values of fixed pixels per
-frame: lets a listener tell which frame it receives), scenario.json. An existing DIR with the same scenario.json
+frame: lets a listener tell which frame it receives), frame_signatures_rgb.npy (the same for the decoded colour
+images' green channel: tells whether a colour/depth pair is of one frame), scenario.json. An existing DIR with the same scenario.json
 is reused (a cache).
 """
 import argparse
@@ -110,6 +111,18 @@ def signature_pixels(seed: int = 7) -> np.ndarray:
     return ys * sim.WIDTH + xs
 
 
+def write_colour_signatures(out: str, pixels: np.ndarray) -> None:
+    """frame_signatures_rgb.npy: the green values at `pixels` of every colour image as a decoder reads it back
+    (the JPEG's, not the rendered ones), in associations.txt's order. The colour noise makes them unique per
+    frame: still frames differ from each other in about a third of the pixels."""
+    with open(os.path.join(out, "associations.txt")) as f:
+        names = [line.split()[1] for line in f if line.strip() and not line.startswith("#")]
+    signatures = np.zeros((len(names), len(pixels)), np.uint8)
+    for i, name in enumerate(names):
+        signatures[i] = cv2.imread(os.path.join(out, name), cv2.IMREAD_COLOR)[:, :, 1].reshape(-1)[pixels]
+    np.save(os.path.join(out, "frame_signatures_rgb.npy"), signatures)
+
+
 def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
     scene, traj, info = scenario_trajectory(name, short)
     key = {"version": RENDER_VERSION, "scenario": name, "short": short, "seed": seed,
@@ -121,6 +134,8 @@ def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
             old = json.load(f)
         if old.get("key") == key and old.get("complete"):
             log(f"{out}: cached ({old['frames']} frames)")
+            if not os.path.exists(os.path.join(out, "frame_signatures_rgb.npy")):
+                write_colour_signatures(out, np.load(os.path.join(out, "signature_pixels.npy")))
             return old
     os.makedirs(os.path.join(out, "rgb"), exist_ok=True)
     os.makedirs(os.path.join(out, "depth"), exist_ok=True)
@@ -189,6 +204,7 @@ def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
             f.write(f"{t:.3f} {x:.6f} {y:.6f} 0.0 0.0 0.0 {math.sin(th / 2):.7f} {math.cos(th / 2):.7f}\n")
     np.save(os.path.join(out, "frame_signatures.npy"), signatures)
     np.save(os.path.join(out, "signature_pixels.npy"), pixels)
+    write_colour_signatures(out, pixels)
     info.update({"key": key, "frames": frames, "fps": sim.FPS, "complete": True,
                  "render_s": round(time.time() - started, 1),
                  "ms_per_frame": round((time.time() - started) / frames * 1e3, 1),

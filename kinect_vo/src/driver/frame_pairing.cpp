@@ -64,22 +64,5 @@ std::uint64_t FrameIndexGaps::add(int index) {
 }
 
 
-double ArrivalClock::arrival(double device_time, double host_time) {
-  const double measured = host_time - device_time;
-  // Frames of the two streams come in either order, so the device time may step back a little; a step far from
-  // the host's own advance is a new clock.
-  const bool jumped = have_ && std::fabs((device_time - last_device_) - (host_time - last_host_)) > max_jump_;
-  if (!have_ || jumped) {
-    offset_ = measured;
-  } else {
-    // The least-delayed frame sets the offset; letting it rise slowly follows a device clock that runs slow.
-    offset_ = std::min(offset_ + drift_rate_ * std::max(0.0, host_time - last_host_), measured);
-  }
-  have_ = true;
-  last_device_ = device_time;
-  last_host_ = host_time;
-  return device_time + offset_;
-}
-
 }  // namespace driver
 }  // namespace kinect_vo

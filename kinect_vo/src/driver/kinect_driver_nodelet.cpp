@@ -4,10 +4,11 @@
 //   camera/depth_registered/image_raw (16UC1 [mm], 0 = no measurement, registered to colour) + its camera_info,
 // both in camera_rgb_optical_frame. Without depth-to-colour registration (unsupported, or registration: false)
 // depth goes to camera/depth/image_raw + camera/depth/camera_info in camera_depth_optical_frame instead.
-// 640x480 at 30 Hz. Depth and colour are paired by arrival time (the Kinect plugin has no frame sync), each
-// frame's arrival taken from its device timestamp plus the least delay seen (driver::ArrivalClock), so
-// a frame held up on a loaded host still finds its own partner; both images and infos of a pair carry one
-// stamp: the host time at which the colour frame was read, minus time_offset. Messages are published as shared pointers and never
+// 640x480 at 30 Hz. Depth and colour are paired by their device timestamps (the Kinect plugin has no frame sync,
+// but stamps both streams from the device's one 60 MHz counter; the stand-in from its frame clock), so a frame
+// that a loaded host reads late still finds its own partner (host arrival times paired such a frame with its
+// neighbour); a device whose timestamps do not advance is paired by host arrival time instead. Both images and
+// infos of a pair carry one stamp: the host time at which the colour frame was read, minus time_offset. Messages are published as shared pointers and never
 // touched again, so subscribers in this manager get them without a copy.
 // Streams run only while any of these topics has a subscriber. Every OpenNI call happens on one device
 // thread: onInit returns at once; no device, an unplug or a silent device lead to a throttled message and
@@ -142,7 +143,9 @@ class KinectDriverNodelet : public nodelet::Nodelet,
   double depth_hfov_ = 0.0, depth_vfov_ = 0.0, colour_hfov_ = 0.0, colour_vfov_ = 0.0;  // [rad]
   Pairer pairer_;
   driver::FrameIndexGaps depth_gaps_, colour_gaps_;
-  driver::ArrivalClock arrival_clock_;  // device timestamps -> undelayed arrival, for the pairer
+  // Last device timestamp per stream [s] (depth, colour), and whether they advance (else pair by host time).
+  double last_device_time_[2] = {-1.0, -1.0};
+  bool pair_by_device_time_ = true;
   SteadyClock::time_point last_frame_;
 
   // Shared between threads.
@@ -470,7 +473,8 @@ void KinectDriverNodelet::stopStreams() {
   depth_stream_.stop();
   colour_stream_.stop();
   pairer_.reset();
-  arrival_clock_.reset();
+  last_device_time_[0] = last_device_time_[1] = -1.0;
+  pair_by_device_time_ = true;
   streaming_ = false;
   setState("connected, idle (no subscriber)");
 }
@@ -520,9 +524,15 @@ void KinectDriverNodelet::handleFrame(driver::StreamKind kind, openni::VideoStre
   pending.cost_ms = msSince(started);
   pending.host_time = host_time;
 
-  // Paired on the undelayed arrival: the host time alone pairs a frame held up by load with its neighbour.
-  const double arrival = arrival_clock_.arrival(device_time, host_time);
-  auto pair = pairer_.add(kind, std::move(pending), arrival);
+  double& last_device_time = last_device_time_[depth ? 0 : 1];
+  if (pair_by_device_time_ && last_device_time >= 0.0 && !(device_time > last_device_time)) {
+    pair_by_device_time_ = false;
+    pairer_.reset();
+    NODELET_WARN("the Kinect's %s timestamps do not advance (%.6f s after %.6f s): pairing by host arrival time "
+                 "until the streams restart", depth ? "depth" : "colour", device_time, last_device_time);
+  }
+  last_device_time = device_time;
+  auto pair = pairer_.add(kind, std::move(pending), pair_by_device_time_ ? device_time : host_time);
   if (pair) publishPair(*pair, kind, started);
   std::lock_guard<std::mutex> lock(status_mutex_);
   status_.paired = pairer_.paired();

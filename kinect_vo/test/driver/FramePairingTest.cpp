@@ -245,8 +245,8 @@ TEST(FrameIndexGaps, CountsSkippedIndicesNotRestarts) {
 // The stand-in Kinect on a loaded host (the sim_rotation failure): each stream's frame k is due at device time
 // k/30 (depth 7 ms after colour), but a stream's thread that decodes a frame on demand, or is not scheduled,
 // hands it over up to `max_delay` late, each stream on its own. Returns (depth id, colour id) of the pairs made
-// from raw host arrival times (use_device_clock false) or from ArrivalClock's arrival times.
-std::vector<std::pair<int, int>> pairUnderLoad(bool use_device_clock, double max_delay, int frames) {
+// on host arrival times (by_device_time false, as the driver paired before) or on the device timestamps.
+std::vector<std::pair<int, int>> pairUnderLoad(bool by_device_time, double max_delay, int frames) {
   struct Arrival {
     StreamKind kind;
     int id;
@@ -269,13 +269,9 @@ std::vector<std::pair<int, int>> pairUnderLoad(bool use_device_clock, double max
   std::stable_sort(arrivals.begin(), arrivals.end(),
                    [](const Arrival& a, const Arrival& b) { return a.host < b.host; });
   FramePairer<int> pairer;
-  ArrivalClock clock;
   std::vector<std::pair<int, int>> pairs;
-  for (const Arrival& a : arrivals) {
-    const double t = use_device_clock ? clock.arrival(a.device, a.host) : a.host;
-    EXPECT_LE(t, a.host + 1e-9);
-    if (auto p = pairer.add(a.kind, a.id, t)) pairs.emplace_back(p->depth, p->colour);
-  }
+  for (const Arrival& a : arrivals)
+    if (auto p = pairer.add(a.kind, a.id, by_device_time ? a.device : a.host)) pairs.emplace_back(p->depth, p->colour);
   return pairs;
 }
 
@@ -283,43 +279,18 @@ int mispaired(const std::vector<std::pair<int, int>>& pairs) {
   return static_cast<int>(std::count_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.first != p.second; }));
 }
 
-TEST(ArrivalClock, RawHostArrivalPairsLateFramesWithNeighbours) {
-  // What the driver did before: with frames up to 60 ms late (two frame periods), colour k goes with depth k+-1.
+TEST(FramePairer, HostArrivalUnderLoadPairsLateFramesWithNeighbours) {
+  // What the driver did before: frames up to 60 ms late (two frame periods) put colour k with depth k+-1.
+  EXPECT_EQ(mispaired(pairUnderLoad(false, 0.0, 300)), 0);
   const auto pairs = pairUnderLoad(false, 0.060, 300);
   EXPECT_GT(mispaired(pairs), 10) << pairs.size() << " pairs";
 }
 
-TEST(ArrivalClock, DeviceClockArrivalKeepsEveryPairTogetherUnderLoad) {
+TEST(FramePairer, DeviceTimestampsKeepEveryPairTogetherUnderLoad) {
   for (double max_delay : {0.0, 0.030, 0.060, 0.150}) {
     const auto pairs = pairUnderLoad(true, max_delay, 300);
     EXPECT_EQ(mispaired(pairs), 0) << "max delay " << max_delay;
-    // Late frames can still miss their partner (the pairer keeps one waiting frame per stream), but most pair.
+    // A late frame can still miss its partner (the pairer keeps one waiting frame per stream), but most pair.
     EXPECT_GT(pairs.size(), max_delay > 0.1 ? 100u : 190u) << "max delay " << max_delay;
   }
-}
-
-TEST(ArrivalClock, OffsetIsTheLeastDelayAndStartsOverOnAJump) {
-  ArrivalClock clock(0.0, 1.0);
-  EXPECT_DOUBLE_EQ(clock.arrival(0.0, 100.050), 100.050);  // the first frame sets the offset
-  EXPECT_DOUBLE_EQ(clock.arrival(kPeriod, 100.010 + kPeriod), 100.010 + kPeriod);  // less delayed: new offset
-  EXPECT_NEAR(clock.arrival(2 * kPeriod, 100.090 + 2 * kPeriod), 100.010 + 2 * kPeriod, 1e-9);  // late: not taken
-  EXPECT_NEAR(clock.offset(), 100.010, 1e-9);
-  // The other stream's frame from a little earlier on the same clock.
-  EXPECT_NEAR(clock.arrival(2 * kPeriod - 0.02, 100.095 + 2 * kPeriod), 100.010 + 2 * kPeriod - 0.02, 1e-9);
-  // The device clock restarts (new session): the offset is measured again.
-  EXPECT_DOUBLE_EQ(clock.arrival(0.0, 200.0), 200.0);
-  clock.reset();
-  EXPECT_DOUBLE_EQ(clock.offset(), 0.0);
-  EXPECT_DOUBLE_EQ(clock.arrival(5.0, 300.0), 300.0);
-}
-
-TEST(ArrivalClock, OffsetFollowsASlowDeviceClockAtTheDriftRate) {
-  ArrivalClock clock(1e-3, 1.0);
-  clock.arrival(0.0, 10.0);
-  // Every frame 1 ms "later" against the host per second of device time than the one before: the offset rises,
-  // but by no more than drift_rate per second of host time.
-  double arrival = 0.0;
-  for (int k = 1; k <= 30; ++k) arrival = clock.arrival(k * 1.0, 10.0 + k * 1.0005);
-  EXPECT_NEAR(clock.offset(), 10.0 + 30 * 0.0005, 1e-6);
-  EXPECT_LE(arrival, 10.0 + 30 * 1.0005 + 1e-9);
 }

@@ -174,30 +174,5 @@ class FrameIndexGaps {
 };
 
 
-/// The host time a frame would have arrived at without a loaded host's delays [s], from its device timestamp:
-/// device time + the smallest host - device offset seen (a frame can come late, never early). Both streams of
-/// a device share one instance, as they share the device clock (the Kinect's 60 MHz counter in the libfreenect
-/// plugin, the stand-in's frame clock), so their arrival times keep the device's phase however late either
-/// stream is read; pairing raw host times instead pairs a frame held up by more than half a frame period with
-/// its neighbour. The offset may rise by `drift_rate` [s/s] (device and host clocks drifting apart); a device
-/// time that moves more than `max_jump` [s] away from the host's advance (a new session, a wrapped counter)
-/// starts over. Not thread-safe.
-class ArrivalClock {
- public:
-  explicit ArrivalClock(double drift_rate = 1e-3, double max_jump = 1.0)
-      : drift_rate_(drift_rate), max_jump_(max_jump) {}
-  /// `device_time` [s] of the device clock, `host_time` [s] when the frame was read; returns its arrival time
-  /// without delay [s] (never later than host_time).
-  double arrival(double device_time, double host_time);
-  void reset() { have_ = false; }
-  /// Current host - device offset [s] (0 before the first frame).
-  double offset() const { return have_ ? offset_ : 0.0; }
-
- private:
-  double drift_rate_, max_jump_;
-  bool have_ = false;
-  double offset_ = 0.0, last_device_ = 0.0, last_host_ = 0.0;
-};
-
 }  // namespace driver
 }  // namespace kinect_vo
