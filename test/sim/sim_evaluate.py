@@ -101,10 +101,13 @@ def control_figures(est: tm.Trajectory, gt_base: tm.Trajectory, t_from: float, t
     est_anchored = np.linalg.inv(poses[0]) @ poses
     dev_t = np.linalg.norm(est_anchored[:, :3, 3] - anchored[:, :3, 3], axis=1)
     dev_r = np.array([rotation_angle_deg(a[:3, :3].T @ b[:3, :3]) for a, b in zip(anchored, est_anchored)])
-    heading_est = yaw(poses)
     heading_gt = yaw(truth)
     turned_gt = heading_gt[-1] - heading_gt[0]
-    turned_est = heading_est[-1] - heading_est[0]
+    # The estimate's turns are counted along the truth: unwrapping its own headings miscounts a turn when the VO
+    # keeps up with few frames (more than half a turn between two poses), while its error to the truth changes
+    # little from pose to pose.
+    heading_offset = np.unwrap(np.angle(np.exp(1j * (yaw(poses) - heading_gt))))
+    turned_est = turned_gt + heading_offset[-1] - heading_offset[0]
     figures = {
         "poses": int(keep.sum()),
         "span_s": float(stamps[-1] - stamps[0]),
