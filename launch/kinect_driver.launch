@@ -49,7 +49,8 @@
          rgb_camera_info_url "", depth_camera_info_url ""  string: camera_info_manager URLs; empty or another size:
                                                   intrinsics from the stream's field of view, no distortion
          rgb_camera_name kinect_rgb, depth_camera_name kinect_depth  string: names in the calibration files
-         pair_tolerance 0.01667                   double [s]: largest arrival-time difference of a depth/colour pair
+         pair_tolerance 0.01667                   double [s]: how far a pair's device-time difference may be from the
+                                                  learned depth/colour phase
          time_offset 0.0                          double [s]: subtracted from the host arrival time (sensor latency)
          retry_period 1.0                         double [s]: between attempts to find the device
          frame_timeout 2.0                        double [s]: no frame for this long while streaming: reconnect

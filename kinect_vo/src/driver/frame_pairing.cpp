@@ -63,6 +63,5 @@ std::uint64_t FrameIndexGaps::add(int index) {
   return gap;
 }
 
-
 }  // namespace driver
 }  // namespace kinect_vo

@@ -8,8 +8,9 @@
 // but stamps both streams from the device's one 60 MHz counter; the stand-in from its frame clock), so a frame
 // that a loaded host reads late still finds its own partner (host arrival times paired such a frame with its
 // neighbour); a device whose timestamps do not advance is paired by host arrival time instead. Both images and
-// infos of a pair carry one stamp: the host time at which the colour frame was read, minus time_offset. Messages are published as shared pointers and never
-// touched again, so subscribers in this manager get them without a copy.
+// infos of a pair carry one stamp: the host time at which the colour frame was read, minus time_offset.
+// Messages are published as shared pointers and never touched again, so subscribers in this manager get them
+// without a copy.
 // Streams run only while any of these topics has a subscriber. Every OpenNI call happens on one device
 // thread: onInit returns at once; no device, an unplug or a silent device lead to a throttled message and
 // retries until the device is back.
@@ -93,7 +94,7 @@ class KinectDriverNodelet : public nodelet::Nodelet,
     std::string problem;  // why there is no device, or the last device error
     bool registered = false;
     std::uint64_t paired = 0, unpaired = 0, index_gaps = 0, corrupt = 0, reconnects = 0;
-    double pair_offset = 0.0;  // learned depth - colour arrival time [s]
+    double pair_offset = 0.0;  // learned depth - colour time (device timestamps) [s]
   };
 
   void onInit() override;

@@ -1,6 +1,6 @@
 #pragma once
-// ROS-free pieces of the Kinect driver: pairing depth and colour frames by host arrival time (the Kinect's
-// OpenNI2 plugin has no frame sync and stamps frames with a device counter), checking a frame's geometry,
+// ROS-free pieces of the Kinect driver: pairing depth and colour frames by time (the driver gives the device
+// timestamps: the Kinect's OpenNI2 plugin has no frame sync but one device clock), checking a frame's geometry,
 // default intrinsics from a stream's field of view, and per-frame cost statistics.
 
 #include <cmath>
@@ -15,7 +15,8 @@ namespace driver {
 
 enum class StreamKind { kDepth, kColour };
 
-/// Pairs frames of two free-running streams (depth, colour) by their host arrival time [s].
+/// Pairs frames of two free-running streams (depth, colour) by their times [s] (device timestamps, or host
+/// arrival times; the tests below feed both).
 ///
 /// The two streams run at one rate with a phase between them that the device does not tell (and host arrival
 /// adds jitter). The pairer learns that phase, `offset()` = depth time - colour time of the pairs it made, and
@@ -172,7 +173,6 @@ class FrameIndexGaps {
   int last_ = 0;
   std::uint64_t total_ = 0;
 };
-
 
 }  // namespace driver
 }  // namespace kinect_vo
