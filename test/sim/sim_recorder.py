@@ -6,7 +6,7 @@ moment no other node knows. This node tells which frame it receives by content: 
 (render_scenario.py's frame_signatures.npy; the sensor noise makes every frame's values unique) identify the
 frame, and the median of stamp - k / fps over the first frames gives the ROS time of frame 0. It publishes that
 time, latched, on sim/script_origin: kobuki_sim (~script) then follows the same trajectory from the same time 0,
-so wheel ticks, gyro and camera share one motion. Over the whole run it also tells the colour image's frame
+so wheel ticks, gyro and camera share one motion. From then on it also tells the colour image's frame
 (frame_signatures_rgb.npy) and counts the pairs whose colour and depth are of different frames: the driver pairs
 the two streams, and a pair of two moments is wrong 3D for the VO (a loaded host once made it pair neighbours).
 
@@ -14,7 +14,8 @@ It records, from the start: vo/camera_pose -> OUT/vo_camera.txt (camera optical 
 vo/odometry -> OUT/vo_base.txt (base_footprint), odom -> OUT/odom_base.txt (the Kobuki bridge's odometry),
 sim/true_pose -> OUT/sim_true_base.txt (the simulator's true base pose), all TUM format on ROS time; vo/status ->
 OUT/status.csv; OUT/pairs.csv (stamp, colour frame, depth frame of every pair told apart); and OUT/sync.json
-(time 0, the frames identified, the first frame the VO processed, pairs checked and mispaired). When the
+(time 0 and how long after it it went out, the frames identified, the first frame the VO processed, pairs checked
+and mispaired). When the
 frames have ended (ROS time past time 0 + the scenario's duration + ~settle) it writes everything and exits;
 launch files mark it required, so the run ends with it.
 
@@ -22,8 +23,8 @@ Private parameters: dataset (string, required: the rendered TUM directory), out 
 directory, created), skip_frames (int, 10: first identified frames left out, their latency is the start-up's),
 sync_frames (int, 10: identified frames after those before the first time 0 goes out), max_sync_frames (int, 60:
 frames the time 0 is refined over, within the scenario's still lead-in), settle (double [s], 2.0),
-startup_timeout (double [s, wall], 90: give up when no frame arrives), check_pairs (bool, true: tell both images
-of every pair apart over the whole run; false: stop listening to the images once time 0 is known).
+startup_timeout (double [s, wall], 90: give up when no frame arrives), check_pairs (bool, true: once time 0 is
+known, tell both images of every pair apart until the end; false: stop listening to the images then).
 """
 import json
 import math
@@ -81,8 +82,8 @@ class SimRecorder:
         self.origin_pub = rospy.Publisher("sim/script_origin", Time, queue_size=1, latch=True)
         self.image_sub = rospy.Subscriber("camera/depth_registered/image_raw", Image, self.on_depth, queue_size=2,
                                           buff_size=2 ** 24)
-        if self.check_pairs:
-            rospy.Subscriber("camera/rgb/image_raw", Image, self.on_colour, queue_size=2, buff_size=2 ** 24)
+        self.colour_sub = None  # subscribed once time 0 is out: until then the depth frames get the CPU
+        self.origin_sent_after = None  # [s] from time 0 to when it was first published (ROS time)
         rospy.Subscriber("vo/camera_pose", PoseStamped, self.on_camera_pose, queue_size=100)
         rospy.Subscriber("vo/odometry", Odometry, self.on_odometry("vo_base"), queue_size=100)
         rospy.Subscriber("odom", Odometry, self.on_odometry("odom_base"), queue_size=200)
@@ -144,6 +145,8 @@ class SimRecorder:
         # the simulated base's odometry stamped at the same time show the same moment of the motion.
         origin = float(np.median(self.origins[self.skip_frames:]))
         if self.origin is None or abs(origin - self.origin) > 5e-4:
+            if self.origin is None:
+                self.origin_sent_after = rospy.Time.now().to_sec() - origin
             self.origin = origin
             self.origin_pub.publish(Time(rospy.Time.from_sec(origin)))
         # Refine while the robot still stands (the simulator may take a new time 0 only then).
@@ -154,6 +157,9 @@ class SimRecorder:
                           f"{self.identified[-1][1]} identified, stamp latency jitter {spread:.1f} ms std)")
             if not self.check_pairs:
                 self.image_sub.unregister()
+            elif self.colour_sub is None:
+                self.colour_sub = rospy.Subscriber("camera/rgb/image_raw", Image, self.on_colour, queue_size=2,
+                                                   buff_size=2 ** 24)
 
     def on_camera_pose(self, msg: PoseStamped):
         with self.lock:
@@ -210,6 +216,7 @@ class SimRecorder:
                                          if len(self.origins) > self.skip_frames else None),
                     "first_vo_frame": (round((first_vo - self.origin) * self.fps)
                                        if first_vo is not None and self.origin is not None else None),
+                    "origin_sent_after_s": self.origin_sent_after,
                     "pairs_checked": len(self.pairs) if self.check_pairs else None,
                     "pairs_mispaired": len(mispaired) if self.check_pairs else None,
                     "mispaired_examples": mispaired[:20],
