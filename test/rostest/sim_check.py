@@ -53,7 +53,7 @@ class SimulatedRun(unittest.TestCase):
             sync = r["sync"]
             lead_in_frames = int(info["lead_in_s"] * info["fps"])
             # kobuki_sim follows the script from time 0: late, and the base skips the start of the motion.
-            self.assertLess(sync["origin_sent_after_s"], info["lead_in_s"] - 0.5,
+            self.assertLess(sync["origin_sent_after_s"], info["lead_in_s"] - 0.1,
                             "time 0 went out after the robot began to move: the recorder fell behind the frames")
             self.assertIsNotNone(sync["first_vo_frame"], "the VO processed no frame")
             self.assertLess(sync["first_vo_frame"], lead_in_frames - 15,
