@@ -4,10 +4,13 @@
 //   camera/depth_registered/image_raw (16UC1 [mm], 0 = no measurement, registered to colour) + its camera_info,
 // both in camera_rgb_optical_frame. Without depth-to-colour registration (unsupported, or registration: false)
 // depth goes to camera/depth/image_raw + camera/depth/camera_info in camera_depth_optical_frame instead.
-// 640x480 at 30 Hz. Depth and colour are paired by host arrival time (the Kinect plugin has no frame sync and
-// stamps frames with a device counter); both images and infos of a pair carry one stamp: the host time at
-// which the colour frame was read, minus time_offset. Messages are published as shared pointers and never
-// touched again, so subscribers in this manager get them without a copy.
+// 640x480 at 30 Hz. Depth and colour are paired by their device timestamps (the Kinect plugin has no frame sync,
+// but stamps both streams from the device's one 60 MHz counter; the stand-in from its frame clock), so a frame
+// that a loaded host reads late still finds its own partner (host arrival times paired such a frame with its
+// neighbour); a device whose timestamps do not advance is paired by host arrival time instead. Both images and
+// infos of a pair carry one stamp: the host time at which the colour frame was read, minus time_offset.
+// Messages are published as shared pointers and never touched again, so subscribers in this manager get them
+// without a copy.
 // Streams run only while any of these topics has a subscriber. Every OpenNI call happens on one device
 // thread: onInit returns at once; no device, an unplug or a silent device lead to a throttled message and
 // retries until the device is back.
@@ -79,7 +82,8 @@ class KinectDriverNodelet : public nodelet::Nodelet,
   /// A frame copied out of OpenNI into the message it will be published as, waiting for its partner.
   struct PendingImage {
     sensor_msgs::ImagePtr image;
-    double cost_ms = 0.0;  ///< time spent on it so far [ms]
+    double cost_ms = 0.0;    ///< time spent on it so far [ms]
+    double host_time = 0.0;  ///< when it was read, minus time_offset [s]: the pair's stamp
   };
   using Pairer = driver::FramePairer<PendingImage>;
 
@@ -90,7 +94,7 @@ class KinectDriverNodelet : public nodelet::Nodelet,
     std::string problem;  // why there is no device, or the last device error
     bool registered = false;
     std::uint64_t paired = 0, unpaired = 0, index_gaps = 0, corrupt = 0, reconnects = 0;
-    double pair_offset = 0.0;  // learned depth - colour arrival time [s]
+    double pair_offset = 0.0;  // learned depth - colour time (device timestamps) [s]
   };
 
   void onInit() override;
@@ -140,6 +144,9 @@ class KinectDriverNodelet : public nodelet::Nodelet,
   double depth_hfov_ = 0.0, depth_vfov_ = 0.0, colour_hfov_ = 0.0, colour_vfov_ = 0.0;  // [rad]
   Pairer pairer_;
   driver::FrameIndexGaps depth_gaps_, colour_gaps_;
+  // Last device timestamp per stream [s] (depth, colour), and whether they advance (else pair by host time).
+  double last_device_time_[2] = {-1.0, -1.0};
+  bool pair_by_device_time_ = true;
   SteadyClock::time_point last_frame_;
 
   // Shared between threads.
@@ -504,6 +511,8 @@ void KinectDriverNodelet::stopStreams() {
   depth_stream_.stop();
   colour_stream_.stop();
   pairer_.reset();
+  last_device_time_[0] = last_device_time_[1] = -1.0;
+  pair_by_device_time_ = true;
   streaming_ = false;
   setState("connected, idle (no subscriber)");
 }
@@ -516,6 +525,7 @@ void KinectDriverNodelet::handleFrame(driver::StreamKind kind, openni::VideoStre
     return;
   }
   const double host_time = (ros::Time::now() - ros::Duration(time_offset_)).toSec();
+  const double device_time = frame.getTimestamp() * 1e-6;  // [us] of the device clock
   last_frame_ = started;
   const bool depth = kind == driver::StreamKind::kDepth;
   const std::uint64_t gap = (depth ? depth_gaps_ : colour_gaps_).add(frame.getFrameIndex());
@@ -550,8 +560,17 @@ void KinectDriverNodelet::handleFrame(driver::StreamKind kind, openni::VideoStre
   image.data.assign(data, data + static_cast<std::size_t>(image.step) * kHeight);  // one copy, no zero-fill
   frame.release();  // back to OpenNI at once
   pending.cost_ms = msSince(started);
+  pending.host_time = host_time;
 
-  auto pair = pairer_.add(kind, std::move(pending), host_time);
+  double& last_device_time = last_device_time_[depth ? 0 : 1];
+  if (pair_by_device_time_ && last_device_time >= 0.0 && !(device_time > last_device_time)) {
+    pair_by_device_time_ = false;
+    pairer_.reset();
+    NODELET_WARN("the Kinect's %s timestamps do not advance (%.6f s after %.6f s): pairing by host arrival time "
+                 "until the streams restart", depth ? "depth" : "colour", device_time, last_device_time);
+  }
+  last_device_time = device_time;
+  auto pair = pairer_.add(kind, std::move(pending), pair_by_device_time_ ? device_time : host_time);
   if (pair) publishPair(*pair, kind, started);
   std::lock_guard<std::mutex> lock(status_mutex_);
   status_.paired = pairer_.paired();
@@ -589,7 +608,7 @@ sensor_msgs::CameraInfoPtr KinectDriverNodelet::cameraInfo(camera_info_manager::
 
 void KinectDriverNodelet::publishPair(Pairer::Pair& pair, driver::StreamKind completed_by,
                                       SteadyClock::time_point started) {
-  const ros::Time stamp(pair.colour_time);
+  const ros::Time stamp(pair.colour.host_time);
   sensor_msgs::ImagePtr rgb = pair.colour.image, depth = pair.depth.image;
   rgb->header.stamp = stamp;
   rgb->header.frame_id = rgb_frame_id_;

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -239,4 +240,57 @@ TEST(FrameIndexGaps, CountsSkippedIndicesNotRestarts) {
   gaps.reset();
   EXPECT_EQ(gaps.add(50), 0u);
   EXPECT_EQ(gaps.total(), 2u);
+}
+
+// The stand-in Kinect on a loaded host (the sim_rotation failure): each stream's frame k is due at device time
+// k/30 (depth 7 ms after colour), but a stream's thread that decodes a frame on demand, or is not scheduled,
+// hands it over up to `max_delay` late, each stream on its own. Returns (depth id, colour id) of the pairs made
+// on host arrival times (by_device_time false, as the driver paired before) or on the device timestamps.
+std::vector<std::pair<int, int>> pairUnderLoad(bool by_device_time, double max_delay, int frames) {
+  struct Arrival {
+    StreamKind kind;
+    int id;
+    double device, host;
+  };
+  std::vector<Arrival> arrivals;
+  std::uint32_t state = 12345;  // a fixed linear congruential sequence: the same "load" every run
+  auto delay = [&] {
+    state = state * 1664525u + 1013904223u;
+    // Most frames come nearly on time; about one in three is held up by up to max_delay.
+    const double share = static_cast<double>(state >> 8) / (1u << 24);
+    return share < 0.66 ? 0.001 : 0.001 + max_delay * (share - 0.66) / 0.34;
+  };
+  const double host_epoch = 1.7e9;  // host clock [s]; the device clock starts at 0
+  for (int k = 0; k < frames; ++k) {
+    const double colour = k * kPeriod, depth = k * kPeriod + 0.007;
+    arrivals.push_back({StreamKind::kColour, k, colour, host_epoch + colour + 0.004 + delay()});
+    arrivals.push_back({StreamKind::kDepth, k, depth, host_epoch + depth + 0.004 + delay()});
+  }
+  std::stable_sort(arrivals.begin(), arrivals.end(),
+                   [](const Arrival& a, const Arrival& b) { return a.host < b.host; });
+  FramePairer<int> pairer;
+  std::vector<std::pair<int, int>> pairs;
+  for (const Arrival& a : arrivals)
+    if (auto p = pairer.add(a.kind, a.id, by_device_time ? a.device : a.host)) pairs.emplace_back(p->depth, p->colour);
+  return pairs;
+}
+
+int mispaired(const std::vector<std::pair<int, int>>& pairs) {
+  return static_cast<int>(std::count_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.first != p.second; }));
+}
+
+TEST(FramePairer, HostArrivalUnderLoadPairsLateFramesWithNeighbours) {
+  // What the driver did before: frames up to 60 ms late (two frame periods) put colour k with depth k+-1.
+  EXPECT_EQ(mispaired(pairUnderLoad(false, 0.0, 300)), 0);
+  const auto pairs = pairUnderLoad(false, 0.060, 300);
+  EXPECT_GT(mispaired(pairs), 10) << pairs.size() << " pairs";
+}
+
+TEST(FramePairer, DeviceTimestampsKeepEveryPairTogetherUnderLoad) {
+  for (double max_delay : {0.0, 0.030, 0.060, 0.150}) {
+    const auto pairs = pairUnderLoad(true, max_delay, 300);
+    EXPECT_EQ(mispaired(pairs), 0) << "max delay " << max_delay;
+    // A late frame can still miss its partner (the pairer keeps one waiting frame per stream), but most pair.
+    EXPECT_GT(pairs.size(), max_delay > 0.1 ? 100u : 190u) << "max delay " << max_delay;
+  }
 }
