@@ -193,11 +193,13 @@ class StandinStream : public oni::driver::StreamBase {
       const long frame_k = k++;
       if (!device_->alive) continue;  // unplugged: nothing comes any more
       if (!config_.loop && static_cast<std::size_t>(frame_k) >= source_->size()) continue;
-      if (type_ == ONI_SENSOR_COLOR && config_.colour_lag > 0.0) {
-        // A fixed share of the lag per frame (Knuth's multiplicative hash), so runs see the same late frames.
-        const double share = static_cast<double>((static_cast<std::uint32_t>(frame_k) * 2654435761u) >> 8) / (1u << 24);
-        if (wake_.wait_for(lock, std::chrono::duration<double>(share * config_.colour_lag), [this] { return !running_; }))
-          break;
+      const double lag = type_ == ONI_SENSOR_DEPTH ? config_.depth_lag : config_.colour_lag;
+      if (lag > 0.0) {
+        // A fixed share of the lag per frame and stream (Knuth's multiplicative hash), so runs see the same late
+        // frames.
+        const std::uint32_t key = static_cast<std::uint32_t>(frame_k) ^ (type_ == ONI_SENSOR_DEPTH ? 0x5bd1e995u : 0u);
+        const double share = static_cast<double>((key * 2654435761u) >> 8) / (1u << 24);
+        if (wake_.wait_for(lock, std::chrono::duration<double>(share * lag), [this] { return !running_; })) break;
       }
       lock.unlock();
       serve(static_cast<std::size_t>(frame_k) % source_->size(), frame_k * period + delay);

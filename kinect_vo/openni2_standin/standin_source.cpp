@@ -41,6 +41,7 @@ StandinConfig StandinConfig::fromEnvironment() {
   c.corrupt_every = static_cast<int>(envNumber("KINECT_STANDIN_CORRUPT_EVERY", 0));
   c.cache_frames = static_cast<int>(envNumber("KINECT_STANDIN_CACHE", c.cache_frames));
   c.colour_lag = std::max(0.0, envNumber("KINECT_STANDIN_COLOUR_LAG_MS", 0.0)) * 1e-3;
+  c.depth_lag = std::max(0.0, envNumber("KINECT_STANDIN_DEPTH_LAG_MS", 0.0)) * 1e-3;
   return c;
 }
 
@@ -50,6 +51,7 @@ std::string StandinConfig::describe() const {
     << depth_delay * 1e3 << " ms after colour";
   if (!unplug_file.empty()) s << ", unplugged while '" << unplug_file << "' exists";
   if (colour_lag > 0.0) s << ", colour up to " << colour_lag * 1e3 << " ms late";
+  if (depth_lag > 0.0) s << ", depth up to " << depth_lag * 1e3 << " ms late";
   if (unplug_at >= 0.0) s << ", unplugged at " << unplug_at << " s for " << unplug_for << " s";
   if (corrupt_every > 0) s << ", every " << corrupt_every << "th frame corrupt";
   return s.str();

@@ -33,9 +33,10 @@ struct StandinConfig {
   int corrupt_every = 0;           ///< KINECT_STANDIN_CORRUPT_EVERY [frames]: every Nth frame of each stream
                                    ///< comes at 320x240 (a corrupt frame); 0: never
   int cache_frames = 300;          ///< KINECT_STANDIN_CACHE [frames]: decoded frames kept in memory
-  /// KINECT_STANDIN_COLOUR_LAG_MS [ms]: colour frame k leaves up to this much late (a fixed pseudo-random share
-  /// of it per k), as on a host too loaded to read one stream in time; its device timestamp stays k / fps. 0: never
-  double colour_lag = 0.0;
+  /// KINECT_STANDIN_COLOUR_LAG_MS, KINECT_STANDIN_DEPTH_LAG_MS [ms]: frame k of that stream leaves up to this much
+  /// late (a fixed pseudo-random share of it per k and stream), as on a host too loaded to read a stream in time;
+  /// its device timestamp stays k / fps (+ depth_delay). 0: never
+  double colour_lag = 0.0, depth_lag = 0.0;
 
   static StandinConfig fromEnvironment();
   /// One line for logs.

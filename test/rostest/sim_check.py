@@ -6,9 +6,9 @@ truth. Tolerances (private parameters, any subset): max_drift_m, max_drift_deg (
 pose at any time of the run), max_heading_error_per_turn_deg (rotation), max_end_error_m (translation: where the
 base ends vs where it truly ends). The gyro odometry is checked to follow the same motion (max_odometry_end_error_m,
 max_odometry_heading_error_deg), which shows the simulator was in step with the camera. Every colour/depth pair
-the driver published must be of one frame (the recorder tells both images apart). colour_lag_ms (double [ms], 0)
-makes the stand-in hand over colour frames up to that much late, as a loaded host does
-(KINECT_STANDIN_COLOUR_LAG_MS)."""
+the driver published must be of one frame (the recorder tells both images apart). colour_lag_ms, depth_lag_ms (double [ms], 0)
+make the stand-in hand over that stream's frames up to that much late, as a loaded host does
+(KINECT_STANDIN_COLOUR_LAG_MS, KINECT_STANDIN_DEPTH_LAG_MS)."""
 import json
 import math
 import os
@@ -38,9 +38,9 @@ class SimulatedRun(unittest.TestCase):
         cache = os.path.join(tempfile.gettempdir(), "kinect_vo_sim_cache", scenario + "_short")
         info = render_scenario.write_tum(cache, scenario, True, seed=1, log=rospy.loginfo)
         run = tempfile.mkdtemp(prefix=f"sim_{scenario}_")
-        colour_lag_ms = limit("colour_lag_ms") or 0.0
         # Inherited by roslaunch and so by the stand-in in the nodelet manager.
-        os.environ["KINECT_STANDIN_COLOUR_LAG_MS"] = f"{colour_lag_ms:g}"
+        os.environ["KINECT_STANDIN_COLOUR_LAG_MS"] = f"{limit('colour_lag_ms') or 0.0:g}"
+        os.environ["KINECT_STANDIN_DEPTH_LAG_MS"] = f"{limit('depth_lag_ms') or 0.0:g}"
         try:
             code = run_experiments.run_scenario(cache, run, timeout_s=90.0, log=rospy.loginfo)
             with open(os.path.join(run, "roslaunch.log")) as f:
