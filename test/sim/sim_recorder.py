@@ -138,12 +138,18 @@ class SimRecorder:
         stamp = msg.header.stamp.to_sec()
         self.identified.append((stamp, k))
         self.origins.append(stamp - k / self.fps)
-        if len(self.origins) < self.skip_frames + self.sync_frames:
-            return
+        count = len(self.origins)
+        skip = self.skip_frames
+        if count < self.skip_frames + self.sync_frames:
+            # A loaded host hands this node few frames: time 0 must still be out before the robot moves (the
+            # simulator follows the script from it), so then it goes with what there is, the first half left out.
+            if count < 4 or stamp - float(np.median(self.origins[count // 2:])) < self.lead_in - 2.5:
+                return
+            skip = count // 2
         # A stamp is the host time the frame arrived: device time plus a latency, largest while the graph starts
         # up. Time 0 is taken at the typical latency (the median after the first frames), so a frame's stamp and
         # the simulated base's odometry stamped at the same time show the same moment of the motion.
-        origin = float(np.median(self.origins[self.skip_frames:]))
+        origin = float(np.median(self.origins[skip:]))
         if self.origin is None or abs(origin - self.origin) > 5e-4:
             if self.origin is None:
                 self.origin_sent_after = rospy.Time.now().to_sec() - origin
