@@ -6,8 +6,8 @@ truth. Tolerances (private parameters, any subset): max_drift_m, max_drift_deg (
 pose at any time of the run), max_heading_error_per_turn_deg (rotation), max_end_error_m (translation: where the
 base ends vs where it truly ends). The gyro odometry is checked to follow the same motion (max_odometry_end_error_m,
 max_odometry_heading_error_deg), which shows the simulator was in step with the camera. Every colour/depth pair
-the driver published must be of one frame (the recorder tells both images apart). colour_lag_ms, depth_lag_ms (double [ms], 0)
-make the stand-in hand over that stream's frames up to that much late, as a loaded host does
+the driver published must be of one frame (the recorder tells both images apart). colour_lag_ms, depth_lag_ms
+(double [ms], 0) make the stand-in hand over that stream's frames up to that much late, as a loaded host does
 (KINECT_STANDIN_COLOUR_LAG_MS, KINECT_STANDIN_DEPTH_LAG_MS)."""
 import json
 import math

@@ -14,8 +14,8 @@ bags/tum_fr1_rpy_sample/ has them), groundtruth.txt (camera optical frame in the
 from 0), base_groundtruth.txt (the base's true pose, TUM format, 100 Hz), base_script.txt (t x y theta of the base
 relative to its start, 100 Hz: what kobuki_sim follows), frame_signatures.npy (depth values of fixed pixels per
 frame: lets a listener tell which frame it receives), frame_signatures_rgb.npy (the same for the decoded colour
-images' green channel: tells whether a colour/depth pair is of one frame), scenario.json. An existing DIR with the same scenario.json
-is reused (a cache).
+images' green channel: tells whether a colour/depth pair is of one frame), scenario.json. An existing DIR with the
+same scenario.json is reused (a cache).
 """
 import argparse
 import hashlib

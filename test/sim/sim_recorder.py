@@ -15,9 +15,8 @@ vo/odometry -> OUT/vo_base.txt (base_footprint), odom -> OUT/odom_base.txt (the 
 sim/true_pose -> OUT/sim_true_base.txt (the simulator's true base pose), all TUM format on ROS time; vo/status ->
 OUT/status.csv; OUT/pairs.csv (stamp, colour frame, depth frame of every pair told apart); and OUT/sync.json
 (time 0 and how long after it it went out, the frames identified, the first frame the VO processed, pairs checked
-and mispaired). When the
-frames have ended (ROS time past time 0 + the scenario's duration + ~settle) it writes everything and exits;
-launch files mark it required, so the run ends with it.
+and mispaired). When the frames have ended (ROS time past time 0 + the scenario's duration + ~settle) it writes
+everything and exits; launch files mark it required, so the run ends with it.
 
 Private parameters: dataset (string, required: the rendered TUM directory), out (string, required: output
 directory, created), skip_frames (int, 10: first identified frames left out, their latency is the start-up's),
