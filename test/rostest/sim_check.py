@@ -64,8 +64,8 @@ class SimulatedRun(unittest.TestCase):
             # Colour and depth of two moments give the VO wrong 3D points; in a turn that once cost 19.5 deg.
             self.assertGreaterEqual(sync.get("pairs_checked") or 0, 10, "almost no colour/depth pair was checked")
             self.assertEqual(sync["pairs_mispaired"], 0,
-                             f"{sync['pairs_mispaired']} of {sync['pairs_checked']} colour/depth pairs are of different "
-                             f"frames (colour, depth): {sync['mispaired_examples']}")
+                             f"{sync['pairs_mispaired']} of {sync['pairs_checked']} colour/depth pairs are of "
+                             f"different frames (colour, depth): {sync['mispaired_examples']}")
             tracked = sum(v for k, v in r["vo_status"].items() if k in ("TRACKING", "STATIC", "RECOVERED"))
             self.assertGreaterEqual(tracked, 0.95 * sync["vo_frames"], f"states {r['vo_status']}")
             vo, odom = r["vo"], r["odometry"]
