@@ -15,9 +15,8 @@ vo/odometry -> OUT/vo_base.txt (base_footprint), odom -> OUT/odom_base.txt (the 
 sim/true_pose -> OUT/sim_true_base.txt (the simulator's true base pose), all TUM format on ROS time; vo/status ->
 OUT/status.csv; OUT/pairs.csv (stamp, colour frame, depth frame of every pair told apart); and OUT/sync.json
 (time 0 and how long after it it went out, the frames identified, the first frame the VO processed, pairs checked
-and mispaired). When the
-frames have ended (ROS time past time 0 + the scenario's duration + ~settle) it writes everything and exits;
-launch files mark it required, so the run ends with it.
+and mispaired). When the frames have ended (ROS time past time 0 + the scenario's duration + ~settle) it writes
+everything and exits; launch files mark it required, so the run ends with it.
 
 Private parameters: dataset (string, required: the rendered TUM directory), out (string, required: output
 directory, created), skip_frames (int, 10: first identified frames left out, their latency is the start-up's),
@@ -138,12 +137,18 @@ class SimRecorder:
         stamp = msg.header.stamp.to_sec()
         self.identified.append((stamp, k))
         self.origins.append(stamp - k / self.fps)
-        if len(self.origins) < self.skip_frames + self.sync_frames:
-            return
+        count = len(self.origins)
+        skip = self.skip_frames
+        if count < self.skip_frames + self.sync_frames:
+            # A loaded host hands this node few frames: time 0 must still be out before the robot moves (the
+            # simulator follows the script from it), so then it goes with what there is, the first half left out.
+            if count < 4 or stamp - float(np.median(self.origins[count // 2:])) < self.lead_in - 2.5:
+                return
+            skip = count // 2
         # A stamp is the host time the frame arrived: device time plus a latency, largest while the graph starts
         # up. Time 0 is taken at the typical latency (the median after the first frames), so a frame's stamp and
         # the simulated base's odometry stamped at the same time show the same moment of the motion.
-        origin = float(np.median(self.origins[self.skip_frames:]))
+        origin = float(np.median(self.origins[skip:]))
         if self.origin is None or abs(origin - self.origin) > 5e-4:
             if self.origin is None:
                 self.origin_sent_after = rospy.Time.now().to_sec() - origin
