@@ -1,7 +1,8 @@
 """CI version of the fault-injection run over the core: every kind of the corpus, built from the first 30 frames of
 the sample sequence in bags/, through kinect_vo_offline. No crash, no NaN, no corrupted frame in the map, every
 corrupted frame in a state its kind allows, tracking back within the frames and the camera within the distance
-of the clean run that its kind allows (fault_report.LIMITS), and no kind missing. The full run: run_fault_injection.py."""
+of the clean run that its kind allows (fault_report.LIMITS), and no kind missing. The full run:
+run_fault_injection.py."""
 import os
 import sys
 
