@@ -238,8 +238,8 @@ TEST(SafeInput, CulledPosesFreeTheirObservations) {
   }
   EXPECT_EQ(map.poseCount(), 40u);
   EXPECT_FALSE(map.poses()[0].landmark_ids.empty());  // a keyframe keeps what it saw
-  for (int p = 1; p < 34; ++p) EXPECT_TRUE(map.poses()[p].landmark_ids.empty()) << p;
-  for (int p = 34; p < 40; ++p) EXPECT_FALSE(map.poses()[p].landmark_ids.empty()) << p;
+  for (int p = 1; p <= 34; ++p) EXPECT_TRUE(map.poses()[p].landmark_ids.empty()) << p;  // older than 5 poses
+  for (int p = 35; p < 40; ++p) EXPECT_FALSE(map.poses()[p].landmark_ids.empty()) << p;
   LocalModel model;
   map.extractLocalModel({3, 1}, model);
   EXPECT_FALSE(model.landmark_ids.empty());

@@ -4,6 +4,7 @@
 // point; a refused one leaves the output untouched.
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "fuzz_input.h"
@@ -11,9 +12,14 @@
 
 namespace {
 
-void check(bool ok) {
-  if (!ok) std::abort();
-}
+// A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
+#define check(condition)                                                     \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
+      std::abort();                                                          \
+    }                                                                        \
+  } while (false)
 
 const char* const kModels[] = {"plumb_bob", "rational_polynomial", "equidistant", ""};
 

@@ -5,6 +5,7 @@
 // neither throws nor returns a non-finite pose.
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "fuzz_input.h"
@@ -13,9 +14,14 @@
 
 namespace {
 
-void check(bool ok) {
-  if (!ok) std::abort();
-}
+// A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
+#define check(condition)                                                     \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
+      std::abort();                                                          \
+    }                                                                        \
+  } while (false)
 
 void fill(kinect_vo::fuzz::FuzzInput& in, kinect_vo_msgs::FeatureFrame& msg) {
   const uint8_t flags = in.take<uint8_t>();
@@ -78,7 +84,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     check(f.points.size() == f.keypoints.size());
     check(f.size() == 0 || f.descriptors.rows == static_cast<int>(f.size()));
     for (const Eigen::Vector3f& p : f.points) check(p.allFinite() && p.z() > 0.0f);
-    check(features.camera.validate().empty());
+    // A frame without features needs no camera (a rejected frame carries only its reason).
+    check(f.size() == 0 || features.camera.validate().empty());
     const kinect_vo::FrameResult result = estimator.estimate(features);
     check(result.world_T_camera.matrix().allFinite());
   }

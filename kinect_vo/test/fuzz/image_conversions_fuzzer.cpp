@@ -5,6 +5,7 @@
 // accepted depth is finite and non-negative.
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include <opencv2/core.hpp>
@@ -16,9 +17,14 @@
 
 namespace {
 
-void check(bool ok) {
-  if (!ok) std::abort();
-}
+// A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
+#define check(condition)                                                     \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
+      std::abort();                                                          \
+    }                                                                        \
+  } while (false)
 
 const char* const kEncodings[] = {"bgr8", "rgb8", "mono8", "bgra8", "rgba8", "16UC1", "mono16", "32FC1", "yuv422", ""};
 

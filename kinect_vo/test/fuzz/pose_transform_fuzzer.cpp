@@ -6,6 +6,7 @@
 // output untouched.
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "fuzz_input.h"
@@ -13,9 +14,14 @@
 
 namespace {
 
-void check(bool ok) {
-  if (!ok) std::abort();
-}
+// A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
+#define check(condition)                                                     \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
+      std::abort();                                                          \
+    }                                                                        \
+  } while (false)
 
 void checkIsometry(const Eigen::Isometry3d& t) {
   check(t.matrix().allFinite());

@@ -6,6 +6,7 @@
 // order.
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
@@ -14,9 +15,14 @@
 
 namespace {
 
-void check(bool ok) {
-  if (!ok) std::abort();
-}
+// A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
+#define check(condition)                                                     \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
+      std::abort();                                                          \
+    }                                                                        \
+  } while (false)
 
 bool stampOk(double t) { return std::isfinite(t) && t >= 0.0 && t <= kinect_vo::kMaxDatasetStamp; }
 
