@@ -64,6 +64,11 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   path/max_poses: 10000           # int [-]: vo/path keeps the newest this many poses
   trajectory/max_poses: 1000000   # int [-]: poses kept for vo/save_trajectory (64 B each: 64 MB, 9.3 h at 30 Hz);
                                   #   beyond it the oldest are dropped (logged, and noted in the saved header)
+  # Memory that still grows with time: the landmark map keeps one pose record per frame (~160 B; keyframes keep
+  # their observations). Measured with kinect_vo_offline --loops 40 --no-map on bags/tum_fr1_rpy_sample (2400
+  # frames, rss.csv): +0.39 KB per frame, i.e. ~42 MB per hour at 30 Hz (was 2.2 KB per frame, 231 MB per hour,
+  # before culled poses freed their observations); the landmarks themselves level off (~18k here). vo/reset
+  # frees all of it.
   output_directory: ""            # string: vo/save_trajectory and vo/save_landmarks write only inside this directory
                                   #   (created if missing; relative request paths are relative to it); a path that
                                   #   resolves outside it ('..', a symlink, an absolute path elsewhere) is refused.
