@@ -34,7 +34,7 @@ bool parseCount(const std::string& word, std::uint64_t max, std::uint64_t& out) 
   for (const char c : word) {
     if (c < '0' || c > '9') return false;
     const std::uint64_t digit = static_cast<std::uint64_t>(c - '0');
-    if (value > (max - digit) / 10) return false;  // value * 10 + digit > max
+    if (digit > max || value > (max - digit) / 10) return false;  // value * 10 + digit > max
     value = value * 10 + digit;
   }
   out = value;

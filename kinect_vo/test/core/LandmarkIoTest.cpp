@@ -161,6 +161,9 @@ TEST(LandmarkIo, AbsurdCountsAreRefusedBeforeAnythingIsAllocated) {
   EXPECT_NE(why.find("truncated"), std::string::npos) << why;
   why = parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 32\n" + std::string(33, 'd'), "x.pcd", out);
   EXPECT_NE(why.find("after its descriptors"), std::string::npos) << why;
+  // Values just past their bounds: an unknown version, descriptors wider than 4096 bytes.
+  EXPECT_NE(parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 3 1 32 x\n" + std::string(32, 'd'), "x.pcd", out), "");
+  EXPECT_NE(parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 4097\n" + std::string(4097, 'd'), "x.pcd", out), "");
   ASSERT_EQ(parseLandmarks(one_point, "KINECT_VO_DESCRIPTORS 1 1 32\n" + std::string(32, 'd'), "x.pcd", out), "");
   EXPECT_EQ(out.size(), 1u);  // an id-less pair of an earlier version still loads
 }

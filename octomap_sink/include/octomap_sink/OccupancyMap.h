@@ -153,8 +153,9 @@ public:
   /// at opposite ends of the map's extent would otherwise ask for 65536 x 65536 cells (4 GiB).
   ProjectedGrid projectedMap(double min_z, double max_z, std::uint64_t max_cells = kMaxProjectedCells) const;
 
-  /// Default cell limit of projectedMap() [cells]: 2^26, 64 MiB, an 819 m square at 0.10 m.
-  static constexpr std::uint64_t kMaxProjectedCells = std::uint64_t(1) << 26;
+  /// Default cell limit of projectedMap() [cells]: 2^24, 16 MiB, a 409 m square at 0.10 m (a
+  /// building; beyond it the grid would take longer to fill than a publish period allows).
+  static constexpr std::uint64_t kMaxProjectedCells = std::uint64_t(1) << 24;
 
   /// Occupied leaves grouped by depth, for depth 0..max_depth (entry i has depth i; most are
   /// empty). With max_depth < 16 the tree is read as if cut at that depth: a coarse cube is

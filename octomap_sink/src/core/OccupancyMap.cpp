@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace octomap_sink
 {
@@ -285,6 +286,16 @@ ProjectedGrid OccupancyMap::projectedMap(double min_z, double max_z, std::uint64
     grid.problem = why.str();
     return grid;
   }
+  // Leaves stacked in z over the same cells leave equal footprints; each is filled once, occupied
+  // ones only (they win over free ones anyway), so the fill costs about the grid, not the leaves.
+  std::sort(footprints.begin(), footprints.end(), [](const Footprint& a, const Footprint& b) {
+    return std::tie(a.x0, a.y0, a.n, b.occupied) < std::tie(b.x0, b.y0, b.n, a.occupied);
+  });
+  footprints.erase(std::unique(footprints.begin(), footprints.end(),
+                               [](const Footprint& a, const Footprint& b) {
+                                 return a.x0 == b.x0 && a.y0 == b.y0 && a.n == b.n;
+                               }),
+                   footprints.end());
   grid.width = std::uint32_t(width);
   grid.height = std::uint32_t(height);
   grid.origin_x = tree_->keyToCoord(octomap::key_type(min_x)) - res / 2.0;

@@ -207,3 +207,18 @@ TEST(MapRobustness, MessagePayloadsWithAbsurdResolutionsAreRefused)
   }
   EXPECT_DOUBLE_EQ(map.resolution(), 0.10);
 }
+
+// Found by map_file_fuzzer (timeout-bcaff195..., kept in corpus/map_file/): a 36-byte binary payload of a
+// few leaves 819 m wide made projectedMap() fill 8192 x 8192 cells once per leaf, 13 s under the
+// sanitizers. Now such a grid is over the cell limit, and equal footprints are filled once.
+TEST(MapRobustness, AFewHugeLeavesDoNotMakeTheProjectedMapSlow)
+{
+  const std::vector<std::uint8_t> payload = {0x00, 0xc0, 0x03, 0x00, 0x03, 0x00, 0xf8, 0x00, 0x58, 0x00, 0x03, 0x00, 0x03, 0x00, 0xf1, 0x00, 0x00, 0x00, 0x03, 0x00, 0x03, 0x02, 0x0f, 0x0c, 0x0f, 0x00, 0x2d, 0x00, 0x00, 0x00, 0x00, 0x41, 0x00, 0x26, 0x0a, 0x00};
+  OccupancyMap map;
+  ASSERT_EQ(map.fromBinaryBytes(std::vector<std::int8_t>(payload.begin(), payload.end()), 0.1), "");
+  const auto start = std::chrono::steady_clock::now();
+  const octomap_sink::ProjectedGrid grid = map.projectedMap(-1.0, 2.0);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));  // generous: no hang
+  EXPECT_EQ(grid.width, 0u);
+  EXPECT_NE(grid.problem.find("8192 x 8192 cells"), std::string::npos) << grid.problem;
+}
