@@ -90,11 +90,12 @@ std::string viewXyz(const sensor_msgs::PointCloud2& cloud, CloudView& view)
         << " x " << height << " points";
     return why.str();
   }
-  const std::uint8_t* first = cloud.data.data() + x->offset;
+  // Only with points: an empty cloud may have no data, and an offset past it is no pointer at all.
+  const std::uint8_t* first = count == 0 ? nullptr : cloud.data.data() + x_offset;
   if (count > 0 && reinterpret_cast<std::uintptr_t>(first) % alignof(float) != 0)
     return "the cloud's data is not aligned for float reads";
 
-  view.xyz = count == 0 ? nullptr : reinterpret_cast<const float*>(first);
+  view.xyz = reinterpret_cast<const float*>(first);
   view.count = std::size_t(count);
   view.stride_floats = std::size_t(point_step / 4);
   return {};

@@ -168,6 +168,17 @@ TEST(Conversions, OffsetsThatWrapThirtyTwoBitArithmeticAreRefused)
   c = good;
   c.height = 0xffffffffu;  // (height - 1) x row_step needs 64 bits
   EXPECT_TRUE(refused(c));
+  // No points, no data, x far out: fine, and no pointer is made past the (absent) data.
+  c = good;
+  c.fields = {field("x", 0xfffffff0u), field("y", 0xfffffff4u), field("z", 0xfffffff8u)};
+  c.point_step = 0xfffffffcu;
+  c.width = c.height = 0;
+  c.row_step = 0;
+  c.data.clear();
+  conv::CloudView empty;
+  ASSERT_EQ(conv::viewXyz(c, empty), "");
+  EXPECT_EQ(empty.xyz, nullptr);
+  EXPECT_EQ(empty.count, 0u);
 }
 
 TEST(Conversions, PoseIsNormalisedAndNonFinitePosesAreRefused)
