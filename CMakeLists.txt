@@ -18,6 +18,11 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/regression ${CMAKE_CURRENT_SOURCE_DIR}/test/fault_injection ${CMAKE_CURRENT_SOURCE_DIR}/test/sim --junitxml=${_results}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
+  # The gate's own checks (count_results.py, check_result_names.py) on cases with a known answer.
+  catkin_run_tests_target(pytest gate pytest-gate.xml
+    COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/gate --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-gate.xml"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
   # The nodelet graph on the sample bag (accuracy, rates, zero-copy, TF, services): one rostest per file.
   # Tests of the map server's outputs are named *_map.test and run only when the octomap_sink package is there.
   find_package(rostest REQUIRED)
