@@ -83,8 +83,11 @@ run_tests() {
   rm -rf "$WS/build/test_results"
   local extra_failures=0
   set +e
+  local ci_arg=()
+  [ "$CI_FLAG" = ON ] && ci_arg=(--ci)
   # Two tests writing one result file: one result overwrites the other, so a failure can vanish.
-  "$PY" "$ROOT/test/gate/check_result_names.py" "$WS/build" --source-root "$ROOT" || extra_failures=$((extra_failures + 1))
+  "$PY" "$ROOT/test/gate/check_result_names.py" "$WS/build" --source-root "$ROOT" "${ci_arg[@]}" ||
+    extra_failures=$((extra_failures + 1))
   # catkin_make run_tests exits 0 when tests fail (the result files say so), but non-zero when a test
   # target does not build: that is a failure too, not "0 tests".
   (cd "$WS" && catkin_make "${targets[@]}" -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY -DCI=$CI_FLAG)
@@ -93,8 +96,6 @@ run_tests() {
     echo "[setup] FAILED: building or starting the tests failed (catkin_make ${targets[*]} exit $build_rc)"
     extra_failures=$((extra_failures + 1))
   fi
-  local ci_arg=()
-  [ "$CI_FLAG" = ON ] && ci_arg=(--ci)
   "$PY" "$ROOT/test/count_results.py" "$WS/build/test_results" --extra-failures "$extra_failures" "${ci_arg[@]}"
   local rc=$?
   set -e

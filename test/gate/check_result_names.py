@@ -9,10 +9,11 @@ vanish. The result files are:
   - one per <test> of a rostest: <results>/<package of the .test file>/rosunit-<test-name>.xml (rosunit's
     naming, with the same character replacements).
 
-A .test file below a package's test/ folder that no CMakeLists registers is a suite that silently vanished.
+A .test file below a package's test/ folder that no CMakeLists registers is a suite that silently vanished:
+listed always, a failure with --ci (a user's build may leave a part out with a warning, CI may not).
 
-Usage: check_result_names.py BUILD_DIR [--source-root DIR]
-Exit status 0 when every result name is unique and every .test file is registered, 1 otherwise.
+Usage: check_result_names.py BUILD_DIR [--source-root DIR] [--ci]
+Exit status 0 when every result name is unique (and, with --ci, every .test file is registered), 1 otherwise.
 """
 import argparse
 import collections
@@ -83,7 +84,9 @@ def unregistered_test_files(source_root, registered):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('build_dir', help='the workspace build folder (holds CTestTestfile.cmake files)')
-    parser.add_argument('--source-root', help='also fail for .test files below it that no CMakeLists registers')
+    parser.add_argument('--source-root', help='also list .test files below it that no CMakeLists registers')
+    parser.add_argument('--ci', action='store_true', default=os.environ.get('CI', '').lower() == 'true',
+                        help='an unregistered .test file is a failure (default: CI=true)')
     args = parser.parse_args()
 
     targets, rostests = registered_tests(args.build_dir)
@@ -118,8 +121,9 @@ def main():
                 print('         %s' % what)
     if args.source_root:
         for path in unregistered_test_files(args.source_root, [t for _, t, _ in rostests]):
-            problems += 1
-            print('[gate] FAILED: %s is registered by no CMakeLists.txt: its tests never run' % path)
+            problems += int(args.ci)
+            print('[gate] %s: %s is registered by no CMakeLists.txt: its tests never run'
+                  % ('FAILED' if args.ci else 'warning', path))
     if problems:
         return 1
     print('[gate] %d result files, all names unique (%d rostests)' % (len(writers), len(rostests)))

@@ -126,7 +126,9 @@ def fake_build(tmp_path, test_names_by_file):
 
 
 def check_result_names(build, *args):
-    done = subprocess.run([sys.executable, CHECK_RESULT_NAMES, str(build), *args], capture_output=True, text=True)
+    env = dict(os.environ, CI="false")
+    done = subprocess.run([sys.executable, CHECK_RESULT_NAMES, str(build), *args], env=env, capture_output=True,
+                          text=True)
     return done.returncode, done.stdout
 
 
@@ -141,11 +143,13 @@ def test_two_rostests_of_a_package_with_one_test_name_fail(tmp_path):
     assert rc == 1 and "2 tests write the same result file" in out and "rosunit-a.xml" in out
 
 
-def test_a_test_file_no_cmake_registers_fails(tmp_path):
+def test_a_test_file_no_cmake_registers_fails_under_ci(tmp_path):
     src, build = fake_build(tmp_path, {"test/ros/a.test": ["a"]})
     write(str(src / "pkg" / "test" / "ros" / "forgotten.test"), "<launch/>")
+    rc, out = check_result_names(build, "--source-root", str(src), "--ci")
+    assert rc == 1 and "FAILED: pkg/test/ros/forgotten.test is registered by no CMakeLists.txt" in out
     rc, out = check_result_names(build, "--source-root", str(src))
-    assert rc == 1 and "forgotten.test is registered by no CMakeLists.txt" in out
+    assert rc == 0 and "warning: pkg/test/ros/forgotten.test is registered by no CMakeLists.txt" in out
 
 
 def test_no_test_targets_fail(tmp_path):
