@@ -26,11 +26,16 @@ if(CATKIN_ENABLE_TESTING)
     # run_tests.py runs each COMMAND argument as its own shell line: keep it one string.
     catkin_run_tests_target(fuzz ci fuzz-ci.xml
       COMMAND "env CXX=${KINECT_VO_CLANGXX} KINECT_VO_WS=${CATKIN_DEVEL_PREFIX}/.. ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/run_fuzzers.sh --ci --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-ci.xml")
-  elseif("$ENV{CI}" STREQUAL "true")
+  elseif(CI)  # -DCI=ON from ./setup.sh when CI=true
     message(FATAL_ERROR "clang++ not found: CI must run the fuzz targets (Debian: clang libclang-rt-14-dev)")
   else()
     message(WARNING "clang++ not found: the fuzz test is not registered (Debian: clang libclang-rt-14-dev)")
   endif()
+
+  # The gate's own checks (count_results.py, check_result_names.py) on cases with a known answer.
+  catkin_run_tests_target(pytest gate pytest-gate.xml
+    COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/gate --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-gate.xml"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
   # The nodelet graph on the sample bag (accuracy, rates, zero-copy, TF, services): one rostest per file.
   # Tests of the map server's outputs are named *_map.test and run only when the octomap_sink package is there.
