@@ -20,7 +20,7 @@
 # message headers in devel/include), FUZZ_SEED (default 1), FUZZ_JOBS (parallel builds, default 2).
 set -uo pipefail
 
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)"  # physical: one work directory however it is reached
 WS="${KINECT_VO_WS:-$ROOT/.ws}"
 # One work directory per checkout, so two checkouts on one machine do not share builds or corpora.
 WORK="${FUZZ_WORK_DIR:-${TMPDIR:-/tmp}/kinect_vo_fuzz_$(printf '%s' "$ROOT" | md5sum | cut -c1-8)}"
