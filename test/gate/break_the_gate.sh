@@ -22,10 +22,12 @@ export PATH="/usr/bin:/bin:$PATH"
 
 echo "[break] copying the sources to $COPY"
 mkdir -p "$COPY" "$LOGS"
-# A fresh copy of the sources at every run; the copy's .ws (its build) is kept, so a second run is incremental.
+# A fresh copy of the sources at every run. The copy's .ws (its build) is kept, and the copied files get the
+# time of copying (tar -m): a binary built from a planted file of an earlier run is older than them, so it is
+# rebuilt, not run stale.
 find "$COPY" -mindepth 1 -maxdepth 1 ! -name .ws -exec rm -rf {} +
 tar -C "$ROOT" --exclude=./.ws --exclude=./.git --exclude=./demo_out --exclude=./benchmark_out \
-  --exclude=__pycache__ -cf - . | tar -C "$COPY" -xf - || { echo "[break] copying failed"; exit 2; }
+  --exclude=__pycache__ -cf - . | tar -C "$COPY" -m -xf - || { echo "[break] copying failed"; exit 2; }
 [ -e "$WORK/shared" ] || { [ -d "$ROOT/../shared" ] && ln -s "$(cd "$ROOT/../shared" && pwd)" "$WORK/shared"; }
 
 # Quick targets that cover every kind of test: a gtest, a pytest and a rostest of two packages.
