@@ -89,8 +89,11 @@ run_tests() {
   "$PY" "$ROOT/test/gate/check_result_names.py" "$WS/build" --source-root "$ROOT" "${ci_arg[@]}" ||
     extra_failures=$((extra_failures + 1))
   # catkin_make run_tests exits 0 when tests fail (the result files say so), but non-zero when a test
-  # target does not build: that is a failure too, not "0 tests".
-  (cd "$WS" && catkin_make "${targets[@]}" -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY -DCI=$CI_FLAG)
+  # target does not build: that is a failure too, not "0 tests". The test binaries are built on every core;
+  # the tests then run one at a time, so no timing-sensitive test (rates, the simulated robot, 30 Hz
+  # playback) shares the two cores with another test.
+  (cd "$WS" && catkin_make tests -j"$(nproc)" -DPYTHON_EXECUTABLE=$PY -DCI=$CI_FLAG) &&
+    (cd "$WS" && catkin_make "${targets[@]}" -j1 -DPYTHON_EXECUTABLE=$PY -DCI=$CI_FLAG)
   local build_rc=$?
   if [ $build_rc -ne 0 ]; then
     echo "[setup] FAILED: building or starting the tests failed (catkin_make ${targets[*]} exit $build_rc)"

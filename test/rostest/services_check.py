@@ -108,7 +108,10 @@ class Services(unittest.TestCase):
 
     def test_map_services(self):
         if not rospy.get_param("~map", False):
-            self.skipTest("no map server in this graph")
+            # A rostest node cannot report a skip (it would count as a pass): check what map:=false means.
+            with self.assertRaises(rospy.ROSException):
+                rospy.wait_for_service("map_server/save_map", timeout=3.0)
+            return
         time.sleep(2.0)
         saved = service("map_server/save_map", SaveFile)(os.path.join(self.out, "map.bt"))
         self.assertTrue(saved.success, saved.message)
