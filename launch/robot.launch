@@ -15,6 +15,7 @@
   <arg name="config" default="default"/>           <!-- VO configuration: default, thesis, or a YAML file -->
   <arg name="map" default="true"/>                 <!-- octomap_sink/MapServer -->
   <arg name="landmark_map_file" default=""/>       <!-- a saved landmark map to localise in at start -->
+  <arg name="out" default=""/>                     <!-- the only directory the save services write into ('': ~/.ros/kinect_vo) -->
   <arg name="rviz" default="false"/>
   <!-- Kinect. -->
   <arg name="device_uri" default=""/>              <!-- OpenNI2 URI; empty: the first device found -->
@@ -37,6 +38,7 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
+    <arg name="output_directory" value="$(arg out)"/>
     <arg name="publish_map_to_odom" value="$(arg base)"/>
   </include>
 

@@ -65,7 +65,7 @@ motion:                          # the motion commands (action "motion"): P cont
   timeout_factor: 3.0            # double, -: abort after factor * nominal duration + margin
   timeout_margin: 5.0            # double, s, >= 0
   max_distance: 5.0              # double, m: straight goals longer than this are refused
-  max_angle: 12.566              # double, rad: rotation goals larger than this (two turns, 4 pi) are refused
+  max_angle: 12.5664             # double, rad: rotation goals larger than this (two turns, 4 pi) are refused
   max_overshoot_distance: 0.1    # double, m: a straight goal aborts once the base is this much farther from its start
                                  #   (in any direction) than the goal asked for
   max_overshoot_angle: 0.35      # double, rad: a rotation aborts once it turned this much more than asked for

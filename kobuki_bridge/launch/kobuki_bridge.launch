@@ -6,7 +6,7 @@
   <arg name="port" default="/dev/kobuki"/>
   <arg name="config" default="$(find kobuki_bridge)/config/kobuki_bridge.yaml"/>
   <arg name="respawn" default="true"/>
-  <arg name="respawn_delay" default="1.0"/>   <!-- [s] before a dead bridge is started again -->
+  <arg name="respawn_delay" default="0.2"/>   <!-- [s] before a dead bridge is started again: after a SIGKILL the base keeps its last command until the new bridge stops it, so short -->
 
   <node pkg="nodelet" type="nodelet" name="kobuki_bridge" args="standalone kobuki_bridge/KobukiBridge"
         respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" output="screen">

@@ -136,8 +136,10 @@ for recipe in "${TARGETS[@]}"; do
     FAILED=1
     continue
   fi
-  # New inputs go to a corpus in the work directory; the committed seeds are only read.
+  # New inputs go to a corpus in the work directory; the committed seeds are only read. The CI pass starts
+  # from the seeds alone, so an earlier campaign on the same machine cannot change what it runs.
   corpus="$dir/corpus"
+  [ "$MODE" = ci ] && corpus="$dir/corpus_ci" && rm -rf "$corpus"
   findings="$dir/findings"
   mkdir -p "$corpus" "$findings"
   MAX_LEN=""

@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -354,7 +355,11 @@ void FeatureFrontendNodelet::workerLoop(Worker* worker) {
     } catch (...) {
       // An exception escaping a worker thread would end the whole manager, and a worker that stops would
       // hold up every later ticket: the frame goes out REJECTED with the reason instead.
-      msg = rejectedFrame(*input, "front-end failed: " + describeCurrentException());
+      try {
+        msg = rejectedFrame(*input, "front-end failed: " + describeCurrentException());
+      } catch (...) {
+        msg.reset();  // not even the rejection could be built (out of memory): this frame is not published
+      }
       cloud.reset();
       image.reset();
       worker->frame = RgbdFrame();
@@ -366,9 +371,10 @@ void FeatureFrontendNodelet::workerLoop(Worker* worker) {
       published_turn_.wait(lock, [&] { return stop_ || tickets_published_ == ticket; });
       if (stop_) return;
     }
-    msg->frame_index = published_.load();
-    msg->dropped_input = dropped_.load();
     try {
+      if (!msg) throw std::runtime_error("no frame message could be built");
+      msg->frame_index = published_.load();
+      msg->dropped_input = dropped_.load();
       // Shared pointer in, never touched again: subscribers in this manager get this very object.
       frame_pub_.publish(msg);
       ++published_;
@@ -383,8 +389,8 @@ void FeatureFrontendNodelet::workerLoop(Worker* worker) {
       if (cloud) cloud_pub_.publish(cloud);
       if (image) image_pub_.publish(image);
     } catch (...) {
-      NODELET_ERROR_THROTTLE(5.0, "publishing the frame at %.3f failed: %s", msg->header.stamp.toSec(),
-                             describeCurrentException().c_str());
+      NODELET_ERROR_THROTTLE(5.0, "publishing the frame at %.3f failed: %s",
+                             msg ? msg->header.stamp.toSec() : 0.0, describeCurrentException().c_str());
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);

@@ -27,7 +27,7 @@ constexpr double kMaxTranslation = 1e6;
 
 // Checks that the message's buffer holds what its header promises, so wrapping it cannot read out of bounds.
 // All arithmetic in 64 bits: width, height and step are 32-bit fields from the wire.
-std::string checkLayout(const sensor_msgs::Image& msg, int bytes_per_pixel) {
+std::string checkLayout(const sensor_msgs::Image& msg, int bytes_per_pixel, int bytes_per_channel) {
   if (msg.width == 0 || msg.height == 0) return "image is empty (" + std::to_string(msg.width) + "x" +
                                                  std::to_string(msg.height) + ")";
   if (msg.width > kMaxImageSide || msg.height > kMaxImageSide)
@@ -35,9 +35,9 @@ std::string checkLayout(const sensor_msgs::Image& msg, int bytes_per_pixel) {
            std::to_string(kMaxImageSide) + " px per side";
   const uint64_t row = static_cast<uint64_t>(msg.width) * static_cast<uint64_t>(bytes_per_pixel);
   if (msg.step < row) return "step " + std::to_string(msg.step) + " is shorter than a row of " + std::to_string(row) + " bytes";
-  // OpenCV addresses rows in whole pixels: a step between them would make it throw (or misread).
-  if (msg.step % bytes_per_pixel != 0)
-    return "step " + std::to_string(msg.step) + " is not a multiple of the " + std::to_string(bytes_per_pixel) +
+  // OpenCV needs a step in whole channel elements (it throws otherwise); padded rows of 8-bit colour are fine.
+  if (msg.step % bytes_per_channel != 0)
+    return "step " + std::to_string(msg.step) + " is not a multiple of the " + std::to_string(bytes_per_channel) +
            "-byte pixel";
   if (msg.step > static_cast<uint64_t>(std::numeric_limits<int>::max()))
     return "step " + std::to_string(msg.step) + " is absurd";
@@ -151,7 +151,7 @@ std::string colourToBgr(const sensor_msgs::Image& msg, cv::Mat& bgr) {
   else if (e == enc::BGRA8) channels = 4, code = cv::COLOR_BGRA2BGR;
   else if (e == enc::RGBA8) channels = 4, code = cv::COLOR_RGBA2BGR;
   else return "colour encoding '" + e + "' is not supported (bgr8, rgb8, mono8, bgra8, rgba8)";
-  const std::string layout = checkLayout(msg, channels);
+  const std::string layout = checkLayout(msg, channels, 1);
   if (!layout.empty()) return "colour image: " + layout;
   const cv::Mat view = wrap(msg, CV_8UC(channels));
   if (code < 0) {
@@ -172,7 +172,7 @@ std::string depthToMetres(const sensor_msgs::Image& msg, cv::Mat& depth_m) {
   if (e == enc::TYPE_16UC1 || e == enc::MONO16) type = CV_16UC1;
   else if (e == enc::TYPE_32FC1) type = CV_32FC1;
   else return "depth encoding '" + e + "' is not supported (16UC1 [mm], mono16 [mm], 32FC1 [m])";
-  const std::string layout = checkLayout(msg, type == CV_16UC1 ? 2 : 4);
+  const std::string layout = checkLayout(msg, type == CV_16UC1 ? 2 : 4, type == CV_16UC1 ? 2 : 4);
   if (!layout.empty()) return "depth image: " + layout;
   cv::Mat raw = wrap(msg, type);
   if (msg.is_bigendian) {

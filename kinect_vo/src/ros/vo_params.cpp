@@ -22,14 +22,6 @@ void override(const ros::NodeHandle& pnh, const std::string& name, std::uint32_t
 
 }  // namespace
 
-std::string defaultOutputDirectory() {
-  const char* ros_home = std::getenv("ROS_HOME");
-  if (ros_home != nullptr && ros_home[0] != '\0') return std::string(ros_home) + "/kinect_vo";
-  const char* home = std::getenv("HOME");
-  if (home != nullptr && home[0] != '\0') return std::string(home) + "/.ros/kinect_vo";
-  return "/tmp/kinect_vo";
-}
-
 std::string makeDirectories(const std::string& path) {
   if (path.empty()) return "empty directory name";
   std::string partial;

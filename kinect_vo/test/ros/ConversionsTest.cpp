@@ -189,10 +189,15 @@ TEST(Conversions, DepthStepThatIsNoMultipleOfThePixelIsRefused) {
   cv::Mat depth;
   const std::string error = convert::depthToMetres(odd, depth);
   EXPECT_NE(error.find("not a multiple of the 2-byte pixel"), std::string::npos) << error;
+  // 8-bit colour rows may be padded to any byte count (OpenCV needs whole channel elements only).
   sensor_msgs::Image colour = image(enc::RGBA8, 3, 2, 4);
   colour.step = 14;
   colour.data.assign(28, 0);
+  colour.data[14] = 200, colour.data[16] = 50;  // row 1, column 0: R 200, B 50
   cv::Mat bgr;
+  ASSERT_EQ(convert::colourToBgr(colour, bgr), "");
+  EXPECT_EQ(bgr.at<cv::Vec3b>(1, 0), cv::Vec3b(50, 0, 200));
+  colour.step = 11;  // shorter than a row of 3 x 4 bytes
   EXPECT_NE(convert::colourToBgr(colour, bgr), "");
 
   sensor_msgs::Image padded = image(enc::TYPE_16UC1, 4, 2, 2);

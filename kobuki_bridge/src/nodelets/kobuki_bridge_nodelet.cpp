@@ -35,12 +35,16 @@ namespace
 // async-signal-safe, the bytes are fixed, and the descriptor is published only while the port is open.
 // (SIGINT needs none of this: roscpp turns it into a shutdown that unloads the nodelet.)
 std::atomic<int> g_stop_fd{-1};
+// Set by the handler before it writes its stop: from then on the I/O thread sends only stops, so no command it
+// had already built can follow the handler's stop onto the wire.
+std::atomic<bool> g_terminating{false};
 uint8_t g_stop_packet[16];
 std::size_t g_stop_packet_size = 0;
 struct sigaction g_previous_sigterm;
 
 void writeStopAndTerminate(int signal)
 {
+  g_terminating = true;
   const int fd = g_stop_fd.load();
   if (fd >= 0 && g_stop_packet_size > 0)
   {
@@ -479,7 +483,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
     NODELET_WARN_THROTTLE(5.0, "skipped sub-payload id %u with an unexpected length", feedback.malformed_ids.front());
 
   const ros::Time stamp = ros::Time::now();  // message stamps only; every decision runs on the steady clock
-  const double now = steadySeconds();
+  double now = 0.0;  // read under the lock: a cmd_vel stamped in between would look newer than "now"
   std::optional<MotionOutcome> outcome;
   std::optional<GoalHandle> goal;
   std::optional<double> remaining;
@@ -491,6 +495,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   std::string hardware, firmware_text, uid;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    now = steadySeconds();
     last_valid_packet_ = SteadyClock::now();
     outcome = driver_->handleFeedback(feedback, now);
     if (outcome)
@@ -526,6 +531,8 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   }
 
   std::string error;
+  if (g_terminating)
+    command = KobukiDriver::stopPacket();
   if (!serial_.write(command.data(), command.size(), 20, error))
   {
     handleDisconnect("write failed: " + error);

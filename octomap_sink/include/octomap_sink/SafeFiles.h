@@ -48,4 +48,9 @@ std::string resolveInsideDirectory(const std::string& directory, const std::stri
 /// Other bytes are kept as they are.
 std::string withoutControlCharacters(const std::string& text);
 
+/// The output directory the save services use when none is configured: `$ROS_HOME/kinect_vo`, else
+/// `$HOME/.ros/kinect_vo` (ROS's own default home), else `.ros/kinect_vo` below the working directory (never a
+/// fixed path in a world-writable directory such as /tmp, where another user could plant a symlink).
+std::string defaultOutputDirectory();
+
 }  // namespace octomap_sink

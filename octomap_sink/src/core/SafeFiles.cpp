@@ -321,4 +321,15 @@ std::string withoutControlCharacters(const std::string& text)
   return out;
 }
 
+std::string defaultOutputDirectory()
+{
+  const char* ros_home = std::getenv("ROS_HOME");
+  if (ros_home != nullptr && *ros_home != '\0')
+    return std::string(ros_home) + "/kinect_vo";
+  const char* home = std::getenv("HOME");
+  if (home != nullptr && *home != '\0')
+    return std::string(home) + "/.ros/kinect_vo";
+  return ".ros/kinect_vo";
+}
+
 }  // namespace octomap_sink

@@ -76,15 +76,6 @@ bool endsWith(const std::string& s, const std::string& suffix)
 
 /// Where save_map writes when output_directory is not set: $ROS_HOME/kinect_vo, ~/.ros/kinect_vo
 /// without ROS_HOME (the directory the VO nodelet's saves go to as well).
-std::string defaultOutputDirectory()
-{
-  const char* ros_home = std::getenv("ROS_HOME");
-  if (ros_home != nullptr && *ros_home != '\0')
-    return std::string(ros_home) + "/kinect_vo";
-  const char* home = std::getenv("HOME");
-  return std::string(home != nullptr ? home : ".") + "/.ros/kinect_vo";
-}
-
 // Defaults of the settings MapParams does not hold.
 constexpr double kDefaultPublishPeriod = 1.0;  // [s]
 constexpr double kDefaultProjectedMinZ = 0.1;  // [m]
@@ -493,6 +484,10 @@ void MapServerNodelet::workerLoop()
       catch (const std::exception& e)
       {
         NODELET_ERROR_THROTTLE(5.0, "publishing the map failed: %s", e.what());
+      }
+      catch (...)
+      {
+        NODELET_ERROR_THROTTLE(5.0, "publishing the map failed: unknown exception");
       }
       lock.lock();
       next_publish = now + period;

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include <octomap_sink/SafeFiles.h>
 #include <ros/node_handle.h>
 
 #include "kinect_vo/vo_config.h"
@@ -18,9 +19,8 @@ namespace kinect_vo {
 /// else why not (`config` is then untouched).
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config);
 
-/// The default of the `output_directory` parameter: $ROS_HOME/kinect_vo, or ~/.ros/kinect_vo when ROS_HOME
-/// is unset (ROS's own rule for its home), or /tmp/kinect_vo without a home at all.
-std::string defaultOutputDirectory();
+/// The default of the `output_directory` parameter, the same for every save service (octomap_sink/SafeFiles.h).
+using octomap_sink::defaultOutputDirectory;
 
 /// Creates `path` and its missing parents (mode 0755); empty on success or if it is a directory already,
 /// else the reason.
