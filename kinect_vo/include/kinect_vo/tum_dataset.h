@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "kinect_vo/depth_registration.h"
 #include "kinect_vo/rgbd_frame.h"
 
@@ -108,5 +110,17 @@ std::string readDatasetInfo(const std::string& path, DatasetInfo& info);
 
 /// The same from the file's text; `path` only names it in messages.
 std::string parseDatasetInfo(const std::string& text, const std::string& path, DatasetInfo& info);
+
+/// One pose of a trajectory in the TUM format: a frame (e.g. the camera optical frame) in a fixed frame.
+struct TumPose {
+  double stamp = 0.0;                                                 ///< [s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();                 ///< [m]
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    ///< unit
+};
+
+/// A trajectory as TUM text: "# <comment>" (control characters removed, so outside text such as a frame id
+/// cannot start a line of its own), then "t tx ty tz qx qy qz qw" per pose, the stamp with 6 decimals and
+/// the rest with 7. The one trajectory writer of the package (offline runner and pose estimator nodelet).
+std::string formatTumTrajectory(const std::string& comment, const std::vector<TumPose>& poses);
 
 }  // namespace kinect_vo

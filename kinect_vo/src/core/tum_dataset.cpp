@@ -6,6 +6,7 @@
 #include <sstream>
 #include <sys/stat.h>
 
+#include <octomap_sink/SafeFiles.h>
 #include <opencv2/imgcodecs.hpp>
 #include <yaml-cpp/yaml.h>
 
@@ -281,6 +282,21 @@ std::string TumDataset::loadRaw(std::size_t index, RgbdFrame& frame) const {
   const std::string error = convertDepthToMetres(raw, info_.depth, frame.depth);
   if (!error.empty()) return e.depth_file + ": " + error;
   return {};
+}
+
+std::string formatTumTrajectory(const std::string& comment, const std::vector<TumPose>& poses) {
+  std::ostringstream out;
+  out << "# " << octomap_sink::withoutControlCharacters(comment) << "\n" << std::fixed;
+  for (const TumPose& pose : poses) {
+    const Eigen::Vector3d& p = pose.position;
+    const Eigen::Quaterniond& q = pose.orientation;
+    out.precision(6);
+    out << pose.stamp;
+    out.precision(7);
+    out << " " << p.x() << " " << p.y() << " " << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " "
+        << q.w() << "\n";
+  }
+  return out.str();
 }
 
 }  // namespace kinect_vo

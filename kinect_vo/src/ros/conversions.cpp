@@ -11,6 +11,12 @@
 
 namespace kinect_vo {
 namespace convert {
+
+std::string normaliseFrameId(const std::string& frame_id) {
+  const std::size_t first = frame_id.find_first_not_of('/');
+  return first == std::string::npos ? std::string() : frame_id.substr(first);
+}
+
 namespace enc = sensor_msgs::image_encodings;
 namespace {
 

@@ -22,6 +22,10 @@
 namespace kinect_vo {
 namespace convert {
 
+/// A frame id as tf2 wants it: leading slashes removed ("/camera_link" -> "camera_link"). Every frame id
+/// read from a parameter or a message goes through this one function.
+std::string normaliseFrameId(const std::string& frame_id);
+
 /// Colour image (bgr8, rgb8, mono8, bgra8, rgba8) -> CV_8UC3 BGR.
 /// Shares memory: for bgr8 `bgr` points into `msg`'s data (keep the message alive while using it, never
 /// write through it); every other encoding is converted into a new buffer.
