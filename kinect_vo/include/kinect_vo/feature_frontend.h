@@ -37,6 +37,11 @@ class FeatureFrontend {
   /// FrameFeatures to each consumer that keeps one). Never throws on bad input.
   void process(const RgbdFrame& frame, FrameFeatures& out);
 
+  /// Runs one made-up 640x480 frame through process(). OpenCV's first CLAHE and ORB calls take ~0.2 s of
+  /// one-time setup; every user of a front-end (a pipeline thread, a nodelet worker) spends it here, before
+  /// the first real frame, which would otherwise push out the frames behind it. Never throws.
+  void warmUp();
+
  private:
   VoConfig config_;
   ContrastEnhancer contrast_;

@@ -1,5 +1,7 @@
 #include "kinect_vo/feature_frontend.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include "kinect_vo/depth_mask.h"
 #include "kinect_vo/point_cloud.h"
 #include "stopwatch.h"
@@ -43,6 +45,25 @@ void FeatureFrontend::process(const RgbdFrame& frame, FrameFeatures& out) {
   extractor_.extract(gray_, mask_, frame.depth, frame.camera, out.features);
   contrast_.reportFeatureCount(out.features.detected);
   out.stage_ms[kStageFeatures] = watch.lap();
+}
+
+void FeatureFrontend::warmUp() {
+  try {
+    RgbdFrame frame;
+    frame.camera.fx = frame.camera.fy = 525.0;
+    frame.camera.cx = 319.5;
+    frame.camera.cy = 239.5;
+    cv::Mat grey(frame.camera.height, frame.camera.width, CV_8UC1);
+    cv::RNG(1).fill(grey, cv::RNG::UNIFORM, 0, 256);
+    cv::cvtColor(grey, frame.bgr, cv::COLOR_GRAY2BGR);
+    frame.depth = cv::Mat(grey.size(), CV_32FC1, cv::Scalar(1.5f));
+    FrameFeatures ignored;
+    process(frame, ignored);
+    // The made-up frame must not steer CLAHE's auto mode: the first real frame starts as without a warm-up.
+    contrast_.reportFeatureCount(-1);
+  } catch (...) {
+    // Only a warm-up: the real frames report their own failures.
+  }
 }
 
 }  // namespace kinect_vo

@@ -22,6 +22,7 @@ StagedPipeline::StagedPipeline(const VoConfig& config, bool drop_when_busy, Pose
       drop_when_busy_(drop_when_busy),
       on_pose_(std::move(on_pose)),
       on_map_(std::move(on_map)) {
+  frontend_.warmUp();
   frontend_thread_ = std::thread(&StagedPipeline::frontendLoop, this);
   estimator_thread_ = std::thread(&StagedPipeline::estimatorLoop, this);
   map_thread_ = std::thread(&StagedPipeline::mapLoop, this);

@@ -314,22 +314,7 @@ void FeatureFrontendNodelet::offer(std::unique_ptr<Input> input) {
 
 void FeatureFrontendNodelet::workerLoop(Worker* worker) {
   {
-    // OpenCV's first CLAHE and ORB calls take ~0.2 s (one-time setup); spend it now on a made-up frame rather
-    // than on the first real ones, which would otherwise push out the frames behind them.
-    RgbdFrame warm_up;
-    warm_up.camera.fx = warm_up.camera.fy = 525.0;
-    warm_up.camera.cx = 319.5;
-    warm_up.camera.cy = 239.5;
-    cv::Mat grey(warm_up.camera.height, warm_up.camera.width, CV_8UC1);
-    cv::RNG(1).fill(grey, cv::RNG::UNIFORM, 0, 256);
-    cv::cvtColor(grey, warm_up.bgr, cv::COLOR_GRAY2BGR);
-    warm_up.depth = cv::Mat(grey.size(), CV_32FC1, cv::Scalar(1.5f));
-    FrameFeatures ignored;
-    try {
-      worker->frontend->process(warm_up, ignored);
-    } catch (...) {
-      // Only a warm-up: the real frames report their own failures.
-    }
+    worker->frontend->warmUp();
     if (--warming_up_ == 0) connectCallback();  // subscribe now if someone is already listening
   }
   while (true) {
