@@ -38,6 +38,7 @@ add_library(kobuki_bridge_core
   src/core/safety.cpp
   src/core/serial_port.cpp
   src/core/kobuki_driver.cpp
+  src/core/stop_on_signal.cpp
 )
 
 # ROS-free simulated base (physics, error model, protocol, fault injection).
@@ -49,7 +50,9 @@ add_library(kobuki_bridge_conversions src/conversions.cpp)
 target_link_libraries(kobuki_bridge_conversions kobuki_bridge_core ${catkin_LIBRARIES})
 add_dependencies(kobuki_bridge_conversions ${PROJECT_NAME}_generate_messages_cpp)
 
-add_library(kobuki_bridge_nodelets src/nodelets/kobuki_bridge_nodelet.cpp)
+# The bridge nodelet only wires; its parameters, diagnostics and action goals sit beside it in src/ros/.
+add_library(kobuki_bridge_nodelets src/nodelets/kobuki_bridge_nodelet.cpp src/ros/bridge_settings.cpp
+  src/ros/bridge_diagnostics.cpp src/ros/motion_goals.cpp src/ros/base_state_publisher.cpp)
 target_link_libraries(kobuki_bridge_nodelets kobuki_bridge_conversions kobuki_bridge_core ${catkin_LIBRARIES})
 add_dependencies(kobuki_bridge_nodelets ${PROJECT_NAME}_generate_messages_cpp)
 

@@ -3,25 +3,25 @@
 // serial port and an I/O thread, and turns driver state into messages, TF, diagnostics and actions.
 #include <atomic>
 #include <chrono>
-#include <csignal>
+#include <functional>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
 #include <thread>
 
-#include <unistd.h>
-
 #include <ros/ros.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 
-#include <actionlib/server/action_server.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/Twist.h>
-#include <tf2_ros/transform_broadcaster.h>
 
-#include "kobuki_bridge/MotionAction.h"
 #include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/base_state_publisher.h"
+#include "kobuki_bridge/ros/bridge_diagnostics.h"
+#include "kobuki_bridge/ros/bridge_settings.h"
+#include "kobuki_bridge/ros/motion_goals.h"
+#include "kobuki_bridge/stop_on_signal.h"
 #include "kobuki_bridge/kobuki_driver.h"
 #include "kobuki_bridge/packet_finder.h"
 #include "kobuki_bridge/serial_port.h"
@@ -30,48 +30,6 @@ namespace kobuki_bridge
 {
 namespace
 {
-// SIGTERM (roslaunch's second step, systemd, kill) ends the process without unloading the nodelet, so
-// the destructor's stop would never be written. The handler writes the stop itself: write() is
-// async-signal-safe, the bytes are fixed, and the descriptor is published only while the port is open.
-// (SIGINT needs none of this: roscpp turns it into a shutdown that unloads the nodelet.)
-std::atomic<int> g_stop_fd{-1};
-// Set by the handler before it writes its stop: from then on the I/O thread sends only stops, so no command it
-// had already built can follow the handler's stop onto the wire.
-std::atomic<bool> g_terminating{false};
-uint8_t g_stop_packet[16];
-std::size_t g_stop_packet_size = 0;
-struct sigaction g_previous_sigterm;
-
-void writeStopAndTerminate(int signal)
-{
-  g_terminating = true;
-  const int fd = g_stop_fd.load();
-  if (fd >= 0 && g_stop_packet_size > 0)
-  {
-    const ssize_t written = ::write(fd, g_stop_packet, g_stop_packet_size);
-    (void)written;  // nothing more can be done from here
-  }
-  // Then whatever would have happened without us.
-  sigaction(signal, &g_previous_sigterm, nullptr);
-  raise(signal);
-}
-
-void installStopOnSigterm()
-{
-  static bool installed = false;
-  if (installed)
-    return;
-  installed = true;
-  const std::vector<uint8_t> stop = KobukiDriver::stopPacket();
-  g_stop_packet_size = std::min(stop.size(), sizeof(g_stop_packet));
-  std::copy(stop.begin(), stop.begin() + g_stop_packet_size, g_stop_packet);
-  struct sigaction action = {};
-  action.sa_handler = writeStopAndTerminate;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = SA_RESETHAND;
-  sigaction(SIGTERM, &action, &g_previous_sigterm);
-}
-
 double steadySeconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 }  // namespace
 
@@ -81,12 +39,11 @@ public:
   ~KobukiBridgeNodelet() override;
 
 private:
-  using Server = actionlib::ActionServer<MotionAction>;
-  using GoalHandle = Server::GoalHandle;
+  using Server = MotionGoals::Server;
+  using GoalHandle = MotionGoals::GoalHandle;
   using SteadyClock = std::chrono::steady_clock;
 
   void onInit() override;
-  void loadParameters();
   void ioLoop();
   bool waitFor(double seconds);  ///< sleeps unless shutting down; false when stopping
   void handlePayload(const std::vector<uint8_t>& payload);
@@ -94,66 +51,35 @@ private:
   /// Best effort: a stop command while the port may still be writable (before a close, after an open).
   void writeStop(const char* when);
   void closePort();
-  void publishFeedback(const protocol::Feedback& feedback, const ros::Time& stamp);
-  void finishGoal(std::optional<GoalHandle> goal, const MotionOutcome& outcome);
 
   void cmdVelCallback(const geometry_msgs::Twist::ConstPtr& msg);
-  void goalCallback(GoalHandle goal);
-  void cancelCallback(GoalHandle goal);
 
-  void diagnoseLink(diagnostic_updater::DiagnosticStatusWrapper& stat);
-  void diagnoseBattery(diagnostic_updater::DiagnosticStatusWrapper& stat);
-  void diagnoseWatchdog(diagnostic_updater::DiagnosticStatusWrapper& stat);
-  void diagnoseFirmware(diagnostic_updater::DiagnosticStatusWrapper& stat);
-  void diagnoseSafety(diagnostic_updater::DiagnosticStatusWrapper& stat);
-  void diagnoseMotion(diagnostic_updater::DiagnosticStatusWrapper& stat);
-  void diagnoseParameters(diagnostic_updater::DiagnosticStatusWrapper& stat);
+  /// Registers a diagnostic task that runs `check` under the driver's lock.
+  void addDiagnostic(const std::string& name, std::function<void(diagnostics::Status&)> check);
 
-  // Parameters (see config/kobuki_bridge.yaml).
-  std::string port_;
-  std::string odom_frame_, base_frame_, imu_frame_;
-  bool publish_tf_ = true;
-  bool publish_encoder_odom_ = false;
-  double link_timeout_ = 0.1;
-  double reconnect_timeout_ = 1.0;
-  double retry_period_ = 0.5;
-  conversions::Covariances covariances_;
-  conversions::BatteryThresholds battery_;
-  DriverConfig driver_config_;
+  BridgeSettings settings_;  // parameters, fixed after onInit (see config/kobuki_bridge.yaml)
 
   // Driver state, shared by the I/O thread and the ROS callbacks.
   std::mutex mutex_;
   std::unique_ptr<KobukiDriver> driver_;
-  std::optional<GoalHandle> active_goal_;
-  std::string last_motion_result_;
+  MotionGoals goals_;
   Hazards last_hazards_;
   uint64_t last_watchdog_trips_ = 0;
   bool versions_logged_ = false;
 
-  // Link state (written by the I/O thread; read by diagnostics under mutex_).
-  bool port_open_ = false;
-  std::string link_error_ = "not opened yet";
-  std::optional<SteadyClock::time_point> last_valid_packet_;
-  SteadyClock::time_point connected_at_;
-  uint64_t reconnects_ = 0;
-  uint64_t bad_payloads_ = 0;
-  protocol::PacketFinder::Statistics finder_stats_;
-  double battery_voltage_ = -1.0;
-  uint8_t charger_ = 0;
+  LinkState link_;  // written by the I/O thread; read by the diagnostics
 
   // Owned by the I/O thread only.
   SerialPort serial_;
   protocol::PacketFinder finder_;
-  ros::Time last_battery_publish_;
 
   std::atomic<bool> stopping_{false};
   std::mutex wake_mutex_;
   std::condition_variable wake_;
   std::thread io_thread_;
 
-  ros::Publisher odom_pub_, encoder_odom_pub_, imu_pub_, imu_raw_pub_, sensors_pub_, battery_pub_;
+  std::unique_ptr<BaseStatePublisher> state_publisher_;
   ros::Subscriber cmd_vel_sub_;
-  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
   std::unique_ptr<Server> action_server_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::Timer diagnostics_timer_;
@@ -183,159 +109,62 @@ void KobukiBridgeNodelet::writeStop(const char* when)
 
 void KobukiBridgeNodelet::closePort()
 {
-  g_stop_fd = -1;
+  stop_on_signal::disarm();
   serial_.close();
-}
-
-void KobukiBridgeNodelet::loadParameters()
-{
-  ros::NodeHandle& pnh = getPrivateNodeHandle();
-  pnh.param("port", port_, std::string("/dev/kobuki"));
-  pnh.param("odom_frame", odom_frame_, std::string("odom"));
-  pnh.param("base_frame", base_frame_, std::string("base_footprint"));
-  pnh.param("imu_frame", imu_frame_, std::string("base_link"));
-  pnh.param("publish_tf", publish_tf_, true);
-  pnh.param("publish_encoder_odom", publish_encoder_odom_, false);
-  for (std::string* frame : {&odom_frame_, &base_frame_, &imu_frame_})
-    if (!frame->empty() && frame->front() == '/')
-    {
-      NODELET_WARN("frame id '%s' starts with '/'; dropping it (tf2 frame ids are relative)", frame->c_str());
-      frame->erase(0, 1);
-    }
-
-  OdometryConfig& odo = driver_config_.odometry;
-  std::string heading;
-  pnh.param("odometry/heading_source", heading, std::string("gyro"));
-  if (heading == "encoder")
-    odo.heading_source = HeadingSource::Encoder;
-  else
-  {
-    if (heading != "gyro")
-      NODELET_WARN("odometry/heading_source '%s' is neither 'gyro' nor 'encoder'; using gyro", heading.c_str());
-    odo.heading_source = HeadingSource::Gyro;
-  }
-  pnh.param("odometry/max_plausible_wheel_speed", odo.max_plausible_wheel_speed, odo.max_plausible_wheel_speed);
-  pnh.param("odometry/max_plausible_angular_speed", odo.max_plausible_angular_speed, odo.max_plausible_angular_speed);
-  pnh.param("odometry/max_sample_gap", odo.max_sample_gap, odo.max_sample_gap);
-  pnh.param("robot/wheel_base", odo.wheel_base, odo.wheel_base);
-  pnh.param("robot/wheel_radius", odo.wheel_radius, odo.wheel_radius);
-  pnh.param("robot/ticks_per_wheel_revolution", odo.ticks_per_wheel_revolution, odo.ticks_per_wheel_revolution);
-
-  pnh.param("cmd_vel/timeout", driver_config_.cmd_vel_timeout, driver_config_.cmd_vel_timeout);
-  pnh.param("cmd_vel/max_linear_speed", driver_config_.max_linear_speed, driver_config_.max_linear_speed);
-  pnh.param("cmd_vel/max_angular_speed", driver_config_.max_angular_speed, driver_config_.max_angular_speed);
-  pnh.param("sensor_timeout", driver_config_.sensor_timeout, driver_config_.sensor_timeout);
-
-  MotionConfig& m = driver_config_.motion;
-  pnh.param("motion/max_linear_speed", m.max_linear_speed, m.max_linear_speed);
-  pnh.param("motion/max_angular_speed", m.max_angular_speed, m.max_angular_speed);
-  pnh.param("motion/linear_acceleration", m.linear_acceleration, m.linear_acceleration);
-  pnh.param("motion/angular_acceleration", m.angular_acceleration, m.angular_acceleration);
-  pnh.param("motion/linear_gain", m.linear_gain, m.linear_gain);
-  pnh.param("motion/angular_gain", m.angular_gain, m.angular_gain);
-  pnh.param("motion/heading_gain", m.heading_gain, m.heading_gain);
-  pnh.param("motion/max_heading_correction", m.max_heading_correction, m.max_heading_correction);
-  pnh.param("motion/min_linear_speed", m.min_linear_speed, m.min_linear_speed);
-  pnh.param("motion/min_angular_speed", m.min_angular_speed, m.min_angular_speed);
-  pnh.param("motion/distance_tolerance", m.distance_tolerance, m.distance_tolerance);
-  pnh.param("motion/angle_tolerance", m.angle_tolerance, m.angle_tolerance);
-  pnh.param("motion/timeout_factor", m.timeout_factor, m.timeout_factor);
-  pnh.param("motion/timeout_margin", m.timeout_margin, m.timeout_margin);
-  pnh.param("motion/max_distance", m.max_distance, m.max_distance);
-  pnh.param("motion/max_angle", m.max_angle, m.max_angle);
-  pnh.param("motion/max_overshoot_distance", m.max_overshoot_distance, m.max_overshoot_distance);
-  pnh.param("motion/max_overshoot_angle", m.max_overshoot_angle, m.max_overshoot_angle);
-
-  pnh.param("link/timeout", link_timeout_, link_timeout_);
-  pnh.param("link/reconnect_timeout", reconnect_timeout_, reconnect_timeout_);
-  pnh.param("link/retry_period", retry_period_, retry_period_);
-  pnh.param("covariance/pose_xy", covariances_.pose_xy, covariances_.pose_xy);
-  pnh.param("covariance/pose_yaw", covariances_.pose_yaw, covariances_.pose_yaw);
-  pnh.param("covariance/twist_linear", covariances_.twist_linear, covariances_.twist_linear);
-  pnh.param("covariance/twist_angular", covariances_.twist_angular, covariances_.twist_angular);
-  pnh.param("battery/full_voltage", battery_.full, battery_.full);
-  pnh.param("battery/low_voltage", battery_.low, battery_.low);
-  pnh.param("battery/dangerous_voltage", battery_.dangerous, battery_.dangerous);
-
-  // Limits are never replaced by guesses: an invalid one (negative, zero, non-finite, beyond the base)
-  // makes the driver refuse to drive (every command a stop; cmd_vel and goals refused with the reason,
-  // diagnostics "Parameters" ERROR). Odometry, sensors and diagnostics keep working.
-  const std::string limit_problems = validate(driver_config_);
-  if (!limit_problems.empty())
-    NODELET_ERROR("parameters refused, the base will be held still until they are fixed and the bridge restarted: "
-                  "%s", limit_problems.c_str());
-  if (m.max_angular_speed > kMaxReliableAngularSpeed)
-    NODELET_WARN("motion/max_angular_speed %.2f rad/s exceeds what the gyro measures reliably (%.2f rad/s)",
-                 m.max_angular_speed, kMaxReliableAngularSpeed);
-  if (driver_config_.max_angular_speed > kMaxReliableAngularSpeed)
-    NODELET_WARN("cmd_vel/max_angular_speed %.2f rad/s exceeds what the gyro measures reliably (%.2f rad/s)",
-                 driver_config_.max_angular_speed, kMaxReliableAngularSpeed);
-  if (!(link_timeout_ > 0.0) || !(reconnect_timeout_ > link_timeout_) || !(retry_period_ > 0.0))
-  {
-    NODELET_WARN("link/timeout (%.2f s) must be > 0 and < link/reconnect_timeout (%.2f s), retry_period (%.2f s) > 0; "
-                 "using 0.1, 1.0, 0.5 s",
-                 link_timeout_, reconnect_timeout_, retry_period_);
-    link_timeout_ = 0.1;
-    reconnect_timeout_ = 1.0;
-    retry_period_ = 0.5;
-  }
-  if (!(battery_.full > battery_.low && battery_.low > battery_.dangerous))
-  {
-    NODELET_WARN("battery voltages must satisfy full > low > dangerous; using 16.5, 14.0, 13.2 V");
-    battery_ = conversions::BatteryThresholds();
-  }
 }
 
 void KobukiBridgeNodelet::onInit()
 {
-  loadParameters();
-  driver_ = std::make_unique<KobukiDriver>(driver_config_);
+  std::vector<std::string> warnings;
+  std::string limit_problems;
+  settings_ = loadBridgeSettings(getPrivateNodeHandle(), warnings, limit_problems);
+  for (const std::string& warning : warnings)
+    NODELET_WARN("%s", warning.c_str());
+  if (!limit_problems.empty())
+    NODELET_ERROR("parameters refused, the base will be held still until they are fixed and the bridge restarted: "
+                  "%s", limit_problems.c_str());
+  driver_ = std::make_unique<KobukiDriver>(settings_.driver);
   ros::NodeHandle& nh = getNodeHandle();
 
-  odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
-  if (publish_encoder_odom_)
-    encoder_odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom_encoder", 10);
-  imu_pub_ = nh.advertise<sensor_msgs::Imu>("imu/data", 10);
-  imu_raw_pub_ = nh.advertise<sensor_msgs::Imu>("imu/data_raw", 10);
-  sensors_pub_ = nh.advertise<SensorState>("sensors/state", 10);
-  battery_pub_ = nh.advertise<sensor_msgs::BatteryState>("sensors/battery", 1, true);
+  state_publisher_ = std::make_unique<BaseStatePublisher>(nh, settings_);
   cmd_vel_sub_ = nh.subscribe("cmd_vel", 1, &KobukiBridgeNodelet::cmdVelCallback, this);
-  if (publish_tf_)
-    tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
 
   action_server_ = std::make_unique<Server>(
-      nh, "motion", [this](GoalHandle goal) { goalCallback(goal); }, [this](GoalHandle goal) { cancelCallback(goal); },
+      nh, "motion", [this](GoalHandle goal) { goals_.onGoal(goal, *driver_, mutex_); },
+      [this](GoalHandle goal) { goals_.onCancel(goal, *driver_, mutex_); },
       false);
   action_server_->start();
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, getPrivateNodeHandle(), getName());
-  updater_->setHardwareID("Kobuki on " + port_);
-  updater_->add("Link", this, &KobukiBridgeNodelet::diagnoseLink);
-  updater_->add("Battery", this, &KobukiBridgeNodelet::diagnoseBattery);
-  updater_->add("Watchdog", this, &KobukiBridgeNodelet::diagnoseWatchdog);
-  updater_->add("Firmware", this, &KobukiBridgeNodelet::diagnoseFirmware);
-  updater_->add("Safety", this, &KobukiBridgeNodelet::diagnoseSafety);
-  updater_->add("Motion", this, &KobukiBridgeNodelet::diagnoseMotion);
-  updater_->add("Parameters", this, &KobukiBridgeNodelet::diagnoseParameters);
+  updater_->setHardwareID("Kobuki on " + settings_.port);
+  addDiagnostic("Link", [this](diagnostics::Status& s) {
+    diagnostics::link(link_, *driver_, settings_.port, settings_.link_timeout, s);
+  });
+  addDiagnostic("Battery", [this](diagnostics::Status& s) { diagnostics::battery(link_, settings_.battery, s); });
+  addDiagnostic("Watchdog", [this](diagnostics::Status& s) {
+    diagnostics::watchdog(*driver_, settings_.driver.cmd_vel_timeout, steadySeconds(), s);
+  });
+  addDiagnostic("Firmware", [this](diagnostics::Status& s) { diagnostics::firmware(*driver_, s); });
+  addDiagnostic("Safety", [this](diagnostics::Status& s) { diagnostics::safety(*driver_, s); });
+  addDiagnostic("Motion", [this](diagnostics::Status& s) { diagnostics::motion(link_, *driver_, s); });
+  addDiagnostic("Parameters", [this](diagnostics::Status& s) { diagnostics::parameters(*driver_, s); });
   diagnostics_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { updater_->update(); });
 
-  const auto& m = driver_config_.motion;
-  NODELET_INFO("Kobuki bridge: port %s (115200 8N1 raw); publishes %s%s, %s, %s, %s, %s%s; subscribes %s; action %s",
-               port_.c_str(), odom_pub_.getTopic().c_str(),
-               publish_encoder_odom_ ? (" + " + encoder_odom_pub_.getTopic()).c_str() : "", imu_pub_.getTopic().c_str(),
-               imu_raw_pub_.getTopic().c_str(), sensors_pub_.getTopic().c_str(), battery_pub_.getTopic().c_str(),
-               publish_tf_ ? (", TF " + odom_frame_ + " -> " + base_frame_).c_str() : "",
-               cmd_vel_sub_.getTopic().c_str(), nh.resolveName("motion").c_str());
-  NODELET_INFO("Kobuki bridge: heading from %s; cmd_vel timeout %.2f s, limits %.2f m/s %.2f rad/s; motion limits "
-               "%.2f m/s %.2f rad/s, ramps %.2f m/s^2 %.2f rad/s^2; link alive %.2f s, reconnect after %.2f s, "
-               "retry every %.2f s",
-               driver_config_.odometry.heading_source == HeadingSource::Gyro ? "gyro" : "encoders",
-               driver_config_.cmd_vel_timeout, driver_config_.max_linear_speed, driver_config_.max_angular_speed,
-               m.max_linear_speed, m.max_angular_speed, m.linear_acceleration, m.angular_acceleration, link_timeout_,
-               reconnect_timeout_, retry_period_);
+  NODELET_INFO("Kobuki bridge: port %s (115200 8N1 raw); publishes %s; subscribes %s; action %s",
+               settings_.port.c_str(), state_publisher_->describe().c_str(), cmd_vel_sub_.getTopic().c_str(),
+               nh.resolveName("motion").c_str());
+  NODELET_INFO("Kobuki bridge: %s", describe(settings_).c_str());
 
-  installStopOnSigterm();
+  stop_on_signal::install(KobukiDriver::stopPacket());
   io_thread_ = std::thread(&KobukiBridgeNodelet::ioLoop, this);
+}
+
+void KobukiBridgeNodelet::addDiagnostic(const std::string& name, std::function<void(diagnostics::Status&)> check)
+{
+  updater_->add(name, [this, check](diagnostics::Status& s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    check(s);
+  });
 }
 
 bool KobukiBridgeNodelet::waitFor(double seconds)
@@ -355,30 +184,30 @@ void KobukiBridgeNodelet::ioLoop()
     if (!serial_.isOpen())
     {
       std::string error;
-      if (!serial_.open(port_, kBaudRate, error))
+      if (!serial_.open(settings_.port, kBaudRate, error))
       {
         {
           std::lock_guard<std::mutex> lock(mutex_);
-          link_error_ = error;
+          link_.error = error;
         }
-        NODELET_WARN_THROTTLE(5.0, "Kobuki not available: %s; retrying every %.1f s", error.c_str(), retry_period_);
-        waitFor(retry_period_);
+        NODELET_WARN_THROTTLE(5.0, "Kobuki not available: %s; retrying every %.1f s", error.c_str(), settings_.retry_period);
+        waitFor(settings_.retry_period);
         continue;
       }
       finder_.reset();
       opened_at = SteadyClock::now();
-      g_stop_fd = serial_.fileDescriptor();
+      stop_on_signal::arm(serial_.fileDescriptor());
       // Whatever the base last received (from us before a crash, or another program) stops now.
       writeStop("after opening the port");
       {
         std::lock_guard<std::mutex> lock(mutex_);
         driver_->connected(steadySeconds());
-        port_open_ = true;
-        link_error_.clear();
-        connected_at_ = opened_at;
+        link_.port_open = true;
+        link_.error.clear();
+        link_.connected_at = opened_at;
         versions_logged_ = false;
       }
-      NODELET_INFO("opened %s; waiting for feedback", port_.c_str());
+      NODELET_INFO("opened %s; waiting for feedback", settings_.port.c_str());
     }
 
     std::size_t received = 0;
@@ -403,27 +232,22 @@ void KobukiBridgeNodelet::ioLoop()
     std::vector<uint8_t> stale_stop;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      finder_stats_ = finder_.statistics();
-      last_valid = last_valid_packet_;
+      link_.finder = finder_.statistics();
+      last_valid = link_.last_valid_packet;
       // Feedback stopped or carries no fresh sensors: abort a motion and stop the base now, not only
       // when (if ever) the next packet comes.
       const double now = steadySeconds();
       stale_outcome = driver_->checkTimeouts(now);
-      if (stale_outcome)
-      {
-        stale_goal = active_goal_;
-        active_goal_.reset();
-        last_motion_result_ = stale_outcome->message;
-      }
+      stale_goal = goals_.endLocked(stale_outcome, link_.last_motion_result);
       const Twist2D& sent = driver_->lastCommand();
       if (driver_->sensorsStale(now) && (sent.linear != 0.0 || sent.angular != 0.0))
         stale_stop = driver_->commandPacket(now);  // a stop: stale data holds the base
     }
     if (stale_outcome)
-      finishGoal(stale_goal, *stale_outcome);
+      MotionGoals::finish(stale_goal, *stale_outcome);
     if (!stale_stop.empty())
     {
-      NODELET_WARN_THROTTLE(2.0, "no fresh sensor data for %.2f s: stopping the base", driver_config_.sensor_timeout);
+      NODELET_WARN_THROTTLE(2.0, "no fresh sensor data for %.2f s: stopping the base", settings_.driver.sensor_timeout);
       std::string error;
       if (!serial_.write(stale_stop.data(), stale_stop.size(), 20, error))
       {
@@ -433,7 +257,7 @@ void KobukiBridgeNodelet::ioLoop()
     }
     const SteadyClock::time_point reference = last_valid && *last_valid > opened_at ? *last_valid : opened_at;
     const double silence = std::chrono::duration<double>(SteadyClock::now() - reference).count();
-    if (silence > reconnect_timeout_)
+    if (silence > settings_.reconnect_timeout)
       handleDisconnect("no valid packet for " + std::to_string(silence).substr(0, 4) + " s");
   }
 }
@@ -449,20 +273,15 @@ void KobukiBridgeNodelet::handleDisconnect(const std::string& reason)
   std::optional<GoalHandle> goal;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    port_open_ = false;
-    link_error_ = reason;
-    ++reconnects_;
+    link_.port_open = false;
+    link_.error = reason;
+    ++link_.reconnects;
     outcome = driver_->disconnected(reason);
-    if (outcome)
-    {
-      goal = active_goal_;
-      active_goal_.reset();
-      last_motion_result_ = outcome->message;
-    }
+    goal = goals_.endLocked(outcome, link_.last_motion_result);
   }
-  NODELET_WARN("lost the Kobuki on %s (%s); reconnecting", port_.c_str(), reason.c_str());
+  NODELET_WARN("lost the Kobuki on %s (%s); reconnecting", settings_.port.c_str(), reason.c_str());
   if (outcome)
-    finishGoal(goal, *outcome);
+    MotionGoals::finish(goal, *outcome);
 }
 
 void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
@@ -471,9 +290,9 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   if (!protocol::parseFeedback(payload.data(), payload.size(), feedback))
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    ++bad_payloads_;
+    ++link_.bad_payloads;
     NODELET_WARN_THROTTLE(5.0, "dropped a feedback packet whose sub-payloads do not add up (%lu so far)",
-                          static_cast<unsigned long>(bad_payloads_));
+                          static_cast<unsigned long>(link_.bad_payloads));
     return;
   }
   if (!feedback.unknown_ids.empty())
@@ -487,6 +306,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   std::optional<MotionOutcome> outcome;
   std::optional<GoalHandle> goal;
   std::optional<double> remaining;
+  BaseEstimates estimates;
   std::vector<uint8_t> command;
   Hazards hazards, previous_hazards;
   bool watchdog_tripped = false;
@@ -496,20 +316,14 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     now = steadySeconds();
-    last_valid_packet_ = SteadyClock::now();
+    link_.last_valid_packet = SteadyClock::now();
     outcome = driver_->handleFeedback(feedback, now);
-    if (outcome)
-    {
-      goal = active_goal_;
-      active_goal_.reset();
-      last_motion_result_ = outcome->message;
-    }
-    else if (driver_->motionRunning() && active_goal_)
-    {
-      goal = active_goal_;
+    goal = outcome ? goals_.endLocked(outcome, link_.last_motion_result) : goals_.runningLocked(*driver_);
+    if (goal && !outcome)
       remaining = driver_->motionRemaining();
-    }
     command = driver_->commandPacket(now);
+    estimates = {driver_->odometry().pose(), driver_->encoderOdometry().pose(), driver_->odometry().twist(),
+                 driver_->encoderOdometry().twist(), driver_->gyroHeading(), driver_->gyroRate()};
     hazards = driver_->hazards();
     previous_hazards = last_hazards_;
     last_hazards_ = hazards;
@@ -525,13 +339,13 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
     }
     if (feedback.basic_sensors)
     {
-      battery_voltage_ = feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit;
-      charger_ = feedback.basic_sensors->charger;
+      link_.battery_voltage = feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit;
+      link_.charger = feedback.basic_sensors->charger;
     }
   }
 
   std::string error;
-  if (g_terminating)
+  if (stop_on_signal::terminating())
     command = KobukiDriver::stopPacket();
   if (!serial_.write(command.data(), command.size(), 20, error))
   {
@@ -549,7 +363,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
                     firmware_text.c_str(), hardware.c_str(), uid.c_str());
   }
   if (firmware == FirmwareState::Unknown &&
-      std::chrono::duration<double>(SteadyClock::now() - connected_at_).count() > 2.0)
+      std::chrono::duration<double>(SteadyClock::now() - link_.connected_at).count() > 2.0)
     NODELET_WARN_THROTTLE(5.0, "the base streams feedback but has not reported its firmware version; it is held "
                                "still until it does");
   if (firmware == FirmwareState::Refused)
@@ -557,7 +371,7 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
     NODELET_ERROR_THROTTLE(10.0, "Kobuki firmware %s refused (major version must be 1); not driving",
                            firmware_text.c_str());
     if (outcome)
-      finishGoal(goal, *outcome);
+      MotionGoals::finish(goal, *outcome);
     return;
   }
   if (!(hazards == previous_hazards))
@@ -568,78 +382,14 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
       NODELET_INFO("hazard cleared; motion allowed again");
   }
   if (watchdog_tripped)
-    NODELET_WARN("no cmd_vel for %.2f s: stopping the base", driver_config_.cmd_vel_timeout);
+    NODELET_WARN("no cmd_vel for %.2f s: stopping the base", settings_.driver.cmd_vel_timeout);
 
-  publishFeedback(feedback, stamp);
+  state_publisher_->publish(feedback, estimates, stamp);
 
   if (outcome)
-    finishGoal(goal, *outcome);
-  else if (goal && remaining && goal->getGoalStatus().status == actionlib_msgs::GoalStatus::ACTIVE)
-  {
-    MotionFeedback fb;
-    fb.remaining = *remaining;
-    goal->publishFeedback(fb);
-  }
-}
-
-void KobukiBridgeNodelet::publishFeedback(const protocol::Feedback& feedback, const ros::Time& stamp)
-{
-  Pose2D pose, encoder_pose;
-  Twist2D twist, encoder_twist;
-  std::optional<double> heading;
-  double yaw_rate = 0.0;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    pose = driver_->odometry().pose();
-    twist = driver_->odometry().twist();
-    encoder_pose = driver_->encoderOdometry().pose();
-    encoder_twist = driver_->encoderOdometry().twist();
-    heading = driver_->gyroHeading();
-    yaw_rate = driver_->gyroRate();
-  }
-  if (!feedback.basic_sensors)
-    return;
-  odom_pub_.publish(conversions::toOdometry(pose, twist, stamp, odom_frame_, base_frame_, covariances_));
-  if (publish_encoder_odom_)
-    encoder_odom_pub_.publish(
-        conversions::toOdometry(encoder_pose, encoder_twist, stamp, odom_frame_, base_frame_, covariances_));
-  if (tf_broadcaster_)
-    tf_broadcaster_->sendTransform(conversions::toTransform(pose, stamp, odom_frame_, base_frame_));
-  if (heading && feedback.inertial)
-    imu_pub_.publish(conversions::toImu(*heading, yaw_rate, feedback.raw_gyro ? &*feedback.raw_gyro : nullptr, stamp,
-                                        imu_frame_, covariances_));
-  if (feedback.raw_gyro && !feedback.raw_gyro->samples.empty())
-    imu_raw_pub_.publish(conversions::toRawImu(*feedback.raw_gyro, stamp, imu_frame_, covariances_.twist_angular));
-  sensors_pub_.publish(conversions::toSensorState(*feedback.basic_sensors,
-                                                  feedback.cliff_adc ? &*feedback.cliff_adc : nullptr,
-                                                  feedback.motor_current ? &*feedback.motor_current : nullptr, stamp));
-  if (last_battery_publish_.isZero() || stamp < last_battery_publish_ || (stamp - last_battery_publish_).toSec() >= 1.0)
-  {
-    battery_pub_.publish(conversions::toBatteryState(feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit,
-                                                     feedback.basic_sensors->charger, battery_, stamp));
-    last_battery_publish_ = stamp;
-  }
-}
-
-void KobukiBridgeNodelet::finishGoal(std::optional<GoalHandle> goal, const MotionOutcome& outcome)
-{
-  if (outcome.succeeded)
-    NODELET_INFO("motion command done: %s (%.4f)", outcome.message.c_str(), outcome.progress);
-  else
-    NODELET_WARN("motion command aborted: %s", outcome.message.c_str());
-  if (!goal)
-    return;
-  MotionResult result;
-  result.success = outcome.succeeded;
-  result.message = outcome.message;
-  result.achieved = outcome.progress;
-  const uint8_t status = goal->getGoalStatus().status;
-  if (status == actionlib_msgs::GoalStatus::PREEMPTING || status == actionlib_msgs::GoalStatus::RECALLING)
-    goal->setCanceled(result, outcome.message);
-  else if (outcome.succeeded)
-    goal->setSucceeded(result, outcome.message);
-  else
-    goal->setAborted(result, outcome.message);
+    MotionGoals::finish(goal, *outcome);
+  else if (goal && remaining)
+    MotionGoals::publishRemaining(*goal, *remaining);
 }
 
 void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& msg)
@@ -654,183 +404,6 @@ void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& m
     NODELET_WARN_THROTTLE(2.0, "cmd_vel ignored: %s", reason.c_str());
 }
 
-void KobukiBridgeNodelet::goalCallback(GoalHandle goal)
-{
-  const MotionGoalConstPtr request = goal.getGoal();
-  std::optional<GoalHandle> preempted;
-  std::optional<MotionOutcome> preempted_outcome;
-  std::string error;
-  bool started = false;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (active_goal_)
-    {
-      // A new goal replaces the running one.
-      preempted = active_goal_;
-      active_goal_.reset();
-      preempted_outcome = driver_->cancelMotion("preempted by a new goal");
-    }
-    switch (request->command)
-    {
-      case MotionGoal::MOVE_STRAIGHT: started = driver_->startStraight(request->amount, error); break;
-      case MotionGoal::ROTATE_CCW:
-        started = driver_->startRotate(request->amount, RotationDirection::CounterClockwise, error);
-        break;
-      case MotionGoal::ROTATE_CW:
-        started = driver_->startRotate(request->amount, RotationDirection::Clockwise, error);
-        break;
-      default: error = "unknown command " + std::to_string(request->command); break;
-    }
-    if (started)
-      active_goal_ = goal;
-  }
-  if (preempted)
-  {
-    MotionResult result;
-    result.message = "preempted by a new goal";
-    result.achieved = preempted_outcome ? preempted_outcome->progress : 0.0;
-    preempted->setCanceled(result, result.message);
-  }
-  if (started)
-  {
-    goal.setAccepted();
-    NODELET_INFO("motion command %u accepted (amount %.4f)", request->command, request->amount);
-  }
-  else
-  {
-    MotionResult result;
-    result.message = error;
-    goal.setRejected(result, error);
-    NODELET_WARN("motion command %u refused: %s", request->command, error.c_str());
-  }
-}
-
-void KobukiBridgeNodelet::cancelCallback(GoalHandle goal)
-{
-  std::optional<MotionOutcome> outcome;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!active_goal_ || !(*active_goal_ == goal))
-      return;
-    active_goal_.reset();
-    outcome = driver_->cancelMotion("cancelled");
-  }
-  MotionResult result;
-  result.message = "cancelled";
-  result.achieved = outcome ? outcome->progress : 0.0;
-  goal.setCanceled(result, result.message);
-}
-
-void KobukiBridgeNodelet::diagnoseLink(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  const double age = last_valid_packet_
-                         ? std::chrono::duration<double>(SteadyClock::now() - *last_valid_packet_).count()
-                         : -1.0;
-  if (!port_open_)
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "not connected: %s", link_error_.c_str());
-  else if (age < 0.0 || age > link_timeout_)
-    stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "port open but no valid packets");
-  else
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "alive");
-  stat.add("Port", port_);
-  stat.add("Last valid packet age [s]", age);
-  stat.add("Valid packets", finder_stats_.packets);
-  stat.add("Checksum errors", finder_stats_.checksum_errors);
-  stat.add("Malformed packets", finder_stats_.malformed_packets);
-  stat.add("Discarded bytes", finder_stats_.discarded_bytes);
-  stat.add("Unparseable payloads", bad_payloads_);
-  stat.add("Reconnects", reconnects_);
-  stat.add("Rejected odometry samples", driver_->odometry().rejectedSamples());
-}
-
-void KobukiBridgeNodelet::diagnoseBattery(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (battery_voltage_ < 0.0)
-  {
-    stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no data");
-    return;
-  }
-  if (battery_voltage_ < battery_.dangerous)
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "dangerously low: %.1f V", battery_voltage_);
-  else if (battery_voltage_ < battery_.low)
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "low: %.1f V", battery_voltage_);
-  else
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%.1f V", battery_voltage_);
-  stat.add("Voltage [V]", battery_voltage_);
-  stat.add("Charger state", static_cast<int>(charger_));
-}
-
-void KobukiBridgeNodelet::diagnoseWatchdog(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  const double now = steadySeconds();
-  if (driver_->motionRunning())
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "motion command running");
-  else if (driver_->watchdogTripped(now))
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "base stopped: no cmd_vel for more than %.2f s",
-                  driver_config_.cmd_vel_timeout);
-  else if (driver_->lastCommandSource() == CommandSource::Velocity)
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "cmd_vel arriving");
-  else
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "idle");
-  stat.add("Timeout [s]", driver_config_.cmd_vel_timeout);
-  stat.add("Trips", driver_->watchdogTrips());
-}
-
-void KobukiBridgeNodelet::diagnoseFirmware(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  const std::string fw = driver_->firmwareVersion() ? driver_->firmwareVersion()->toString() : "unknown";
-  const std::string hw = driver_->hardwareVersion() ? driver_->hardwareVersion()->toString() : "unknown";
-  switch (driver_->firmwareState())
-  {
-    case FirmwareState::Accepted: stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "firmware %s", fw.c_str()); break;
-    case FirmwareState::Refused:
-      stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "unsupported firmware %s (major version must be 1)",
-                    fw.c_str());
-      break;
-    case FirmwareState::Unknown: stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "firmware version not reported yet"); break;
-  }
-  stat.add("Firmware", fw);
-  stat.add("Hardware", hw);
-  stat.add("Unique id", driver_->uniqueId() ? driver_->uniqueId()->toString() : std::string("unknown"));
-}
-
-void KobukiBridgeNodelet::diagnoseSafety(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  const Hazards& h = driver_->hazards();
-  if (h.any())
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "base held: %s", h.describe().c_str());
-  else
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "clear");
-  stat.add("Bumper", h.bumper);
-  stat.add("Cliff", h.cliff);
-  stat.add("Wheel drop", h.wheel_drop);
-}
-
-void KobukiBridgeNodelet::diagnoseMotion(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (driver_->motionRunning())
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "running, %.3f to go", driver_->motionRemaining());
-  else
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "idle");
-  stat.add("Last result", last_motion_result_);
-  stat.add("Block reason", driver_->blockReason());
-}
-
-void KobukiBridgeNodelet::diagnoseParameters(diagnostic_updater::DiagnosticStatusWrapper& stat)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (driver_->configError().empty())
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "limits valid");
-  else
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "parameters refused, base held still: %s",
-                  driver_->configError().c_str());
-}
 }  // namespace kobuki_bridge
 
 PLUGINLIB_EXPORT_CLASS(kobuki_bridge::KobukiBridgeNodelet, nodelet::Nodelet)
