@@ -38,13 +38,19 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.
 # octomap_sink's ROS-free core holds the project's one atomic file writer (SafeFiles.h) and the offline
 # runner's map stage (octomap_sink does not depend on kinect_vo, so there is no cycle).
 find_package(octomap_sink REQUIRED)
+# Ceres optimises the back-end's pose graph (pose_graph.cpp).
+find_package(Ceres REQUIRED)
 add_library(kinect_vo_core ${CORE_SOURCES})
 target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES} Ceres::ceres)
 
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
 target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIES})
+
+# CPU time of a pose-graph optimisation against graph size (synthetic circuits; prints a table).
+add_executable(kinect_vo_pose_graph_bench src/tools/kinect_vo_pose_graph_bench.cpp)
+target_link_libraries(kinect_vo_pose_graph_bench kinect_vo_core)
 
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
 target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
@@ -83,7 +89,7 @@ install(TARGETS kinect_vo_core kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS kinect_vo_offline RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS kinect_vo_offline kinect_vo_pose_graph_bench RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
