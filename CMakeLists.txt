@@ -32,6 +32,18 @@ if(CATKIN_ENABLE_TESTING)
     message(WARNING "clang++ not found: the fuzz test is not registered (Debian: clang libclang-rt-14-dev)")
   endif()
 
+  # One C++ style (.clang-format at the root): every tracked C++ file as clang-format leaves it.
+  find_program(KINECT_VO_CLANG_FORMAT clang-format)
+  if(KINECT_VO_CLANG_FORMAT)
+    catkin_run_tests_target(pytest style pytest-style.xml
+      COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/style --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-style.xml"
+      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  elseif(CI)
+    message(FATAL_ERROR "clang-format not found: CI must check the C++ format (Debian: clang-format)")
+  else()
+    message(WARNING "clang-format not found: the format check is not registered (Debian: clang-format)")
+  endif()
+
   # The gate's own checks (count_results.py, check_result_names.py) on cases with a known answer.
   catkin_run_tests_target(pytest gate pytest-gate.xml
     COMMAND "/usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/gate --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-gate.xml"

@@ -38,7 +38,7 @@ DEB_PACKAGES=(
   python3-actionlib python3-nav-msgs python3-sensor-msgs python3-diagnostic-msgs python3-std-srvs python3-tf2-msgs
   python3-geometry-msgs python3-visualization-msgs
   # checking what a user sees, fuzzing
-  xvfb imagemagick clang libclang-rt-14-dev
+  xvfb imagemagick clang libclang-rt-14-dev clang-format
 )
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
