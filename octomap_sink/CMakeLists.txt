@@ -36,6 +36,7 @@ add_library(octomap_sink_core
   src/core/OccupancyMapIo.cpp
   src/core/TreeStreams.cpp
   src/core/VoxelKeys.cpp
+  src/core/map_statistics.cpp
 )
 # Lets GCC vectorise the per-point pass (see VoxelKeys.h); results are unchanged.
 set_source_files_properties(src/core/VoxelKeys.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
@@ -47,7 +48,9 @@ target_include_directories(octomap_sink_conversions SYSTEM PUBLIC ${catkin_INCLU
 target_link_libraries(octomap_sink_conversions octomap_sink_core ${catkin_LIBRARIES})
 add_dependencies(octomap_sink_conversions ${catkin_EXPORTED_TARGETS})
 
-add_library(octomap_sink_nodelets src/nodelets/map_server_nodelet.cpp)
+# The map server nodelet only wires; its parameters and outputs sit beside it in src/ros/.
+add_library(octomap_sink_nodelets src/nodelets/map_server_nodelet.cpp src/ros/map_server_settings.cpp
+  src/ros/map_outputs.cpp)
 target_link_libraries(octomap_sink_nodelets octomap_sink_conversions octomap_sink_core ${catkin_LIBRARIES})
 add_dependencies(octomap_sink_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
@@ -58,7 +61,7 @@ target_link_libraries(octomap_sink_benchmark octomap_sink_core ${OpenCV_LIBS})
 
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness)
+  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness MapStatistics)
     catkin_add_gtest(octomap_sink_${name}Test test/core/${name}Test.cpp)
     target_link_libraries(octomap_sink_${name}Test octomap_sink_core GTest::gtest_main pthread)
   endforeach()

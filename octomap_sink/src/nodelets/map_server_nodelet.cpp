@@ -11,7 +11,10 @@
 #include <octomap_sink/MapServerConfig.h>
 #include <octomap_sink/OccupancyMap.h>
 #include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/map_statistics.h>
 #include <octomap_sink/ros/conversions.h>
+#include <octomap_sink/ros/map_outputs.h>
+#include <octomap_sink/ros/map_server_settings.h>
 
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
@@ -59,32 +62,14 @@ std::string withoutLeadingSlash(std::string frame)
   return frame;
 }
 
-/// "~/x" -> "$HOME/x"; other paths unchanged (relative ones resolve against the manager's working
-/// directory, ROS_HOME under roslaunch).
-std::string expandHome(const std::string& path)
-{
-  const char* home = std::getenv("HOME");
-  if (home != nullptr && path.size() >= 2 && path[0] == '~' && path[1] == '/')
-    return home + path.substr(1);
-  return path;
-}
-
 bool endsWith(const std::string& s, const std::string& suffix)
 {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-/// Where save_map writes when output_directory is not set: $ROS_HOME/kinect_vo, ~/.ros/kinect_vo
-/// without ROS_HOME (the directory the VO nodelet's saves go to as well).
-// Defaults of the settings MapParams does not hold.
-constexpr double kDefaultPublishPeriod = 1.0;  // [s]
-constexpr double kDefaultProjectedMinZ = 0.1;  // [m]
-constexpr double kDefaultProjectedMaxZ = 2.0;  // [m]
 // Synchronised pairs waiting for the worker; beyond this the oldest is dropped (and counted), so
 // a slow insertion never builds a backlog of stale frames.
 constexpr std::size_t kMaxPendingFrames = 3;
-// Insertion times kept for the median in the diagnostics [-].
-constexpr std::size_t kTimingWindow = 100;
 // Seconds without input before the watchdog says so [s].
 constexpr double kInputTimeout = 5.0;
 }  // namespace
@@ -104,18 +89,7 @@ private:
     geometry_msgs::PoseStampedConstPtr pose;
   };
 
-  // Which published message is which in published_revision_.
-  enum Output
-  {
-    kBinary,
-    kFull,
-    kMarkers,
-    kGrid,
-    kOutputCount
-  };
-
   void onInit() override;
-  void readParameters(ros::NodeHandle& pnh);
   void countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
   void frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud,
                      const geometry_msgs::PoseStampedConstPtr& pose);
@@ -138,18 +112,9 @@ private:
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   void checkInput(const ros::WallTimerEvent& event);
 
-  // Parameters, fixed after onInit (the projected window is live, see below).
-  MapParams params_;
-  std::string frame_id_ = "odom";
-  std::string sensor_frame_id_;
-  double publish_period_ = kDefaultPublishPeriod;
-  int queue_size_ = 5;
-  std::string map_file_;
-  std::string save_on_shutdown_;
-  std::string output_directory_;  // save_map and save_on_shutdown write only inside it
-  std::string output_directory_problem_;  // why it is unusable; empty when fine
+  MapServerSettings settings_;  // parameters, fixed after onInit (the projected window is live, see below)
+  std::string output_directory_problem_;  // why output_directory is unusable; empty when fine
   std::string cloud_topic_, pose_topic_;
-  bool debug_addresses_ = false;
 
   // The map and what belongs to it, guarded by map_mutex_.
   mutable std::shared_mutex map_mutex_;
@@ -162,8 +127,8 @@ private:
   // they are older. Written under map_mutex_ (map) or reconfigure (window).
   std::atomic<std::uint64_t> map_revision_{1};
   std::atomic<std::uint64_t> window_revision_{1};
-  std::atomic<double> projected_min_z_{kDefaultProjectedMinZ};
-  std::atomic<double> projected_max_z_{kDefaultProjectedMaxZ};
+  std::atomic<double> projected_min_z_{0.0};
+  std::atomic<double> projected_max_z_{0.0};
 
   // Hand-over from the synchroniser to the worker, guarded by queue_mutex_.
   std::mutex queue_mutex_;
@@ -173,31 +138,18 @@ private:
   bool publish_requested_ = false;
 
   // Worker thread only.
-  std::uint64_t published_revision_[kOutputCount] = {};
-  std::uint64_t published_window_ = 0;
   std::uint64_t counted_revision_ = 0;
-  std::string last_problem_;
-  std::chrono::steady_clock::time_point last_problem_time_;
-  std::chrono::steady_clock::time_point last_any_problem_time_;
+  ProblemThrottle problem_throttle_;
 
-  // Statistics for the diagnostics, guarded by stats_mutex_.
+  // Statistics for the diagnostics and the input watchdog, guarded by stats_mutex_.
   std::mutex stats_mutex_;
-  std::vector<double> insert_ms_;  // ring of the last kTimingWindow insertion times [ms]
-  std::size_t insert_ms_next_ = 0;
-  std::uint64_t clouds_received_ = 0, frames_synced_ = 0, frames_inserted_ = 0;
-  std::uint64_t frames_rejected_ = 0, frames_dropped_ = 0;
-  LeafCounts leaf_counts_;
-  std::size_t memory_bytes_ = 0;
-  // Counters at the previous diagnostics update, for rates over the window between updates.
-  std::uint64_t diag_clouds_ = 0, diag_inserted_ = 0, diag_rejected_ = 0;
-  ros::WallTime diag_time_;
-  // Counters at the previous input check.
-  std::uint64_t watch_clouds_ = 0, watch_synced_ = 0;
+  MapStatistics stats_;
 
   std::thread worker_;
 
   // Declared last so they are destroyed first: no callback reaches a half-destroyed object.
-  ros::Publisher binary_pub_, full_pub_, markers_pub_, grid_pub_, address_pub_;
+  std::unique_ptr<MapOutputs> outputs_;
+  ros::Publisher address_pub_;
   ros::ServiceServer save_srv_, reset_srv_, get_srv_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<MapServerConfig>> reconfigure_server_;
@@ -221,10 +173,10 @@ MapServerNodelet::~MapServerNodelet()
   if (worker_.joinable())
     worker_.join();
 
-  if (!save_on_shutdown_.empty() && map_)
+  if (!settings_.save_on_shutdown.empty() && map_)
   {
     std::string path;
-    std::string why = resolveOutputPath(save_on_shutdown_, path);
+    std::string why = resolveOutputPath(settings_.save_on_shutdown, path);
     if (why.empty())
     {
       std::shared_lock<std::shared_mutex> read(map_mutex_);
@@ -233,110 +185,40 @@ MapServerNodelet::~MapServerNodelet()
     if (why.empty())
       NODELET_INFO("saved the map to %s (save_on_shutdown)", path.c_str());
     else
-      NODELET_ERROR("save_on_shutdown: could not save the map to %s: %s", save_on_shutdown_.c_str(),
+      NODELET_ERROR("save_on_shutdown: could not save the map to %s: %s", settings_.save_on_shutdown.c_str(),
                     why.c_str());
   }
-}
-
-void MapServerNodelet::readParameters(ros::NodeHandle& pnh)
-{
-  MapParams p;
-  pnh.param("resolution", p.resolution, p.resolution);
-  pnh.param("max_range", p.max_range, p.max_range);
-  pnh.param("min_range", p.min_range, p.min_range);
-  pnh.param("prob_hit", p.prob_hit, p.prob_hit);
-  pnh.param("prob_miss", p.prob_miss, p.prob_miss);
-  pnh.param("clamping_thres_min", p.clamping_thres_min, p.clamping_thres_min);
-  pnh.param("clamping_thres_max", p.clamping_thres_max, p.clamping_thres_max);
-  pnh.param("discretize", p.discretize, p.discretize);
-  pnh.param("downsample", p.downsample, p.downsample);
-  const std::string why = p.validate();
-  if (why.empty())
-    params_ = p;
-  else
-    NODELET_ERROR("map parameters rejected (%s): using the defaults for all of them", why.c_str());
-
-  pnh.param("frame_id", frame_id_, frame_id_);
-  frame_id_ = withoutLeadingSlash(frame_id_);
-  if (frame_id_.empty())
-  {
-    NODELET_WARN("frame_id is empty: using odom");
-    frame_id_ = "odom";
-  }
-  pnh.param("sensor_frame_id", sensor_frame_id_, sensor_frame_id_);
-  sensor_frame_id_ = withoutLeadingSlash(sensor_frame_id_);
-
-  pnh.param("publish_period", publish_period_, publish_period_);
-  if (!(publish_period_ > 0.0))
-  {
-    NODELET_WARN("publish_period must be > 0 s, got %g: using %g s", publish_period_, kDefaultPublishPeriod);
-    publish_period_ = kDefaultPublishPeriod;
-  }
-  pnh.param("queue_size", queue_size_, queue_size_);
-  if (queue_size_ < 1)
-  {
-    NODELET_WARN("queue_size must be >= 1, got %d: using 1", queue_size_);
-    queue_size_ = 1;
-  }
-
-  double min_z = kDefaultProjectedMinZ, max_z = kDefaultProjectedMaxZ;
-  pnh.param("projected_min_z", min_z, min_z);
-  pnh.param("projected_max_z", max_z, max_z);
-  if (!(min_z <= max_z))
-  {
-    NODELET_WARN("projected_min_z (%g m) is above projected_max_z (%g m): using %g..%g m", min_z, max_z,
-                 kDefaultProjectedMinZ, kDefaultProjectedMaxZ);
-    min_z = kDefaultProjectedMinZ;
-    max_z = kDefaultProjectedMaxZ;
-  }
-  projected_min_z_ = min_z;
-  projected_max_z_ = max_z;
-  if (params_.max_range > 0.0 && min_z > params_.max_range)
-    NODELET_WARN("projected_min_z (%g m) is beyond max_range (%g m): projected_map may stay empty", min_z,
-                 params_.max_range);
-
-  pnh.param("debug/publish_addresses", debug_addresses_, debug_addresses_);
-
-  pnh.param("map_file", map_file_, map_file_);
-  map_file_ = expandHome(map_file_);
-  pnh.param("save_on_shutdown", save_on_shutdown_, save_on_shutdown_);
-  save_on_shutdown_ = expandHome(save_on_shutdown_);
-  pnh.param("output_directory", output_directory_, std::string());
-  output_directory_ = expandHome(output_directory_);
-  if (output_directory_.empty())
-    output_directory_ = defaultOutputDirectory();
-  const bool known_type = endsWith(save_on_shutdown_, ".bt") || endsWith(save_on_shutdown_, ".ot");
-  if (!save_on_shutdown_.empty() && !known_type)
-    NODELET_WARN("save_on_shutdown %s does not end in .bt or .ot: nothing will be saved",
-                 save_on_shutdown_.c_str());
 }
 
 void MapServerNodelet::onInit()
 {
   ros::NodeHandle& nh = getNodeHandle();
   ros::NodeHandle& pnh = getPrivateNodeHandle();
-  readParameters(pnh);
+  std::vector<std::string> warnings, errors;
+  settings_ = loadMapServerSettings(pnh, warnings, errors);
+  for (const std::string& error : errors)
+    NODELET_ERROR("%s", error.c_str());
+  for (const std::string& warning : warnings)
+    NODELET_WARN("%s", warning.c_str());
+  projected_min_z_ = settings_.projected_min_z;
+  projected_max_z_ = settings_.projected_max_z;
   setUpOutputDirectory();
-  map_ = std::make_unique<OccupancyMap>(params_);
-  insert_ms_.reserve(kTimingWindow);
-  diag_time_ = ros::WallTime::now();
+  map_ = std::make_unique<OccupancyMap>(settings_.map);
+  stats_.takeWindow(ros::WallTime::now().toSec());  // the first diagnostics window starts now
 
   reconfigure_server_ =
       std::make_unique<dynamic_reconfigure::Server<MapServerConfig>>(reconfigure_mutex_, pnh);
   MapServerConfig initial;
-  initial.prob_hit = params_.prob_hit;
-  initial.prob_miss = params_.prob_miss;
+  initial.prob_hit = settings_.map.prob_hit;
+  initial.prob_miss = settings_.map.prob_miss;
   initial.projected_min_z = projected_min_z_;
   initial.projected_max_z = projected_max_z_;
   reconfigure_server_->updateConfig(initial);
   reconfigure_server_->setCallback(
       [this](MapServerConfig& config, uint32_t level) { reconfigure(config, level); });
 
-  binary_pub_ = nh.advertise<kinect_vo_msgs::Octomap>("octomap_binary", 1, true);
-  full_pub_ = nh.advertise<kinect_vo_msgs::Octomap>("octomap_full", 1, true);
-  markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("occupied_cells_vis_array", 1, true);
-  grid_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("projected_map", 1, true);
-  if (debug_addresses_)
+  outputs_ = std::make_unique<MapOutputs>(nh);
+  if (settings_.debug_addresses)
     address_pub_ = nh.advertise<kinect_vo_msgs::MessageAddress>("map_server/debug/received_address", 10);
   save_srv_ = nh.advertiseService("map_server/save_map", &MapServerNodelet::saveMap, this);
   reset_srv_ = nh.advertiseService("map_server/reset", &MapServerNodelet::resetMap, this);
@@ -356,35 +238,25 @@ void MapServerNodelet::onInit()
   cloud_topic_ = nh.resolveName("vo/cloud");
   pose_topic_ = nh.resolveName("vo/camera_pose");
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
-  cloud_sub_.subscribe(nh, "vo/cloud", queue_size_, hints);
-  pose_sub_.subscribe(nh, "vo/camera_pose", queue_size_, hints);
+  cloud_sub_.subscribe(nh, "vo/cloud", settings_.queue_size, hints);
+  pose_sub_.subscribe(nh, "vo/camera_pose", settings_.queue_size, hints);
   namespace ph = boost::placeholders;
   cloud_sub_.registerCallback(boost::bind(&MapServerNodelet::countCloud, this, ph::_1));
-  sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(queue_size_), cloud_sub_,
+  sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(settings_.queue_size), cloud_sub_,
                                                                       pose_sub_);
   sync_->registerCallback(boost::bind(&MapServerNodelet::frameCallback, this, ph::_1, ph::_2));
 
   NODELET_INFO("subscribes %s + %s (ExactTime, queue %d); publishes (latched, every %.2f s while subscribed) "
-               "%s, %s, %s, %s; services %s, %s, %s",
-               cloud_topic_.c_str(), pose_topic_.c_str(), queue_size_, publish_period_,
-               binary_pub_.getTopic().c_str(), full_pub_.getTopic().c_str(), markers_pub_.getTopic().c_str(),
-               grid_pub_.getTopic().c_str(), save_srv_.getService().c_str(), reset_srv_.getService().c_str(),
+               "%s; services %s, %s, %s",
+               cloud_topic_.c_str(), pose_topic_.c_str(), settings_.queue_size, settings_.publish_period,
+               outputs_->topics().c_str(), save_srv_.getService().c_str(), reset_srv_.getService().c_str(),
                get_srv_.getService().c_str());
-  NODELET_INFO("resolution %.3f m, range %.2f..%.2f m, prob_hit %.2f, prob_miss %.2f, clamping %.2f..%.2f, "
-               "discretize %s, downsample %s; frame_id %s, sensor_frame_id %s; projected_map z %.2f..%.2f m; "
-               "map_file %s; save_on_shutdown %s; output_directory %s%s",
-               params_.resolution, params_.min_range, params_.max_range, params_.prob_hit, params_.prob_miss,
-               params_.clamping_thres_min, params_.clamping_thres_max, params_.discretize ? "on" : "off",
-               params_.downsample ? "on" : "off", frame_id_.c_str(),
-               sensor_frame_id_.empty() ? "(any)" : sensor_frame_id_.c_str(), projected_min_z_.load(),
-               projected_max_z_.load(), map_file_.empty() ? "(none)" : map_file_.c_str(),
-               save_on_shutdown_.empty() ? "(off)" : save_on_shutdown_.c_str(), output_directory_.c_str(),
-               debug_addresses_ ? "; debug: publishing received cloud addresses" : "");
+  NODELET_INFO("%s", describe(settings_).c_str());
 }
 
 void MapServerNodelet::countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud)
 {
-  if (debug_addresses_)
+  if (settings_.debug_addresses)
   {
     // The same address as the publisher's message proves the cloud came without a copy.
     kinect_vo_msgs::MessageAddress address;
@@ -394,7 +266,7 @@ void MapServerNodelet::countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud)
     address_pub_.publish(address);
   }
   std::lock_guard<std::mutex> lock(stats_mutex_);
-  ++clouds_received_;
+  stats_.cloudReceived();
 }
 
 void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud,
@@ -412,9 +284,7 @@ void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& clo
   }
   wake_.notify_one();
   std::lock_guard<std::mutex> lock(stats_mutex_);
-  ++frames_synced_;
-  if (dropped)
-    ++frames_dropped_;
+  stats_.frameSynced(dropped);
 }
 
 void MapServerNodelet::requestPublish()
@@ -428,7 +298,7 @@ void MapServerNodelet::requestPublish()
 
 void MapServerNodelet::workerLoop()
 {
-  if (!map_file_.empty())
+  if (!settings_.map_file.empty())
   {
     try
     {
@@ -436,14 +306,14 @@ void MapServerNodelet::workerLoop()
     }
     catch (const std::exception& e)
     {
-      NODELET_ERROR("cannot load map_file %s: %s; starting with an empty map", map_file_.c_str(), e.what());
+      NODELET_ERROR("cannot load map_file %s: %s; starting with an empty map", settings_.map_file.c_str(), e.what());
     }
   }
   map_ready_ = true;
 
   using Clock = std::chrono::steady_clock;
   const auto period =
-      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(publish_period_));
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.publish_period));
   auto next_publish = Clock::now();
   std::unique_lock<std::mutex> lock(queue_mutex_);
   while (!stop_)
@@ -498,7 +368,7 @@ void MapServerNodelet::workerLoop()
 void MapServerNodelet::loadMapFile()
 {
   std::unique_lock<std::shared_mutex> write(map_mutex_);
-  const std::string why = map_->load(map_file_);
+  const std::string why = map_->load(settings_.map_file);
   if (!why.empty())
   {
     NODELET_ERROR("cannot load map_file: %s; starting with an empty map", why.c_str());
@@ -506,11 +376,11 @@ void MapServerNodelet::loadMapFile()
   }
   ++map_revision_;
   const LeafCounts counts = map_->leafCounts();
-  NODELET_INFO("loaded %s: resolution %.3f m, %zu occupied and %zu free leaves", map_file_.c_str(),
+  NODELET_INFO("loaded %s: resolution %.3f m, %zu occupied and %zu free leaves", settings_.map_file.c_str(),
                map_->resolution(), counts.occupied, counts.free);
-  if (std::abs(map_->resolution() - params_.resolution) > 1e-9)
+  if (std::abs(map_->resolution() - settings_.map.resolution) > 1e-9)
     NODELET_WARN("map_file has resolution %.3f m, parameter resolution is %.3f m: the file's is used",
-                 map_->resolution(), params_.resolution);
+                 map_->resolution(), settings_.map.resolution);
 }
 
 void MapServerNodelet::insertFrame(const Frame& frame)
@@ -522,12 +392,12 @@ void MapServerNodelet::insertFrame(const Frame& frame)
   conversions::CloudView view;
   Eigen::Isometry3d world_T_sensor;
   // Frame ids come from any peer: without control characters they cannot forge log lines.
-  if (pose_frame != frame_id_)
+  if (pose_frame != settings_.frame_id)
     problem = "the pose is in frame '" + withoutControlCharacters(pose_frame) + "', not in the fixed frame '" +
-              frame_id_ + "' (frame_id)";
-  else if (!sensor_frame_id_.empty() && cloud_frame != sensor_frame_id_)
+              settings_.frame_id + "' (frame_id)";
+  else if (!settings_.sensor_frame_id.empty() && cloud_frame != settings_.sensor_frame_id)
     problem = "the cloud is in frame '" + withoutControlCharacters(cloud_frame) + "', not in '" +
-              sensor_frame_id_ + "' (sensor_frame_id)";
+              settings_.sensor_frame_id + "' (sensor_frame_id)";
   else
     problem = conversions::toIsometry(frame.pose->pose, world_T_sensor);
   if (problem.empty())
@@ -558,41 +428,27 @@ void MapServerNodelet::insertFrame(const Frame& frame)
     warnAboutFrame(cloud.header.stamp, "inserted nothing: every point is invalid or nearer than min_range");
 
   std::lock_guard<std::mutex> lock(stats_mutex_);
-  ++frames_inserted_;
-  if (insert_ms_.size() < kTimingWindow)
-    insert_ms_.push_back(elapsed_ms);
-  else
-    insert_ms_[insert_ms_next_] = elapsed_ms;
-  insert_ms_next_ = (insert_ms_next_ + 1) % kTimingWindow;
+  stats_.frameInserted(elapsed_ms);
 }
 
 void MapServerNodelet::refuseFrame(const ros::Time& stamp, const std::string& problem)
 {
   warnAboutFrame(stamp, problem);
   std::lock_guard<std::mutex> lock(stats_mutex_);
-  ++frames_rejected_;
+  stats_.frameRejected();
 }
 
 void MapServerNodelet::warnAboutFrame(const ros::Time& stamp, const std::string& problem)
 {
-  // Throttled: a repeat of the last problem every 5 s, a new one at once but at most one message a
-  // second, so a peer alternating bad frames cannot flood the log. The steady clock: a bag that
-  // loops or a clock step must not silence (or unthrottle) the warnings.
-  const auto now = std::chrono::steady_clock::now();
-  if (problem == last_problem_ && now - last_problem_time_ < std::chrono::seconds(5))
+  if (!problem_throttle_.shouldReport(problem, std::chrono::steady_clock::now()))
     return;
-  if (now - last_any_problem_time_ < std::chrono::seconds(1))
-    return;
-  last_problem_ = problem;
-  last_problem_time_ = now;
-  last_any_problem_time_ = now;
   NODELET_WARN("frame of %.3f s %s", stamp.toSec(), problem.c_str());
 }
 
 std_msgs::Header MapServerNodelet::mapHeader() const
 {
   std_msgs::Header header;
-  header.frame_id = frame_id_;
+  header.frame_id = settings_.frame_id;
   // The map is current as of the last inserted cloud; that stamp also works when a bag is replayed.
   header.stamp = last_stamp_.isZero() ? ros::Time::now() : last_stamp_;
   return header;
@@ -600,62 +456,23 @@ std_msgs::Header MapServerNodelet::mapHeader() const
 
 void MapServerNodelet::publishOutdated()
 {
-  // A message is built only for an output that has subscribers and is older than the map, and
-  // published once it is built outside the lock (by shared pointer: no copy inside the manager).
-  ros::Publisher* publishers[kOutputCount] = {&binary_pub_, &full_pub_, &markers_pub_, &grid_pub_};
-  bool wanted[kOutputCount];
-  const std::uint64_t window = window_revision_;
-  kinect_vo_msgs::OctomapPtr binary, full;
-  visualization_msgs::MarkerArrayPtr markers;
-  nav_msgs::OccupancyGridPtr grid;
-  std::uint64_t revision = 0;
+  MapOutputs::Built built;
   {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
-    revision = map_revision_;
-    for (int i = 0; i < kOutputCount; ++i)
-      wanted[i] = publishers[i]->getNumSubscribers() > 0 && published_revision_[i] != revision;
-    if (publishers[kGrid]->getNumSubscribers() > 0 && published_window_ != window)
-      wanted[kGrid] = true;
-    const std_msgs::Header header = mapHeader();
-    if (wanted[kBinary])
-      binary = conversions::toOctomapMsg(*map_, true, header);
-    if (wanted[kFull])
-      full = conversions::toOctomapMsg(*map_, false, header);
-    if (wanted[kMarkers])
-      markers = conversions::toMarkerArray(map_->occupiedCellsByDepth(), header);
-    if (wanted[kGrid])
-    {
-      ProjectedGrid projected = map_->projectedMap(projected_min_z_, projected_max_z_);
-      if (!projected.problem.empty())
-        NODELET_WARN_THROTTLE(30.0, "projected_map: %s (an empty grid is published)", projected.problem.c_str());
-      grid = conversions::toOccupancyGrid(std::move(projected), header);
-    }
+    const std::uint64_t revision = map_revision_;
+    built = outputs_->build(*map_, revision, window_revision_, projected_min_z_, projected_max_z_, mapHeader());
     if (counted_revision_ != revision)
     {
       const LeafCounts counts = map_->leafCounts();
       const std::size_t memory = map_->memoryUsage();
       counted_revision_ = revision;
       std::lock_guard<std::mutex> lock(stats_mutex_);
-      leaf_counts_ = counts;
-      memory_bytes_ = memory;
+      stats_.setMapSize(counts, memory);
     }
   }
-  if (binary)
-    binary_pub_.publish(binary);
-  if (full)
-    full_pub_.publish(full);
-  if (markers)
-    markers_pub_.publish(markers);
-  if (grid)
-  {
-    grid_pub_.publish(grid);
-    published_window_ = window;
-  }
-  for (int i = 0; i < kOutputCount; ++i)
-  {
-    if (wanted[i])
-      published_revision_[i] = revision;
-  }
+  if (!built.grid_problem.empty())
+    NODELET_WARN_THROTTLE(30.0, "projected_map: %s (an empty grid is published)", built.grid_problem.c_str());
+  outputs_->publish(built);
 }
 
 std::string MapServerNodelet::saveTo(const std::string& path) const
@@ -672,11 +489,11 @@ std::string MapServerNodelet::saveTo(const std::string& path) const
 void MapServerNodelet::setUpOutputDirectory()
 {
   std::error_code error;
-  std::filesystem::create_directories(output_directory_, error);
+  std::filesystem::create_directories(settings_.output_directory, error);
   if (error)
-    output_directory_problem_ = "cannot create the output directory " + output_directory_ + ": " + error.message();
-  else if (!std::filesystem::is_directory(output_directory_, error))
-    output_directory_problem_ = "the output directory " + output_directory_ + " is not a directory";
+    output_directory_problem_ = "cannot create the output directory " + settings_.output_directory + ": " + error.message();
+  else if (!std::filesystem::is_directory(settings_.output_directory, error))
+    output_directory_problem_ = "the output directory " + settings_.output_directory + " is not a directory";
   if (!output_directory_problem_.empty())
     NODELET_ERROR("%s: save_map and save_on_shutdown will refuse to save", output_directory_problem_.c_str());
 }
@@ -685,7 +502,7 @@ std::string MapServerNodelet::resolveOutputPath(const std::string& requested, st
 {
   if (!output_directory_problem_.empty())
     return output_directory_problem_;
-  return resolveInsideDirectory(output_directory_, requested, resolved);
+  return resolveInsideDirectory(settings_.output_directory, requested, resolved);
 }
 
 namespace
@@ -821,24 +638,8 @@ void MapServerNodelet::reconfigure(MapServerConfig& config, uint32_t)
 void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
 {
   std::lock_guard<std::mutex> lock(stats_mutex_);
-  const ros::WallTime now = ros::WallTime::now();
-  const double window = std::max(1e-3, (now - diag_time_).toSec());
-  const double insert_hz = double(frames_inserted_ - diag_inserted_) / window;
-  const std::uint64_t new_clouds = clouds_received_ - diag_clouds_;
-  const std::uint64_t new_inserted = frames_inserted_ - diag_inserted_;
-  const std::uint64_t new_rejected = frames_rejected_ - diag_rejected_;
-  diag_time_ = now;
-  diag_clouds_ = clouds_received_;
-  diag_inserted_ = frames_inserted_;
-  diag_rejected_ = frames_rejected_;
-
-  double median_ms = 0.0;
-  if (!insert_ms_.empty())
-  {
-    std::vector<double> sorted = insert_ms_;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    median_ms = sorted[sorted.size() / 2];
-  }
+  const MapStatistics::Window w = stats_.takeWindow(ros::WallTime::now().toSec());
+  const std::uint64_t new_clouds = w.new_clouds, new_inserted = w.new_inserted, new_rejected = w.new_rejected;
 
   if (new_rejected > 0)
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames skipped for bad input (see the log)");
@@ -850,17 +651,18 @@ void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& sta
   else
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "idle: no clouds");
 
-  status.add("insertion frequency [Hz]", insert_hz);
-  status.add("median insertion time [ms]", median_ms);
-  status.add("map memory [MiB]", double(memory_bytes_) / (1024.0 * 1024.0));
-  status.add("occupied voxels", leaf_counts_.occupied_voxels);
-  status.add("occupied leaves", leaf_counts_.occupied);
-  status.add("free leaves", leaf_counts_.free);
-  status.add("clouds received", clouds_received_);
-  status.add("frames inserted", frames_inserted_);
-  status.add("frames skipped (bad input)", frames_rejected_);
-  status.add("frames dropped (worker busy)", frames_dropped_);
-  status.add("clouds without a pose", clouds_received_ - std::min(clouds_received_, frames_synced_));
+  status.add("insertion frequency [Hz]", w.insert_hz);
+  status.add("median insertion time [ms]", stats_.medianInsertMs());
+  status.add("map memory [MiB]", double(stats_.memoryBytes()) / (1024.0 * 1024.0));
+  status.add("occupied voxels", stats_.leafCounts().occupied_voxels);
+  status.add("occupied leaves", stats_.leafCounts().occupied);
+  status.add("free leaves", stats_.leafCounts().free);
+  status.add("clouds received", stats_.cloudsReceived());
+  status.add("frames inserted", stats_.framesInserted());
+  status.add("frames skipped (bad input)", stats_.framesRejected());
+  status.add("frames dropped (worker busy)", stats_.framesDropped());
+  status.add("clouds without a pose",
+             stats_.cloudsReceived() - std::min(stats_.cloudsReceived(), stats_.framesSynced()));
   status.add("input", cloud_topic_ + " + " + pose_topic_);
 }
 
@@ -869,10 +671,7 @@ void MapServerNodelet::checkInput(const ros::WallTimerEvent&)
   std::uint64_t clouds = 0, synced = 0;
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
-    clouds = clouds_received_ - watch_clouds_;
-    synced = frames_synced_ - watch_synced_;
-    watch_clouds_ = clouds_received_;
-    watch_synced_ = frames_synced_;
+    stats_.takeInputCounts(clouds, synced);
   }
   if (clouds == 0)
     NODELET_WARN_THROTTLE(30.0, "no cloud on %s for %.0f s", cloud_topic_.c_str(), kInputTimeout);
