@@ -509,5 +509,60 @@ bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out) {
   return true;
 }
 
+// ---- Camera drivers and viewer images (the Kinect driver nodelet, the front-end's features image) ------------
+
+std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t height, const std::string& encoding,
+                          sensor_msgs::Image& out) {
+  int bytes_per_pixel = 0;
+  if (encoding == enc::RGB8 || encoding == enc::BGR8) bytes_per_pixel = 3;
+  else if (encoding == enc::MONO8) bytes_per_pixel = 1;
+  else if (encoding == enc::TYPE_16UC1 || encoding == enc::MONO16) bytes_per_pixel = 2;
+  else if (encoding == enc::TYPE_32FC1) bytes_per_pixel = 4;
+  else return "encoding '" + encoding + "' is not supported (rgb8, bgr8, mono8, 16UC1, mono16, 32FC1)";
+  if (width == 0 || height == 0 || width > kMaxImageSide || height > kMaxImageSide)
+    return "image size " + std::to_string(width) + "x" + std::to_string(height) + " is empty or exceeds " +
+           std::to_string(kMaxImageSide) + " px per side";
+  const uint64_t step = static_cast<uint64_t>(width) * static_cast<uint64_t>(bytes_per_pixel);
+  if (static_cast<uint64_t>(data.size()) != step * height)
+    return "buffer holds " + std::to_string(data.size()) + " bytes, " + encoding + " " + std::to_string(width) + "x" +
+           std::to_string(height) + " is " + std::to_string(step * height);
+  out.width = width;
+  out.height = height;
+  out.encoding = encoding;
+  out.is_bigendian = 0;
+  out.step = static_cast<uint32_t>(step);
+  out.data = std::move(data);
+  return {};
+}
+
+void cameraModelToInfo(const CameraModel& camera, sensor_msgs::CameraInfo& out) {
+  const double fx = camera.fx, fy = camera.fy, cx = camera.cx, cy = camera.cy;
+  out.width = static_cast<uint32_t>(camera.width);
+  out.height = static_cast<uint32_t>(camera.height);
+  out.distortion_model = "plumb_bob";
+  out.D.assign(camera.distortion.begin(), camera.distortion.end());
+  out.K = {fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0};
+  out.R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
+  out.P = {fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0};
+  out.binning_x = out.binning_y = 0;
+  out.roi = sensor_msgs::RegionOfInterest();
+}
+
+std::string featuresImageToMsg(const cv::Mat& bgr, const std::vector<cv::KeyPoint>& keypoints,
+                               sensor_msgs::Image& out) {
+  if (bgr.empty() || bgr.type() != CV_8UC3) return "features image: the colour image is empty or not CV_8UC3";
+  out.height = static_cast<uint32_t>(bgr.rows);
+  out.width = static_cast<uint32_t>(bgr.cols);
+  out.encoding = enc::BGR8;
+  out.is_bigendian = 0;
+  out.step = out.width * 3;
+  out.data.resize(static_cast<std::size_t>(out.step) * out.height);
+  cv::Mat view(bgr.rows, bgr.cols, CV_8UC3, out.data.data(), out.step);
+  bgr.copyTo(view);
+  for (const cv::KeyPoint& k : keypoints)
+    cv::circle(view, k.pt, std::max(2, cvRound(k.size / 4)), cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
+  return {};
+}
+
 }  // namespace convert
 }  // namespace kinect_vo

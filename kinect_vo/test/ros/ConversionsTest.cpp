@@ -368,3 +368,108 @@ TEST(Conversions, RejectedFrameWithoutCameraKeepsItsReason) {
   EXPECT_EQ(out.problem, "no camera_info received yet");
   EXPECT_TRUE(out.rejected);
 }
+
+// ---- Camera drivers and viewer images (the Kinect driver nodelet, the front-end's features image) ------------
+
+TEST(Conversions, PackedBufferBecomesTheImageWithoutACopy) {
+  std::vector<uint8_t> depth(640 * 480 * 2, 7);
+  const uint8_t* buffer = depth.data();
+  sensor_msgs::Image out;
+  ASSERT_EQ(convert::packedToImage(std::move(depth), 640, 480, enc::TYPE_16UC1, out), "");
+  EXPECT_EQ(out.data.data(), buffer);  // moved, not copied
+  EXPECT_EQ(out.step, 1280u);
+  EXPECT_EQ(out.width, 640u);
+  EXPECT_EQ(out.height, 480u);
+  EXPECT_EQ(out.encoding, enc::TYPE_16UC1);
+  EXPECT_EQ(out.is_bigendian, 0);
+  cv::Mat metres;
+  ASSERT_EQ(convert::depthToMetres(out, metres), "");  // what a subscriber in the manager reads
+  EXPECT_FLOAT_EQ(metres.at<float>(0, 0), (7 + 7 * 256) / 1000.0f);
+
+  std::vector<uint8_t> colour(4 * 2 * 3, 1);
+  ASSERT_EQ(convert::packedToImage(std::move(colour), 4, 2, enc::RGB8, out), "");
+  EXPECT_EQ(out.step, 12u);
+
+  const sensor_msgs::Image before = out;
+  std::vector<uint8_t> short_buffer(4 * 2 * 3 - 1, 0);
+  EXPECT_NE(convert::packedToImage(std::move(short_buffer), 4, 2, enc::RGB8, out).find("bytes"), std::string::npos);
+  EXPECT_EQ(short_buffer.size(), 4u * 2 * 3 - 1);  // refused: not moved from
+  std::vector<uint8_t> any(24, 0);
+  EXPECT_NE(convert::packedToImage(std::move(any), 4, 2, "yuv422", out).find("not supported"), std::string::npos);
+  EXPECT_NE(convert::packedToImage(std::move(any), 0, 2, enc::RGB8, out), "");
+  EXPECT_NE(convert::packedToImage(std::move(any), 20000, 2, enc::MONO8, out), "");
+  EXPECT_EQ(any.size(), 24u);
+  EXPECT_EQ(out.data, before.data);
+  EXPECT_EQ(out.width, before.width);
+}
+
+TEST(Conversions, CameraModelToInfoAndBackIsTheSameCamera) {
+  CameraModel camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = 525.0;
+  camera.fy = 524.0;
+  camera.cx = 319.5;
+  camera.cy = 239.5;
+  camera.distortion = {{0.1, -0.2, 0.001, 0.002, 0.03}};
+  sensor_msgs::CameraInfo info;
+  info.binning_x = 2;  // stale values are overwritten
+  convert::cameraModelToInfo(camera, info);
+  EXPECT_EQ(info.width, 640u);
+  EXPECT_EQ(info.height, 480u);
+  EXPECT_EQ(info.distortion_model, "plumb_bob");
+  ASSERT_EQ(info.D.size(), 5u);
+  EXPECT_DOUBLE_EQ(info.K[0], 525.0);
+  EXPECT_DOUBLE_EQ(info.K[2], 319.5);
+  EXPECT_DOUBLE_EQ(info.K[4], 524.0);
+  EXPECT_DOUBLE_EQ(info.K[5], 239.5);
+  EXPECT_DOUBLE_EQ(info.K[8], 1.0);
+  EXPECT_DOUBLE_EQ(info.R[0] + info.R[4] + info.R[8], 3.0);
+  EXPECT_DOUBLE_EQ(info.P[0], 525.0);
+  EXPECT_DOUBLE_EQ(info.P[6], 239.5);
+  EXPECT_DOUBLE_EQ(info.P[3], 0.0);  // no baseline: a single camera
+  EXPECT_DOUBLE_EQ(info.P[10], 1.0);
+  EXPECT_EQ(info.binning_x, 0u);
+
+  CameraModel back;
+  ASSERT_EQ(convert::cameraInfoToModel(info, back), "");
+  EXPECT_EQ(back.width, camera.width);
+  EXPECT_EQ(back.height, camera.height);
+  EXPECT_DOUBLE_EQ(back.fx, camera.fx);
+  EXPECT_DOUBLE_EQ(back.fy, camera.fy);
+  EXPECT_DOUBLE_EQ(back.cx, camera.cx);
+  EXPECT_DOUBLE_EQ(back.cy, camera.cy);
+  for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(back.distortion[i], camera.distortion[i]);
+
+  CameraModel zero;  // a camera without intrinsics goes out as it is, and the receiver refuses it
+  convert::cameraModelToInfo(zero, info);
+  EXPECT_DOUBLE_EQ(info.K[0], 0.0);
+  EXPECT_NE(convert::cameraInfoToModel(info, back), "");
+}
+
+TEST(Conversions, FeaturesImageIsACopyWithTheKeypointsDrawn) {
+  cv::Mat bgr(48, 64, CV_8UC3, cv::Scalar(10, 20, 30));
+  std::vector<cv::KeyPoint> keypoints{cv::KeyPoint(cv::Point2f(20.f, 20.f), 28.f)};  // radius 7 px
+  sensor_msgs::Image out;
+  ASSERT_EQ(convert::featuresImageToMsg(bgr, keypoints, out), "");
+  EXPECT_EQ(out.encoding, enc::BGR8);
+  EXPECT_EQ(out.width, 64u);
+  EXPECT_EQ(out.height, 48u);
+  EXPECT_EQ(out.step, 64u * 3);
+  ASSERT_EQ(out.data.size(), 64u * 48 * 3);
+  auto pixel = [&](int x, int y) {
+    const uint8_t* p = &out.data[static_cast<std::size_t>(y) * out.step + 3 * x];
+    return cv::Vec3b(p[0], p[1], p[2]);
+  };
+  EXPECT_EQ(pixel(0, 0), cv::Vec3b(10, 20, 30));    // far from the feature: the colour image
+  EXPECT_EQ(pixel(20, 20), cv::Vec3b(10, 20, 30));  // the circle's centre stays clear
+  EXPECT_GT(pixel(27, 20)[1], 200);                 // on the circle: green
+  EXPECT_LT(pixel(27, 20)[2], 30);
+  EXPECT_GT(pixel(20, 13)[1], 200);
+  EXPECT_EQ(bgr.at<cv::Vec3b>(20, 27), cv::Vec3b(10, 20, 30));  // the input is not drawn on
+
+  ASSERT_EQ(convert::featuresImageToMsg(bgr, {}, out), "");  // no features: the plain colour image
+  EXPECT_EQ(pixel(27, 20), cv::Vec3b(10, 20, 30));
+  EXPECT_NE(convert::featuresImageToMsg(cv::Mat(), keypoints, out), "");
+  EXPECT_NE(convert::featuresImageToMsg(cv::Mat(4, 4, CV_8UC1, cv::Scalar(0)), keypoints, out), "");
+}

@@ -3,6 +3,7 @@
 // reason string (empty on success) and never throws, so a malformed message cannot take the manager down.
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <geometry_msgs/Pose.h>
@@ -80,6 +81,27 @@ std::string fromMsg(const geometry_msgs::Transform& in, Eigen::Isometry3d& out);
 
 /// Isometry -> pose; a non-finite isometry gives false and leaves `out` unchanged.
 bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out);
+
+// ---- Camera drivers and viewer images (the Kinect driver nodelet, the front-end's features image) ------------
+
+/// A packed buffer (rows without padding) of `width` x `height` [px] in `encoding` (rgb8, bgr8, mono8, 16UC1,
+/// mono16, 32FC1) becomes `out`'s data without a copy (moved), with size, encoding, step and little-endian set;
+/// the header is the caller's. A driver copies each device frame once, into `data`, and publishes it as is.
+/// Refuses an encoding not listed, a size of 0 or beyond 16384 px and a buffer of the wrong length; `out` and
+/// `data` are untouched on error.
+std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t height, const std::string& encoding,
+                          sensor_msgs::Image& out);
+
+/// The CameraInfo of `camera`: its size, K from its intrinsics, plumb_bob with its distortion, R identity,
+/// P = [K | 0], no binning or ROI; the header is the caller's. Copies what `camera` holds, valid or not (a
+/// receiver's cameraInfoToModel refuses what CameraModel::validate() refuses).
+void cameraModelToInfo(const CameraModel& camera, sensor_msgs::CameraInfo& out);
+
+/// For people watching the front-end: the colour image `bgr` (CV_8UC3) with `keypoints` drawn as green circles
+/// (radius from the keypoint size) -> bgr8 Image (one copy, drawn in place in the message). Header is the
+/// caller's.
+std::string featuresImageToMsg(const cv::Mat& bgr, const std::vector<cv::KeyPoint>& keypoints,
+                               sensor_msgs::Image& out);
 
 }  // namespace convert
 }  // namespace kinect_vo
