@@ -66,6 +66,7 @@ set_target_properties(kinect_vo_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CA
 # ROS layer: one conversions file, small helpers, one nodelet per file; all in one plugin library.
 add_library(kinect_vo_nodelets
   src/ros/conversions.cpp
+  src/ros/rgbd_input.cpp
   src/ros/stream_diagnostics.cpp
   src/ros/vo_params.cpp
   src/nodelets/feature_frontend_nodelet.cpp
