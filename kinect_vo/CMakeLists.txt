@@ -64,8 +64,14 @@ endif()
 set_target_properties(kinect_vo_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_BIN_DESTINATION})
 
 # ROS layer: one conversions file, small helpers, one nodelet per file; all in one plugin library.
+# The conversions are a library of their own, for both plugin libraries (nodelets, driver): a plugin library
+# must not link another, or class_loader misses the factories of the one loaded as a dependency.
+add_library(kinect_vo_conversions src/ros/conversions.cpp)
+target_include_directories(kinect_vo_conversions SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_conversions kinect_vo_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+add_dependencies(kinect_vo_conversions ${catkin_EXPORTED_TARGETS})
+
 add_library(kinect_vo_nodelets
-  src/ros/conversions.cpp
   src/ros/rgbd_input.cpp
   src/ros/stream_diagnostics.cpp
   src/ros/vo_params.cpp
@@ -74,13 +80,13 @@ add_library(kinect_vo_nodelets
   src/nodelets/dataset_player_nodelet.cpp
 )
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_nodelets kinect_vo_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+target_link_libraries(kinect_vo_nodelets kinect_vo_conversions kinect_vo_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
 add_dependencies(kinect_vo_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 # The save services write through octomap_sink's SafeFiles (one atomic writer, paths kept inside a directory).
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_nodelets ${octomap_sink_LIBRARIES})
 
-install(TARGETS kinect_vo_core kinect_vo_nodelets
+install(TARGETS kinect_vo_core kinect_vo_conversions kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -114,7 +120,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_conversions_test test/core/test_main.cpp test/ros/ConversionsTest.cpp)
   if(TARGET kinect_vo_conversions_test)
     target_include_directories(kinect_vo_conversions_test SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-    target_link_libraries(kinect_vo_conversions_test kinect_vo_nodelets ${catkin_LIBRARIES})
+    target_link_libraries(kinect_vo_conversions_test kinect_vo_conversions ${catkin_LIBRARIES})
   elseif(CI)
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_conversions_test would not be built")
   endif()

@@ -45,11 +45,18 @@ add_library(kinect_vo_driver_core STATIC ${KINECT_DRIVER_PKG_DIR}/src/driver/fra
 target_include_directories(kinect_vo_driver_core PUBLIC ${KINECT_DRIVER_PKG_DIR}/include)
 set_target_properties(kinect_vo_driver_core PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
 
-# The nodelet.
+# The device on OpenNI2 (ROS-free: threads, reconnects, pairing), and the nodelet that wires it to ROS (messages
+# through kinect_vo's conversions).
+add_library(kinect_vo_driver_device STATIC ${KINECT_DRIVER_PKG_DIR}/src/driver/kinect_device.cpp)
+target_include_directories(kinect_vo_driver_device PUBLIC ${KINECT_DRIVER_PKG_DIR}/include)
+target_include_directories(kinect_vo_driver_device SYSTEM PUBLIC ${KINECT_OPENNI2_INCLUDE_DIR})
+target_link_libraries(kinect_vo_driver_device kinect_vo_driver_core ${KINECT_OPENNI2_LIBRARY} Threads::Threads)
+set_target_properties(kinect_vo_driver_device PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
+
 add_library(kinect_vo_driver ${KINECT_DRIVER_PKG_DIR}/src/driver/kinect_driver_nodelet.cpp)
 target_include_directories(kinect_vo_driver PRIVATE ${KINECT_DRIVER_PKG_DIR}/include)
 target_include_directories(kinect_vo_driver SYSTEM PRIVATE ${catkin_INCLUDE_DIRS} ${KINECT_OPENNI2_INCLUDE_DIR})
-target_link_libraries(kinect_vo_driver kinect_vo_driver_core ${catkin_LIBRARIES} ${KINECT_OPENNI2_LIBRARY})
+target_link_libraries(kinect_vo_driver kinect_vo_driver_device kinect_vo_conversions ${catkin_LIBRARIES})
 set_target_properties(kinect_vo_driver PROPERTIES CXX_STANDARD 17)
 if(catkin_EXPORTED_TARGETS)
   add_dependencies(kinect_vo_driver ${catkin_EXPORTED_TARGETS})

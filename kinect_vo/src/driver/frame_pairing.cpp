@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace kinect_vo {
@@ -61,6 +62,48 @@ std::uint64_t FrameIndexGaps::add(int index) {
   last_ = index;
   total_ += gap;
   return gap;
+}
+
+std::vector<std::string> DeviceSettings::sanitise() {
+  std::vector<std::string> fixed;
+  char line[160];
+  if (!(pair_tolerance > 0.0 && pair_tolerance < 1.0 / kFps)) {
+    std::snprintf(line, sizeof(line), "pair_tolerance %.4f s must be in (0, %.4f) s (under a frame period): using 1/60 s",
+                  pair_tolerance, 1.0 / kFps);
+    fixed.emplace_back(line);
+    pair_tolerance = 1.0 / 60.0;
+  }
+  if (!(retry_period >= 0.1)) {
+    std::snprintf(line, sizeof(line), "retry_period %.3f s is below 0.1 s: using 1 s", retry_period);
+    fixed.emplace_back(line);
+    retry_period = 1.0;
+  }
+  if (!(frame_timeout > 3.0 / kFps)) {
+    std::snprintf(line, sizeof(line), "frame_timeout %.3f s is under three frame periods: using 2 s", frame_timeout);
+    fixed.emplace_back(line);
+    frame_timeout = 2.0;
+  }
+  return fixed;
+}
+
+std::string oneLine(const std::string& text) {
+  std::string line;
+  for (char c : text) {
+    if (c == '\n' || c == '\t' || c == '\r') c = ' ';
+    if (c == ' ' && (line.empty() || line.back() == ' ')) continue;
+    line += c;
+  }
+  while (!line.empty() && line.back() == ' ') line.pop_back();
+  return line.empty() ? "no details" : line;
+}
+
+std::pair<int, std::string> summarise(const DeviceStatus& status, bool registration_wanted) {
+  if (status.state == "streaming") {
+    if (status.registered || !registration_wanted) return {0, "streaming"};
+    return {1, "streaming, depth NOT registered to colour"};
+  }
+  if (status.state.rfind("connected", 0) == 0) return {0, status.state};
+  return {2, status.state + (status.problem.empty() ? "" : ": ") + status.problem};
 }
 
 }  // namespace driver

@@ -2,6 +2,8 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -293,4 +295,59 @@ TEST(FramePairer, DeviceTimestampsKeepEveryPairTogetherUnderLoad) {
     // A late frame can still miss its partner (the pairer keeps one waiting frame per stream), but most pair.
     EXPECT_GT(pairs.size(), max_delay > 0.1 ? 100u : 190u) << "max delay " << max_delay;
   }
+}
+
+TEST(DeviceSettings, OutOfRangeValuesFallBackToTheirDefaultsWithAMessageEach) {
+  kinect_vo::driver::DeviceSettings good;
+  good.pair_tolerance = 0.01;
+  good.retry_period = 0.5;
+  good.frame_timeout = 0.5;
+  EXPECT_TRUE(good.sanitise().empty());
+  EXPECT_DOUBLE_EQ(good.pair_tolerance, 0.01);
+  EXPECT_DOUBLE_EQ(good.retry_period, 0.5);
+  EXPECT_DOUBLE_EQ(good.frame_timeout, 0.5);
+
+  kinect_vo::driver::DeviceSettings bad;
+  bad.pair_tolerance = 1.0 / 30.0;  // a whole frame period could take the neighbour
+  bad.retry_period = 0.01;
+  bad.frame_timeout = 0.05;  // under three frame periods
+  const std::vector<std::string> fixed = bad.sanitise();
+  ASSERT_EQ(fixed.size(), 3u);
+  EXPECT_NE(fixed[0].find("pair_tolerance"), std::string::npos);
+  EXPECT_NE(fixed[1].find("retry_period"), std::string::npos);
+  EXPECT_NE(fixed[2].find("frame_timeout"), std::string::npos);
+  EXPECT_DOUBLE_EQ(bad.pair_tolerance, 1.0 / 60.0);
+  EXPECT_DOUBLE_EQ(bad.retry_period, 1.0);
+  EXPECT_DOUBLE_EQ(bad.frame_timeout, 2.0);
+
+  kinect_vo::driver::DeviceSettings nan;
+  nan.pair_tolerance = nan.retry_period = nan.frame_timeout = std::nan("");
+  EXPECT_EQ(nan.sanitise().size(), 3u);
+  EXPECT_DOUBLE_EQ(nan.frame_timeout, 2.0);
+}
+
+TEST(DeviceMessages, OpenNiErrorsBecomeOneLine) {
+  EXPECT_EQ(kinect_vo::driver::oneLine("DeviceOpen using default: no devices found\n\tdriver A:\n\t\tfailed \n"),
+            "DeviceOpen using default: no devices found driver A: failed");
+  EXPECT_EQ(kinect_vo::driver::oneLine(""), "no details");
+  EXPECT_EQ(kinect_vo::driver::oneLine(" \n\t"), "no details");
+}
+
+TEST(DeviceStatus, SummaryLevelFollowsTheState) {
+  using kinect_vo::driver::summarise;
+  kinect_vo::driver::DeviceStatus s;
+  s.state = "streaming";
+  s.registered = true;
+  EXPECT_EQ(summarise(s, true), std::make_pair(0, std::string("streaming")));
+  s.registered = false;
+  EXPECT_EQ(summarise(s, true).first, 1);  // registration asked for, not given
+  EXPECT_NE(summarise(s, true).second.find("NOT registered"), std::string::npos);
+  EXPECT_EQ(summarise(s, false).first, 0);
+  s.state = "connected, idle (no subscriber)";
+  EXPECT_EQ(summarise(s, true), std::make_pair(0, s.state));
+  s.state = "no device";
+  s.problem = "unplugged";
+  EXPECT_EQ(summarise(s, true), std::make_pair(2, std::string("no device: unplugged")));
+  s.problem.clear();
+  EXPECT_EQ(summarise(s, true), std::make_pair(2, std::string("no device")));
 }

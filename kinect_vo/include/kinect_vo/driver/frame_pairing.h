@@ -1,7 +1,7 @@
 #pragma once
 // ROS-free pieces of the Kinect driver: pairing depth and colour frames by time (the driver gives the device
 // timestamps: the Kinect's OpenNI2 plugin has no frame sync but one device clock), checking a frame's geometry,
-// default intrinsics from a stream's field of view, and per-frame cost statistics.
+// default intrinsics from a stream's field of view, per-frame cost statistics, the settings and the status.
 
 #include <cmath>
 #include <cstdint>
@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace kinect_vo {
 namespace driver {
@@ -173,6 +174,37 @@ class FrameIndexGaps {
   int last_ = 0;
   std::uint64_t total_ = 0;
 };
+
+constexpr int kWidth = 640, kHeight = 480, kFps = 30;  // [px], [px], [Hz]
+
+/// What the user sets (the nodelet's parameters); sanitise() before use.
+struct DeviceSettings {
+  std::string uri;                     ///< OpenNI2 device URI; empty: the first device found
+  bool registration = true;            ///< ask the device to register depth to colour
+  double pair_tolerance = 1.0 / 60.0;  ///< [s] in (0, 1/kFps)
+  double retry_period = 1.0;           ///< [s] >= 0.1
+  double frame_timeout = 2.0;          ///< [s] > 3 frame periods
+
+  /// Replaces each value out of its range by its default; returns one message per replacement.
+  std::vector<std::string> sanitise();
+};
+
+/// OpenNI's extended error text as one line (it comes with tabs and newlines); "no details" when empty.
+std::string oneLine(const std::string& text);
+
+/// What the device thread reports (for diagnostics).
+struct DeviceStatus {
+  std::string state = "starting";
+  std::string uri, name;
+  std::string problem;  ///< why there is no device, or the last device error
+  bool registered = false;
+  std::uint64_t paired = 0, unpaired = 0, index_gaps = 0, corrupt = 0, reconnects = 0;
+  double pair_offset = 0.0;  ///< learned depth - colour time (device timestamps) [s]
+};
+
+/// The diagnostics summary of `status`: level 0 OK, 1 WARN, 2 ERROR, and its message. Streaming without the
+/// registration `registration_wanted` asked for is a warning.
+std::pair<int, std::string> summarise(const DeviceStatus& status, bool registration_wanted);
 
 }  // namespace driver
 }  // namespace kinect_vo
