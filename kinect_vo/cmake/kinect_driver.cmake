@@ -110,12 +110,15 @@ if(CATKIN_ENABLE_TESTING)
 
   # The stand-in through the real libOpenNI2, as the driver uses it. The test finds libOpenNI2 through its
   # RPATH (DT_RPATH, which wins over LD_LIBRARY_PATH) in the private folder, so OpenNI2 loads only the stand-in.
+  # KinectDevice (the driver without ROS) runs on the stand-in in the same executable.
   catkin_add_gtest(kinect_vo_standin_openni2_test
     ${KINECT_DRIVER_PKG_DIR}/test/core/test_main.cpp
-    ${KINECT_DRIVER_PKG_DIR}/test/driver/StandinOpenni2Test.cpp)
+    ${KINECT_DRIVER_PKG_DIR}/test/driver/StandinOpenni2Test.cpp
+    ${KINECT_DRIVER_PKG_DIR}/test/driver/KinectDeviceTest.cpp)
   if(TARGET kinect_vo_standin_openni2_test)
     target_include_directories(kinect_vo_standin_openni2_test SYSTEM PRIVATE ${KINECT_OPENNI2_INCLUDE_DIR})
-    target_link_libraries(kinect_vo_standin_openni2_test ${KINECT_OPENNI2_LIBRARY} Threads::Threads)
+    target_link_libraries(kinect_vo_standin_openni2_test kinect_vo_driver_device ${KINECT_OPENNI2_LIBRARY}
+      Threads::Threads)
     target_compile_definitions(kinect_vo_standin_openni2_test PRIVATE
       KINECT_STANDIN_TEST_DATASET="${KINECT_DRIVER_REPO_DIR}/bags/tum_fr1_rpy_sample")
     set_target_properties(kinect_vo_standin_openni2_test PROPERTIES
