@@ -244,17 +244,7 @@ std::string FeatureFrontendNodelet::frameId(const Input& input) const {
 void FeatureFrontendNodelet::extract(WorkerState& worker, const Input& input, Output& out) {
   RgbdFrame& frame = worker.frame;
   FrameFeatures& features = worker.features;
-  std::string problem = input.info ? convert::cameraInfoToModel(*input.info, frame.camera)
-                                   : "no camera_info received on " + input_->infoTopic() + " yet";
-  if (problem.empty()) {
-    problem = input.rgb ? convert::colourToBgr(*input.rgb, frame.bgr)
-                        : convert::compressedColourToBgr(*input.rgb_compressed, frame.bgr);
-  }
-  if (problem.empty()) {
-    problem = input.depth ? convert::depthToMetres(*input.depth, frame.depth)
-                          : convert::compressedDepthToMetres(*input.depth_compressed, frame.depth);
-  }
-  frame.stamp = input.header.stamp.toSec();
+  std::string problem = input_->toFrame(input, frame);
   if (problem.empty()) {
     try {
       worker.frontend->process(frame, features);  // checks sizes against each other and the camera model

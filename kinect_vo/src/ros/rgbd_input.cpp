@@ -4,6 +4,8 @@
 
 #include <boost/bind/bind.hpp>
 
+#include "kinect_vo/ros/conversions.h"
+
 namespace kinect_vo {
 
 RgbdInput::RgbdInput(ros::NodeHandle nh, bool compressed, int queue_size, Callback on_pair)
@@ -63,6 +65,21 @@ void RgbdInput::setWanted(bool wanted) {
 bool RgbdInput::haveInfo() const {
   std::lock_guard<std::mutex> lock(info_mutex_);
   return static_cast<bool>(info_);
+}
+
+std::string RgbdInput::toFrame(const Pair& pair, RgbdFrame& frame) const {
+  frame.stamp = pair.header.stamp.toSec();
+  if (!pair.info) return "no camera_info received on " + info_topic_ + " yet";
+  std::string problem = convert::cameraInfoToModel(*pair.info, frame.camera);
+  if (problem.empty()) {
+    problem = pair.rgb ? convert::colourToBgr(*pair.rgb, frame.bgr)
+                       : convert::compressedColourToBgr(*pair.rgb_compressed, frame.bgr);
+  }
+  if (problem.empty()) {
+    problem = pair.depth ? convert::depthToMetres(*pair.depth, frame.depth)
+                         : convert::compressedDepthToMetres(*pair.depth_compressed, frame.depth);
+  }
+  return problem;
 }
 
 void RgbdInput::deliver(Pair&& pair) {

@@ -16,6 +16,8 @@
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 
+#include "kinect_vo/rgbd_frame.h"
+
 namespace kinect_vo {
 
 class RgbdInput {
@@ -43,6 +45,9 @@ class RgbdInput {
   /// Wall time since the last pair, or since subscribing [s].
   double silentFor() const { return ros::WallTime::now().toSec() - last_input_wall_.load(); }
   bool haveInfo() const;
+  /// `pair` -> `frame` (camera, BGR colour, depth [m], stamp) through the conversions; empty on success, else
+  /// why not. `frame.bgr` may alias the colour message's buffer: release it before the pair goes.
+  std::string toFrame(const Pair& pair, RgbdFrame& frame) const;
   const std::string& rgbTopic() const { return rgb_topic_; }
   const std::string& depthTopic() const { return depth_topic_; }
   const std::string& infoTopic() const { return info_topic_; }
