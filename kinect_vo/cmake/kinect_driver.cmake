@@ -1,7 +1,7 @@
 # The Kinect driver nodelet (kinect_vo/KinectDriver), the stand-in OpenNI2 Kinect plugin and their tests.
 #
-# include()d from kinect_vo/CMakeLists.txt after catkin_package(), once kinect_vo_core is defined (the stand-in
-# reads TUM directories with it). The including file must find these catkin components, so that
+# include()d from kinect_vo/CMakeLists.txt after catkin_package(), once kinect_vo_core (the stand-in reads TUM
+# directories with it) and kinect_vo_conversions (the nodelet's messages) are defined. The including file must find these catkin components, so that
 # ${catkin_LIBRARIES} and ${catkin_INCLUDE_DIRS} carry them:
 #   roscpp nodelet pluginlib image_transport camera_info_manager diagnostic_updater sensor_msgs
 # Debian packages: libopenni2-dev (OpenNI2 2.2, with Driver/OniDriverAPI.h), libnodeletlib-dev,
