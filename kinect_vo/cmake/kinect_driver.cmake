@@ -1,7 +1,7 @@
 # The Kinect driver nodelet (kinect_vo/KinectDriver), the stand-in OpenNI2 Kinect plugin and their tests.
 #
-# include()d from kinect_vo/CMakeLists.txt after catkin_package(), once kinect_vo_core is defined (the stand-in
-# reads TUM directories with it). The including file must find these catkin components, so that
+# include()d from kinect_vo/CMakeLists.txt after catkin_package(), once kinect_vo_core (the stand-in reads TUM
+# directories with it) and kinect_vo_conversions (the nodelet's messages) are defined. The including file must find these catkin components, so that
 # ${catkin_LIBRARIES} and ${catkin_INCLUDE_DIRS} carry them:
 #   roscpp nodelet pluginlib image_transport camera_info_manager diagnostic_updater sensor_msgs
 # Debian packages: libopenni2-dev (OpenNI2 2.2, with Driver/OniDriverAPI.h), libnodeletlib-dev,
@@ -45,11 +45,18 @@ add_library(kinect_vo_driver_core STATIC ${KINECT_DRIVER_PKG_DIR}/src/driver/fra
 target_include_directories(kinect_vo_driver_core PUBLIC ${KINECT_DRIVER_PKG_DIR}/include)
 set_target_properties(kinect_vo_driver_core PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
 
-# The nodelet.
+# The device on OpenNI2 (ROS-free: threads, reconnects, pairing), and the nodelet that wires it to ROS (messages
+# through kinect_vo's conversions).
+add_library(kinect_vo_driver_device STATIC ${KINECT_DRIVER_PKG_DIR}/src/driver/kinect_device.cpp)
+target_include_directories(kinect_vo_driver_device PUBLIC ${KINECT_DRIVER_PKG_DIR}/include)
+target_include_directories(kinect_vo_driver_device SYSTEM PUBLIC ${KINECT_OPENNI2_INCLUDE_DIR})
+target_link_libraries(kinect_vo_driver_device kinect_vo_driver_core ${KINECT_OPENNI2_LIBRARY} Threads::Threads)
+set_target_properties(kinect_vo_driver_device PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
+
 add_library(kinect_vo_driver ${KINECT_DRIVER_PKG_DIR}/src/driver/kinect_driver_nodelet.cpp)
 target_include_directories(kinect_vo_driver PRIVATE ${KINECT_DRIVER_PKG_DIR}/include)
 target_include_directories(kinect_vo_driver SYSTEM PRIVATE ${catkin_INCLUDE_DIRS} ${KINECT_OPENNI2_INCLUDE_DIR})
-target_link_libraries(kinect_vo_driver kinect_vo_driver_core ${catkin_LIBRARIES} ${KINECT_OPENNI2_LIBRARY})
+target_link_libraries(kinect_vo_driver kinect_vo_driver_device kinect_vo_conversions ${catkin_LIBRARIES})
 set_target_properties(kinect_vo_driver PROPERTIES CXX_STANDARD 17)
 if(catkin_EXPORTED_TARGETS)
   add_dependencies(kinect_vo_driver ${catkin_EXPORTED_TARGETS})
@@ -103,12 +110,15 @@ if(CATKIN_ENABLE_TESTING)
 
   # The stand-in through the real libOpenNI2, as the driver uses it. The test finds libOpenNI2 through its
   # RPATH (DT_RPATH, which wins over LD_LIBRARY_PATH) in the private folder, so OpenNI2 loads only the stand-in.
+  # KinectDevice (the driver without ROS) runs on the stand-in in the same executable.
   catkin_add_gtest(kinect_vo_standin_openni2_test
     ${KINECT_DRIVER_PKG_DIR}/test/core/test_main.cpp
-    ${KINECT_DRIVER_PKG_DIR}/test/driver/StandinOpenni2Test.cpp)
+    ${KINECT_DRIVER_PKG_DIR}/test/driver/StandinOpenni2Test.cpp
+    ${KINECT_DRIVER_PKG_DIR}/test/driver/KinectDeviceTest.cpp)
   if(TARGET kinect_vo_standin_openni2_test)
     target_include_directories(kinect_vo_standin_openni2_test SYSTEM PRIVATE ${KINECT_OPENNI2_INCLUDE_DIR})
-    target_link_libraries(kinect_vo_standin_openni2_test ${KINECT_OPENNI2_LIBRARY} Threads::Threads)
+    target_link_libraries(kinect_vo_standin_openni2_test kinect_vo_driver_device ${KINECT_OPENNI2_LIBRARY}
+      Threads::Threads)
     target_compile_definitions(kinect_vo_standin_openni2_test PRIVATE
       KINECT_STANDIN_TEST_DATASET="${KINECT_DRIVER_REPO_DIR}/bags/tum_fr1_rpy_sample")
     set_target_properties(kinect_vo_standin_openni2_test PROPERTIES
