@@ -59,9 +59,14 @@ else()
   message(STATUS "kinect_vo: OpenCV's rgbd module not found, kinect_vo_rgbd_odometry_bench not built")
 endif()
 
+# Prints configurations and regenerates config/*.yaml's key documentation from the schema (vo_schema.h).
+add_executable(kinect_vo_config src/tools/kinect_vo_config.cpp)
+target_link_libraries(kinect_vo_config kinect_vo_core)
+
 # The offline tools go on PATH through devel/setup.bash (catkin adds devel/lib to PATH only for
 # CATKIN_GLOBAL_BIN_DESTINATION), so install them there.
-set_target_properties(kinect_vo_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_BIN_DESTINATION})
+set_target_properties(kinect_vo_offline kinect_vo_config PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_BIN_DESTINATION})
 
 # ROS layer: one conversions file, small helpers, one nodelet per file; all in one plugin library.
 add_library(kinect_vo_nodelets
@@ -83,7 +88,7 @@ install(TARGETS kinect_vo_core kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS kinect_vo_offline RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS kinect_vo_offline kinect_vo_config RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -96,6 +101,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+    # VoSchemaTest compares config/*.yaml with the schema.
+    target_compile_definitions(kinect_vo_core_tests PRIVATE KINECT_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   elseif(CI)  # catkin_add_gtest only warns without googletest
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
   endif()
@@ -116,6 +123,17 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(kinect_vo_conversions_test kinect_vo_nodelets ${catkin_LIBRARIES})
   elseif(CI)
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_conversions_test would not be built")
+  endif()
+
+  # The ROS parameters and dynamic_reconfigure (cfg/*.cfg) against the schema, without a master.
+  catkin_add_gtest(kinect_vo_params_test test/core/test_main.cpp test/ros/VoParamsTest.cpp)
+  if(TARGET kinect_vo_params_test)
+    target_include_directories(kinect_vo_params_test SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+    target_link_libraries(kinect_vo_params_test kinect_vo_nodelets ${catkin_LIBRARIES})
+    add_dependencies(kinect_vo_params_test ${PROJECT_NAME}_gencfg)
+    target_compile_definitions(kinect_vo_params_test PRIVATE KINECT_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  elseif(CI)
+    message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_params_test would not be built")
   endif()
 
   # Wiring tests of the nodelets: one rostest per .test file.

@@ -21,15 +21,31 @@ feature_frontend:                 # kinect_vo/FeatureFrontend
   frame_id: ""                    # string: optical frame of the outputs; empty: the colour image's frame_id
                                   #   (camera_rgb_optical_frame if that is empty too)
   config: default                 # string: VO configuration, "default", "thesis" or a YAML file (loadVoConfig schema)
-  # Overrides of that configuration (live-safe ones are also in dynamic_reconfigure, cfg/FeatureFrontend.cfg):
-  # mask/min_depth: 0.3           # double [m]: nearest usable depth
-  # mask/max_depth: 6.0           # double [m]: farthest usable depth
-  # contrast/clahe: "on"          # string, off | on | auto: CLAHE on the L channel (live: clahe 0/1/2)
-  # contrast/clip_limit: 3.0      # double [-]: CLAHE contrast limit (live)
-  # features/max_features: 500    # int [-]: feature cap per frame (live)
-  # features/orb_fast_threshold: 20  # int [grey levels]: ORB FAST threshold (live)
-  # features/balance_cells: 0     # int [-]: spread keypoints over a grid this many cells wide (0: off; 8 against
-  #                               #   strongly textured moving objects, README Robustness)
+  # Overrides of that configuration: any key of config/default.yaml as <section>/<key> (an unknown key in a
+  # section's namespace, a wrong type or an invalid value is an error: logged, and the nodelet runs "default").
+  # The keys the front-end reads, with the default configuration's values; "(live)" ones are also in
+  # dynamic_reconfigure (cfg/FeatureFrontend.cfg), under the name given:
+  # --- generated from the schema (include/kinect_vo/vo_schema.h): kinect_vo_config --write-docs kinect_vo/config
+  # mask/min_depth: 0.3           # double [m]: nearest usable depth (the Kinect v1 sees nothing below 0.5 m) (live)
+  # mask/max_depth: 6.0           # double [m]: farthest usable depth (noise about 40 mm at 5 m) (live)
+  # mask/erode_radius: 2          # int [px]: erosion of the valid-depth mask: keypoints stay off depth edges
+  # contrast/clahe: "on"          # string, off | on | auto: CLAHE on the L channel; auto: only while the last frame
+  #                               #   had fewer than auto_min_features features (true/false read as on/off) (live)
+  # contrast/clip_limit: 3.0      # double [-]: CLAHE contrast limit (per-tile histogram clip, OpenCV's unit) (live)
+  # contrast/tile_grid: 8         # int [-]: CLAHE tiles per image side
+  # contrast/auto_min_features: 300 # int [-]: clahe auto: CLAHE while the last frame had fewer features than this
+  # features/detector: "orb"      # string, orb | akaze | brisk: feature detector and descriptor; also sets the
+  #                               #   default matching/max_distance
+  # features/max_features: 500    # int [-]: feature cap per frame (the strongest responses are kept) (live)
+  # features/orb_levels: 4        # int [-]: ORB pyramid levels
+  # features/orb_scale: 1.2       # double [-]: ORB pyramid scale factor (the estimator scales guided_radius by it)
+  # features/orb_fast_threshold: 20 # int [grey levels]: ORB FAST corner threshold (live)
+  # features/undistort_keypoints: true # bool: undistort keypoint pixels before back-projection (TUM fr1: k1 = 0.26)
+  # features/balance_cells: 0     # int [-]: spread the keypoints over a grid this many cells wide (0: off, the
+  #                               #   strongest overall; 8 against strongly textured moving objects, README
+  #                               #   Robustness)
+  # features/balance_oversample: 2.0 # double [-]: with balance_cells: candidates detected per kept feature
+  # --- end of the generated list ---
   debug/publish_addresses: false  # bool: publish the address of every published feature frame on
                                   #   vo/debug/published_address (kinect_vo_msgs/MessageAddress), for the zero-copy test
   diagnostics/min_rate: 5.0       # double [Hz]: vo/feature_frame slower than this is a diagnostics warning
@@ -78,22 +94,62 @@ pose_estimator:                   # kinect_vo/PoseEstimator
                                   #   in at start; the fixed frame is then that map's frame
   landmark_map/relocalise_frames: 90  # int [-]: frames without a match in the loaded map before starting afresh
   config: default                 # string: VO configuration, "default", "thesis" or a YAML file (loadVoConfig schema)
-  # Overrides of that configuration (live-safe ones are also in dynamic_reconfigure, cfg/PoseEstimator.cfg; a live
-  # change rebuilds the estimator, so its landmark map restarts while the published pose continues):
-  # matching/max_distance: -1     # int [bits]: descriptor distance threshold; -1 = the detector's default (ORB 35) (live)
-  # ransac/inlier_threshold: 0.10 # double [m]: RANSAC inlier distance (live)
-  # ransac/min_iterations: 60     # int [-]: RANSAC hypotheses before the early stop (live)
-  # ransac/max_iterations: 1000   # int [-]: RANSAC hypotheses at most (live)
-  # ransac/min_inliers: 5         # int [-]: fewer inliers: LOST (live)
-  # ransac/seed: 42               # int [-]: RANSAC random seed
-  # gate/enabled: true            # bool: static gating (live: gate_enabled)
-  # gate/translation: 0.005       # double [m]: static gate translation (live: gate_translation)
-  # gate/rotation_deg: 0.3        # double [deg]: static gate rotation (live: gate_rotation_deg)
-  # planar/enabled: false         # bool: ground-robot planar mode: every pose keeps the base on the floor (the fixed
-  #                               #   frame's z = 0 plane): z, roll and pitch of the camera stay at the mount's values
-  #                               #   (base_frame -> camera frame from TF); x, y and yaw follow the measurement
-  # planar/camera_height: 0.0     # double [m]: camera height used only when no mount is known (offline runner)
-  # planar/camera_pitch_deg: 0.0  # double [deg]: downward camera tilt used only when no mount is known
+  # Overrides of that configuration: any key of config/default.yaml as <section>/<key> (an unknown key in a
+  # section's namespace, a wrong type or an invalid value is an error: logged, and the nodelet runs "default").
+  # Give the front-end and the estimator the same configuration: features/detector sets the default
+  # matching/max_distance, features/orb_scale the guided search. The keys the estimator reads, with the default
+  # configuration's values; "(live)" ones are also in dynamic_reconfigure (cfg/PoseEstimator.cfg), under the name
+  # given (a live change rebuilds the estimator: its landmark map restarts, the published pose continues):
+  # --- generated from the schema (include/kinect_vo/vo_schema.h): kinect_vo_config --write-docs kinect_vo/config
+  # features/detector: "orb"      # string, orb | akaze | brisk: feature detector and descriptor; also sets the
+  #                               #   default matching/max_distance
+  # features/orb_scale: 1.2       # double [-]: ORB pyramid scale factor (the estimator scales guided_radius by it)
+  # matching/max_distance: -1     # int [bits]: matches with a larger Hamming distance are dropped; negative: the
+  #                               #   detector's default (ORB 35, AKAZE 70, BRISK 80) (live)
+  # matching/guided: true         # bool: guided matching: compare each feature only with landmarks projected near it
+  #                               #   by a constant-velocity pose guess
+  # matching/guided_radius: 30.0  # double [px]: guided search radius around a feature at pyramid level 0
+  # matching/guided_min_matches: 60 # int [-]: fewer guided matches: match again by brute force
+  # ransac/base_size: 7           # int [-]: correspondences per hypothesis (the thesis tested 5-8 and chose 7)
+  # ransac/inlier_threshold: 0.1  # double [m]: a correspondence is an inlier if |T*src - dst| is below this (live)
+  # ransac/min_iterations: 20     # int [-]: hypotheses before the early stop may trigger (live)
+  # ransac/max_iterations: 1000   # int [-]: hypotheses at most (live)
+  # ransac/min_correspondences: 5 # int [-]: fewer matches: no estimate, LOST
+  # ransac/min_inliers: 5         # int [-]: fewer inliers in the best hypothesis: no estimate, LOST (live)
+  # ransac/seed: 42               # int [-]: random seed (runs are reproducible per seed)
+  # ransac/early_stop: "adaptive" # string, running_mean | adaptive: running_mean (the thesis): stop when a hypothesis
+  #                               #   beats the running mean inlier ratio; adaptive: once an all-inlier base was drawn
+  #                               #   with probability confidence
+  # ransac/confidence: 0.999      # double [-]: early_stop adaptive: probability of having drawn one all-inlier base
+  # refine/enabled: true          # bool: refine the RANSAC pose by Gauss-Newton on noise-weighted reprojection and
+  #                               #   depth residuals
+  # refine/iterations: 8          # int [-]: Gauss-Newton steps at most
+  # refine/pixel_sigma: 1.0       # double [px]: keypoint position noise at pyramid level 0
+  # refine/depth_sigma_at_1m: 0.003 # double [m]: depth noise at 1 m; it grows with the depth squared
+  # refine/huber: 2.0             # double [-]: residuals beyond this many sigmas count linearly
+  # refine/inlier_sigmas: 4.0     # double [-]: after refinement, inliers have a normalised residual below this
+  # local_model/frames: 17        # int [-]: recent poses the local model is drawn from (1: frame to frame; thesis 17)
+  # local_model/stride: 2         # int [-]: every stride-th recent pose is used
+  # local_model/depth_weighted_fusion: true # bool: fuse repeated observations weighted by their inverse depth
+  #                                         #   variance instead of the plain mean
+  # local_model/keyframes: 6      # int [-]: also use the landmarks of this many keyframes nearest the predicted pose
+  #                               #   (0: recent poses only)
+  # local_model/keyframe_angle_deg: 10.0 # double [deg]: a pose farther than this and keyframe_distance from every
+  #                                      #   keyframe becomes one
+  # local_model/keyframe_distance: 0.15 # double [m]: the distance limit of the keyframe rule
+  # local_model/cull_stale: true  # bool: forget landmarks no recent pose or keyframe holds (the map then grows with
+  #                               #   new places, not with time)
+  # gate/enabled: true            # bool: static gating: motion below both limits keeps the held pose (live:
+  #                               #   gate_enabled)
+  # gate/translation: 0.005       # double [m]: static gate translation limit (live: gate_translation)
+  # gate/rotation_deg: 0.3        # double [deg]: static gate rotation limit (live: gate_rotation_deg)
+  # planar/enabled: false         # bool: ground-robot planar mode: z, roll and pitch of the camera stay at the
+  #                               #   mount's values (base_frame -> camera frame from TF), x, y and yaw follow the
+  #                               #   measurement
+  # planar/camera_height: 0.0     # double [m]: optical centre above the floor, used only when no mount is known
+  #                               #   (offline runner)
+  # planar/camera_pitch_deg: 0.0  # double [deg]: downward tilt of the optical axis, used only when no mount is known
+  # --- end of the generated list ---
   base_motion_prior: true         # bool: with publish_map_to_odom (a base owns odom_frame -> base_frame), the base's
                                   #   motion since the previous frame, through the mount, moves the pose on frames the
                                   #   camera cannot measure (LOST, REJECTED) instead of holding it; tracked frames

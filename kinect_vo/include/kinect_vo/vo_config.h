@@ -52,11 +52,21 @@ struct VoConfig {
 };
 
 /// Loads a YAML file: an optional `base: <name>` picks the named configuration, then nested keys override
-/// it (`features: {max_features: 1000}`, `ransac: {inlier_threshold: 0.05}` ...; see config/thesis.yaml).
-/// Unknown keys are errors, so a typo never passes silently. Returns an empty string on success.
+/// it (`features: {max_features: 1000}`, `ransac: {inlier_threshold: 0.05}` ...; the keys are vo_schema.h's,
+/// config/default.yaml and config/thesis.yaml list them all). Unknown keys, wrong types and values outside a
+/// key's range are errors, so a typo never passes silently. Returns an empty string on success (`config` is
+/// untouched otherwise).
 std::string loadVoConfig(const std::string& path, VoConfig& config);
 
-/// The effective configuration as YAML text, in the same schema loadVoConfig reads.
+/// The configuration as YAML in the schema loadVoConfig reads: a header comment, `name:`, then every key of
+/// every section, one per line with its type, unit and meaning as a comment (config/default.yaml is
+/// toYaml(VoConfig::defaults()), config/thesis.yaml toYaml(VoConfig::thesis())).
 std::string toYaml(const VoConfig& config);
+
+/// "off", "on" or "auto" (the names contrast/clahe takes).
+const char* claheModeName(ClaheMode mode);
+/// Parses a contrast/clahe name: off, on, auto, or true/false for on/off; false for anything else. The one
+/// parser of CLAHE modes (YAML files, ROS parameters and dynamic_reconfigure all go through the schema's key).
+bool parseClaheMode(const std::string& name, ClaheMode& mode);
 
 }  // namespace kinect_vo

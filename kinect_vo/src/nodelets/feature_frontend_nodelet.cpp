@@ -194,13 +194,8 @@ void FeatureFrontendNodelet::onInit() {
   });
 
   reconfigure_server_.reset(new dynamic_reconfigure::Server<FeatureFrontendConfig>(reconfigure_mutex_, pnh));
-  FeatureFrontendConfig initial;
-  initial.clahe = static_cast<int>(config_.contrast.mode == ClaheMode::kOff ? 0 : config_.contrast.mode == ClaheMode::kOn ? 1 : 2);
-  initial.clip_limit = config_.contrast.clip_limit;
-  initial.max_features = config_.features.max_features;
-  initial.orb_fast_threshold = config_.features.orb_fast_threshold;
-  initial.min_depth = config_.mask.min_depth;
-  initial.max_depth = config_.mask.max_depth;
+  FeatureFrontendConfig initial = FeatureFrontendConfig::__getDefault__();
+  toReconfigure(config_, initial);  // the start values are the parameters', not the .cfg's defaults
   reconfigure_server_->updateConfig(initial);
   reconfigure_server_->setCallback(boost::bind(&FeatureFrontendNodelet::reconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
 
@@ -473,26 +468,17 @@ kinect_vo_msgs::FeatureFramePtr FeatureFrontendNodelet::process(Worker& worker, 
 void FeatureFrontendNodelet::reconfigure(FeatureFrontendConfig& values, uint32_t /*level*/) {
   std::lock_guard<std::mutex> lock(mutex_);
   VoConfig next = config_;
-  next.contrast.mode = values.clahe == 0 ? ClaheMode::kOff : values.clahe == 1 ? ClaheMode::kOn : ClaheMode::kAuto;
-  next.contrast.clip_limit = values.clip_limit;
-  next.features.max_features = values.max_features;
-  next.features.orb_fast_threshold = values.orb_fast_threshold;
-  next.mask.min_depth = values.min_depth;
-  next.mask.max_depth = values.max_depth;
-  const std::string invalid = next.validate();
-  if (!invalid.empty()) {
-    NODELET_WARN("reconfigure refused (%s): keeping the current settings", invalid.c_str());
-    values.clahe = config_.contrast.mode == ClaheMode::kOff ? 0 : config_.contrast.mode == ClaheMode::kOn ? 1 : 2;
-    values.min_depth = config_.mask.min_depth;
-    values.max_depth = config_.mask.max_depth;
+  const std::string refused = applyReconfigure(values, next);
+  if (!refused.empty()) {
+    NODELET_WARN("reconfigure refused (%s): keeping the current settings", refused.c_str());
+    toReconfigure(config_, values);
     return;
   }
-  if (toYaml(next) == toYaml(config_)) return;
+  const std::string changes = describeChanges(config_, next);
+  if (changes.empty()) return;
   config_ = next;
   ++config_generation_;
-  NODELET_INFO("reconfigured: CLAHE %s clip %.1f, max %d features FAST %d, depth %.2f..%.2f m",
-               claheModeName(next.contrast.mode), next.contrast.clip_limit, next.features.max_features,
-               next.features.orb_fast_threshold, next.mask.min_depth, next.mask.max_depth);
+  NODELET_INFO("reconfigured: %s", changes.c_str());
 }
 
 void FeatureFrontendNodelet::checkInput(const ros::WallTimerEvent&) {

@@ -222,15 +222,8 @@ void PoseEstimatorNodelet::onInit() {
   });
 
   reconfigure_server_.reset(new dynamic_reconfigure::Server<PoseEstimatorConfig>(reconfigure_mutex_, pnh));
-  PoseEstimatorConfig initial;
-  initial.max_distance = config_.matching.max_distance;
-  initial.inlier_threshold = config_.ransac.inlier_threshold;
-  initial.min_iterations = config_.ransac.min_iterations;
-  initial.max_iterations = config_.ransac.max_iterations;
-  initial.min_inliers = config_.ransac.min_inliers;
-  initial.gate_enabled = config_.gate.enabled;
-  initial.gate_translation = config_.gate.translation;
-  initial.gate_rotation_deg = config_.gate.rotation_deg;
+  PoseEstimatorConfig initial = PoseEstimatorConfig::__getDefault__();
+  toReconfigure(config_, initial);  // the start values are the parameters', not the .cfg's defaults
   reconfigure_server_->updateConfig(initial);
   reconfigure_server_->setCallback(boost::bind(&PoseEstimatorNodelet::reconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
 
@@ -723,28 +716,16 @@ bool PoseEstimatorNodelet::saveLandmarksService(kinect_vo_msgs::SaveFile::Reques
 
 void PoseEstimatorNodelet::reconfigure(PoseEstimatorConfig& values, uint32_t /*level*/) {
   VoConfig next = config_;
-  next.matching.max_distance = values.max_distance;
-  next.ransac.inlier_threshold = values.inlier_threshold;
-  next.ransac.min_iterations = values.min_iterations;
-  next.ransac.max_iterations = values.max_iterations;
-  next.ransac.min_inliers = values.min_inliers;
-  next.gate.enabled = values.gate_enabled;
-  next.gate.translation = values.gate_translation;
-  next.gate.rotation_deg = values.gate_rotation_deg;
-  const std::string invalid = next.validate();
-  if (!invalid.empty() || next.ransac.min_iterations > next.ransac.max_iterations) {
-    NODELET_WARN("reconfigure refused (%s): keeping the current settings",
-                 invalid.empty() ? "min_iterations > max_iterations" : invalid.c_str());
-    values.min_iterations = config_.ransac.min_iterations;
-    values.max_iterations = config_.ransac.max_iterations;
+  const std::string refused = applyReconfigure(values, next);
+  if (!refused.empty()) {
+    NODELET_WARN("reconfigure refused (%s): keeping the current settings", refused.c_str());
+    toReconfigure(config_, values);
     return;
   }
-  if (toYaml(next) == toYaml(config_)) return;
+  const std::string changes = describeChanges(config_, next);
+  if (changes.empty()) return;
   config_ = next;
-  NODELET_INFO("reconfigured: Hamming <= %d bits, RANSAC %.3f m %d..%d iterations >= %d inliers, gate %s %.4f m %.2f deg",
-               config_.effectiveMaxDistance(), config_.ransac.inlier_threshold, config_.ransac.min_iterations,
-               config_.ransac.max_iterations, config_.ransac.min_inliers, config_.gate.enabled ? "on" : "off",
-               config_.gate.translation, config_.gate.rotation_deg);
+  NODELET_INFO("reconfigured: %s", changes.c_str());
   // The core has no setters: a new estimator, anchored at the current pose (this runs between two frames).
   if (estimator_->initialised()) restart(true, "reconfigured");
   else estimator_.reset(new PoseEstimator(config_));

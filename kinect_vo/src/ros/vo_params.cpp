@@ -4,20 +4,22 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 
 namespace kinect_vo {
 namespace {
 
-template <typename T>
-void override(const ros::NodeHandle& pnh, const std::string& name, T& value) {
-  pnh.getParam(name, value);
-}
-
-void override(const ros::NodeHandle& pnh, const std::string& name, std::uint32_t& value) {
-  int v = 0;
-  if (pnh.getParam(name, v)) value = static_cast<std::uint32_t>(v);
+// A parameter's value as a schema value; false for arrays, structs and the other XmlRpc types.
+bool toVoValue(XmlRpc::XmlRpcValue& value, VoValue& out) {
+  switch (value.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean: out = static_cast<bool>(value); return true;
+    case XmlRpc::XmlRpcValue::TypeInt: out = static_cast<std::int64_t>(static_cast<int>(value)); return true;
+    case XmlRpc::XmlRpcValue::TypeDouble: out = static_cast<double>(value); return true;
+    case XmlRpc::XmlRpcValue::TypeString: out = static_cast<std::string>(value); return true;
+    default: return false;
+  }
 }
 
 }  // namespace
@@ -38,54 +40,93 @@ std::string makeDirectories(const std::string& path) {
   return {};
 }
 
-const char* claheModeName(ClaheMode mode) {
-  switch (mode) {
-    case ClaheMode::kOff: return "off";
-    case ClaheMode::kOn: return "on";
-    case ClaheMode::kAuto: return "auto";
-  }
-  return "on";
+std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config) {
+  return readVoConfig([&pnh](const std::string& name, XmlRpc::XmlRpcValue& value) { return pnh.getParam(name, value); },
+                      config);
 }
 
-std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config) {
+std::string readVoConfig(const ParameterLookup& lookup, VoConfig& config) {
+  config = VoConfig::defaults();  // also what runs when the parameters are wrong
   std::string source = "default";
-  pnh.getParam("config", source);
-  VoConfig c;
+  XmlRpc::XmlRpcValue value;
+  if (lookup("config", value)) {
+    if (value.getType() != XmlRpc::XmlRpcValue::TypeString) return "~config must be a string";
+    source = static_cast<std::string>(value);
+  }
+  VoConfig c = VoConfig::defaults();  // a file without `base:` overrides the default, as in kinect_vo_offline
   if (source.find('/') != std::string::npos || source.find(".yaml") != std::string::npos) {
     const std::string error = loadVoConfig(source, c);
     if (!error.empty()) return error;
   } else if (!VoConfig::byName(source, c)) {
     return "unknown configuration '" + source + "' (default, thesis, or a YAML file path)";
   }
-  override(pnh, "mask/min_depth", c.mask.min_depth);
-  override(pnh, "mask/max_depth", c.mask.max_depth);
-  std::string clahe;
-  if (pnh.getParam("contrast/clahe", clahe)) {
-    if (clahe == "off") c.contrast.mode = ClaheMode::kOff;
-    else if (clahe == "on") c.contrast.mode = ClaheMode::kOn;
-    else if (clahe == "auto") c.contrast.mode = ClaheMode::kAuto;
-    else return "contrast/clahe must be off, on or auto, not '" + clahe + "'";
+  // Every parameter in a section's namespace must be a key: a typo is an error, not a silent default.
+  for (const std::string& section : voSections()) {
+    XmlRpc::XmlRpcValue keys;
+    if (!lookup(section, keys)) continue;
+    if (keys.getType() != XmlRpc::XmlRpcValue::TypeStruct) return "~" + section + " must be a namespace of keys";
+    for (auto& entry : keys) {
+      const VoKey* key = findVoKey(section, entry.first);
+      if (!key) return "unknown parameter ~" + section + "/" + entry.first;
+      VoValue v;
+      if (!toVoValue(entry.second, v)) return "~" + key->path() + ": expected a " + key->typeName();
+      const std::string error = key->set(c, v);
+      if (!error.empty()) return "~" + error;
+    }
   }
-  override(pnh, "contrast/clip_limit", c.contrast.clip_limit);
-  override(pnh, "features/max_features", c.features.max_features);
-  override(pnh, "features/orb_fast_threshold", c.features.orb_fast_threshold);
-  override(pnh, "features/balance_cells", c.features.balance_cells);
-  override(pnh, "matching/max_distance", c.matching.max_distance);
-  override(pnh, "ransac/inlier_threshold", c.ransac.inlier_threshold);
-  override(pnh, "ransac/min_iterations", c.ransac.min_iterations);
-  override(pnh, "ransac/max_iterations", c.ransac.max_iterations);
-  override(pnh, "ransac/min_inliers", c.ransac.min_inliers);
-  override(pnh, "ransac/seed", c.ransac.seed);
-  override(pnh, "gate/enabled", c.gate.enabled);
-  override(pnh, "gate/translation", c.gate.translation);
-  override(pnh, "gate/rotation_deg", c.gate.rotation_deg);
-  override(pnh, "planar/enabled", c.planar.enabled);
-  override(pnh, "planar/camera_height", c.planar.camera_height);
-  override(pnh, "planar/camera_pitch_deg", c.planar.camera_pitch_deg);
   const std::string invalid = c.validate();
   if (!invalid.empty()) return invalid;
   config = c;
   return {};
+}
+
+std::string applyReconfigure(const dynamic_reconfigure::Config& values, VoConfig& config) {
+  VoConfig next = config;
+  auto apply = [&next](const std::string& parameter, const VoValue& value) -> std::string {
+    const VoKey* key = findLiveVoKey(parameter);
+    if (!key) return "parameter " + parameter + " has no VO configuration key";
+    VoValue v = value;
+    // A choice in a .cfg is an int_t enum whose values are the choices' indices.
+    if (key->type == VoType::kChoice && std::holds_alternative<std::int64_t>(value)) {
+      const std::int64_t index = std::get<std::int64_t>(value);
+      if (index < 0 || index >= static_cast<std::int64_t>(key->choices.size()))
+        return key->path() + ": no choice " + std::to_string(index);
+      v = key->choices[static_cast<std::size_t>(index)];
+    }
+    return key->set(next, v);
+  };
+  std::string error;
+  for (const auto& p : values.bools)
+    if (error.empty()) error = apply(p.name, VoValue(static_cast<bool>(p.value)));
+  for (const auto& p : values.ints)
+    if (error.empty()) error = apply(p.name, VoValue(static_cast<std::int64_t>(p.value)));
+  for (const auto& p : values.doubles)
+    if (error.empty()) error = apply(p.name, VoValue(p.value));
+  for (const auto& p : values.strs)
+    if (error.empty()) error = apply(p.name, VoValue(p.value));
+  if (error.empty()) error = next.validate();
+  if (error.empty()) config = next;
+  return error;
+}
+
+void toReconfigure(const VoConfig& config, dynamic_reconfigure::Config& values) {
+  for (auto& p : values.bools)
+    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kBool) p.value = std::get<bool>(key->get(config));
+  for (auto& p : values.ints) {
+    const VoKey* key = findLiveVoKey(p.name);
+    if (!key) continue;
+    const VoValue v = key->get(config);
+    if (key->type == VoType::kInt) {
+      p.value = static_cast<int>(std::get<std::int64_t>(v));
+    } else if (key->type == VoType::kChoice) {
+      for (std::size_t i = 0; i < key->choices.size(); ++i)
+        if (key->choices[i] == std::get<std::string>(v)) p.value = static_cast<int>(i);
+    }
+  }
+  for (auto& p : values.doubles)
+    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kReal) p.value = std::get<double>(key->get(config));
+  for (auto& p : values.strs)
+    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kChoice) p.value = std::get<std::string>(key->get(config));
 }
 
 }  // namespace kinect_vo

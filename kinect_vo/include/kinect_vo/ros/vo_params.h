@@ -1,23 +1,55 @@
 #pragma once
 // Reads the visual odometry configuration from a nodelet's private parameters.
 
+#include <functional>
 #include <string>
 
+#include <dynamic_reconfigure/Config.h>
 #include <octomap_sink/SafeFiles.h>
 #include <ros/node_handle.h>
+#include <xmlrpcpp/XmlRpcValue.h>
 
 #include "kinect_vo/vo_config.h"
+#include "kinect_vo/vo_schema.h"
 
 namespace kinect_vo {
 
 /// Builds `config` from the private parameters of `pnh`: `config` (a named configuration, "default" or
-/// "thesis", or the path of a YAML file in loadVoConfig's schema; default "default"), then the overrides
-/// that exist among mask/min_depth, mask/max_depth, contrast/clahe, contrast/clip_limit,
-/// features/max_features, features/orb_fast_threshold, matching/max_distance, ransac/inlier_threshold,
-/// ransac/min_iterations, ransac/max_iterations, ransac/min_inliers, ransac/seed, gate/enabled,
-/// gate/translation, gate/rotation_deg (units as in config/nodelets.yaml). Returns an empty string on success,
-/// else why not (`config` is then untouched).
+/// "thesis", or the path of a YAML file in loadVoConfig's schema, read over "default" like kinect_vo_offline
+/// --config; default "default"), then every key of the
+/// schema (vo_schema.h) that is set, as `<section>/<key>` (`ransac/min_iterations`, `contrast/clahe`; the
+/// lists with units are in config/nodelets.yaml). A parameter of the wrong type, an unknown key in a section's
+/// namespace or an invalid result is an error. Returns an empty string on success, else why not (`config` is
+/// then the default configuration, what the nodelets run after logging the error).
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config);
+
+/// Looks a private parameter up by its relative name; false when it is not set.
+using ParameterLookup = std::function<bool(const std::string& name, XmlRpc::XmlRpcValue& value)>;
+/// readVoConfig on any parameter source (the nodelets pass the node handle's getParam; tests a map).
+std::string readVoConfig(const ParameterLookup& lookup, VoConfig& config);
+
+/// Sets the keys behind every parameter of a dynamic_reconfigure message (each is a schema key's `live`
+/// name; a choice key is the enum's index, or its name as a string) in a copy of `config`, validates it and
+/// stores it in `config`. Returns why not (a parameter without a key, an invalid result); `config` is then
+/// untouched.
+std::string applyReconfigure(const dynamic_reconfigure::Config& values, VoConfig& config);
+/// Writes the value of `config` into every parameter of `values` that has a key (the reverse of the above).
+void toReconfigure(const VoConfig& config, dynamic_reconfigure::Config& values);
+
+/// The same on a generated `<Name>Config` (cfg/*.cfg); a reconfigure handler is then a few lines.
+template <class LiveConfig>
+std::string applyReconfigure(const LiveConfig& values, VoConfig& config) {
+  dynamic_reconfigure::Config message;
+  values.__toMessage__(message);
+  return applyReconfigure(message, config);
+}
+template <class LiveConfig>
+void toReconfigure(const VoConfig& config, LiveConfig& values) {
+  dynamic_reconfigure::Config message;
+  values.__toMessage__(message);
+  toReconfigure(config, message);
+  values.__fromMessage__(message);
+}
 
 /// The default of the `output_directory` parameter, the same for every save service (octomap_sink/SafeFiles.h).
 using octomap_sink::defaultOutputDirectory;
@@ -25,8 +57,5 @@ using octomap_sink::defaultOutputDirectory;
 /// Creates `path` and its missing parents (mode 0755); empty on success or if it is a directory already,
 /// else the reason.
 std::string makeDirectories(const std::string& path);
-
-/// "off", "on" or "auto".
-const char* claheModeName(ClaheMode mode);
 
 }  // namespace kinect_vo

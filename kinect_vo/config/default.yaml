@@ -1,0 +1,76 @@
+# kinect_vo configuration "default", every key of every section (the schema in
+# include/kinect_vo/vo_schema.h). kinect_vo_offline --config and the nodelets' config parameter read it; a
+# file may also give only some keys, over the named configuration of a `base: default` or `base: thesis` line.
+name: default
+mask:
+  min_depth: 0.3                  # double [m]: nearest usable depth (the Kinect v1 sees nothing below 0.5 m)
+  max_depth: 6.0                  # double [m]: farthest usable depth (noise about 40 mm at 5 m)
+  erode_radius: 2                 # int [px]: erosion of the valid-depth mask: keypoints stay off depth edges
+contrast:
+  clahe: on                       # string, off | on | auto: CLAHE on the L channel; auto: only while the last frame
+                                  #   had fewer than auto_min_features features (true/false read as on/off)
+  clip_limit: 3.0                 # double [-]: CLAHE contrast limit (per-tile histogram clip, OpenCV's unit)
+  tile_grid: 8                    # int [-]: CLAHE tiles per image side
+  auto_min_features: 300          # int [-]: clahe auto: CLAHE while the last frame had fewer features than this
+features:
+  detector: orb                   # string, orb | akaze | brisk: feature detector and descriptor; also sets the
+                                  #   default matching/max_distance
+  max_features: 500               # int [-]: feature cap per frame (the strongest responses are kept)
+  orb_levels: 4                   # int [-]: ORB pyramid levels
+  orb_scale: 1.2                  # double [-]: ORB pyramid scale factor (the estimator scales guided_radius by it)
+  orb_fast_threshold: 20          # int [grey levels]: ORB FAST corner threshold
+  undistort_keypoints: true       # bool: undistort keypoint pixels before back-projection (TUM fr1: k1 = 0.26)
+  balance_cells: 0                # int [-]: spread the keypoints over a grid this many cells wide (0: off, the
+                                  #   strongest overall; 8 against strongly textured moving objects, README
+                                  #   Robustness)
+  balance_oversample: 2.0         # double [-]: with balance_cells: candidates detected per kept feature
+matching:
+  max_distance: -1                # int [bits]: matches with a larger Hamming distance are dropped; negative: the
+                                  #   detector's default (ORB 35, AKAZE 70, BRISK 80)
+  guided: true                    # bool: guided matching: compare each feature only with landmarks projected near it
+                                  #   by a constant-velocity pose guess
+  guided_radius: 30.0             # double [px]: guided search radius around a feature at pyramid level 0
+  guided_min_matches: 60          # int [-]: fewer guided matches: match again by brute force
+ransac:
+  base_size: 7                    # int [-]: correspondences per hypothesis (the thesis tested 5-8 and chose 7)
+  inlier_threshold: 0.1           # double [m]: a correspondence is an inlier if |T*src - dst| is below this
+  min_iterations: 20              # int [-]: hypotheses before the early stop may trigger
+  max_iterations: 1000            # int [-]: hypotheses at most
+  min_correspondences: 5          # int [-]: fewer matches: no estimate, LOST
+  min_inliers: 5                  # int [-]: fewer inliers in the best hypothesis: no estimate, LOST
+  seed: 42                        # int [-]: random seed (runs are reproducible per seed)
+  early_stop: adaptive            # string, running_mean | adaptive: running_mean (the thesis): stop when a hypothesis
+                                  #   beats the running mean inlier ratio; adaptive: once an all-inlier base was drawn
+                                  #   with probability confidence
+  confidence: 0.999               # double [-]: early_stop adaptive: probability of having drawn one all-inlier base
+refine:
+  enabled: true                   # bool: refine the RANSAC pose by Gauss-Newton on noise-weighted reprojection and
+                                  #   depth residuals
+  iterations: 8                   # int [-]: Gauss-Newton steps at most
+  pixel_sigma: 1.0                # double [px]: keypoint position noise at pyramid level 0
+  depth_sigma_at_1m: 0.003        # double [m]: depth noise at 1 m; it grows with the depth squared
+  huber: 2.0                      # double [-]: residuals beyond this many sigmas count linearly
+  inlier_sigmas: 4.0              # double [-]: after refinement, inliers have a normalised residual below this
+local_model:
+  frames: 17                      # int [-]: recent poses the local model is drawn from (1: frame to frame; thesis 17)
+  stride: 2                       # int [-]: every stride-th recent pose is used
+  depth_weighted_fusion: true     # bool: fuse repeated observations weighted by their inverse depth variance instead
+                                  #   of the plain mean
+  keyframes: 6                    # int [-]: also use the landmarks of this many keyframes nearest the predicted pose
+                                  #   (0: recent poses only)
+  keyframe_angle_deg: 10.0        # double [deg]: a pose farther than this and keyframe_distance from every keyframe
+                                  #   becomes one
+  keyframe_distance: 0.15         # double [m]: the distance limit of the keyframe rule
+  cull_stale: true                # bool: forget landmarks no recent pose or keyframe holds (the map then grows with
+                                  #   new places, not with time)
+gate:
+  enabled: true                   # bool: static gating: motion below both limits keeps the held pose
+  translation: 0.005              # double [m]: static gate translation limit
+  rotation_deg: 0.3               # double [deg]: static gate rotation limit
+planar:
+  enabled: false                  # bool: ground-robot planar mode: z, roll and pitch of the camera stay at the
+                                  #   mount's values (base_frame -> camera frame from TF), x, y and yaw follow the
+                                  #   measurement
+  camera_height: 0.0              # double [m]: optical centre above the floor, used only when no mount is known
+                                  #   (offline runner)
+  camera_pitch_deg: 0.0           # double [deg]: downward tilt of the optical axis, used only when no mount is known
