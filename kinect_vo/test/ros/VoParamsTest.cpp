@@ -78,18 +78,25 @@ void expectMatchesSchema(unsigned stage, std::set<std::string>& seen) {
         }
         break;
     }
-    if (key->type == VoType::kInt || key->type == VoType::kReal)
+    if (key->type == VoType::kInt || key->type == VoType::kReal) {
       EXPECT_NE(d->description.find(key->unitText()), std::string::npos) << "unit " << key->unitText();
+    }
     // The slider's ends are valid values of the key.
     for (const LiveConfig* end : {&LiveConfig::__getMin__(), &LiveConfig::__getMax__()}) {
       if (key->type != VoType::kInt && key->type != VoType::kReal) continue;
       dynamic_reconfigure::Config message;
       end->__toMessage__(message);
       VoConfig c = VoConfig::defaults();
-      for (const auto& p : message.ints)
-        if (p.name == d->name) ASSERT_EQ(key->set(c, VoValue(static_cast<std::int64_t>(p.value))), "");
-      for (const auto& p : message.doubles)
-        if (p.name == d->name) ASSERT_EQ(key->set(c, VoValue(p.value)), "");
+      for (const auto& p : message.ints) {
+        if (p.name == d->name) {
+          ASSERT_EQ(key->set(c, VoValue(static_cast<std::int64_t>(p.value))), "");
+        }
+      }
+      for (const auto& p : message.doubles) {
+        if (p.name == d->name) {
+          ASSERT_EQ(key->set(c, VoValue(p.value)), "");
+        }
+      }
       EXPECT_EQ(key->checkRange(c), "");
     }
   }
@@ -110,8 +117,8 @@ TEST(VoParams, ReconfigureParametersMatchTheSchema) {
     if (key.live.empty()) continue;
     const bool in_frontend = frontend.count(key.live) > 0, in_estimator = estimator.count(key.live) > 0;
     EXPECT_TRUE(in_frontend || in_estimator) << key.path() << " (live " << key.live << ") is in no .cfg";
-    if (!(key.stages & kFrontendStage)) EXPECT_FALSE(in_frontend) << key.path();
-    if (!(key.stages & kEstimatorStage)) EXPECT_FALSE(in_estimator) << key.path();
+    EXPECT_TRUE(!in_frontend || (key.stages & kFrontendStage)) << key.path();
+    EXPECT_TRUE(!in_estimator || (key.stages & kEstimatorStage)) << key.path();
   }
 }
 
