@@ -3,11 +3,16 @@
 // parameters and the dynamic_reconfigure handlers (ros/vo_params.h), the shipped config/*.yaml and the override
 // lists in config/nodelets.yaml all walk it, so a key, its type, unit, range and documentation exist once.
 //
-// Adding a key: add the member to its section's Params struct, then one line in voSchema()'s table
-// (src/core/vo_schema.cpp), e.g.
-//   VO_KEY(ransac, min_iterations, "-", "hypotheses before the early stop may trigger").atLeast(0),
-// then regenerate the documentation (`kinect_vo_config --write-docs`, see src/tools/kinect_vo_config.cpp); the
-// tests (VoSchemaTest) fail until config/default.yaml, thesis.yaml and nodelets.yaml carry it.
+// Adding a key: add the member (with its default, the thesis's value) to its section's Params struct, and, if
+// the default configuration differs, a line in VoConfig::defaults(); then ONE line in the table of buildSchema()
+// (src/core/vo_schema.cpp), where the member's name is the YAML / ROS name, its C++ type gives the key's type
+// (bool, an integer, a real, or an enum with ChoiceNames), e.g.
+//   VO_KEY(ransac, min_iterations, "-", "hypotheses before the early stop may trigger").atLeast(0)
+//       .liveAs("min_iterations").stage(kEstimatorStage),
+// (unit "-" for dimensionless numbers, "" for bools and choices; the range, the dynamic_reconfigure name and the
+// stage are optional). Then regenerate the documentation, `kinect_vo_config --write-docs kinect_vo/config` from the
+// repository root (config/default.yaml, thesis.yaml and the lists in nodelets.yaml); VoSchemaTest fails until
+// they carry the key. A live key also needs its gen.add line in cfg/*.cfg (VoParamsTest checks it).
 
 #include <cstdint>
 #include <functional>
