@@ -94,7 +94,7 @@ TEST(Planar, OffByDefaultAndReadFromYaml) {
   VoConfig c = VoConfig::defaults();
   c.planar.camera_pitch_deg = 95.0;
   EXPECT_FALSE(c.validate().empty());
-  EXPECT_NE(toYaml(VoConfig::defaults()).find("planar: {enabled: false"), std::string::npos);
+  EXPECT_NE(toYaml(VoConfig::defaults()).find("\nplanar:\n  enabled: false "), std::string::npos);
 
   const std::string path = ::testing::TempDir() + "planar_config.yaml";
   std::ofstream(path) << "base: default\nplanar: {enabled: true, camera_height: 0.3, camera_pitch_deg: 5}\n";

@@ -16,10 +16,9 @@ namespace kinect_vo {
 
 /// Builds `config` from the private parameters of `pnh`: `config` (a named configuration, "default" or
 /// "thesis", or the path of a YAML file in loadVoConfig's schema, read over "default" like kinect_vo_offline
-/// --config; default "default"), then every key of the
-/// schema (vo_schema.h) that is set, as `<section>/<key>` (`ransac/min_iterations`, `contrast/clahe`; the
-/// lists with units are in config/nodelets.yaml). A parameter of the wrong type, an unknown key in a section's
-/// namespace or an invalid result is an error. Returns an empty string on success, else why not (`config` is
+/// --config; default "default"), then every key of the schema (vo_schema.h) that is set, as `<section>/<key>`
+/// (`ransac/min_iterations`, `contrast/clahe`; the lists with units are in config/nodelets.yaml). A parameter
+/// of the wrong type, an unknown key in a section's namespace or an invalid result is an error. Returns an empty string on success, else why not (`config` is
 /// then the default configuration, what the nodelets run after logging the error).
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config);
 
