@@ -38,11 +38,15 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.
 # octomap_sink's ROS-free core holds the project's one atomic file writer (SafeFiles.h) and the offline
 # runner's map stage (octomap_sink does not depend on kinect_vo, so there is no cycle).
 find_package(octomap_sink REQUIRED)
-# Ceres optimises the back-end's pose graph (pose_graph.cpp).
-find_package(Ceres REQUIRED)
 add_library(kinect_vo_core ${CORE_SOURCES})
 target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES} Ceres::ceres)
+target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+
+# The back-end's optimisation (pose graph, Ceres) in a library of its own, so only what optimises links
+# Ceres and glog (the VO core, its tools and the fuzz targets do not).
+find_package(Ceres REQUIRED)
+add_library(kinect_vo_backend src/backend/pose_graph.cpp)
+target_link_libraries(kinect_vo_backend kinect_vo_core Ceres::ceres)
 
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
 target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
@@ -50,7 +54,7 @@ target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIE
 
 # CPU time of a pose-graph optimisation against graph size (synthetic circuits; prints a table).
 add_executable(kinect_vo_pose_graph_bench src/tools/kinect_vo_pose_graph_bench.cpp)
-target_link_libraries(kinect_vo_pose_graph_bench kinect_vo_core)
+target_link_libraries(kinect_vo_pose_graph_bench kinect_vo_backend)
 
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
 target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
@@ -97,7 +101,7 @@ add_dependencies(kinect_vo_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TAR
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_nodelets ${octomap_sink_LIBRARIES})
 
-install(TARGETS kinect_vo_core kinect_vo_conversions kinect_vo_nodelets
+install(TARGETS kinect_vo_core kinect_vo_backend kinect_vo_conversions kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -119,6 +123,14 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_definitions(kinect_vo_core_tests PRIVATE KINECT_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   elseif(CI)  # catkin_add_gtest only warns without googletest
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
+  endif()
+
+  # The back-end's optimisation (Ceres).
+  catkin_add_gtest(kinect_vo_backend_tests test/core/test_main.cpp test/backend/PoseGraphTest.cpp)
+  if(TARGET kinect_vo_backend_tests)
+    target_link_libraries(kinect_vo_backend_tests kinect_vo_backend)
+  elseif(CI)
+    message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_backend_tests would not be built")
   endif()
 
   # The offline runner's map stage, and the staged pipeline with it against the sequential path.

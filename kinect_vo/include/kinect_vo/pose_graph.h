@@ -26,10 +26,12 @@ struct PoseGraphEdge {
 };
 
 struct PoseGraphOptions {
-  /// Scale of the Huber loss on loop edges [-] (in units of the whitened residual, i.e. sigmas). Huber, not a
-  /// redescending loss: after a long drift a correct loop starts many sigmas off, and a loss that ignores it
-  /// would leave the drift in place (measured: Cauchy at 1 sigma rejected 16 of 20 correct loops of three laps).
-  double loop_loss_scale = 3.0;
+  /// Huber loss on loop edges: quadratic while the whitened error's norm (the square root of its chi^2, 6
+  /// degrees of freedom) is below this, linear beyond [-]. 4.1 is sqrt of chi^2's 99 % quantile, so a correct loop
+  /// is down-weighted 1 % of the time. Huber, not a redescending loss: after a long drift a correct loop starts
+  /// many sigmas off, and a loss that ignores it would leave the drift in place (measured: Cauchy at 1 rejected
+  /// 16 of 20 correct loops of three laps).
+  double loop_loss_scale = 4.1;
   /// A loop edge whose whitened squared error (chi^2, 6 degrees of freedom) stays above this after an
   /// optimisation is rejected: 22.46 is chi^2's 99.9 % quantile for 6 degrees of freedom.
   double reject_chi2 = 22.46;
@@ -41,7 +43,8 @@ struct PoseGraphOptions {
 };
 
 struct PoseGraphReport {
-  bool converged = false;
+  bool converged = false;     ///< Ceres reached its convergence criteria in the last round
+  bool usable = false;        ///< the poses were updated (also when the iterations ran out first)
   int rounds = 0;
   int iterations = 0;         ///< over all rounds [-]
   double initial_cost = 0.0;  ///< Ceres cost before the first round [-]
@@ -53,7 +56,8 @@ struct PoseGraphReport {
 
 class PoseGraph {
  public:
-  /// Adds a node at `world_T_node`; returns its index. The first node is held fixed (the gauge).
+  /// Adds a node at `world_T_node`; returns its index. The first node is held fixed (the gauge); so is the first
+  /// node of any part of the graph that no edge ties to it.
   int addNode(const Eigen::Isometry3d& world_T_node);
   /// Adds an edge; returns its index, or -1 (nothing added) when a node index is out of range, the two are
   /// the same node, or the pose or information is not finite or the information not positive definite.
@@ -70,10 +74,13 @@ class PoseGraph {
   double chi2(const PoseGraphEdge& edge) const;
 
   /// The graph in g2o's text format: VERTEX_SE3:QUAT id x y z qx qy qz qw, FIX 0, and EDGE_SE3:QUAT from to
-  /// x y z qx qy qz qw followed by the upper triangle of the information matrix (21 values, row by row).
-  /// Rejected loop edges are left out.
+  /// x y z qx qy qz qw followed by the upper triangle of the information matrix (21 values, row by row), in
+  /// g2o's own error convention (translation in the measured frame, rotation as the quaternion's vector part),
+  /// converted from and to this class's, so g2o and its datasets read the same weights. Rejected loop edges are
+  /// left out.
   std::string toG2o() const;
-  /// Reads that format (VERTEX ids must be 0, 1, 2 ... in order; other lines such as FIX are ignored). Edges
+  /// Reads that format (VERTEX ids must be 0, 1, 2 ... in order; other lines are ignored, FIX too: the first node
+  /// is always the gauge). Edges
   /// read this way are odometry edges when they join consecutive nodes, loop edges otherwise. Returns an empty
   /// string on success, else the first problem ("line N: ..."); the graph is then left empty.
   static std::string fromG2o(const std::string& text, PoseGraph& graph);

@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
       loop.information = information;
       graph.addEdge(loop);
     }
-    kinect_vo::PoseGraphEdge wrong;  // two places half a circle (6 m) apart claimed to be one
+    kinect_vo::PoseGraphEdge wrong;  // two places far apart on the circle claimed to be one
     wrong.from = 25;
     wrong.to = 75;
     wrong.loop = true;

@@ -1,5 +1,8 @@
 #include <cmath>
 #include <random>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -130,6 +133,52 @@ TEST(PoseGraph, AWrongLoopIsRejectedAndDoesNotBendTheGraph) {
   EXPECT_LT(std::abs(rmsError(wrong) - rmsError(right)), 1e-4);
 }
 
+TEST(PoseGraph, TheErrorDoesNotDependOnWhichQuaternionSignARotationComesOutWith) {
+  // a and b on either side of a yaw of -120 deg, where Eigen's rotation-to-quaternion conversion changes
+  // branch and gives them opposite signs. With translation-rotation cross terms in the information, the error
+  // must still be the one of the same pair turned by 90 deg.
+  Information6 info = information(0.01, 0.004);
+  info(0, 5) = info(5, 0) = 0.3 * std::sqrt(info(0, 0) * info(5, 5));
+  info(1, 3) = info(3, 1) = -0.2 * std::sqrt(info(1, 1) * info(3, 3));
+  const Eigen::Isometry3d a = poseAt(1, 2, 0, -2 * M_PI / 3 + 0.01), b = poseAt(1.2, 2.1, 0.05, -2 * M_PI / 3 - 0.02);
+  PoseGraphEdge edge;
+  edge.from = 0;
+  edge.to = 1;
+  edge.from_T_to = a.inverse() * b * poseAt(0.01, -0.02, 0.0, 0.01);  // slightly wrong
+  edge.information = info;
+  PoseGraph near_half_turn, turned;
+  near_half_turn.addNode(a);
+  near_half_turn.addNode(b);
+  const Eigen::Isometry3d g = poseAt(0, 0, 0, M_PI / 2);
+  turned.addNode(g * a);
+  turned.addNode(g * b);
+  ASSERT_GE(near_half_turn.addEdge(edge), 0);
+  ASSERT_GE(turned.addEdge(edge), 0);
+  const double chi2 = near_half_turn.chi2(near_half_turn.edges()[0]);
+  EXPECT_GT(chi2, 1.0);
+  EXPECT_NEAR(chi2, turned.chi2(turned.edges()[0]), 1e-6 * chi2);
+}
+
+TEST(PoseGraph, APartNotTiedToTheFirstNodeKeepsItsOwnGauge) {
+  PoseGraph graph;
+  for (int i = 0; i < 4; ++i) graph.addNode(poseAt(i, 0, 0, 0));
+  PoseGraphEdge first, second;
+  first.from = 0;
+  first.to = 1;
+  first.from_T_to = poseAt(1.1, 0, 0, 0);
+  second.from = 2;
+  second.to = 3;
+  second.from_T_to = poseAt(0.9, 0, 0, 0);
+  ASSERT_GE(graph.addEdge(first), 0);
+  ASSERT_GE(graph.addEdge(second), 0);
+  const PoseGraphReport report = graph.optimise();
+  EXPECT_TRUE(report.converged) << report.message;
+  EXPECT_NEAR(graph.pose(0).translation().x(), 0.0, 1e-9);
+  EXPECT_NEAR(graph.pose(1).translation().x(), 1.1, 1e-6);
+  EXPECT_NEAR(graph.pose(2).translation().x(), 2.0, 1e-9);  // its component's gauge
+  EXPECT_NEAR(graph.pose(3).translation().x(), 2.9, 1e-6);
+}
+
 TEST(PoseGraph, BadEdgesAreRefused) {
   PoseGraph graph;
   graph.addNode(Eigen::Isometry3d::Identity());
@@ -155,7 +204,7 @@ TEST(PoseGraph, BadEdgesAreRefused) {
 
 TEST(PoseGraph, NothingToOptimiseIsNotAnError) {
   PoseGraph graph;
-  EXPECT_TRUE(graph.optimise().converged);
+  EXPECT_TRUE(graph.optimise().usable);
   graph.addNode(Eigen::Isometry3d::Identity());
   EXPECT_TRUE(graph.optimise().converged);
 }
@@ -175,8 +224,22 @@ TEST(PoseGraph, G2oTextRoundTrips) {
     EXPECT_LT((read.pose(i).matrix() - c.graph.pose(i).matrix()).norm(), 1e-12);
   for (std::size_t e = 0; e < read.edgeCount(); ++e) {
     EXPECT_EQ(read.edges()[e].loop, c.graph.edges()[e].loop);
-    EXPECT_LT((read.edges()[e].information - c.graph.edges()[e].information).norm(), 1e-6);
+    const double size = c.graph.edges()[e].information.norm();
+    EXPECT_LT((read.edges()[e].information - c.graph.edges()[e].information).norm(), 1e-9 * size);
   }
+  // g2o's convention: the rotation block of an isotropic information is 4x ours (its error is half the angle).
+  const std::size_t line_start = text.find("EDGE_SE3:QUAT 0 1 ");
+  std::istringstream edge_line(text.substr(line_start, text.find('\n', line_start) - line_start));
+  std::string tag;
+  double skip, information_xx = 0.0, value = 0.0;
+  edge_line >> tag >> skip >> skip;
+  for (int i = 0; i < 7; ++i) edge_line >> skip;
+  std::vector<double> upper;
+  while (edge_line >> value) upper.push_back(value);
+  ASSERT_EQ(upper.size(), 21u);
+  information_xx = upper[0];
+  EXPECT_NEAR(information_xx, 1e4, 1e-6);
+  EXPECT_NEAR(upper[15], 4.0 / (0.004 * 0.004), 1e-3);  // (3,3): the first rotation entry
 }
 
 TEST(PoseGraph, MalformedG2oIsRefusedWithTheLine) {

@@ -27,7 +27,10 @@ class RelativePoseError {
     const Eigen::Quaternion<T> qa_inverse = qa.conjugate();
     const Eigen::Quaternion<T> q_ab = qa_inverse * qb;
     const Eigen::Matrix<T, 3, 1> t_ab = qa_inverse * (pb - pa);
-    const Eigen::Quaternion<T> dq = q_.template cast<T>().conjugate() * q_ab;
+    Eigen::Quaternion<T> dq = q_.template cast<T>().conjugate() * q_ab;
+    // q and -q are one rotation: take the one near identity, or a small error would read as a half turn's
+    // sign flip (harmless for a block-diagonal information, wrong with translation-rotation cross terms).
+    if (dq.w() < T(0)) dq.coeffs() = -dq.coeffs();
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
     r.template head<3>() = t_ab - t_.template cast<T>();
     r.template tail<3>() = T(2.0) * dq.vec();
@@ -50,7 +53,8 @@ Eigen::Matrix<double, 6, 1> edgeError(const PoseGraphEdge& edge, const Eigen::Is
   const Eigen::Quaterniond qa(a.linear()), qb(b.linear());
   const Eigen::Quaterniond q_ab = qa.conjugate() * qb;
   const Eigen::Vector3d t_ab = qa.conjugate() * (b.translation() - a.translation());
-  const Eigen::Quaterniond dq = Eigen::Quaterniond(edge.from_T_to.linear()).normalized().conjugate() * q_ab;
+  Eigen::Quaterniond dq = Eigen::Quaterniond(edge.from_T_to.linear()).normalized().conjugate() * q_ab;
+  if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
   Eigen::Matrix<double, 6, 1> e;
   e.head<3>() = t_ab - edge.from_T_to.translation();
   e.tail<3>() = 2.0 * dq.vec();
@@ -63,6 +67,40 @@ bool sqrtInformation(const Information6& information, Information6& sqrt_informa
   if (llt.info() != Eigen::Success) return false;
   sqrt_information = llt.matrixL().transpose();
   return sqrt_information.allFinite();
+}
+
+// g2o's EdgeSE3 error is [R_m^T (t_ab - t_m); vec(dq)] (vec(dq) ~ angle / 2); ours is [t_ab - t_m; 2 vec(dq)]:
+// e_ours = J e_g2o with J = diag(R_m, 2 I), so I_g2o = J^T I_ours J.
+Information6 toG2oInformation(const PoseGraphEdge& edge) {
+  Information6 j = Information6::Zero();
+  j.topLeftCorner<3, 3>() = edge.from_T_to.linear();
+  j.bottomRightCorner<3, 3>() = 2.0 * Eigen::Matrix3d::Identity();
+  return j.transpose() * edge.information * j;
+}
+
+Information6 fromG2oInformation(const Information6& g2o, const Eigen::Isometry3d& from_T_to) {
+  Information6 j_inverse = Information6::Zero();
+  j_inverse.topLeftCorner<3, 3>() = from_T_to.linear().transpose();
+  j_inverse.bottomRightCorner<3, 3>() = 0.5 * Eigen::Matrix3d::Identity();
+  return j_inverse.transpose() * g2o * j_inverse;
+}
+
+// Index of each node's connected component over the active edges (union-find), so every component's first
+// node can hold its gauge.
+std::vector<int> components(std::size_t nodes, const std::vector<PoseGraphEdge>& edges) {
+  std::vector<int> parent(nodes);
+  for (std::size_t i = 0; i < nodes; ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const PoseGraphEdge& edge : edges)
+    if (edge.active) {
+      const int a = find(edge.from), b = find(edge.to);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  for (std::size_t i = 0; i < nodes; ++i) parent[i] = find(static_cast<int>(i));
+  return parent;
 }
 
 ceres::LinearSolverType sparseSolver() {
@@ -85,6 +123,8 @@ int PoseGraph::addEdge(const PoseGraphEdge& edge) {
       !sqrtInformation(edge.information, unused))
     return -1;
   edges_.push_back(edge);
+  // The Cholesky factor reads one triangle and chi2() the whole matrix: keep them one matrix.
+  edges_.back().information = 0.5 * (edge.information + edge.information.transpose());
   return static_cast<int>(edges_.size()) - 1;
 }
 
@@ -97,7 +137,7 @@ PoseGraphReport PoseGraph::optimise(const PoseGraphOptions& options) {
   PoseGraphReport report;
   const auto start = std::chrono::steady_clock::now();
   if (poses_.size() < 2 || edges_.empty()) {
-    report.converged = true;
+    report.converged = report.usable = true;
     report.message = "nothing to optimise";
     return report;
   }
@@ -126,11 +166,14 @@ PoseGraphReport PoseGraph::optimise(const PoseGraphOptions& options) {
       }
       for (std::size_t i = 0; i < poses_.size(); ++i)
         if (problem.HasParameterBlock(q[i].data())) problem.SetManifold(q[i].data(), &quaternion_manifold);
-      // The first node fixes the gauge (the graph's frame).
-      if (problem.HasParameterBlock(t[0].data())) {
-        problem.SetParameterBlockConstant(t[0].data());
-        problem.SetParameterBlockConstant(q[0].data());
-      }
+      // The first node of each connected component holds that component's gauge (for the whole graph: node 0,
+      // the graph's frame); a component not tied to node 0 stays where it is as a whole.
+      const std::vector<int> component = components(poses_.size(), edges_);
+      for (std::size_t i = 0; i < poses_.size(); ++i)
+        if (component[i] == static_cast<int>(i) && problem.HasParameterBlock(t[i].data())) {
+          problem.SetParameterBlockConstant(t[i].data());
+          problem.SetParameterBlockConstant(q[i].data());
+        }
       ceres::Solver::Options solver_options;
       solver_options.linear_solver_type = sparseSolver();
       solver_options.max_num_iterations = options.max_iterations;
@@ -142,9 +185,10 @@ PoseGraphReport PoseGraph::optimise(const PoseGraphOptions& options) {
       report.final_cost = summary.final_cost;
       report.iterations += static_cast<int>(summary.iterations.size());
       report.rounds = round + 1;
-      report.converged = summary.IsSolutionUsable();
+      report.usable = summary.IsSolutionUsable();
+      report.converged = summary.termination_type == ceres::CONVERGENCE;
       report.message = summary.BriefReport();
-      if (!report.converged) break;  // keep the poses of the last usable round
+      if (!report.usable) break;  // keep the poses of the last usable round
       for (std::size_t i = 0; i < poses_.size(); ++i) {
         Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
         pose.linear() = Eigen::Map<const Eigen::Quaterniond>(q[i].data()).normalized().toRotationMatrix();
@@ -163,7 +207,7 @@ PoseGraphReport PoseGraph::optimise(const PoseGraphOptions& options) {
       if (rejected == 0) break;
     }
   } catch (const std::exception& e) {
-    report.converged = false;
+    report.converged = report.usable = false;
     report.message = std::string("optimisation failed: ") + e.what();
   }
   report.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -186,8 +230,9 @@ std::string PoseGraph::toG2o() const {
     const Eigen::Quaterniond qn = Eigen::Quaterniond(edge.from_T_to.linear()).normalized();
     out << "EDGE_SE3:QUAT " << edge.from << " " << edge.to << " " << p.x() << " " << p.y() << " " << p.z() << " "
         << qn.x() << " " << qn.y() << " " << qn.z() << " " << qn.w();
+    const Information6 information = toG2oInformation(edge);
     for (int r = 0; r < 6; ++r)
-      for (int c = r; c < 6; ++c) out << " " << edge.information(r, c);
+      for (int c = r; c < 6; ++c) out << " " << information(r, c);
     out << "\n";
   }
   return out.str();
@@ -241,6 +286,7 @@ std::string PoseGraph::fromG2o(const std::string& text, PoseGraph& graph) {
           if (!(fields >> edge.information(r, c))) return fail("the information matrix needs 21 values");
           edge.information(c, r) = edge.information(r, c);
         }
+      edge.information = fromG2oInformation(edge.information, edge.from_T_to);
       edge.loop = to != from + 1;
       if (from < 0 || to < 0 || from > 2000000000 || to > 2000000000 || graph.addEdge(edge) < 0)
         return fail("edge between unknown nodes, or with an information matrix that is not positive definite");
