@@ -77,7 +77,7 @@ if(CATKIN_ENABLE_TESTING)
 
   # Target names carry the package prefix: one CMake project holds every package of the workspace.
   foreach(core_test PacketTest PacketFinderTest VelocityCommandTest DiffDriveOdometryTest
-                    MotionControllerTest SafetyTest SerialPortTest KobukiDriverTest)
+                    MotionControllerTest SafetyTest SerialPortTest KobukiDriverTest StopOnSignalTest)
     catkin_add_gtest(kobuki_bridge_${core_test} test/core/${core_test}.cpp)
     target_link_libraries(kobuki_bridge_${core_test} kobuki_bridge_core gtest_main)
   endforeach()

@@ -21,8 +21,8 @@ features:
   orb_fast_threshold: 20          # int [grey levels]: ORB FAST corner threshold
   undistort_keypoints: true       # bool: undistort keypoint pixels before back-projection (TUM fr1: k1 = 0.26)
   balance_cells: 0                # int [-]: spread the keypoints over a grid this many cells wide (0: off, the
-                                  #   strongest overall; 8 against strongly textured moving objects, README
-                                  #   Robustness)
+                                  #   strongest overall; 8 against strongly textured moving objects,
+                                  #   docs/robustness.md)
   balance_oversample: 2.0         # double [-]: with balance_cells: candidates detected per kept feature
 matching:
   max_distance: -1                # int [bits]: matches with a larger Hamming distance are dropped; negative: the

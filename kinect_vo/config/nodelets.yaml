@@ -21,6 +21,7 @@ feature_frontend:                 # kinect_vo/FeatureFrontend
   frame_id: ""                    # string: optical frame of the outputs; empty: the colour image's frame_id
                                   #   (camera_rgb_optical_frame if that is empty too)
   config: default                 # string: VO configuration, "default", "thesis" or a YAML file (loadVoConfig schema)
+                                  #   (a file is read over "default" unless it says base: NAME, as kinect_vo_offline --config)
   # Overrides of that configuration: any key of config/default.yaml as <section>/<key> (an unknown key in a
   # section's namespace, a wrong type or an invalid value is an error: logged, and the nodelet runs "default").
   # The keys the front-end reads, with the default configuration's values; "(live)" ones are also in
@@ -42,8 +43,8 @@ feature_frontend:                 # kinect_vo/FeatureFrontend
   # features/orb_fast_threshold: 20 # int [grey levels]: ORB FAST corner threshold (live)
   # features/undistort_keypoints: true # bool: undistort keypoint pixels before back-projection (TUM fr1: k1 = 0.26)
   # features/balance_cells: 0     # int [-]: spread the keypoints over a grid this many cells wide (0: off, the
-  #                               #   strongest overall; 8 against strongly textured moving objects, README
-  #                               #   Robustness)
+  #                               #   strongest overall; 8 against strongly textured moving objects,
+  #                               #   docs/robustness.md)
   # features/balance_oversample: 2.0 # double [-]: with balance_cells: candidates detected per kept feature
   # --- end of the generated list ---
   debug/publish_addresses: false  # bool: publish the address of every published feature frame on
@@ -94,6 +95,7 @@ pose_estimator:                   # kinect_vo/PoseEstimator
                                   #   in at start; the fixed frame is then that map's frame
   landmark_map/relocalise_frames: 90  # int [-]: frames without a match in the loaded map before starting afresh
   config: default                 # string: VO configuration, "default", "thesis" or a YAML file (loadVoConfig schema)
+                                  #   (a file is read over "default" unless it says base: NAME, as kinect_vo_offline --config)
   # Overrides of that configuration: any key of config/default.yaml as <section>/<key> (an unknown key in a
   # section's namespace, a wrong type or an invalid value is an error: logged, and the nodelet runs "default").
   # Give the front-end and the estimator the same configuration: features/detector sets the default

@@ -4,6 +4,12 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 command -v clang-format >/dev/null || { echo "check_format: clang-format is not installed (apt-get install clang-format)"; exit 2; }
+# Other versions lay some constructs out differently: the tree is formatted with Debian 12's clang-format 14.
+version=$(clang-format --version | sed -n 's/.*version \([0-9]*\)\..*/\1/p')
+if [ "$version" != "14" ]; then
+  echo "check_format: clang-format $version found, the tree is formatted with clang-format 14 (Debian 12)"
+  exit 3
+fi
 mapfile -t files < <(git ls-files '*.cpp' '*.h' '*.hpp' '*.cc')
 if [ "${1:-}" = "--fix" ]; then
   clang-format -i "${files[@]}"

@@ -10,6 +10,6 @@ for f in "${files[@]}"; do
   git mv "$f" "$new"
   old_name=${base%.*}; new_name=$(snake "$old_name"); ext=${base##*.}
   # Every mention of the file name (includes, CMake source lists, fuzz recipes, docs).
-  git grep -lz -E "\b${old_name}\.${ext}\b" -- . | xargs -0 -r sed -i -E "s/\b${old_name}\.${ext}\b/${new_name}.${ext}/g"
+  { git grep -lz -E "\b${old_name}\.${ext}\b" -- . || true; } | xargs -0 -r sed -i -E "s/\b${old_name}\.${ext}\b/${new_name}.${ext}/g"
   echo "$f -> $new"
 done

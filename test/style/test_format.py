@@ -2,6 +2,8 @@
 import pathlib
 import subprocess
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
@@ -17,6 +19,8 @@ def test_there_are_cpp_files_to_check():
 
 def test_every_cpp_file_is_formatted():
     result = subprocess.run([str(ROOT / "test/style/check_format.sh")], cwd=ROOT, capture_output=True, text=True)
+    if result.returncode == 3:  # another clang-format than the one the tree is formatted with
+        pytest.skip(result.stdout.strip())
     assert result.returncode == 0, result.stdout + result.stderr
 
 

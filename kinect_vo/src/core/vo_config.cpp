@@ -17,7 +17,7 @@ VoConfig VoConfig::thesis() {
 
 VoConfig VoConfig::defaults() {
   // The thesis's method with the changes that measured better on real Kinect sequences
-  // (README.md, "Accuracy", has the figures behind each).
+  // (docs/accuracy_and_speed.md has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
   c.features.orb_levels = 4;                                   // finer keypoints, half the ORB time

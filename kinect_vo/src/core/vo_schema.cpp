@@ -104,7 +104,7 @@ std::vector<VoKey> buildSchema() {
           .stage(kFrontendStage),
       VO_KEY(features, balance_cells, "-",
              "spread the keypoints over a grid this many cells wide (0: off, the strongest overall; 8 against "
-             "strongly textured moving objects, README Robustness)")
+             "strongly textured moving objects, docs/robustness.md)")
           .atLeast(0).stage(kFrontendStage),
       VO_KEY(features, balance_oversample, "-", "with balance_cells: candidates detected per kept feature")
           .atLeast(1).stage(kFrontendStage),

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <string>
 
+#include <octomap_sink/SafeFiles.h>
+
 #include "kinect_vo/vo_config.h"
 #include "kinect_vo/vo_schema.h"
 
@@ -28,12 +30,11 @@ bool readText(const std::string& path, std::string& text) {
 }
 
 bool writeText(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  out.close();
-  if (!out) std::cerr << "kinect_vo_config: cannot write " << path << "\n";
+  // The project's one writer: a temporary file beside the target, flushed and renamed over it.
+  const std::string error = octomap_sink::writeFileAtomically(path, text);
+  if (!error.empty()) std::cerr << "kinect_vo_config: cannot write " << path << ": " << error << "\n";
   else std::cout << "wrote " << path << "\n";
-  return static_cast<bool>(out);
+  return error.empty();
 }
 
 int writeDocs(const std::string& dir) {

@@ -12,8 +12,9 @@ namespace kobuki_bridge
 {
 namespace stop_on_signal
 {
-/// Installs the SIGTERM handler once per process; `stop` is the packet it writes (at most 16 bytes kept).
-/// After writing, the handler restores the previous disposition and raises the signal again.
+/// Installs the SIGTERM handler once per process; `stop` is the packet it writes (at most 16 bytes kept), twice,
+/// 5 ms apart (a command the I/O thread was already writing cannot be the last). Then the handler restores the
+/// previous disposition and raises the signal again.
 void install(const std::vector<uint8_t>& stop);
 
 /// The open port's descriptor the handler writes to; -1: none (the port is closed).

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <ctime>
 
 #include <unistd.h>
 
@@ -26,6 +27,13 @@ void writeStopAndTerminate(int signal)
   {
     const ssize_t written = ::write(fd, g_stop_packet, g_stop_packet_size);
     (void)written;  // nothing more can be done from here
+    // The I/O thread may have checked terminating() just before the flag was set and be writing a command it
+    // had built: a second stop after it has had 5 ms to finish makes the stop the last word on the wire.
+    // (nanosleep and write are async-signal-safe.)
+    const timespec pause{0, 5 * 1000 * 1000};
+    nanosleep(&pause, nullptr);
+    const ssize_t again = ::write(fd, g_stop_packet, g_stop_packet_size);
+    (void)again;
   }
   // Then whatever would have happened without us.
   sigaction(signal, &g_previous_sigterm, nullptr);
