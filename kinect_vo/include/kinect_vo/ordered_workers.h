@@ -64,6 +64,11 @@ class OrderedWorkers {
   }
 
   std::size_t workers() const { return threads_.size(); }
+  /// True once stop() has begun: nothing is delivered from then on.
+  bool stopping() const {
+    std::lock_guard<std::mutex> lock(turn_mutex_);
+    return stopping_;
+  }
   /// Inputs whose `process` or `deliver` threw.
   std::uint64_t failures() const {
     std::lock_guard<std::mutex> lock(turn_mutex_);

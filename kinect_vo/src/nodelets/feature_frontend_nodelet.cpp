@@ -197,7 +197,12 @@ void FeatureFrontendNodelet::offer(Input&& input) {
 }
 
 void FeatureFrontendNodelet::warmUp(std::size_t worker) {
-  states_[worker]->frontend->warmUp();
+  try {
+    states_[worker]->frontend->warmUp();
+  } catch (...) {
+    // A cold worker still works; one that never counted itself warm would keep the front-end unsubscribed.
+    NODELET_ERROR("warm-up of worker %zu failed: %s", worker, describeCurrentException().c_str());
+  }
   if (--warming_up_ == 0) connectCallback();  // subscribe now if someone is already listening
 }
 

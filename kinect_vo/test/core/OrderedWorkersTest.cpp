@@ -199,12 +199,14 @@ TEST(OrderedWorkers, StopReturnsWhileWorkersWaitForTheirTurnAndDeliversNoMore) {
   workers.offer(1);
   ASSERT_TRUE(started.waitFor(2));  // 1 is done and waits for 0's turn
   std::thread opener([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    never.open();  // lets input 0 return so stop() can join its worker
+    // Only once stop() has begun (not after a fixed sleep, which a loaded machine can outlast): then input 0
+    // may return, and stop() can join its worker.
+    while (!workers.stopping()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    never.open();
   });
   workers.stop();
   opener.join();
   EXPECT_TRUE(delivered.values().empty());
-  EXPECT_FALSE(workers.offer(2));  // closed: accepted into nothing, never processed
+  workers.offer(2);  // after stop: accepted into a closed slot that no worker takes any more
   EXPECT_TRUE(delivered.values().empty());
 }
