@@ -45,7 +45,7 @@ add_library(kobuki_sim_core src/sim/simulated_base.cpp)
 target_link_libraries(kobuki_sim_core kobuki_bridge_core)
 
 # Messages <-> core types (the package's one conversions file).
-add_library(kobuki_bridge_conversions src/conversions.cpp)
+add_library(kobuki_bridge_conversions src/ros/conversions.cpp)
 target_link_libraries(kobuki_bridge_conversions kobuki_bridge_core ${catkin_LIBRARIES})
 add_dependencies(kobuki_bridge_conversions ${PROJECT_NAME}_generate_messages_cpp)
 
@@ -82,7 +82,7 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(kobuki_bridge_${sim_test} test/sim/${sim_test}.cpp)
     target_link_libraries(kobuki_bridge_${sim_test} kobuki_sim_core gtest_main)
   endforeach()
-  catkin_add_gtest(kobuki_bridge_ConversionsTest test/ConversionsTest.cpp)
+  catkin_add_gtest(kobuki_bridge_ConversionsTest test/ros/ConversionsTest.cpp)
   target_link_libraries(kobuki_bridge_ConversionsTest kobuki_bridge_conversions gtest_main)
   catkin_add_gtest(kobuki_bridge_TumWriterTest test/recorder/TumWriterTest.cpp src/recorder/tum_writer.cpp)
   target_include_directories(kobuki_bridge_TumWriterTest SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})

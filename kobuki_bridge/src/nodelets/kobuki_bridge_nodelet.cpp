@@ -7,7 +7,9 @@
 #include <condition_variable>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
+#include <utility>
 
 #include <unistd.h>
 
@@ -21,7 +23,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 
 #include "kobuki_bridge/MotionAction.h"
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 #include "kobuki_bridge/kobuki_driver.h"
 #include "kobuki_bridge/packet_finder.h"
 #include "kobuki_bridge/serial_port.h"
@@ -117,8 +119,8 @@ private:
   double link_timeout_ = 0.1;
   double reconnect_timeout_ = 1.0;
   double retry_period_ = 0.5;
-  conversions::Covariances covariances_;
-  conversions::BatteryThresholds battery_;
+  convert::Covariances covariances_;
+  convert::BatteryThresholds battery_;
   DriverConfig driver_config_;
 
   // Driver state, shared by the I/O thread and the ROS callbacks.
@@ -191,17 +193,28 @@ void KobukiBridgeNodelet::loadParameters()
 {
   ros::NodeHandle& pnh = getPrivateNodeHandle();
   pnh.param("port", port_, std::string("/dev/kobuki"));
-  pnh.param("odom_frame", odom_frame_, std::string("odom"));
-  pnh.param("base_frame", base_frame_, std::string("base_footprint"));
-  pnh.param("imu_frame", imu_frame_, std::string("base_link"));
+  const std::pair<const char*, std::string*> frames[] = {
+      {"odom_frame", &odom_frame_}, {"base_frame", &base_frame_}, {"imu_frame", &imu_frame_}};
+  const char* const defaults[] = {"odom", "base_footprint", "base_link"};
+  for (std::size_t i = 0; i < 3; ++i)
+  {
+    const auto& [name, frame] = frames[i];
+    pnh.param(name, *frame, std::string(defaults[i]));
+    const std::string normalised = convert::normaliseFrameId(*frame);
+    if (normalised.empty())
+    {
+      NODELET_WARN("%s '%s' names no frame; using %s", name, frame->c_str(), defaults[i]);
+      *frame = defaults[i];
+    }
+    else if (normalised != *frame)
+    {
+      NODELET_WARN("%s '%s' starts with '/'; using '%s' (tf2 frame ids are relative)", name, frame->c_str(),
+                   normalised.c_str());
+      *frame = normalised;
+    }
+  }
   pnh.param("publish_tf", publish_tf_, true);
   pnh.param("publish_encoder_odom", publish_encoder_odom_, false);
-  for (std::string* frame : {&odom_frame_, &base_frame_, &imu_frame_})
-    if (!frame->empty() && frame->front() == '/')
-    {
-      NODELET_WARN("frame id '%s' starts with '/'; dropping it (tf2 frame ids are relative)", frame->c_str());
-      frame->erase(0, 1);
-    }
 
   OdometryConfig& odo = driver_config_.odometry;
   std::string heading;
@@ -282,7 +295,7 @@ void KobukiBridgeNodelet::loadParameters()
   if (!(battery_.full > battery_.low && battery_.low > battery_.dangerous))
   {
     NODELET_WARN("battery voltages must satisfy full > low > dangerous; using 16.5, 14.0, 13.2 V");
-    battery_ = conversions::BatteryThresholds();
+    battery_ = convert::BatteryThresholds();
   }
 }
 
@@ -599,23 +612,23 @@ void KobukiBridgeNodelet::publishFeedback(const protocol::Feedback& feedback, co
   }
   if (!feedback.basic_sensors)
     return;
-  odom_pub_.publish(conversions::toOdometry(pose, twist, stamp, odom_frame_, base_frame_, covariances_));
+  odom_pub_.publish(convert::toOdometry(pose, twist, stamp, odom_frame_, base_frame_, covariances_));
   if (publish_encoder_odom_)
     encoder_odom_pub_.publish(
-        conversions::toOdometry(encoder_pose, encoder_twist, stamp, odom_frame_, base_frame_, covariances_));
+        convert::toOdometry(encoder_pose, encoder_twist, stamp, odom_frame_, base_frame_, covariances_));
   if (tf_broadcaster_)
-    tf_broadcaster_->sendTransform(conversions::toTransform(pose, stamp, odom_frame_, base_frame_));
+    tf_broadcaster_->sendTransform(convert::toTransform(pose, stamp, odom_frame_, base_frame_));
   if (heading && feedback.inertial)
-    imu_pub_.publish(conversions::toImu(*heading, yaw_rate, feedback.raw_gyro ? &*feedback.raw_gyro : nullptr, stamp,
+    imu_pub_.publish(convert::toImu(*heading, yaw_rate, feedback.raw_gyro ? &*feedback.raw_gyro : nullptr, stamp,
                                         imu_frame_, covariances_));
   if (feedback.raw_gyro && !feedback.raw_gyro->samples.empty())
-    imu_raw_pub_.publish(conversions::toRawImu(*feedback.raw_gyro, stamp, imu_frame_, covariances_.twist_angular));
-  sensors_pub_.publish(conversions::toSensorState(*feedback.basic_sensors,
+    imu_raw_pub_.publish(convert::toRawImu(*feedback.raw_gyro, stamp, imu_frame_, covariances_.twist_angular));
+  sensors_pub_.publish(convert::toSensorState(*feedback.basic_sensors,
                                                   feedback.cliff_adc ? &*feedback.cliff_adc : nullptr,
                                                   feedback.motor_current ? &*feedback.motor_current : nullptr, stamp));
   if (last_battery_publish_.isZero() || stamp < last_battery_publish_ || (stamp - last_battery_publish_).toSec() >= 1.0)
   {
-    battery_pub_.publish(conversions::toBatteryState(feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit,
+    battery_pub_.publish(convert::toBatteryState(feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit,
                                                      feedback.basic_sensors->charger, battery_, stamp));
     last_battery_publish_ = stamp;
   }
@@ -648,7 +661,7 @@ void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& m
   bool accepted;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    accepted = driver_->setVelocity(conversions::fromTwist(*msg), steadySeconds(), &reason);
+    accepted = driver_->setVelocity(convert::fromTwist(*msg), steadySeconds(), &reason);
   }
   if (!accepted)
     NODELET_WARN_THROTTLE(2.0, "cmd_vel ignored: %s", reason.c_str());

@@ -23,7 +23,7 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/image_encodings.h>
 
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 #include "kobuki_bridge/odometry.h"
 #include "kobuki_bridge/tum_writer.h"
 
@@ -149,7 +149,7 @@ private:
       BasePose p;
       p.x = o.pose.pose.position.x;
       p.y = o.pose.pose.position.y;
-      p.theta = conversions::quaternionToYaw(o.pose.pose.orientation);
+      p.theta = convert::quaternionToYaw(o.pose.pose.orientation);
       return p;
     };
     if (t <= odometry_.front()->header.stamp)

@@ -17,8 +17,12 @@
 
 namespace kobuki_bridge
 {
-namespace conversions
+namespace convert
 {
+/// A frame id as tf2 wants it: without leading '/' (tf1's global prefix; tf2 ids are relative).
+/// Every frame id from a parameter goes through it. "/odom" -> "odom"; "/" -> "".
+std::string normaliseFrameId(const std::string& frame_id);
+
 /// Diagonal covariances of the published odometry and IMU.
 struct Covariances
 {
@@ -74,5 +78,5 @@ SensorStatePtr toSensorState(const protocol::BasicSensors& sensors, const protoc
 /// dangerous and the full voltage.
 sensor_msgs::BatteryStatePtr toBatteryState(double voltage, uint8_t charger, const BatteryThresholds& thresholds,
                                             const ros::Time& stamp);
-}  // namespace conversions
+}  // namespace convert
 }  // namespace kobuki_bridge

@@ -3,10 +3,10 @@
 
 #include <cmath>
 
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 
 using namespace kobuki_bridge;
-using namespace kobuki_bridge::conversions;
+using namespace kobuki_bridge::convert;
 
 TEST(ConversionsTest, OdometryCarriesPoseTwistFramesAndDiagonalCovariance)
 {
@@ -97,4 +97,13 @@ TEST(ConversionsTest, TwistAndDegenerateQuaternion)
   geometry_msgs::Quaternion zero;
   zero.w = 0.0;
   EXPECT_EQ(quaternionToYaw(zero), 0.0);
+}
+
+TEST(ConversionsTest, FrameIdsLoseTheirLeadingSlashes)
+{
+  EXPECT_EQ(normaliseFrameId("/odom"), "odom");
+  EXPECT_EQ(normaliseFrameId("//robot/base_link"), "robot/base_link");
+  EXPECT_EQ(normaliseFrameId("base_footprint"), "base_footprint");
+  EXPECT_EQ(normaliseFrameId("/"), "");
+  EXPECT_EQ(normaliseFrameId(""), "");
 }

@@ -1,4 +1,4 @@
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,8 +10,14 @@
 
 namespace kobuki_bridge
 {
-namespace conversions
+namespace convert
 {
+std::string normaliseFrameId(const std::string& frame_id)
+{
+  const std::size_t first = frame_id.find_first_not_of('/');
+  return first == std::string::npos ? std::string() : frame_id.substr(first);
+}
+
 geometry_msgs::Quaternion yawToQuaternion(double yaw)
 {
   tf2::Quaternion q;
@@ -181,5 +187,5 @@ sensor_msgs::BatteryStatePtr toBatteryState(double voltage, uint8_t charger, con
   b->present = true;
   return b;
 }
-}  // namespace conversions
+}  // namespace convert
 }  // namespace kobuki_bridge
