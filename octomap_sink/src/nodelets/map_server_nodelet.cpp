@@ -53,12 +53,6 @@ namespace octomap_sink
 {
 namespace
 {
-std::string withoutLeadingSlash(std::string frame)
-{
-  frame.erase(0, frame.find_first_not_of('/'));
-  return frame;
-}
-
 /// "~/x" -> "$HOME/x"; other paths unchanged (relative ones resolve against the manager's working
 /// directory, ROS_HOME under roslaunch).
 std::string expandHome(const std::string& path)
@@ -257,14 +251,14 @@ void MapServerNodelet::readParameters(ros::NodeHandle& pnh)
     NODELET_ERROR("map parameters rejected (%s): using the defaults for all of them", why.c_str());
 
   pnh.param("frame_id", frame_id_, frame_id_);
-  frame_id_ = withoutLeadingSlash(frame_id_);
+  frame_id_ = convert::normaliseFrameId(frame_id_);
   if (frame_id_.empty())
   {
     NODELET_WARN("frame_id is empty: using odom");
     frame_id_ = "odom";
   }
   pnh.param("sensor_frame_id", sensor_frame_id_, sensor_frame_id_);
-  sensor_frame_id_ = withoutLeadingSlash(sensor_frame_id_);
+  sensor_frame_id_ = convert::normaliseFrameId(sensor_frame_id_);
 
   pnh.param("publish_period", publish_period_, publish_period_);
   if (!(publish_period_ > 0.0))
@@ -517,9 +511,9 @@ void MapServerNodelet::insertFrame(const Frame& frame)
 {
   const sensor_msgs::PointCloud2& cloud = *frame.cloud;
   std::string problem;
-  const std::string pose_frame = withoutLeadingSlash(frame.pose->header.frame_id);
-  const std::string cloud_frame = withoutLeadingSlash(cloud.header.frame_id);
-  conversions::CloudView view;
+  const std::string pose_frame = convert::normaliseFrameId(frame.pose->header.frame_id);
+  const std::string cloud_frame = convert::normaliseFrameId(cloud.header.frame_id);
+  convert::CloudView view;
   Eigen::Isometry3d world_T_sensor;
   // Frame ids come from any peer: without control characters they cannot forge log lines.
   if (pose_frame != frame_id_)
@@ -529,14 +523,14 @@ void MapServerNodelet::insertFrame(const Frame& frame)
     problem = "the cloud is in frame '" + withoutControlCharacters(cloud_frame) + "', not in '" +
               sensor_frame_id_ + "' (sensor_frame_id)";
   else
-    problem = conversions::toIsometry(frame.pose->pose, world_T_sensor);
+    problem = convert::toIsometry(frame.pose->pose, world_T_sensor);
   if (problem.empty())
   {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     problem = map_->checkSensorPose(world_T_sensor);
   }
   if (problem.empty())
-    problem = conversions::viewXyz(cloud, view);
+    problem = convert::viewXyz(cloud, view);
   if (!problem.empty())
   {
     refuseFrame(cloud.header.stamp, "skipped: " + problem);
@@ -618,17 +612,17 @@ void MapServerNodelet::publishOutdated()
       wanted[kGrid] = true;
     const std_msgs::Header header = mapHeader();
     if (wanted[kBinary])
-      binary = conversions::toOctomapMsg(*map_, true, header);
+      binary = convert::toOctomapMsg(*map_, true, header);
     if (wanted[kFull])
-      full = conversions::toOctomapMsg(*map_, false, header);
+      full = convert::toOctomapMsg(*map_, false, header);
     if (wanted[kMarkers])
-      markers = conversions::toMarkerArray(map_->occupiedCellsByDepth(), header);
+      markers = convert::toMarkerArray(map_->occupiedCellsByDepth(), header);
     if (wanted[kGrid])
     {
       ProjectedGrid projected = map_->projectedMap(projected_min_z_, projected_max_z_);
       if (!projected.problem.empty())
         NODELET_WARN_THROTTLE(30.0, "projected_map: %s (an empty grid is published)", projected.problem.c_str());
-      grid = conversions::toOccupancyGrid(std::move(projected), header);
+      grid = convert::toOccupancyGrid(std::move(projected), header);
     }
     if (counted_revision_ != revision)
     {
@@ -769,9 +763,9 @@ bool MapServerNodelet::getMap(kinect_vo_msgs::GetOctomap::Request& request,
   std::shared_lock<std::shared_mutex> read(map_mutex_);
   const std_msgs::Header header = mapHeader();
   if (depth == 0 || depth == OccupancyMap::kMaxDepth)
-    response.map = std::move(*conversions::toOctomapMsg(*map_, true, header));
+    response.map = std::move(*convert::toOctomapMsg(*map_, true, header));
   else
-    response.map = std::move(*conversions::toOctomapMsg(map_->coarserCopy(depth), true, header));
+    response.map = std::move(*convert::toOctomapMsg(map_->coarserCopy(depth), true, header));
   response.success = true;
   const unsigned cut = depth == 0 ? OccupancyMap::kMaxDepth : depth;
   response.message = "binary map, depth " + std::to_string(cut) + ", " +

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <sstream>
 
-namespace octomap_sink::conversions
+namespace octomap_sink::convert
 {
 namespace
 {
@@ -29,6 +29,12 @@ bool hostIsBigEndian()
   return *reinterpret_cast<const std::uint8_t*>(&probe) == 0;
 }
 }  // namespace
+
+std::string normaliseFrameId(const std::string& frame_id)
+{
+  const std::size_t first = frame_id.find_first_not_of('/');
+  return first == std::string::npos ? std::string() : frame_id.substr(first);
+}
 
 std::string viewXyz(const sensor_msgs::PointCloud2& cloud, CloudView& view)
 {
@@ -231,4 +237,4 @@ visualization_msgs::MarkerArrayPtr toMarkerArray(const std::vector<OccupiedCells
   return msg;
 }
 
-}  // namespace octomap_sink::conversions
+}  // namespace octomap_sink::convert

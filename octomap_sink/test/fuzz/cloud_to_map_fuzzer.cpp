@@ -1,5 +1,5 @@
 // libFuzzer target: a PointCloud2 and a camera pose, every field from the input, through what the map
-// server does with them: conversions::viewXyz, conversions::toIsometry, OccupancyMap::checkSensorPose
+// server does with them: convert::viewXyz, convert::toIsometry, OccupancyMap::checkSensorPose
 // and insertCloud. Invariants (abort on violation): an accepted view lies inside the message's data,
 // insertion only throws for what the checks refuse, its counts add up, and the map still serialises.
 #include <octomap_sink/OccupancyMap.h>
@@ -45,7 +45,7 @@ private:
 // point_step, row_step (u32); the pose (7 doubles: x y z qx qy qz qw); the rest is the cloud's data.
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
-  namespace conv = octomap_sink::conversions;
+  namespace conv = octomap_sink::convert;
   Reader in(data, size);
   const auto flags = in.take<std::uint8_t>();
   sensor_msgs::PointCloud2 cloud;

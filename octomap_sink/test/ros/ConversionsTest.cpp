@@ -10,7 +10,7 @@
 
 using octomap_sink::OccupancyMap;
 using octomap_sink::ProjectedGrid;
-namespace conv = octomap_sink::conversions;
+namespace conv = octomap_sink::convert;
 namespace st = octomap_sink::test;
 
 namespace
@@ -316,4 +316,13 @@ TEST(Conversions, OneCubeListPerDepthAndDeletesForEmptyDepths)
     if (leaves.points[k].z > 0.4)
       EXPECT_FLOAT_EQ(leaves.colors[k].r, 1.0f);
   }
+}
+
+TEST(Conversions, FrameIdsLoseTheirLeadingSlashes)
+{
+  EXPECT_EQ(conv::normaliseFrameId("/odom"), "odom");
+  EXPECT_EQ(conv::normaliseFrameId("//map"), "map");
+  EXPECT_EQ(conv::normaliseFrameId("camera_rgb_optical_frame"), "camera_rgb_optical_frame");
+  EXPECT_EQ(conv::normaliseFrameId("/"), "");
+  EXPECT_EQ(conv::normaliseFrameId(""), "");
 }

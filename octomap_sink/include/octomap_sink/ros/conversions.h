@@ -18,8 +18,12 @@
 #include <string>
 #include <vector>
 
-namespace octomap_sink::conversions
+namespace octomap_sink::convert
 {
+/// A frame id as tf2 wants it: without leading '/' (tf1's global prefix; tf2 ids are relative).
+/// Every frame id from a parameter or a message goes through it. "/odom" -> "odom"; "/" -> "".
+std::string normaliseFrameId(const std::string& frame_id);
+
 /// The x, y, z floats of a PointCloud2, seen in place: what OccupancyMap::insertCloud() takes.
 struct CloudView
 {
@@ -71,4 +75,4 @@ visualization_msgs::MarkerArrayPtr toMarkerArray(const std::vector<OccupiedCells
                                                  const std_msgs::Header& header,
                                                  const std::string& ns = "occupied_cells");
 
-}  // namespace octomap_sink::conversions
+}  // namespace octomap_sink::convert
