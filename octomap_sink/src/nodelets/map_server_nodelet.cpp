@@ -76,6 +76,13 @@ constexpr double kDefaultProjectedMinZ = 0.1;  // [m]
 constexpr double kDefaultProjectedMaxZ = 2.0;  // [m]
 // Synchronised pairs waiting for the worker; beyond this the oldest is dropped (and counted), so
 // a slow insertion never builds a backlog of stale frames.
+// Why a short queue and not the latest-frame HandoverSlot the tracker's stages use: a tracker wants
+// the newest frame (a stale one only adds latency), but every frame the map misses is evidence lost
+// (its occupied and free cells), and the map should be the one the offline runner builds from the
+// same frames, not one that depends on thread timing. A frame at 30 Hz arrives every 33 ms; one
+// insertion (a few ms at 0.10 m) can still overlap the next arrival while a publish serialises the
+// map under the shared lock or a save or get_map holds it. Three places absorb such bursts without a
+// loss; a slot of one would drop the frame that arrives during each of them.
 constexpr std::size_t kMaxPendingFrames = 3;
 // Insertion times kept for the median in the diagnostics [-].
 constexpr std::size_t kTimingWindow = 100;
