@@ -41,6 +41,10 @@ find_package(octomap_sink REQUIRED)
 add_library(kinect_vo_core ${CORE_SOURCES})
 target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+# PCL's PCD reader and writer for the landmark map (landmark_io.cpp only; no public header includes PCL).
+find_package(PCL REQUIRED COMPONENTS common io)
+target_include_directories(kinect_vo_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_core ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
 target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})

@@ -17,6 +17,7 @@
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
+  <depend>libpcl-all-dev</depend>
 
   <depend>roscpp</depend>
   <depend>nodelet</depend>

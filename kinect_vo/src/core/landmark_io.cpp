@@ -1,5 +1,9 @@
 #include "kinect_vo/landmark_io.h"
 
+// PCL's PCD format code (header writer, header and body reader) and nothing else of PCL.
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -11,6 +15,7 @@
 #include <limits>
 #include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 
 namespace kinect_vo {
@@ -109,24 +114,46 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
   for (const Eigen::Vector3f& p : landmarks.positions)
     if (!p.allFinite()) return "a landmark position is not finite: nothing saved";
 
+  // The PCD header and binary body come from PCL (a PCLPointCloud2 of fields x y z float32, observations
+  // uint32); the bytes go through writeFilesAtomically, since PCL's own writers write to a path in place.
+  pcl::PCLPointCloud2 cloud;
+  cloud.width = static_cast<std::uint32_t>(n);
+  cloud.height = 1;
+  cloud.is_dense = true;
+  const char* const names[] = {"x", "y", "z", "observations"};
+  for (std::uint32_t k = 0; k < 4; ++k) {
+    pcl::PCLPointField field;
+    field.name = names[k];
+    field.offset = 4 * k;
+    field.datatype = k < 3 ? pcl::PCLPointField::FLOAT32 : pcl::PCLPointField::UINT32;
+    field.count = 1;
+    cloud.fields.push_back(field);
+  }
+  cloud.point_step = 16;
+  cloud.row_step = static_cast<std::uint32_t>(16 * n);
+  const Eigen::Vector4f origin = Eigen::Vector4f::Zero();
+  const Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+  pcl::PCDWriter writer;
+  std::string pcd_text = binary ? writer.generateHeaderBinary(cloud, origin, orientation)
+                                : writer.generateHeaderASCII(cloud, origin, orientation);
+  // The save id rides in a comment after PCL's first line (PCL readers skip comments).
   const std::string save_id = newSaveId();
-  std::ostringstream pcd;
-  pcd << "# .PCD v0.7 - kinect_vo landmark map\n"
-      << kSaveIdComment << save_id << "\nVERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\n"
-      << "TYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n
-      << "\nDATA " << (binary ? "binary" : "ascii") << "\n";
-  std::string pcd_text = pcd.str();
+  pcd_text.insert(pcd_text.find('\n') + 1, kSaveIdComment + save_id + "\n");
+  pcd_text += binary ? "DATA binary\n" : "DATA ascii\n";
   if (binary) {
-    const std::size_t header = pcd_text.size();
-    pcd_text.resize(header + n * 16);
-    char* p = &pcd_text[header];
+    cloud.data.resize(n * 16);  // the binary body is the cloud's data as it is
+    std::uint8_t* p = cloud.data.data();
     for (std::size_t i = 0; i < n; ++i, p += 16) {
       const uint32_t count = static_cast<uint32_t>(std::max(0, landmarks.observations[i]));
       std::memcpy(p, landmarks.positions[i].data(), 12);
       std::memcpy(p + 12, &count, 4);
     }
+    pcd_text.append(cloud.data.begin(), cloud.data.end());
   } else {
+    // PCL writes an ASCII body only into a file of its own (not atomically): the rows are written here,
+    // with 9 significant digits so that every float reads back exactly.
     std::ostringstream rows;
+    rows.imbue(std::locale::classic());
     rows.precision(9);
     for (std::size_t i = 0; i < n; ++i)
       rows << landmarks.positions[i].x() << " " << landmarks.positions[i].y() << " " << landmarks.positions[i].z()
@@ -149,6 +176,10 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
 std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc_bytes, const std::string& source,
                            SavedLandmarks& out) {
   const std::string where = "'" + source + "'";
+  // PCL's header reader sizes its buffer from POINTS and the field sizes as it meets them, stops at the
+  // first line it does not know and reads what it cannot parse as it comes: given a hostile header it
+  // allocates what the header asks. So the header is checked here first, every count against the bytes
+  // there are, in 64-bit arithmetic; PCL reads it only after that, and what PCL made of it must agree.
   std::vector<std::string> fields;
   std::vector<std::uint64_t> sizes;
   std::vector<char> types;
@@ -156,6 +187,7 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
   bool have_points = false, have_width = false;
   std::string data, line, save_id;
   std::size_t pos = 0;
+  std::set<std::string> seen_keys;
   for (std::uint64_t lines = 0; data.empty() && nextLine(pcd_bytes, pos, line); ++lines) {
     if (lines >= kMaxHeaderLines) return where + ": no DATA line in the first " + std::to_string(kMaxHeaderLines) + " lines";
     if (line.compare(0, std::strlen(kSaveIdComment), kSaveIdComment) == 0) {
@@ -169,6 +201,11 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
     std::vector<std::string> values;
     for (std::string w; words >> w;) values.push_back(w);
     if (values.size() > kMaxFields) return where + ": " + key + " has more than " + std::to_string(kMaxFields) + " entries";
+    static const char* const kKeys[] = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH",
+                                        "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    if (std::find_if(std::begin(kKeys), std::end(kKeys), [&](const char* k) { return key == k; }) == std::end(kKeys))
+      return where + ": unknown header line '" + key.substr(0, 32) + "'";
+    if (!seen_keys.insert(key).second) return where + ": " + key + " is given twice";
     auto single = [&](std::uint64_t& value) {
       return values.size() == 1 && parseCount(values[0], std::numeric_limits<std::uint64_t>::max(), value);
     };
@@ -198,6 +235,8 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
       have_width = true;
     } else if (key == "HEIGHT") {
       if (!single(height)) return where + ": HEIGHT is not a count";
+    } else if (key == "VIEWPOINT") {
+      if (values.size() != 7) return where + ": VIEWPOINT needs 7 values (tx ty tz qw qx qy qz)";
     } else if (key == "DATA") {
       if (values.size() != 1) return where + ": bad DATA line";
       data = values[0];
@@ -211,6 +250,8 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
     return where + ": FIELDS, SIZE and TYPE differ in length";
   for (int k = 0; k < 3; ++k)
     if (sizes[k] != 4 || types[k] != 'F') return where + ": x y z must be 4-byte floats";
+  for (std::size_t k = 0; k < fields.size(); ++k)  // PCL has no 1- or 2-byte float
+    if (types[k] == 'F' && sizes[k] < 4) return where + ": field " + fields[k] + " is a float of " + std::to_string(sizes[k]) + " bytes";
   if (!have_points) return where + " lacks POINTS";
   if (have_width) {
     // 64-bit product without wrapping: width x height must be POINTS exactly.
@@ -265,23 +306,55 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
   if (rows > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
     return where + ": too many landmarks";
 
+  // PCL reads the header that passed (only the header: its reader stops at no DATA line of its own and
+  // would take a binary body's first bytes for a header line).
+  pcl::PCLPointCloud2 cloud;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int pcd_version = 0, data_type = 0;
+  unsigned int data_idx = 0;
+  pcl::PCDReader reader;
+  try {
+    std::istringstream header_lines(pcd_bytes.substr(0, pos));
+    if (reader.readHeader(header_lines, cloud, origin, orientation, pcd_version, data_type, data_idx) != 0)
+      return where + ": PCL refuses its header";
+  } catch (const std::exception& e) {
+    return where + ": PCL refuses its header (" + e.what() + ")";
+  }
+  // What PCL made of it must be what was checked: the same points, row layout and fields, and a buffer
+  // of exactly POINTS rows (readBodyBinary copies that many bytes from the body).
+  bool same = std::uint64_t(cloud.width) * cloud.height == points && cloud.point_step == row_bytes &&
+              cloud.data.size() == points * row_bytes && cloud.fields.size() == fields.size() &&
+              data_type == (data == "binary" ? 1 : 0);
+  for (std::size_t k = 0; same && k < fields.size(); ++k)
+    same = cloud.fields[k].name == fields[k] && cloud.fields[k].offset == offsets[k] && cloud.fields[k].count == 1;
+  if (!same) return where + ": PCL reads its header differently (a header this reader does not understand)";
+
   SavedLandmarks result;
   result.positions.resize(points);
   result.observations.assign(points, 1);
   if (data == "binary") {
-    const char* row = pcd_bytes.data() + pos;
+    if (points > 0 &&
+        reader.readBodyBinary(reinterpret_cast<const unsigned char*>(pcd_bytes.data()), cloud, pcd_version,
+                              /*compressed=*/false, static_cast<unsigned int>(pos)) != 0)
+      return where + ": PCL cannot read its data";
+    const std::uint8_t* row = cloud.data.data();
     for (std::uint64_t i = 0; i < points; ++i, row += row_bytes) {
       std::memcpy(result.positions[i].data(), row, 12);
       if (observations_field >= 0) {
         uint32_t count = 0;
         std::memcpy(&count, row + offsets[observations_field], 4);
         // An int in memory; a count beyond (a signed field's negative values, or > INT_MAX) is clamped.
-        const std::int64_t value = types[observations_field] == 'I' ? static_cast<std::int64_t>(static_cast<std::int32_t>(count))
-                                                                   : static_cast<std::int64_t>(count);
+        const std::int64_t value = cloud.fields[observations_field].datatype == pcl::PCLPointField::INT32
+                                       ? static_cast<std::int64_t>(static_cast<std::int32_t>(count))
+                                       : static_cast<std::int64_t>(count);
         result.observations[i] = static_cast<int>(std::clamp<std::int64_t>(value, 0, std::numeric_limits<int>::max()));
       }
     }
   } else {
+    // The rows are read here, not by PCL's readBodyASCII: it skips a malformed row with a warning and keeps
+    // a point of zeros in its place, reads "1e20" in an unsigned field as 1 and "-5" as 4294967291; this
+    // reader refuses the first and clamps the others (LandmarkIo.NonFiniteAndOutOfRangeValuesAreRefusedOrClamped).
     for (std::uint64_t i = 0; i < points; ++i) {
       if (!nextLine(pcd_bytes, pos, line)) return where + " is truncated";
       std::istringstream values(line);
