@@ -100,6 +100,9 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+    # LandmarkIoTest reads and writes PCD files with PCL's own functions (interchange both ways).
+    target_include_directories(kinect_vo_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(kinect_vo_core_tests ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
   elseif(CI)  # catkin_add_gtest only warns without googletest
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
   endif()

@@ -8,6 +8,8 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
 
 #include "kinect_vo/landmark_io.h"
 #include "kinect_vo/pose_estimator.h"
@@ -214,4 +216,36 @@ TEST(LandmarkIo, APcdAndADescOfDifferentSavesAreNeverLoadedTogether) {
   ASSERT_EQ(saveLandmarks(first, threeLandmarks()), "");
   ASSERT_EQ(loadLandmarks(first, out), "");
   EXPECT_EQ(out.size(), 3u);
+}
+
+// The landmark PCD is a PCD like any other: PCL's own loader reads what saveLandmarks wrote, and
+// loadLandmarks reads what PCL's savers write (no observations field: every count is 1; no save id:
+// an id-less descriptor file of the first version goes with it).
+TEST(LandmarkIo, PcdFilesInterchangeWithPcl) {
+  const std::string dir = tempDir();
+  const SavedLandmarks saved = threeLandmarks();
+  for (bool binary : {true, false}) {
+    const std::string ours = dir + (binary ? "/ours_binary.pcd" : "/ours_ascii.pcd");
+    ASSERT_EQ(saveLandmarks(ours, saved, binary), "");
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    ASSERT_EQ(pcl::io::loadPCDFile(ours, cloud), 0);
+    ASSERT_EQ(cloud.size(), 3u);
+    for (int i = 0; i < 3; ++i) EXPECT_TRUE(cloud[i].getVector3fMap().isApprox(saved.positions[i], 1e-6f));
+    pcl::PCLPointCloud2 blob;
+    ASSERT_EQ(pcl::io::loadPCDFile(ours, blob), 0);
+    ASSERT_EQ(blob.fields.size(), 4u);
+    EXPECT_EQ(blob.fields[3].name, "observations");
+    EXPECT_EQ(blob.fields[3].datatype, pcl::PCLPointField::UINT32);
+
+    const std::string theirs = dir + (binary ? "/theirs_binary.pcd" : "/theirs_ascii.pcd");
+    ASSERT_EQ(binary ? pcl::io::savePCDFileBinary(theirs, cloud) : pcl::io::savePCDFileASCII(theirs, cloud), 0);
+    ASSERT_EQ(writeFileAtomically(descriptorPathFor(theirs), "KINECT_VO_DESCRIPTORS 1 3 32\n" + std::string(96, 'd')), "");
+    SavedLandmarks loaded;
+    ASSERT_EQ(loadLandmarks(theirs, loaded), "");
+    ASSERT_EQ(loaded.size(), 3u);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_TRUE(loaded.positions[i].isApprox(saved.positions[i], 1e-6f));
+      EXPECT_EQ(loaded.observations[i], 1);
+    }
+  }
 }
