@@ -52,9 +52,13 @@ target_link_libraries(octomap_sink_nodelets octomap_sink_conversions octomap_sin
 add_dependencies(octomap_sink_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 # ---- insertion benchmark (not a test: timing depends on the machine) ----------------------
+# It also times the PointCloud2 paths PCL and sensor_msgs offer against convert::viewXyz, and
+# pcl::VoxelGrid against insertCloud's own downsampling (PCL is used by the benchmark only).
+find_package(PCL REQUIRED COMPONENTS common filters)
 add_executable(octomap_sink_benchmark src/benchmark/insert_benchmark.cpp)
-target_include_directories(octomap_sink_benchmark SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(octomap_sink_benchmark octomap_sink_core ${OpenCV_LIBS})
+target_include_directories(octomap_sink_benchmark SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+target_link_libraries(octomap_sink_benchmark octomap_sink_conversions octomap_sink_core ${OpenCV_LIBS}
+  ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_LIBRARIES})
 
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)

@@ -18,6 +18,9 @@
   <depend>eigen</depend>
   <!-- only the benchmark reads depth PNGs -->
   <build_depend>libopencv-dev</build_depend>
+  <!-- the insertion benchmark compares PCL's PointCloud2 conversion and VoxelGrid with the map's own -->
+  <build_depend>libpcl-all-dev</build_depend>
+  <build_depend>pcl_conversions</build_depend>
 
   <!-- ROS layer: conversions and the MapServer nodelet -->
   <depend>roscpp</depend>

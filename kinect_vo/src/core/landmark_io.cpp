@@ -352,9 +352,10 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
       }
     }
   } else {
-    // The rows are read here, not by PCL's readBodyASCII: it skips a malformed row with a warning and keeps
-    // a point of zeros in its place, reads "1e20" in an unsigned field as 1 and "-5" as 4294967291; this
-    // reader refuses the first and clamps the others (LandmarkIo.NonFiniteAndOutOfRangeValuesAreRefusedOrClamped).
+    // The rows are read here, not by PCL's readBodyASCII (PCL 1.13): it takes a word that is no number for
+    // 0 ("0 0 x 2" loads with z = 0), "-5" in an unsigned field for 4294967291 and "1e20" for 0, and keeps a
+    // row with too few words as a point of zeros; this reader refuses the first and the last and clamps the
+    // counts (LandmarkIo.NonFiniteAndOutOfRangeValuesAreRefusedOrClamped).
     for (std::uint64_t i = 0; i < points; ++i) {
       if (!nextLine(pcd_bytes, pos, line)) return where + " is truncated";
       std::istringstream values(line);

@@ -1,7 +1,16 @@
 // Times OccupancyMap::insertCloud on Kinect-like 640x480 clouds.
 //
 //   octomap_sink_benchmark [--iterations N] [--resolution R] [--pixel-step S] [--no-downsample]
-//                          [--trajectory groundtruth.txt] [--per-frame] [depth.png ...]
+//                          [--trajectory groundtruth.txt] [--per-frame]
+//                          [--input view|iterator|pcl] [--pcl-voxel-grid] [depth.png ...]
+//
+// --input: each cloud is first put in a sensor_msgs/PointCloud2 as the VO publishes it (x y z float32,
+// point_step 12; not timed) and the timed part starts from the message, as in the map server: "view"
+// is convert::viewXyz (no copy), "iterator" copies x y z out with sensor_msgs' PointCloud2 iterators,
+// "pcl" converts with pcl::fromROSMsg into a pcl::PointCloud<PointXYZ>. Without --input the packed
+// floats go straight to insertCloud. --pcl-voxel-grid downsamples with pcl::VoxelGrid (leaf = the
+// resolution, in the map frame like insertCloud's own voxel keys) and inserts the centroids with the
+// map's downsampling off, to compare PCL's filter with the one in insertCloud.
 //
 // Depth PNGs are 16-bit with TUM's scale (5000 per metre) and TUM freiburg1 intrinsics; several
 // files are used in turn. Without files a synthetic room (walls 2-4 m away) stands in. With a
@@ -11,8 +20,14 @@
 // map. Wall time is what a frame costs; the thread's CPU time beside it shows how much of that
 // is other processes taking the core (machines are shared).
 #include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/ros/conversions.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <pcl/common/transforms.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_types.h>
+#include <pcl_conversions/pcl_conversions.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 
 #include <algorithm>
 #include <chrono>
@@ -114,6 +129,40 @@ double stampOf(const std::string& path)
   return std::atof(path.c_str() + (slash == std::string::npos ? 0 : slash + 1));
 }
 
+/// The cloud as the VO publishes it: organised, x y z float32, point_step 12.
+sensor_msgs::PointCloud2 toMessage(const Cloud& cloud, int width)
+{
+  sensor_msgs::PointCloud2 msg;
+  msg.width = std::uint32_t(width);
+  msg.height = std::uint32_t(cloud.size() / 3 / std::size_t(width));
+  sensor_msgs::PointCloud2Modifier modifier(msg);
+  modifier.setPointCloud2Fields(3, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32,
+                                "z", 1, sensor_msgs::PointField::FLOAT32);
+  msg.is_dense = false;
+  std::memcpy(msg.data.data(), cloud.data(), cloud.size() * sizeof(float));
+  return msg;
+}
+
+/// Sensor-frame points of one voxel each: pcl::VoxelGrid's centroids in the map frame, moved back.
+pcl::PointCloud<pcl::PointXYZ> voxelGridFiltered(const float* xyz, std::size_t count, std::size_t stride,
+                                                 const Eigen::Isometry3d& world_T_sensor, double resolution)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr in(new pcl::PointCloud<pcl::PointXYZ>);
+  in->resize(count);
+  in->is_dense = false;
+  for (std::size_t i = 0; i < count; ++i)
+    (*in)[i].getVector3fMap() = Eigen::Map<const Eigen::Vector3f>(xyz + i * stride);
+  const Eigen::Affine3f to_world(world_T_sensor.matrix().cast<float>());
+  pcl::transformPointCloud(*in, *in, to_world);
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(in);
+  grid.setLeafSize(float(resolution), float(resolution), float(resolution));
+  pcl::PointCloud<pcl::PointXYZ> out;
+  grid.filter(out);
+  pcl::transformPointCloud(out, out, to_world.inverse());
+  return out;
+}
+
 double threadCpuMs()
 {
   timespec t{};
@@ -133,7 +182,7 @@ void usage()
   std::fprintf(stderr,
                "usage: octomap_sink_benchmark [--iterations N] [--resolution R] [--pixel-step S]\n"
                "                              [--no-downsample] [--trajectory groundtruth.txt] [--per-frame]\n"
-               "                              [depth.png ...]\n");
+               "                              [--input view|iterator|pcl] [--pcl-voxel-grid] [depth.png ...]\n");
 }
 }  // namespace
 
@@ -144,6 +193,8 @@ int main(int argc, char** argv)
   int step = 1;
   bool downsample = true;
   bool per_frame = false;
+  bool pcl_voxel_grid = false;
+  std::string input;  // empty: packed floats, no message
   std::string trajectory_file;
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i)
@@ -162,6 +213,10 @@ int main(int argc, char** argv)
       downsample = false;
     else if (arg == "--per-frame")
       per_frame = true;
+    else if (arg == "--input" && has_value)
+      input = argv[++i];
+    else if (arg == "--pcl-voxel-grid")
+      pcl_voxel_grid = true;
     else if (arg == "-h" || arg == "--help")
     {
       usage();
@@ -175,7 +230,8 @@ int main(int argc, char** argv)
     else
       files.push_back(arg);
   }
-  if (iterations < 1 || step < 1 || !(resolution > 0.0))
+  if (iterations < 1 || step < 1 || !(resolution > 0.0) ||
+      !(input.empty() || input == "view" || input == "iterator" || input == "pcl"))
   {
     usage();
     return 2;
@@ -219,23 +275,25 @@ int main(int argc, char** argv)
   std::printf("%zu depth image(s), clouds of %zu points (%s, pixel step %d, %s), %d insertions each, resolution %.3f m\n",
               depths.size(), cloudFromDepth(depths[0], step).size() / 3, files.empty() ? "synthetic room" : "depth PNG", step,
               poses.empty() ? "slowly moving pose" : "trajectory poses", iterations, resolution);
-  std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s\n", "discretize", "downsample", "rays", "median", "p95",
-              "max", "cpu_med", "occupied", "memory");
-  std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s\n", "", "", "[-]", "[ms]", "[ms]", "[ms]", "[ms]",
-              "[leaves]", "[MiB]");
+  std::printf("input %s, downsampling by %s\n", input.empty() ? "packed floats" : input.c_str(),
+              pcl_voxel_grid ? "pcl::VoxelGrid" : (downsample ? "insertCloud" : "nothing"));
+  std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s %8s %9s\n", "discretize", "downsample", "rays", "median", "p95",
+              "max", "cpu_med", "occupied", "free", "memory", "input_med");
+  std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s %8s %9s\n", "", "", "[-]", "[ms]", "[ms]", "[ms]", "[ms]",
+              "[leaves]", "[leaves]", "[MiB]", "[ms]");
 
   for (bool discretize : {true, false})
   {
     octomap_sink::MapParams params;
     params.resolution = resolution;
     params.discretize = discretize;
-    params.downsample = downsample;
+    params.downsample = downsample && !pcl_voxel_grid;
     octomap_sink::OccupancyMap map(params);
 
     // Optical frame of a camera 1.2 m up, looking along +x and turning left slowly.
     Eigen::Matrix3d optical_to_body;
     optical_to_body << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-    std::vector<double> ms, cpu_ms;
+    std::vector<double> ms, cpu_ms, input_ms;
     std::size_t rays = 0;
     for (int i = 0; i < iterations; ++i)
     {
@@ -250,21 +308,55 @@ int main(int argc, char** argv)
         pose.translation() = Eigen::Vector3d(0.005 * i, 0.0, 1.2);
       }
       const Cloud cloud = cloudFromDepth(depths[frame], step);
+      const sensor_msgs::PointCloud2 msg = input.empty() ? sensor_msgs::PointCloud2() : toMessage(cloud, (kWidth + step - 1) / step);
       const double cpu_start = threadCpuMs();
       const auto start = std::chrono::steady_clock::now();
-      const octomap_sink::InsertStats stats = map.insertCloud(cloud.data(), cloud.size() / 3, 3, pose);
+      // The points as insertCloud takes them: where from, how many, how many floats apart.
+      const float* xyz = cloud.data();
+      std::size_t count = cloud.size() / 3, stride = 3;
+      Cloud copied;
+      pcl::PointCloud<pcl::PointXYZ> converted;
+      if (input == "view")
+      {
+        octomap_sink::convert::CloudView view;
+        if (!octomap_sink::convert::viewXyz(msg, view).empty())
+          return 1;
+        xyz = view.xyz, count = view.count, stride = view.stride_floats;
+      }
+      else if (input == "iterator")
+      {
+        copied.resize(std::size_t(msg.width) * msg.height * 3);
+        float* out = copied.data();
+        for (sensor_msgs::PointCloud2ConstIterator<float> it(msg, "x"); it != it.end(); ++it, out += 3)
+          out[0] = it[0], out[1] = it[1], out[2] = it[2];
+        xyz = copied.data(), count = copied.size() / 3, stride = 3;
+      }
+      else if (input == "pcl")
+      {
+        pcl::fromROSMsg(msg, converted);
+        xyz = converted.data()->data, count = converted.size(), stride = sizeof(pcl::PointXYZ) / sizeof(float);
+      }
+      const auto converted_at = std::chrono::steady_clock::now();
+      pcl::PointCloud<pcl::PointXYZ> filtered;
+      if (pcl_voxel_grid)
+      {
+        filtered = voxelGridFiltered(xyz, count, stride, pose, resolution);
+        xyz = filtered.data()->data, count = filtered.size(), stride = sizeof(pcl::PointXYZ) / sizeof(float);
+      }
+      const octomap_sink::InsertStats stats = map.insertCloud(xyz, count, stride, pose);
       const auto stop = std::chrono::steady_clock::now();
       cpu_ms.push_back(threadCpuMs() - cpu_start);
       ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
+      input_ms.push_back(std::chrono::duration<double, std::milli>(converted_at - start).count());
       rays += stats.points_inserted;
       if (per_frame)
         std::printf("frame %4zu: %6zu rays, %6zu truncated, %7.2f ms\n", frame, stats.points_inserted,
                     stats.rays_truncated, ms.back());
     }
-    std::printf("%-11s %-10s %7zu %8.2f %8.2f %8.2f %8.2f %9zu %8.2f\n", discretize ? "on" : "off",
+    std::printf("%-11s %-10s %7zu %8.2f %8.2f %8.2f %8.2f %9zu %8zu %8.2f %9.2f\n", discretize ? "on" : "off",
                 downsample ? "on" : "off", rays / std::size_t(iterations), percentile(ms, 0.5), percentile(ms, 0.95),
                 *std::max_element(ms.begin(), ms.end()), percentile(cpu_ms, 0.5), map.leafCounts().occupied,
-                map.memoryUsage() / (1024.0 * 1024.0));
+                map.leafCounts().free, map.memoryUsage() / (1024.0 * 1024.0), percentile(input_ms, 0.5));
   }
   return 0;
 }

@@ -80,9 +80,11 @@ constexpr double kDefaultProjectedMaxZ = 2.0;  // [m]
 // the newest frame (a stale one only adds latency), but every frame the map misses is evidence lost
 // (its occupied and free cells), and the map should be the one the offline runner builds from the
 // same frames, not one that depends on thread timing. A frame at 30 Hz arrives every 33 ms; one
-// insertion (a few ms at 0.10 m) can still overlap the next arrival while a publish serialises the
-// map under the shared lock or a save or get_map holds it. Three places absorb such bursts without a
-// loss; a slot of one would drop the frame that arrives during each of them.
+// insertion of a 640x480 cloud at 0.10 m takes 2.1 ms of CPU (median, octomap_sink_benchmark on TUM
+// fr1), but on a shared machine 14 ms of wall time median and 50 ms at the 95th percentile, and a
+// publish (serialising the map under the shared lock), save_map or get_map holds the map longer
+// still. Three places absorb such bursts without a loss; a slot of one would drop the frame that
+// arrives during each of them.
 constexpr std::size_t kMaxPendingFrames = 3;
 // Insertion times kept for the median in the diagnostics [-].
 constexpr std::size_t kTimingWindow = 100;

@@ -25,6 +25,10 @@ namespace octomap_sink::convert
 std::string normaliseFrameId(const std::string& frame_id);
 
 /// The x, y, z floats of a PointCloud2, seen in place: what OccupancyMap::insertCloud() takes.
+/// Hand-written because copying costs more than the insertion: on 640x480 TUM fr1 frames at 0.10 m
+/// (octomap_sink_benchmark --input, CPU per frame, median of 80) the view plus insertion takes 2.5 ms,
+/// copying x y z out with sensor_msgs' PointCloud2ConstIterator first 5.5 ms, pcl::fromROSMsg into a
+/// pcl::PointCloud<PointXYZ> 11.1 ms; the map server gets 30 such clouds a second.
 struct CloudView
 {
   const float* xyz = nullptr;    ///< x of the first point, inside the message's data (not a copy)
