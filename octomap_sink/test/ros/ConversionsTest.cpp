@@ -3,6 +3,7 @@
 #include "../core/SyntheticScenes.h"
 
 #include <gtest/gtest.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 
 #include <cmath>
 #include <cstring>
@@ -325,4 +326,40 @@ TEST(Conversions, FrameIdsLoseTheirLeadingSlashes)
   EXPECT_EQ(conv::normaliseFrameId("camera_rgb_optical_frame"), "camera_rgb_optical_frame");
   EXPECT_EQ(conv::normaliseFrameId("/"), "");
   EXPECT_EQ(conv::normaliseFrameId(""), "");
+}
+
+// A cloud laid out and filled by sensor_msgs' own PointCloud2Modifier and iterators (x y z with a
+// padding float, and x y z rgb) is seen by the view point for point as the iterators read it.
+TEST(Conversions, ViewAgreesWithThePointCloud2Iterators)
+{
+  for (const char* layout : {"xyz", "xyzrgb"})
+  {
+    sensor_msgs::PointCloud2 cloud;
+    sensor_msgs::PointCloud2Modifier modifier(cloud);
+    modifier.setPointCloud2FieldsByString(std::string(layout) == "xyz" ? 1 : 2, "xyz", "rgb");
+    modifier.resize(7 * 5);
+    cloud.width = 7;
+    cloud.height = 5;
+    cloud.row_step = cloud.width * cloud.point_step;
+    float value = 0.25f;
+    for (sensor_msgs::PointCloud2Iterator<float> it(cloud, "x"); it != it.end(); ++it, value += 1.0f)
+    {
+      it[0] = value;
+      it[1] = -value;
+      it[2] = 2.0f * value;
+    }
+    conv::CloudView view;
+    ASSERT_EQ(conv::viewXyz(cloud, view), "") << layout;
+    ASSERT_EQ(view.count, 35u);
+    EXPECT_EQ(view.stride_floats, cloud.point_step / 4u);
+    std::size_t i = 0;
+    for (sensor_msgs::PointCloud2ConstIterator<float> it(cloud, "x"); it != it.end(); ++it, ++i)
+    {
+      const float* p = view.xyz + i * view.stride_floats;
+      EXPECT_EQ(p[0], it[0]);
+      EXPECT_EQ(p[1], it[1]);
+      EXPECT_EQ(p[2], it[2]);
+    }
+    EXPECT_EQ(i, 35u);
+  }
 }
