@@ -32,7 +32,7 @@ void collectLandmarks(const LandmarkMap& map, const Eigen::Isometry3d& target_T_
 std::string descriptorPathFor(const std::string& pcd_path);
 
 /// Writes `landmarks` as a PCD v0.7 file at `pcd_path` (fields x y z [m] float, observations uint32; DATA binary
-/// or ascii) and its descriptors at descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 2 <rows>
+/// or ascii; the header from PCL's PCDWriter, so PCL's tools read it) and its descriptors at descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 2 <rows>
 /// <cols> <save id>" followed by rows x cols raw bytes). The PCD header carries the same save id in a comment
 /// ("# kinect_vo_save_id <id>"), so loadLandmarks refuses a .pcd and a .desc of different saves. Both files go
 /// through octomap_sink::writeFilesAtomically: both temporaries are written and flushed before either is
@@ -47,8 +47,9 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
 std::string loadLandmarks(const std::string& pcd_path, SavedLandmarks& out);
 
 /// loadLandmarks on the two files' bytes (what the fuzzer drives). Every count and size is checked with 64-bit
-/// arithmetic against the bytes there are before anything is allocated; positions must be finite; `source`
-/// names the pair in messages.
+/// arithmetic against the bytes there are before anything is allocated, and only then PCL's PCDReader reads the
+/// header and a binary body (header keys other than PCD v0.7's, a key given twice, COUNT other than 1 and
+/// binary_compressed data are refused); positions must be finite; `source` names the pair in messages.
 std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc_bytes, const std::string& source,
                            SavedLandmarks& out);
 

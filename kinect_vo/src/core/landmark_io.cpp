@@ -243,6 +243,7 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
     }
   }
   if (data.empty()) return where + " has no DATA line";
+  if (pos > std::numeric_limits<unsigned int>::max()) return where + ": its header is longer than 4 GiB";
   if (data != "ascii" && data != "binary") return where + ": DATA " + data + " is not supported";
   if (fields.size() < 3 || fields[0] != "x" || fields[1] != "y" || fields[2] != "z")
     return where + ": the first fields must be x y z";
@@ -306,8 +307,8 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
   if (rows > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
     return where + ": too many landmarks";
 
-  // PCL reads the header that passed (only the header: its reader stops at no DATA line of its own and
-  // would take a binary body's first bytes for a header line).
+  // PCL reads the header that passed, given only the header lines: its reader goes on past DATA and would
+  // parse a binary body's first bytes as one more header line.
   pcl::PCLPointCloud2 cloud;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
