@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Writes the committed seed corpus of landmark_files_fuzzer (corpus/landmark_files): a PCD (binary and ascii)
-with its .desc as saveLandmarks writes them, an id-less pair of the earlier format, and the known bad ones.
+with its .desc as saveLandmarks writes them, an id-less pair of the earlier format, a PointXYZ file as PCL's
+savePCDFileBinary writes it, and the known bad ones.
 Each input is the PCD's length (2 bytes, little-endian), the PCD, then the .desc."""
 import os
 import struct
@@ -11,7 +12,7 @@ ID = '0123456789abcdef'
 
 
 def pcd(n, binary=True, save_id=ID, points=None):
-    head = '# .PCD v0.7 - kinect_vo landmark map\n'
+    head = '# .PCD v0.7 - Point Cloud Data file format\n'
     if save_id:
         head += '# kinect_vo_save_id %s\n' % save_id
     head += ('VERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n'
@@ -45,5 +46,9 @@ if __name__ == '__main__':
     write('points_9e18', pcd(2, points='9000000000000000000'), desc(2))
     write('mismatched_ids', pcd(2), desc(2, save_id='fedcba9876543210'))
     write('desc_rows_huge', pcd(1), b'KINECT_VO_DESCRIPTORS 2 18446744073709551615 32 ' + ID.encode() + b'\n')
+    pcl_xyz = (b'# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n'
+               b'COUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA binary\n' +
+               struct.pack('<6f', 1, 2, 3, 4, 5, 6))
+    write('pcl_pointxyz_binary', pcl_xyz, desc(2, version=1))
     write('ascii_out_of_range', pcd(0, binary=False).replace(b'POINTS 0', b'POINTS 1') + b'1e300 nan 1 1e20\n',
           desc(1))
