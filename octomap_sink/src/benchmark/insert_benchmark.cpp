@@ -163,6 +163,15 @@ pcl::PointCloud<pcl::PointXYZ> voxelGridFiltered(const float* xyz, std::size_t c
   return out;
 }
 
+/// FNV-1a of the map's full serialisation: equal maps, equal hashes (to compare configurations).
+std::uint64_t mapHash(const octomap_sink::OccupancyMap& map)
+{
+  std::uint64_t hash = 1469598103934665603ull;
+  for (const auto byte : map.toFullBytes())
+    hash = (hash ^ std::uint8_t(byte)) * 1099511628211ull;
+  return hash;
+}
+
 double threadCpuMs()
 {
   timespec t{};
@@ -279,6 +288,7 @@ int main(int argc, char** argv)
               pcl_voxel_grid ? "pcl::VoxelGrid" : (downsample ? "insertCloud" : "nothing"));
   std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s %8s %9s\n", "discretize", "downsample", "rays", "median", "p95",
               "max", "cpu_med", "occupied", "free", "memory", "input_med");
+  // The map's hash is printed after each row (equal hashes: the same map).
   std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s %8s %9s\n", "", "", "[-]", "[ms]", "[ms]", "[ms]", "[ms]",
               "[leaves]", "[leaves]", "[MiB]", "[ms]");
 
@@ -357,6 +367,7 @@ int main(int argc, char** argv)
                 downsample ? "on" : "off", rays / std::size_t(iterations), percentile(ms, 0.5), percentile(ms, 0.95),
                 *std::max_element(ms.begin(), ms.end()), percentile(cpu_ms, 0.5), map.leafCounts().occupied,
                 map.leafCounts().free, map.memoryUsage() / (1024.0 * 1024.0), percentile(input_ms, 0.5));
+    std::printf("  map hash %016llx\n", static_cast<unsigned long long>(mapHash(map)));
   }
   return 0;
 }

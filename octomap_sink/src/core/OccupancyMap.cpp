@@ -86,9 +86,9 @@ InsertStats OccupancyMap::insertCloud(const float* xyz, std::size_t count, std::
   // Downsampling is this function's own voxel filter (the first point of each map voxel, keyed by the
   // vectorised pass below) rather than pcl::VoxelGrid: measured with octomap_sink_benchmark --pcl-voxel-grid
   // on 40 TUM fr1 640x480 frames at 0.10 m (ground-truth poses, 80 insertions), VoxelGrid in the map frame
-  // plus insertion cost 15.3 ms CPU per frame median against 2.1 ms for this path, for the same map with
-  // discretize on (4036 occupied, 7458 free leaves either way); with discretize off its centroids give
-  // other rays (3979 / 6760 leaves against 3961 / 6839). It stays here, in the ROS-free core, so that the
+  // plus insertion cost 14-15 ms CPU per frame median against 2.0-2.1 ms for this path, for the same map
+  // bytes with discretize on (4036 occupied, 7458 free leaves either way); with discretize off its
+  // centroids give other rays (3979 / 6760 leaves against 3961 / 6839). It stays here, in the ROS-free core, so that the
   // map server and the offline runner's map stage filter alike.
   const bool downsample = params_.downsample;
   // With discretize on, OctoMap moves every end point to its voxel centre anyway; handing it the
