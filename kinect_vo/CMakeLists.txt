@@ -41,6 +41,10 @@ find_package(octomap_sink REQUIRED)
 add_library(kinect_vo_core ${CORE_SOURCES})
 target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+# PCL's PCD reader and writer for the landmark map (landmark_io.cpp only; no public header includes PCL).
+find_package(PCL REQUIRED COMPONENTS common io)
+target_include_directories(kinect_vo_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_core ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 
 # The back-end's optimisation (pose graph, Ceres) in a library of its own, so only what optimises links
 # Ceres and glog (the VO core, its tools and the fuzz targets do not).
@@ -121,6 +125,9 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
     # VoSchemaTest compares config/*.yaml with the schema.
     target_compile_definitions(kinect_vo_core_tests PRIVATE KINECT_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    # LandmarkIoTest reads and writes PCD files with PCL's own functions (interchange both ways).
+    target_include_directories(kinect_vo_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(kinect_vo_core_tests ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
   elseif(CI)  # catkin_add_gtest only warns without googletest
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
   endif()

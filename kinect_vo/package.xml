@@ -18,6 +18,7 @@
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
   <depend>libceres-dev</depend>
+  <depend>libpcl-all-dev</depend>
 
   <depend>roscpp</depend>
   <depend>nodelet</depend>

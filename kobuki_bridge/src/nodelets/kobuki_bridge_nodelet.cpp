@@ -7,7 +7,9 @@
 #include <condition_variable>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
+#include <utility>
 
 #include <ros/ros.h>
 #include <nodelet/nodelet.h>
@@ -16,7 +18,7 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/Twist.h>
 
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 #include "kobuki_bridge/ros/base_state_publisher.h"
 #include "kobuki_bridge/ros/bridge_diagnostics.h"
 #include "kobuki_bridge/ros/bridge_settings.h"
@@ -398,7 +400,7 @@ void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& m
   bool accepted;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    accepted = driver_->setVelocity(conversions::fromTwist(*msg), steadySeconds(), &reason);
+    accepted = driver_->setVelocity(convert::fromTwist(*msg), steadySeconds(), &reason);
   }
   if (!accepted)
     NODELET_WARN_THROTTLE(2.0, "cmd_vel ignored: %s", reason.c_str());

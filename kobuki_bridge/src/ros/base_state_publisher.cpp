@@ -5,7 +5,7 @@
 #include <sensor_msgs/Imu.h>
 
 #include "kobuki_bridge/SensorState.h"
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 
 namespace kobuki_bridge
 {
@@ -39,23 +39,23 @@ void BaseStatePublisher::publish(const protocol::Feedback& feedback, const BaseE
 {
   if (!feedback.basic_sensors)
     return;
-  odom_pub_.publish(conversions::toOdometry(estimates.pose, estimates.twist, stamp, settings_.odom_frame, settings_.base_frame, settings_.covariances));
+  odom_pub_.publish(convert::toOdometry(estimates.pose, estimates.twist, stamp, settings_.odom_frame, settings_.base_frame, settings_.covariances));
   if (settings_.publish_encoder_odom)
     encoder_odom_pub_.publish(
-        conversions::toOdometry(estimates.encoder_pose, estimates.encoder_twist, stamp, settings_.odom_frame, settings_.base_frame, settings_.covariances));
+        convert::toOdometry(estimates.encoder_pose, estimates.encoder_twist, stamp, settings_.odom_frame, settings_.base_frame, settings_.covariances));
   if (tf_broadcaster_)
-    tf_broadcaster_->sendTransform(conversions::toTransform(estimates.pose, stamp, settings_.odom_frame, settings_.base_frame));
+    tf_broadcaster_->sendTransform(convert::toTransform(estimates.pose, stamp, settings_.odom_frame, settings_.base_frame));
   if (estimates.heading && feedback.inertial)
-    imu_pub_.publish(conversions::toImu(*estimates.heading, estimates.yaw_rate, feedback.raw_gyro ? &*feedback.raw_gyro : nullptr, stamp,
+    imu_pub_.publish(convert::toImu(*estimates.heading, estimates.yaw_rate, feedback.raw_gyro ? &*feedback.raw_gyro : nullptr, stamp,
                                         settings_.imu_frame, settings_.covariances));
   if (feedback.raw_gyro && !feedback.raw_gyro->samples.empty())
-    imu_raw_pub_.publish(conversions::toRawImu(*feedback.raw_gyro, stamp, settings_.imu_frame, settings_.covariances.twist_angular));
-  sensors_pub_.publish(conversions::toSensorState(*feedback.basic_sensors,
+    imu_raw_pub_.publish(convert::toRawImu(*feedback.raw_gyro, stamp, settings_.imu_frame, settings_.covariances.twist_angular));
+  sensors_pub_.publish(convert::toSensorState(*feedback.basic_sensors,
                                                   feedback.cliff_adc ? &*feedback.cliff_adc : nullptr,
                                                   feedback.motor_current ? &*feedback.motor_current : nullptr, stamp));
   if (last_battery_publish_.isZero() || stamp < last_battery_publish_ || (stamp - last_battery_publish_).toSec() >= 1.0)
   {
-    battery_pub_.publish(conversions::toBatteryState(feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit,
+    battery_pub_.publish(convert::toBatteryState(feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit,
                                                      feedback.basic_sensors->charger, settings_.battery, stamp));
     last_battery_publish_ = stamp;
   }

@@ -26,7 +26,7 @@ void link(const LinkState& link, const KobukiDriver& driver, const std::string& 
   stat.add("Rejected odometry samples", driver.odometry().rejectedSamples());
 }
 
-void battery(const LinkState& link, const conversions::BatteryThresholds& thresholds, Status& stat)
+void battery(const LinkState& link, const convert::BatteryThresholds& thresholds, Status& stat)
 {
   if (link.battery_voltage < 0.0)
   {

@@ -23,17 +23,28 @@ BridgeSettings loadBridgeSettings(const ros::NodeHandle& pnh, std::vector<std::s
 {
   BridgeSettings s;
   pnh.param("port", s.port, std::string("/dev/kobuki"));
-  pnh.param("odom_frame", s.odom_frame, std::string("odom"));
-  pnh.param("base_frame", s.base_frame, std::string("base_footprint"));
-  pnh.param("imu_frame", s.imu_frame, std::string("base_link"));
+  const std::pair<const char*, std::string*> frames[] = {
+      {"odom_frame", &s.odom_frame}, {"base_frame", &s.base_frame}, {"imu_frame", &s.imu_frame}};
+  const char* const defaults[] = {"odom", "base_footprint", "base_link"};
+  for (std::size_t i = 0; i < 3; ++i)
+  {
+    const auto& [name, frame] = frames[i];
+    pnh.param(name, *frame, std::string(defaults[i]));
+    const std::string normalised = convert::normaliseFrameId(*frame);
+    if (normalised.empty())
+    {
+      warn(warnings, "%s '%s' names no frame; using %s", name, frame->c_str(), defaults[i]);
+      *frame = defaults[i];
+    }
+    else if (normalised != *frame)
+    {
+      warn(warnings, "%s '%s' starts with '/'; using '%s' (tf2 frame ids are relative)", name, frame->c_str(),
+           normalised.c_str());
+      *frame = normalised;
+    }
+  }
   pnh.param("publish_tf", s.publish_tf, true);
   pnh.param("publish_encoder_odom", s.publish_encoder_odom, false);
-  for (std::string* frame : {&s.odom_frame, &s.base_frame, &s.imu_frame})
-    if (!frame->empty() && frame->front() == '/')
-    {
-      warn(warnings, "frame id '%s' starts with '/'; dropping it (tf2 frame ids are relative)", frame->c_str());
-      frame->erase(0, 1);
-    }
 
   OdometryConfig& odo = s.driver.odometry;
   std::string heading;
@@ -111,7 +122,7 @@ BridgeSettings loadBridgeSettings(const ros::NodeHandle& pnh, std::vector<std::s
   if (!(s.battery.full > s.battery.low && s.battery.low > s.battery.dangerous))
   {
     warn(warnings, "battery voltages must satisfy full > low > dangerous; using 16.5, 14.0, 13.2 V");
-    s.battery = conversions::BatteryThresholds();
+    s.battery = convert::BatteryThresholds();
   }
   return s;
 }

@@ -56,12 +56,6 @@ namespace octomap_sink
 {
 namespace
 {
-std::string withoutLeadingSlash(std::string frame)
-{
-  frame.erase(0, frame.find_first_not_of('/'));
-  return frame;
-}
-
 bool endsWith(const std::string& s, const std::string& suffix)
 {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -69,6 +63,15 @@ bool endsWith(const std::string& s, const std::string& suffix)
 
 // Synchronised pairs waiting for the worker; beyond this the oldest is dropped (and counted), so
 // a slow insertion never builds a backlog of stale frames.
+// Why a short queue and not the latest-frame HandoverSlot the tracker's stages use: a tracker wants
+// the newest frame (a stale one only adds latency), but every frame the map misses is evidence lost
+// (its occupied and free cells), and the map should be the one the offline runner builds from the
+// same frames, not one that depends on thread timing. A frame at 30 Hz arrives every 33 ms; one
+// insertion of a 640x480 cloud at 0.10 m takes 2.1 ms of CPU (median, octomap_sink_benchmark on TUM
+// fr1), but on a shared machine 14 ms of wall time median and 50 ms at the 95th percentile, and a
+// publish (serialising the map under the shared lock), save_map or get_map holds the map longer
+// still. Three places absorb such bursts without a loss; a slot of one would drop the frame that
+// arrives during each of them.
 constexpr std::size_t kMaxPendingFrames = 3;
 // Seconds without input before the watchdog says so [s].
 constexpr double kInputTimeout = 5.0;
@@ -387,9 +390,9 @@ void MapServerNodelet::insertFrame(const Frame& frame)
 {
   const sensor_msgs::PointCloud2& cloud = *frame.cloud;
   std::string problem;
-  const std::string pose_frame = withoutLeadingSlash(frame.pose->header.frame_id);
-  const std::string cloud_frame = withoutLeadingSlash(cloud.header.frame_id);
-  conversions::CloudView view;
+  const std::string pose_frame = convert::normaliseFrameId(frame.pose->header.frame_id);
+  const std::string cloud_frame = convert::normaliseFrameId(cloud.header.frame_id);
+  convert::CloudView view;
   Eigen::Isometry3d world_T_sensor;
   // Frame ids come from any peer: without control characters they cannot forge log lines.
   if (pose_frame != settings_.frame_id)
@@ -399,14 +402,14 @@ void MapServerNodelet::insertFrame(const Frame& frame)
     problem = "the cloud is in frame '" + withoutControlCharacters(cloud_frame) + "', not in '" +
               settings_.sensor_frame_id + "' (sensor_frame_id)";
   else
-    problem = conversions::toIsometry(frame.pose->pose, world_T_sensor);
+    problem = convert::toIsometry(frame.pose->pose, world_T_sensor);
   if (problem.empty())
   {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     problem = map_->checkSensorPose(world_T_sensor);
   }
   if (problem.empty())
-    problem = conversions::viewXyz(cloud, view);
+    problem = convert::viewXyz(cloud, view);
   if (!problem.empty())
   {
     refuseFrame(cloud.header.stamp, "skipped: " + problem);
@@ -586,9 +589,9 @@ bool MapServerNodelet::getMap(kinect_vo_msgs::GetOctomap::Request& request,
   std::shared_lock<std::shared_mutex> read(map_mutex_);
   const std_msgs::Header header = mapHeader();
   if (depth == 0 || depth == OccupancyMap::kMaxDepth)
-    response.map = std::move(*conversions::toOctomapMsg(*map_, true, header));
+    response.map = std::move(*convert::toOctomapMsg(*map_, true, header));
   else
-    response.map = std::move(*conversions::toOctomapMsg(map_->coarserCopy(depth), true, header));
+    response.map = std::move(*convert::toOctomapMsg(map_->coarserCopy(depth), true, header));
   response.success = true;
   const unsigned cut = depth == 0 ? OccupancyMap::kMaxDepth : depth;
   response.message = "binary map, depth " + std::to_string(cut) + ", " +

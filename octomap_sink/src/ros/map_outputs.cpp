@@ -34,16 +34,16 @@ MapOutputs::Built MapOutputs::build(const OccupancyMap& map, std::uint64_t revis
   built.revision = revision;
   built.window = window;
   if (wanted(kBinary, revision, window))
-    built.binary = conversions::toOctomapMsg(map, true, header);
+    built.binary = convert::toOctomapMsg(map, true, header);
   if (wanted(kFull, revision, window))
-    built.full = conversions::toOctomapMsg(map, false, header);
+    built.full = convert::toOctomapMsg(map, false, header);
   if (wanted(kMarkers, revision, window))
-    built.markers = conversions::toMarkerArray(map.occupiedCellsByDepth(), header);
+    built.markers = convert::toMarkerArray(map.occupiedCellsByDepth(), header);
   if (wanted(kGrid, revision, window))
   {
     ProjectedGrid projected = map.projectedMap(min_z, max_z);
     built.grid_problem = projected.problem;
-    built.grid = conversions::toOccupancyGrid(std::move(projected), header);
+    built.grid = convert::toOccupancyGrid(std::move(projected), header);
   }
   return built;
 }

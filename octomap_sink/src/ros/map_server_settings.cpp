@@ -21,20 +21,13 @@ __attribute__((format(printf, 2, 3))) void warn(std::vector<std::string>& warnin
   warnings.emplace_back(line);
 }
 
-std::string withoutLeadingSlash(std::string frame)
-{
-  frame.erase(0, frame.find_first_not_of('/'));
-  return frame;
-}
-
 bool endsWith(const std::string& s, const std::string& suffix)
 {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-constexpr double kDefaultPublishPeriod = 1.0;  // [s]
-constexpr double kDefaultProjectedMinZ = 0.1;  // [m]
-constexpr double kDefaultProjectedMaxZ = 2.0;  // [m]
+// The defaults are MapServerSettings' own (one place).
+const MapServerSettings kDefaults;
 }  // namespace
 
 std::string expandHome(const std::string& path)
@@ -66,20 +59,20 @@ MapServerSettings loadMapServerSettings(const ros::NodeHandle& pnh, std::vector<
     errors.push_back("map parameters rejected (" + why + "): using the defaults for all of them");
 
   pnh.param("frame_id", s.frame_id, s.frame_id);
-  s.frame_id = withoutLeadingSlash(s.frame_id);
+  s.frame_id = convert::normaliseFrameId(s.frame_id);
   if (s.frame_id.empty())
   {
     warn(warnings, "frame_id is empty: using odom");
     s.frame_id = "odom";
   }
   pnh.param("sensor_frame_id", s.sensor_frame_id, s.sensor_frame_id);
-  s.sensor_frame_id = withoutLeadingSlash(s.sensor_frame_id);
+  s.sensor_frame_id = convert::normaliseFrameId(s.sensor_frame_id);
 
   pnh.param("publish_period", s.publish_period, s.publish_period);
   if (!(s.publish_period > 0.0))
   {
-    warn(warnings, "publish_period must be > 0 s, got %g: using %g s", s.publish_period, kDefaultPublishPeriod);
-    s.publish_period = kDefaultPublishPeriod;
+    warn(warnings, "publish_period must be > 0 s, got %g: using %g s", s.publish_period, kDefaults.publish_period);
+    s.publish_period = kDefaults.publish_period;
   }
   pnh.param("queue_size", s.queue_size, s.queue_size);
   if (s.queue_size < 1)
@@ -88,15 +81,15 @@ MapServerSettings loadMapServerSettings(const ros::NodeHandle& pnh, std::vector<
     s.queue_size = 1;
   }
 
-  double min_z = kDefaultProjectedMinZ, max_z = kDefaultProjectedMaxZ;
+  double min_z = kDefaults.projected_min_z, max_z = kDefaults.projected_max_z;
   pnh.param("projected_min_z", min_z, min_z);
   pnh.param("projected_max_z", max_z, max_z);
   if (!(min_z <= max_z))
   {
     warn(warnings, "projected_min_z (%g m) is above projected_max_z (%g m): using %g..%g m", min_z, max_z,
-                 kDefaultProjectedMinZ, kDefaultProjectedMaxZ);
-    min_z = kDefaultProjectedMinZ;
-    max_z = kDefaultProjectedMaxZ;
+                 kDefaults.projected_min_z, kDefaults.projected_max_z);
+    min_z = kDefaults.projected_min_z;
+    max_z = kDefaults.projected_max_z;
   }
   s.projected_min_z = min_z;
   s.projected_max_z = max_z;

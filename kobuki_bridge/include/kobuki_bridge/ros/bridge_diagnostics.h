@@ -9,7 +9,7 @@
 
 #include <diagnostic_updater/DiagnosticStatusWrapper.h>
 
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 #include "kobuki_bridge/kobuki_driver.h"
 #include "kobuki_bridge/packet_finder.h"
 
@@ -34,7 +34,7 @@ namespace diagnostics
 {
 using Status = diagnostic_updater::DiagnosticStatusWrapper;
 void link(const LinkState& link, const KobukiDriver& driver, const std::string& port, double link_timeout, Status& s);
-void battery(const LinkState& link, const conversions::BatteryThresholds& thresholds, Status& s);
+void battery(const LinkState& link, const convert::BatteryThresholds& thresholds, Status& s);
 void watchdog(const KobukiDriver& driver, double cmd_vel_timeout, double now, Status& s);
 void firmware(const KobukiDriver& driver, Status& s);
 void safety(const KobukiDriver& driver, Status& s);

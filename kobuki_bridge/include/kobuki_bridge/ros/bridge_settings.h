@@ -7,7 +7,7 @@
 
 #include <ros/node_handle.h>
 
-#include "kobuki_bridge/conversions.h"
+#include "kobuki_bridge/ros/conversions.h"
 #include "kobuki_bridge/kobuki_driver.h"
 
 namespace kobuki_bridge
@@ -21,8 +21,8 @@ struct BridgeSettings
   double link_timeout = 0.1;       ///< [s] no valid packet for longer: the link diagnostic is ERROR
   double reconnect_timeout = 1.0;  ///< [s] no valid packet for longer: close and reopen the port
   double retry_period = 0.5;       ///< [s] between attempts to open the port
-  conversions::Covariances covariances;
-  conversions::BatteryThresholds battery;
+  convert::Covariances covariances;
+  convert::BatteryThresholds battery;
   DriverConfig driver;
 };
 

@@ -18,9 +18,17 @@
 #include <string>
 #include <vector>
 
-namespace octomap_sink::conversions
+namespace octomap_sink::convert
 {
+/// A frame id as tf2 wants it: without leading '/' (tf1's global prefix; tf2 ids are relative).
+/// Every frame id from a parameter or a message goes through it. "/odom" -> "odom"; "/" -> "".
+std::string normaliseFrameId(const std::string& frame_id);
+
 /// The x, y, z floats of a PointCloud2, seen in place: what OccupancyMap::insertCloud() takes.
+/// Hand-written because copying costs more than the insertion: on 640x480 TUM fr1 frames at 0.10 m
+/// (octomap_sink_benchmark --input, CPU per frame, median of 80) the view plus insertion takes 2.5 ms,
+/// copying x y z out with sensor_msgs' PointCloud2ConstIterator first 5.5 ms, pcl::fromROSMsg into a
+/// pcl::PointCloud<PointXYZ> 11.1 ms; the map server gets 30 such clouds a second.
 struct CloudView
 {
   const float* xyz = nullptr;    ///< x of the first point, inside the message's data (not a copy)
@@ -71,4 +79,4 @@ visualization_msgs::MarkerArrayPtr toMarkerArray(const std::vector<OccupiedCells
                                                  const std_msgs::Header& header,
                                                  const std::string& ns = "occupied_cells");
 
-}  // namespace octomap_sink::conversions
+}  // namespace octomap_sink::convert
