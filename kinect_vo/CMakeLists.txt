@@ -135,3 +135,6 @@ endif()
 
 # The Kinect driver nodelet, the stand-in OpenNI2 plugin and their tests.
 include(cmake/kinect_driver.cmake)
+
+# The dataset recorder (camera frames plus the base's odometry, in the TUM format) and its rostest.
+include(cmake/recorder.cmake)

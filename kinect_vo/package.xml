@@ -46,6 +46,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
+  <test_depend>python3-opencv</test_depend>
 
   <depend>image_transport</depend>
   <depend>camera_info_manager</depend>

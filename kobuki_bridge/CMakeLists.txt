@@ -10,9 +10,8 @@ endif()
 
 set(KOBUKI_BRIDGE_CATKIN_DEPS
   roscpp nodelet pluginlib tf2 tf2_ros nav_msgs sensor_msgs geometry_msgs std_msgs std_srvs
-  rosgraph_msgs diagnostic_msgs diagnostic_updater actionlib actionlib_msgs cv_bridge message_filters)
+  rosgraph_msgs diagnostic_msgs diagnostic_updater actionlib actionlib_msgs)
 find_package(catkin REQUIRED COMPONENTS ${KOBUKI_BRIDGE_CATKIN_DEPS} message_generation)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_message_files(FILES SensorState.msg)
 add_service_files(FILES Unplug.srv SetHazards.srv)
@@ -25,7 +24,7 @@ catkin_package(
   CATKIN_DEPENDS ${KOBUKI_BRIDGE_CATKIN_DEPS} message_runtime
 )
 
-include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+include_directories(include ${catkin_INCLUDE_DIRS})
 
 # ROS-free core: protocol, packet finder, odometry, motion commands, safety, serial port, driver logic.
 add_library(kobuki_bridge_core
@@ -60,15 +59,6 @@ add_dependencies(kobuki_sim ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(kobuki_teleop_key src/teleop/kobuki_teleop_key.cpp)
 target_link_libraries(kobuki_teleop_key ${catkin_LIBRARIES})
 
-# The recorder writes its files through octomap_sink's ROS-free core (SafeFiles.h, the project's one atomic
-# writer); only it links that package, the bridge does not.
-find_package(octomap_sink REQUIRED)
-add_executable(kobuki_recorder src/recorder/kobuki_recorder_node.cpp src/recorder/tum_writer.cpp)
-target_include_directories(kobuki_recorder SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
-target_link_libraries(kobuki_recorder kobuki_bridge_conversions ${catkin_LIBRARIES} ${OpenCV_LIBRARIES}
-  ${octomap_sink_LIBRARIES})
-add_dependencies(kobuki_recorder ${PROJECT_NAME}_generate_messages_cpp)
-
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
 
@@ -84,18 +74,13 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   catkin_add_gtest(kobuki_bridge_ConversionsTest test/ConversionsTest.cpp)
   target_link_libraries(kobuki_bridge_ConversionsTest kobuki_bridge_conversions gtest_main)
-  catkin_add_gtest(kobuki_bridge_TumWriterTest test/recorder/TumWriterTest.cpp src/recorder/tum_writer.cpp)
-  target_include_directories(kobuki_bridge_TumWriterTest SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
-  target_link_libraries(kobuki_bridge_TumWriterTest ${catkin_LIBRARIES} ${OpenCV_LIBRARIES} ${octomap_sink_LIBRARIES}
-    gtest_main)
-
   # The packet-parser fuzz target (test/fuzz/packet_parser_fuzzer.*) runs with every other one from
   # test/fuzz/run_fuzzers.sh, registered in the root package.
 
   # rostests with the simulator
-  foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware recorder
+  foreach(rostest_file square_gyro_vs_encoder watchdog reconnect corrupted_stream safety_and_firmware
                        stop_on_exit clock_backwards invalid_limits mute_feedback)
-    add_rostest(test/rostest/${rostest_file}.test DEPENDENCIES kobuki_bridge_nodelets kobuki_sim kobuki_recorder)
+    add_rostest(test/rostest/${rostest_file}.test DEPENDENCIES kobuki_bridge_nodelets kobuki_sim)
   endforeach()
 endif()
 
@@ -103,7 +88,7 @@ install(TARGETS kobuki_bridge_core kobuki_sim_core kobuki_bridge_conversions kob
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS kobuki_sim kobuki_teleop_key kobuki_recorder
+install(TARGETS kobuki_sim kobuki_teleop_key
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -6,7 +6,7 @@
     Kobuki base bridge: a ROS-free serial protocol, odometry and motion-command core, a nodelet
     (odometry with gyro heading, TF, IMU, sensors, diagnostics, cmd_vel with watchdog, motion
     commands as an action), a simulator that speaks the real bytes on a pseudo-terminal, a keyboard
-    teleop node and a TUM-format RGB-D recorder.
+    teleop node. (The TUM-format RGB-D recorder is kinect_vo's dataset_recorder.)
   </description>
   <maintainer email="dev@example.com">kinect_vo developers</maintainer>
   <license>BSD</license>
@@ -28,10 +28,6 @@
   <depend>diagnostic_updater</depend>
   <depend>actionlib</depend>
   <depend>actionlib_msgs</depend>
-  <depend>cv_bridge</depend>
-  <depend>message_filters</depend>
-  <!-- only for the recorder: octomap_sink's core holds the project's atomic file writer -->
-  <depend>octomap_sink</depend>
 
   <build_depend>message_generation</build_depend>
   <build_export_depend>message_runtime</build_export_depend>
@@ -40,8 +36,6 @@
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
-  <test_depend>python3-numpy</test_depend>
-  <test_depend>python3-opencv</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

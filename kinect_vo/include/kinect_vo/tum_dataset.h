@@ -1,11 +1,17 @@
 #pragma once
-// Reading a TUM-format RGB-D directory (associations.txt, rgb/, depth/) with its dataset.yaml.
+// The package's one TUM-format module: reading a TUM-format RGB-D directory (dataset.yaml, associations.txt,
+// rgb/, depth/, odometry.txt), writing one (TumDatasetWriter, what the recorder records) and writing a
+// trajectory (formatTumTrajectory). ROS-free.
 
+#include <deque>
+#include <fstream>
 #include <istream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 
 #include "kinect_vo/depth_registration.h"
 #include "kinect_vo/rgbd_frame.h"
@@ -110,6 +116,64 @@ std::string readDatasetInfo(const std::string& path, DatasetInfo& info);
 
 /// The same from the file's text; `path` only names it in messages.
 std::string parseDatasetInfo(const std::string& text, const std::string& path, DatasetInfo& info);
+
+/// dataset.yaml's text for `info` in the schema parseDatasetInfo reads (plus `frames`, which it ignores):
+/// numbers in their shortest form that reads back to the same double, so parseDatasetInfo gives `info` back.
+/// The name loses control characters, quotes and backslashes (it is written in double quotes);
+/// groundtruth and depth_to_rgb are written only when set.
+std::string formatDatasetInfo(const DatasetInfo& info, int frames);
+
+/// The base's pose at `t` [s] from odometry in stamp order, interpolated between the two poses around `t`
+/// (the heading the short way round). Nothing when the odometry is empty, `t` is more than `tolerance` [s]
+/// before the first or after the last pose, or the poses around `t` are more than 2 `tolerance` apart (a
+/// gap). The result's stamp is `t`.
+std::optional<BaseOdometry> baseOdometryAt(const std::deque<BaseOdometry>& odometry, double t, double tolerance);
+
+/// Writes a TUM-style RGB-D directory as the recorder records it: rgb/ and depth/ PNGs (16-bit millimetres),
+/// rgb.txt, depth.txt, associations.txt, odometry.txt with the base pose per frame, and dataset.yaml
+/// (formatDatasetInfo: depth_scale 1000, depth_invalid 0). TumDataset and parseBaseOdometry read it back.
+/// Files are written through octomap_sink's SafeFiles (atomic, symlinks not followed).
+class TumDatasetWriter {
+ public:
+  ~TumDatasetWriter();
+
+  /// Creates `directory` (and rgb/, depth/) and the index files. Refuses a directory that already holds a
+  /// dataset.yaml (no silent overwrite) or where an index file exists (a planted symlink included).
+  /// false with `error` on failure.
+  bool open(const std::string& directory, const std::string& name, std::string& error);
+  bool isOpen() const { return open_; }
+
+  /// The camera for dataset.yaml (colour intrinsics); depth_registered_to_rgb: depth pixels align with colour.
+  /// Until it is set dataset.yaml carries only the image size of the first frame (and no focal length).
+  void setCamera(const CameraModel& camera, bool depth_registered_to_rgb);
+
+  /// Writes one frame. bgr: CV_8UC3 in OpenCV's BGR order; depth: CV_16UC1 [mm] or CV_32FC1 [m] (converted to
+  /// mm; NaN, inf, <= 0 and beyond 65.535 m become 0 = invalid); stamps [s] that a dataset may carry (see
+  /// kMaxDatasetStamp); `base` is the base's pose at t_rgb (finite; its stamp is not used, odometry.txt pairs
+  /// the pose with t_rgb). Images are written to disk, not kept. false with `error`, and nothing is indexed.
+  bool addFrame(double t_rgb, const cv::Mat& bgr, double t_depth, const cv::Mat& depth, const BaseOdometry& base,
+                std::string& error);
+
+  /// Rewrites dataset.yaml with the frame count (also done after every frame, so a killed recorder still
+  /// leaves a readable dataset) and closes the index files.
+  void close();
+
+  int frames() const { return frames_; }
+  const std::string& directory() const { return directory_; }
+
+  /// Depth PNG units per metre (16-bit millimetres) [1/m].
+  static constexpr double kDepthScale = 1000.0;
+
+ private:
+  bool writeYaml(std::string& error) const;
+
+  bool open_ = false;
+  std::string directory_;
+  DatasetInfo info_;
+  bool have_camera_ = false;  // setCamera was called (else dataset.yaml takes the first frame's size)
+  int frames_ = 0;
+  std::ofstream rgb_txt_, depth_txt_, associations_txt_, odometry_txt_;
+};
 
 /// One pose of a trajectory in the TUM format: a frame (e.g. the camera optical frame) in a fixed frame.
 struct TumPose {

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""The recorder end to end: synthetic RGB (rgb8), depth (16UC1 mm) and camera info at 30 Hz
+"""The dataset recorder end to end: synthetic RGB (rgb8), depth (16UC1 mm) and camera info at 30 Hz
 plus base odometry at 50 Hz go in; a dataset of max_frames frames comes out whose files, index
-lines, intrinsics and per-frame odometry match what was published."""
+lines, intrinsics and per-frame odometry match what was published, and which kinect_vo_tools.tum
+reads back (the Python reader of the same format)."""
 import math
 import os
 import shutil
@@ -14,9 +15,18 @@ import rostest
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 
-from kobuki_test_utils import wait_until
-
 W, H = 64, 48
+
+
+def wait_until(predicate, timeout, step=0.01):
+    """Polls predicate until it is true or timeout [s, wall clock] passes; returns its last value."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        value = predicate()
+        if value:
+            return value
+        time.sleep(step)
+    return predicate()
 
 
 def odom_at(stamp):
@@ -119,4 +129,4 @@ class RecorderTest(unittest.TestCase):
 
 if __name__ == '__main__':
     rospy.init_node('recorder_test')
-    rostest.rosrun('kobuki_bridge', 'recorder', RecorderTest)
+    rostest.rosrun('kinect_vo', 'dataset_recorder', RecorderTest)
