@@ -14,16 +14,12 @@ import sys
 
 import cv2
 
-
-def read_associations(path):
-    rows = []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("#") or not line.strip():
-                continue
-            t_rgb, rgb, t_depth, depth = line.split()[:4]
-            rows.append((t_rgb, rgb, t_depth, depth))
-    return rows
+REPO = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+try:
+    from kinect_vo_tools import tum
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+    from kinect_vo_tools import tum
 
 
 def main():
@@ -34,7 +30,7 @@ def main():
     parser.add_argument("--jpeg-quality", type=int, default=92)
     args = parser.parse_args()
 
-    rows = read_associations(os.path.join(args.src, "associations.txt"))[: args.frames]
+    rows = tum.read_associations(args.src, strict=True)[: args.frames]
     if not rows:
         sys.exit("no frames in " + args.src)
     os.makedirs(os.path.join(args.out, "rgb"), exist_ok=True)
@@ -49,9 +45,7 @@ def main():
         shutil.copyfile(os.path.join(args.src, depth), os.path.join(args.out, depth))
         out_rows.append((t_rgb, rgb_out, t_depth, depth))
 
-    with open(os.path.join(args.out, "associations.txt"), "w") as f:
-        f.write("# t_rgb rgb_file t_depth depth_file\n")
-        f.writelines(" ".join(r) + "\n" for r in out_rows)
+    tum.write_associations(args.out, out_rows)
     with open(os.path.join(args.out, "rgb.txt"), "w") as f:
         f.write("# timestamp filename\n")
         f.writelines(f"{r[0]} {r[1]}\n" for r in out_rows)
@@ -67,14 +61,10 @@ def main():
             elif line.strip() and first <= float(line.split()[0]) <= last:
                 g.write(line)
 
-    with open(os.path.join(args.src, "dataset.yaml")) as f, open(os.path.join(args.out, "dataset.yaml"), "w") as g:
-        for line in f:
-            if line.startswith("frames:"):
-                line = f"frames: {len(out_rows)}\n"
-            elif line.startswith("name:"):
-                line = f"name: {os.path.basename(os.path.normpath(args.out))}\n"
-            g.write(line)
-        g.write(f"# colour re-encoded as JPEG (quality {args.jpeg_quality}) by bags/make_sample.py; depth unchanged\n")
+    tum.derive_dataset_yaml(args.src, args.out,
+                            {"frames": len(out_rows), "name": os.path.basename(os.path.normpath(args.out))},
+                            [f"colour re-encoded as JPEG (quality {args.jpeg_quality}) by bags/make_sample.py; "
+                             "depth unchanged"])
     print(f"wrote {len(out_rows)} frames to {args.out}")
 
 

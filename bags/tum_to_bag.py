@@ -30,26 +30,26 @@ import cv2
 import numpy as np
 import rosbag
 import rospy
-import yaml
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 
+REPO = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+try:
+    from kinect_vo_tools import tum
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+    from kinect_vo_tools import tum
+
 FRAME_ID = "camera_rgb_optical_frame"
-
-
-def read_rows(path):
-    with open(path) as f:
-        return [line.split() for line in f if line.strip() and not line.startswith("#")]
 
 
 def camera_info(info, stamp, seq):
     msg = CameraInfo()
     msg.header.stamp, msg.header.seq, msg.header.frame_id = stamp, seq, FRAME_ID
-    msg.width, msg.height = int(info.get("width", 640)), int(info.get("height", 480))
-    fx, fy, cx, cy = (float(info[k]) for k in ("fx", "fy", "cx", "cy"))
+    msg.width, msg.height = info["width"], info["height"]
+    fx, fy, cx, cy = (info[k] for k in ("fx", "fy", "cx", "cy"))
     msg.distortion_model = "plumb_bob"
-    distortion = [float(d) for d in (info.get("distortion") or [])]
-    msg.D = (distortion + [0.0] * 5)[:5]  # k1 k2 p1 p2 k3
+    msg.D = list(info["distortion"])  # k1 k2 p1 p2 k3
     msg.K = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
     msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     msg.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
@@ -75,14 +75,15 @@ def main():
     parser.add_argument("--raw", action="store_true", help="sensor_msgs/Image instead of compressed")
     args = parser.parse_args()
 
-    with open(os.path.join(args.src, "dataset.yaml")) as f:
-        info = yaml.safe_load(f)
-    scale = float(info.get("depth_scale", 5000.0))
-    invalid = info.get("depth_invalid", 0)
-    invalid = [int(v) for v in (invalid if isinstance(invalid, list) else [invalid])]
-    if not info.get("depth_registered_to_rgb", True):
+    try:
+        info = tum.read_dataset_info(args.src)
+    except tum.DatasetError as error:
+        sys.exit(str(error))
+    scale = info["depth_scale"]
+    invalid = info["depth_invalid"]
+    if not info["depth_registered_to_rgb"]:
         sys.exit("depth is not registered to colour in this dataset: the bag would claim it is")
-    rows = read_rows(os.path.join(args.src, "associations.txt"))[args.start:]
+    rows = tum.read_associations(args.src, strict=True)[args.start:]
     if args.frames > 0:
         rows = rows[: args.frames]
     if not rows:

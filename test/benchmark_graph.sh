@@ -56,7 +56,9 @@ if [ "$LOOPS" -eq 0 ]; then
   echo "logs and per-run results in $OUT"
   exit 0
 fi
-FRAMES=$(grep -vc '^#' "$DATASET/associations.txt")
+# The frames the player reads, by the C++ reader's rules (kinect_vo_tools.tum).
+FRAMES=$("$PY" -c 'import sys; from kinect_vo_tools import tum; print(len(tum.read_associations(sys.argv[1])))' \
+  "$DATASET")
 echo "== manager memory over $LOOPS loops of $(basename "$DATASET") ($FRAMES frames per loop) at 30 Hz, time running forward"
 PORT=$(free_port)
 export ROS_MASTER_URI="http://localhost:$PORT"
@@ -69,10 +71,11 @@ LAUNCH_PID=$!
 import os, sys, time, xmlrpc.client
 import rosgraph, rospy
 from kinect_vo_msgs.msg import VoStatus
+from kinect_vo_tools import tum
 from std_msgs.msg import Bool
 
 dataset, loops = sys.argv[1], int(sys.argv[2])
-stamps = [float(l.split()[0]) for l in open(os.path.join(dataset, "associations.txt")) if not l.startswith("#")]
+stamps = [a.rgb_stamp for a in tum.read_associations(dataset)]
 pass_length = stamps[-1] - stamps[0] + (stamps[-1] - stamps[0]) / max(1, len(stamps) - 1)
 rospy.init_node("benchmark_memory", anonymous=True)
 master = rosgraph.Master("/benchmark_memory")

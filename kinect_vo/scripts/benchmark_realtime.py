@@ -27,10 +27,10 @@ import sys
 import tempfile
 
 try:
-    from kinect_vo_tools import benchmarking
+    from kinect_vo_tools import benchmarking, tum
 except ImportError:  # running from the source tree
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), "..", "src"))
-    from kinect_vo_tools import benchmarking
+    from kinect_vo_tools import benchmarking, tum
 
 HERE = os.path.dirname(os.path.realpath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
@@ -122,7 +122,7 @@ def warmup(dataset, out_root, config, frames):
 
 def memory(dataset, out_root, config, frames, every):
     """RSS over `frames` frames of the looped sequence, unpaced, map on."""
-    per_loop = len([l for l in open(os.path.join(dataset, "associations.txt")) if l.strip() and l[0] != "#"])
+    per_loop = len(tum.read_associations(dataset))  # the frames the runner reads, by the same rules
     loops = max(2, math.ceil(frames / per_loop))
     out = os.path.join(out_root, "memory")
     summary = benchmarking.run_runner(dataset, out, ["--config", config, "--preload", "--loops", str(loops),

@@ -20,6 +20,11 @@ import cv2
 import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+try:
+    from kinect_vo_tools import tum
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+    from kinect_vo_tools import tum
 # Real frames to derive the corpus from: the sample shipped in bags/, or the longer shared sequence beside the repo.
 SAMPLE_SEQUENCE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
 SHARED_SEQUENCE = os.path.join(os.path.dirname(REPO), "shared", "data", "tum_fr1_rpy_a")
@@ -41,20 +46,13 @@ UNUSABLE = {"states": ["LOST", "REJECTED", "SKIPPED"], "integrate": False}
 DEGRADED = {"states": [], "integrate": True}  # any state; if tracked, the pose must stay near the clean run's
 
 
-def read_rows(path):
-    with open(path) as f:
-        return [line.split() for line in f if line.strip() and not line.startswith("#")]
-
-
 class Source:
     def __init__(self, directory, frames):
         self.dir = os.path.abspath(directory)
-        self.rows = read_rows(os.path.join(self.dir, "associations.txt"))[:frames]
+        self.rows = tum.read_associations(self.dir, strict=True)[:frames]
         if len(self.rows) < 20:
             sys.exit(f"{directory}: need at least 20 frames, found {len(self.rows)}")
-        self.yaml = open(os.path.join(self.dir, "dataset.yaml")).read()
-        scale = [l.split(":", 1)[1].split("#")[0] for l in self.yaml.splitlines() if l.startswith("depth_scale:")]
-        self.depth_scale = float(scale[0]) if scale else 1000.0
+        self.depth_scale = tum.read_dataset_info(self.dir)["depth_scale"]
         self.t0 = float(self.rows[0][0])
 
     def __len__(self):
@@ -89,7 +87,7 @@ class KindWriter:
         # ros_only: the files are clean, the fault exists only in the messages the player makes of them.
         self.meta = {"kind": kind, "description": description, "expect": expect, "frames": [], "run": "ok",
                      "ros_only": ros_only}
-        self.yaml = source.yaml
+        self.yaml_changes = {}  # dataset.yaml is the source's with these keys set (tum.derive_dataset_yaml)
 
     def _link(self, path, sub, name):
         rel = os.path.join(sub, name + os.path.splitext(path)[1])
@@ -135,8 +133,7 @@ class KindWriter:
             f.write(f"# fault-injection corpus, kind {self.kind}: t_rgb rgb t_depth depth\n")
             for fr in self.meta["frames"]:
                 f.write(f"{fr['stamp']:.6f} {fr['rgb']} {fr['stamp']:.6f} {fr['depth']}\n")
-        with open(os.path.join(self.dir, "dataset.yaml"), "w") as f:
-            f.write(self.yaml)
+        tum.derive_dataset_yaml(self.src.dir, self.dir, self.yaml_changes)
         with open(os.path.join(self.dir, "fault.json"), "w") as f:
             json.dump(self.meta, f, indent=1)
         return self.dir
@@ -402,8 +399,7 @@ def build_kinds(src, spacing):
         w = KindWriter(src, out, "intrinsics_zero", "dataset.yaml with fx = fy = 0 (every frame unusable)", UNUSABLE)
         for i in range(min(n, 10)):
             w.add(i, bad=True)
-        w.yaml = "\n".join("fx: 0.0" if l.startswith("fx:") else "fy: 0.0" if l.startswith("fy:") else l
-                           for l in src.yaml.splitlines()) + "\n"
+        w.yaml_changes = {"fx": "0.0", "fy": "0.0"}
         w.meta["run"] = "refused"  # the offline runner must refuse the directory with a message, not crash
         return w
     k["intrinsics_zero"] = k_zero_dataset

@@ -23,8 +23,13 @@ import rostest
 from kinect_vo_msgs.msg import VoStatus
 from nav_msgs.msg import Odometry
 
-SAMPLE = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "bags",
-                      "tum_fr1_rpy_sample")
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SAMPLE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
+try:
+    from kinect_vo_tools import tum
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+    from kinect_vo_tools import tum
 LOSS = range(30, 45)
 SPEED = 0.3  # [m/s] of the base
 
@@ -32,17 +37,17 @@ SPEED = 0.3  # [m/s] of the base
 class MotionPrior(unittest.TestCase):
     def test_lost_frames_follow_the_base(self):
         data = tempfile.mkdtemp(prefix="motion_prior_")
-        rows = [l.split() for l in open(os.path.join(SAMPLE, "associations.txt")) if l.strip() and l[0] != "#"]
+        rows = tum.read_associations(SAMPLE, strict=True)
         os.makedirs(os.path.join(data, "depth"))
         os.symlink(os.path.join(SAMPLE, "rgb"), os.path.join(data, "rgb"))
         shutil.copy(os.path.join(SAMPLE, "dataset.yaml"), os.path.join(data, "dataset.yaml"))
         cv2.imwrite(os.path.join(data, "depth", "none.png"), np.zeros((480, 640), np.uint16))
-        with open(os.path.join(data, "associations.txt"), "w") as f:
-            for i, r in enumerate(rows):
-                if i not in LOSS:
-                    os.symlink(os.path.join(SAMPLE, r[3]), os.path.join(data, r[3]))
-                f.write(f"{r[0]} {r[1]} {r[2]} {'depth/none.png' if i in LOSS else r[3]}\n")
-        t0 = float(rows[0][0])
+        for i, r in enumerate(rows):
+            if i not in LOSS:
+                os.symlink(os.path.join(SAMPLE, r.depth), os.path.join(data, r.depth))
+        tum.write_associations(data, [r._replace(depth="depth/none.png") if i in LOSS else r
+                                      for i, r in enumerate(rows)], header="")
+        t0 = rows[0].rgb_stamp
         with open(os.path.join(data, "odometry.txt"), "w") as f:
             f.write("# t x y theta: the base driving straight on at 0.3 m/s\n")
             for k in range(0, 400):  # 100 Hz, beyond the last frame

@@ -21,22 +21,17 @@ import sys
 import cv2
 import numpy as np
 
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+try:
+    from kinect_vo_tools import tum
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+    from kinect_vo_tools import tum
+
 DEPTH_NOISE_K = 1.6e-3   # [1/m]: sigma_z = K * z^2 [m]
 DROPOUT = 0.02           # [-] fraction of valid depth pixels lost per frame
 RGB_NOISE = 3.0          # [grey levels] per channel
 RATE = 30.0              # [Hz]
-
-
-def read_rows(path):
-    with open(path) as f:
-        return [line.split() for line in f if line.strip() and not line.startswith("#")]
-
-
-def depth_scale_of(yaml_text):
-    for line in yaml_text.splitlines():
-        if line.startswith("depth_scale:"):
-            return float(line.split(":", 1)[1].split("#")[0])
-    return 1000.0
 
 
 def noisy_depth(depth_m, rng):
@@ -49,17 +44,15 @@ def noisy_depth(depth_m, rng):
 
 def make(source, out, frames, source_frame=0, seed=1):
     """Writes the static sequence as a TUM directory at `out`; returns `out`."""
-    rows = read_rows(os.path.join(source, "associations.txt"))
-    yaml_text = open(os.path.join(source, "dataset.yaml")).read()
-    scale = depth_scale_of(yaml_text)
+    rows = tum.read_associations(source, strict=True)
+    scale = tum.read_dataset_info(source)["depth_scale"]
     rgb = cv2.imread(os.path.join(source, rows[source_frame][1]), cv2.IMREAD_COLOR).astype(np.float32)
     depth = cv2.imread(os.path.join(source, rows[source_frame][3]), cv2.IMREAD_ANYDEPTH).astype(np.float32) / scale
     if os.path.exists(out):
         shutil.rmtree(out)
     os.makedirs(os.path.join(out, "rgb"))
     os.makedirs(os.path.join(out, "depth"))
-    with open(os.path.join(out, "dataset.yaml"), "w") as f:
-        f.write(yaml_text)
+    tum.derive_dataset_yaml(source, out)
     rng = np.random.default_rng(seed)
     with open(os.path.join(out, "associations.txt"), "w") as assoc:
         assoc.write(f"# static: frame {source_frame} of {os.path.basename(os.path.abspath(source))} re-noised\n")

@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 
 import cv2
 import numpy as np
@@ -14,6 +15,8 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 SAMPLE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
+sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+from kinect_vo_tools import tum  # noqa: E402  (needs the path above)
 FRAMES = 30
 TRACKED = ("TRACKING", "STATIC", "RECOVERED")
 
@@ -106,8 +109,7 @@ def test_rejected_frames_stay_out_of_the_map_and_no_map_writes_none(tmp_path):
     # whose frame 7 has no depth file (unreadable, never reaches the stages); with --map-resolution 0.2.
     data = tmp_path / "data"
     shutil.copytree(SAMPLE, data)
-    with open(data / "associations.txt") as f:
-        rows = [line.split() for line in f if line.strip() and not line.startswith("#")]
+    rows = tum.read_associations(str(data), strict=True)
     cv2.imwrite(str(data / rows[4][3]), np.zeros((480, 640), np.uint16))
     os.remove(data / rows[7][3])
     out = tmp_path / "coarse"

@@ -6,6 +6,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 
 import cv2
 import numpy as np
@@ -13,6 +14,8 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 SAMPLE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
+sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+from kinect_vo_tools import tum  # noqa: E402  (needs the path above)
 FRAMES = 30
 
 
@@ -24,6 +27,7 @@ def runner():
 
 
 def read_rows(path):
+    """The rows of a trajectory file (t tx ty tz qx qy qz qw)."""
     with open(path) as f:
         return [line.split() for line in f if line.strip() and not line.startswith("#")]
 
@@ -31,7 +35,7 @@ def read_rows(path):
 @pytest.fixture
 def broken_dataset(tmp_path):
     """The first FRAMES sample frames, with one kind of corruption each at known indices."""
-    rows = read_rows(os.path.join(SAMPLE, "associations.txt"))[:FRAMES]
+    rows = tum.read_associations(SAMPLE, strict=True)[:FRAMES]
     data = tmp_path / "data"
     (data / "rgb").mkdir(parents=True)
     (data / "depth").mkdir()
@@ -108,14 +112,11 @@ def test_unusable_arguments_exit_2_with_a_message(tmp_path):
 
 def small_dataset(tmp_path, frames=12, name="sample", extra_lines=()):
     """The first `frames` sample frames, with `extra_lines` appended to associations.txt."""
-    rows = read_rows(os.path.join(SAMPLE, "associations.txt"))[:frames]
+    rows = tum.read_associations(SAMPLE, strict=True)[:frames]
     data = tmp_path / "small"
     (data / "rgb").mkdir(parents=True)
     (data / "depth").mkdir()
-    with open(os.path.join(SAMPLE, "dataset.yaml")) as f:
-        yaml = [l for l in f if not l.startswith("name:")]
-    with open(data / "dataset.yaml", "w") as f:
-        f.write("name: %s\n" % name + "".join(yaml))
+    tum.derive_dataset_yaml(SAMPLE, str(data), {"name": name})
     for _, rgb, _, depth in rows:
         shutil.copy(os.path.join(SAMPLE, rgb), data / rgb)
         shutil.copy(os.path.join(SAMPLE, depth), data / depth)
@@ -138,7 +139,7 @@ def test_frames_zero_is_refused_not_a_crash(tmp_path):
 def test_negative_stamps_and_paths_leaving_the_dataset_are_skipped(tmp_path):
     # Before: a negative stamp reached ros::Time in the player's thread (the manager died) and '..' paths were
     # opened as given. Now both lines are skipped with the reason and the run goes on.
-    first = read_rows(os.path.join(SAMPLE, "associations.txt"))[0]
+    first = tum.read_associations(SAMPLE, strict=True)[0]
     secret = tmp_path / "secret.png"
     shutil.copy(os.path.join(SAMPLE, first[1]), secret)
     data, rows = small_dataset(tmp_path, extra_lines=(

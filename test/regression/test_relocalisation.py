@@ -19,6 +19,7 @@ SOURCE = os.path.join(os.path.dirname(REPO), "shared", "data", "tum_fr1_rpy_a")
 FIRST_PASS, CORRUPTED, SECOND_PASS = 101, 30, 51
 sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
 from kinect_vo_tools import trajectory_metrics as tm  # noqa: E402
+from kinect_vo_tools import tum  # noqa: E402
 
 # Against the motion capture. One rigid transform takes the estimate's world (its first camera) to the motion
 # capture's, fitted on the first pass only (orientation: the rotation closest to every pose's; position: the mean
@@ -43,7 +44,7 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path, corruption):
         if os.environ.get("CI") == "true":
             pytest.fail(f"CI: {SOURCE} missing")
         pytest.skip(f"{SOURCE} not present")
-    rows = [line.split() for line in open(os.path.join(SOURCE, "associations.txt")) if not line.startswith("#")]
+    rows = tum.read_associations(SOURCE, strict=True)
     data = tmp_path / "data"
     (data / "depth").mkdir(parents=True)
     os.symlink(os.path.join(SOURCE, "rgb"), data / "rgb")
@@ -56,9 +57,9 @@ def test_relocalises_within_10_frames_at_the_known_pose(tmp_path, corruption):
     bad = {"no_depth": (rows[FIRST_PASS][1], "depth/none.png"), "black_colour": ("depth/black.png", rows[FIRST_PASS][3])}
     sequence += [bad[corruption]] * CORRUPTED
     sequence += [(r[1], r[3]) for r in rows[:SECOND_PASS]]
-    with open(data / "associations.txt", "w") as f:
-        for i, (rgb, depth) in enumerate(sequence):  # time keeps running forward through the revisit
-            f.write(f"{i / 30.0:.6f} {rgb} {i / 30.0:.6f} {depth}\n")
+    # Time keeps running forward through the revisit.
+    tum.write_associations(str(data), [(f"{i / 30.0:.6f}", rgb, f"{i / 30.0:.6f}", depth)
+                                       for i, (rgb, depth) in enumerate(sequence)], header="")
 
     out = tmp_path / "out"
     run = subprocess.run([runner(), "--dataset", str(data), "--out", str(out), "--quiet"], capture_output=True,

@@ -6,11 +6,14 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
+sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+from kinect_vo_tools import tum  # noqa: E402  (needs the path above)
 SHARED_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
 
 # (sequence, configuration, depth registration) -> measured (ATE RMSE [m], RPE translation [m/s], RPE rotation
@@ -46,8 +49,7 @@ def test_accuracy_within_regression_limits(sequence, config, registration):
         assert run.returncode == 0, run.stderr
         with open(os.path.join(out, "summary.json")) as f:
             summary = json.load(f)
-        frames = sum(1 for line in open(os.path.join(dataset, "associations.txt"))
-                     if line.strip() and not line.startswith("#"))
+        frames = len(tum.read_associations(dataset))  # the frames the runner reads, by the same rules
         # Every frame accounted for: one pose per readable frame, none lost on these sequences.
         assert summary["frames_in"] == frames
         assert summary["poses_written"] == frames

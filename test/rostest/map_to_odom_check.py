@@ -21,8 +21,13 @@ import rostest
 from nav_msgs.msg import Odometry
 from tf2_msgs.msg import TFMessage
 
-SAMPLE = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "bags",
-                      "tum_fr1_rpy_sample")
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SAMPLE = os.path.join(REPO, "bags", "tum_fr1_rpy_sample")
+try:
+    from kinect_vo_tools import tum
+except ImportError:  # running from the source tree
+    sys.path.insert(0, os.path.join(REPO, "kinect_vo", "src"))
+    from kinect_vo_tools import tum
 
 
 def matrix(translation, rotation):
@@ -40,8 +45,7 @@ class MapToOdom(unittest.TestCase):
         data = tempfile.mkdtemp(prefix="map_to_odom_")
         for name in os.listdir(SAMPLE):
             os.symlink(os.path.join(SAMPLE, name), os.path.join(data, name))
-        with open(os.path.join(SAMPLE, "associations.txt")) as f:
-            stamps = [float(l.split()[0]) for l in f if l.strip() and not l.startswith("#")]
+        stamps = [a.rgb_stamp for a in tum.read_associations(SAMPLE, strict=True)]
         with open(os.path.join(data, "odometry.txt"), "w") as f:
             f.write("# t x y theta: the base creeping forward and turning slowly\n")
             for i, t in enumerate(stamps):

@@ -32,6 +32,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_scene as sim  # noqa: E402
 
 REPO_ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+sys.path.insert(0, os.path.join(REPO_ROOT, "kinect_vo", "src"))
+from kinect_vo_tools import tum  # noqa: E402  (needs the path above)
 LEAD_IN = 6.0          # [s] still at the start: roslaunch, the nodelets and the subscriptions come up meanwhile
 LEAD_OUT = 1.5         # [s] still at the end: the last motion is seen settled
 SCRIPT_RATE = 100.0    # [Hz] of base_script.txt / base_groundtruth.txt
@@ -115,8 +117,7 @@ def write_colour_signatures(out: str, pixels: np.ndarray) -> None:
     """frame_signatures_rgb.npy: the green values at `pixels` of every colour image as a decoder reads it back
     (the JPEG's, not the rendered ones), in associations.txt's order. The colour noise makes them unique per
     frame: still frames differ from each other in about a third of the pixels."""
-    with open(os.path.join(out, "associations.txt")) as f:
-        names = [line.split()[1] for line in f if line.strip() and not line.startswith("#")]
+    names = [a.rgb for a in tum.read_associations(out, strict=True)]
     signatures = np.zeros((len(names), len(pixels)), np.uint8)
     for i, name in enumerate(names):
         signatures[i] = cv2.imread(os.path.join(out, name), cv2.IMREAD_COLOR)[:, :, 1].reshape(-1)[pixels]
@@ -181,14 +182,13 @@ def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
                               ("groundtruth.txt", gt, "# timestamp tx ty tz qx qy qz qw (camera optical frame)")):
         with open(os.path.join(out, fname), "w") as f:
             f.write(header + "\n" + head + "\n" + "\n".join(rows) + "\n")
-    with open(os.path.join(out, "dataset.yaml"), "w") as f:
-        f.write(f"# simulated TurtleBot 2 Kinect v1, scenario {name} (rendered by test/sim/render_scenario.py)\n"
-                f"name: sim_{name}{'_short' if short else ''}\nframes: {frames}\nwidth: {sim.WIDTH}\n"
-                f"height: {sim.HEIGHT}\nfx: {sim.FX:.6f}\nfy: {sim.FY:.6f}\ncx: {sim.CX:.6f}\ncy: {sim.CY:.6f}\n"
-                "distortion: [0.0, 0.0, 0.0, 0.0, 0.0]\n"
-                "depth_scale: 1000.0        # depth PNG value / depth_scale = metres\n"
-                "depth_invalid: 0\ndepth_registered_to_rgb: true\n"
-                "groundtruth: groundtruth.txt   # exact: camera optical frame in the world, TUM format\n")
+    tum.write_dataset_yaml(out, {"name": f"sim_{name}{'_short' if short else ''}", "frames": frames,
+                                 "width": sim.WIDTH, "height": sim.HEIGHT, "fx": sim.FX, "fy": sim.FY, "cx": sim.CX,
+                                 "cy": sim.CY, "distortion": [0.0] * 5, "depth_scale": 1000.0, "depth_invalid": 0,
+                                 "depth_registered_to_rgb": True, "groundtruth": "groundtruth.txt"},
+                           header=[f"simulated TurtleBot 2 Kinect v1, scenario {name} (rendered by "
+                                   "test/sim/render_scenario.py)"],
+                           comments={"groundtruth": "exact: camera optical frame in the world, TUM format"})
     script_t = np.arange(0.0, traj.times[-1] + 1e-9, 1.0 / SCRIPT_RATE)
     base = traj.at(script_t)
     x0, y0, th0 = base[0]

@@ -29,6 +29,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "..", "kinect_vo", "src"))
 import render_scenario  # noqa: E402
 import sim_evaluate  # noqa: E402
 from kinect_vo_tools import trajectory_metrics as tm  # noqa: E402
+from kinect_vo_tools import tum  # noqa: E402
 
 FIRST_FRAME = 150
 # 36 frames in bursts of 6 over the first 2 s of the turn (it starts at frame 180), as a loaded host drops them.
@@ -54,15 +55,12 @@ def runner():
 def replay(scenario, out, pairs):
     """kinect_vo_offline over the (colour frame, depth frame) pairs; returns (heading error [deg], states by
     frame)."""
-    with open(os.path.join(scenario, "associations.txt")) as f:
-        rows = [line.split() for line in f if line.strip() and not line.startswith("#")]
+    rows = tum.read_associations(scenario, strict=True)
     data = os.path.join(out, "data")
     os.makedirs(data)
     for name in ("rgb", "depth", "dataset.yaml"):
         os.symlink(os.path.join(scenario, name), os.path.join(data, name))
-    with open(os.path.join(data, "associations.txt"), "w") as f:
-        for colour, depth in pairs:
-            f.write(f"{rows[colour][0]} {rows[colour][1]} {rows[depth][2]} {rows[depth][3]}\n")
+    tum.write_associations(data, [rows[colour][:2] + rows[depth][2:] for colour, depth in pairs], header="")
     result = os.path.join(out, "result")
     proc = subprocess.run([runner(), "--dataset", data, "--out", result, "--quiet"], capture_output=True,
                           text=True, timeout=900)

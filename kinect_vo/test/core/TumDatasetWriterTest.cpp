@@ -228,6 +228,43 @@ TEST(TumDatasetWriter, FormatDatasetInfoParsesBackToTheSameInfo) {
   expectSameInfo(back, info);
 }
 
+// The same info and text as CPP_FORMATTED in kinect_vo/test/python/test_tum.py: the Python module's
+// format_dataset_yaml writes what formatDatasetInfo writes.
+TEST(TumDatasetWriter, FormatDatasetInfoMatchesThePythonWriter) {
+  DatasetInfo info;
+  info.name = "kitchen";
+  info.camera.width = 640;
+  info.camera.height = 480;
+  info.camera.fx = 517.306408;
+  info.camera.fy = 516.469215;
+  info.camera.cx = 318.643040;
+  info.camera.cy = 255.0;
+  info.camera.distortion = {0.262383, -0.953104, 0.0, 0.002628, 1.163314};
+  info.depth.depth_scale = 5000.0;
+  info.depth.invalid_values = {0, 65535};
+  info.depth_registered_to_rgb = false;
+  info.has_depth_to_rgb = true;
+  info.depth_to_rgb.scale = 0.95;
+  info.depth_to_rgb.shift_u = -3.5;
+  info.depth_to_rgb.shift_v = 2.0;
+  info.groundtruth = "groundtruth.txt";
+  EXPECT_EQ(formatDatasetInfo(info, 3),
+            "name: \"kitchen\"\n"
+            "frames: 3\n"
+            "width: 640\n"
+            "height: 480\n"
+            "fx: 517.306408\n"
+            "fy: 516.469215\n"
+            "cx: 318.64304\n"
+            "cy: 255\n"
+            "distortion: [0.262383, -0.953104, 0, 0.002628, 1.163314]   # k1 k2 p1 p2 k3\n"
+            "depth_scale: 5000   # depth PNG value / depth_scale = metres\n"
+            "depth_invalid: [0, 65535]\n"
+            "depth_registered_to_rgb: false\n"
+            "depth_to_rgb: {scale: 0.95, shift_u: -3.5, shift_v: 2}\n"
+            "groundtruth: \"groundtruth.txt\"\n");
+}
+
 TEST(TumDatasetWriter, RefusesToOverwriteADataset) {
   const fs::path dir = freshDirectory("overwrite");
   {
