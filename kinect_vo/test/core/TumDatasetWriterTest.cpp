@@ -76,6 +76,7 @@ void expectSameInfo(const DatasetInfo& a, const DatasetInfo& b) {
   EXPECT_EQ(a.depth_registered_to_rgb, b.depth_registered_to_rgb);
   EXPECT_EQ(a.groundtruth, b.groundtruth);
   EXPECT_EQ(a.has_depth_to_rgb, b.has_depth_to_rgb);
+  if (!a.has_depth_to_rgb || !b.has_depth_to_rgb) return;  // the mapping's values mean nothing then
   EXPECT_EQ(a.depth_to_rgb.scale, b.depth_to_rgb.scale);
   EXPECT_EQ(a.depth_to_rgb.shift_u, b.depth_to_rgb.shift_u);
   EXPECT_EQ(a.depth_to_rgb.shift_v, b.depth_to_rgb.shift_v);

@@ -9,9 +9,11 @@ import shutil
 import time
 import unittest
 
+import cv2
 import numpy as np
 import rospy
 import rostest
+from kinect_vo_tools import tum
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 
@@ -88,30 +90,36 @@ class RecorderTest(unittest.TestCase):
 
         self.assertTrue(wait_until(lambda: self.count_frames(out) >= frames, 5.0), 'dataset.yaml never reached frames')
         lines = lambda name: [l.split() for l in open(os.path.join(out, name)) if l.strip() and not l.startswith('#')]
-        assoc = lines('associations.txt')
-        odom = lines('odometry.txt')
+        # Read by the Python module with the C++ reader's rules: no line may be skipped.
+        assoc = tum.read_associations(out, strict=True)
+        with open(os.path.join(out, 'odometry.txt')) as f:
+            odom, skipped, problem = tum.parse_base_odometry(f)
+        self.assertEqual(skipped, 0, problem)
         self.assertEqual(len(assoc), frames)
         self.assertEqual(len(odom), frames)
         self.assertEqual(len(lines('rgb.txt')), frames)
         self.assertEqual(len(lines('depth.txt')), frames)
-        for (t_rgb, rgb_file, t_depth, depth_file), (t_odom, x, y, theta) in zip(assoc, odom):
-            self.assertEqual(t_rgb, t_odom)
-            self.assertTrue(os.path.exists(os.path.join(out, rgb_file)))
-            self.assertTrue(os.path.exists(os.path.join(out, depth_file)))
-            self.assertLess(abs(float(t_rgb) - float(t_depth)), 0.02)
+        for a, o in zip(assoc, odom):
+            self.assertEqual(a.rgb_stamp, o.stamp)
+            self.assertTrue(os.path.exists(os.path.join(out, a.rgb)))
+            self.assertTrue(os.path.exists(os.path.join(out, a.depth)))
+            self.assertLess(abs(a.rgb_stamp - a.depth_stamp), 0.02)
             # the pose interpolated at the frame time matches the published trajectory
-            t = float(t_rgb) - START
-            self.assertAlmostEqual(float(x), 0.2 * t, delta=0.002)
-            self.assertAlmostEqual(float(theta), 0.1 * t, delta=0.002)
-        yaml = open(os.path.join(out, 'dataset.yaml')).read()
-        for key in ('frames: %d' % frames, 'width: %d' % W, 'height: %d' % H, 'fx: 50', 'fy: 51', 'cx: 31.5',
-                    'cy: 23.5', 'distortion: [0.1, 0, 0, 0, 0]', 'depth_scale: 1000', 'depth_invalid: 0',
-                    'depth_registered_to_rgb: true'):
-            self.assertIn(key, yaml)
-        import cv2
-        png = cv2.imread(os.path.join(out, assoc[0][1]), cv2.IMREAD_UNCHANGED)
+            t = a.rgb_stamp - START
+            self.assertAlmostEqual(o.x, 0.2 * t, delta=0.002)
+            self.assertAlmostEqual(o.theta, 0.1 * t, delta=0.002)
+        info = tum.read_dataset_info(out)
+        self.assertEqual((info['name'], info['frames'], info['width'], info['height']), ('recorder_test', frames, W, H))
+        self.assertEqual((info['fx'], info['fy'], info['cx'], info['cy']), (50.0, 51.0, 31.5, 23.5))
+        self.assertEqual(info['distortion'], [0.1, 0.0, 0.0, 0.0, 0.0])
+        self.assertEqual((info['depth_scale'], info['depth_invalid'], info['depth_registered_to_rgb']),
+                         (1000.0, [0], True))
+        # The C++ writer and the Python one write the same text for the same dataset.
+        with open(os.path.join(out, 'dataset.yaml')) as f:
+            self.assertEqual(f.read(), tum.format_dataset_yaml(info))
+        png = cv2.imread(os.path.join(out, assoc[0].rgb), cv2.IMREAD_UNCHANGED)
         self.assertEqual(tuple(png[0, 0]), (0, 0, 200))  # OpenCV reads BGR: red stays red
-        d = cv2.imread(os.path.join(out, assoc[0][3]), cv2.IMREAD_UNCHANGED)
+        d = cv2.imread(os.path.join(out, assoc[0].depth), cv2.IMREAD_UNCHANGED)
         self.assertEqual(d.dtype, np.uint16)
         self.assertEqual(int(d[5, 5]), 1234)
         shutil.rmtree(out, ignore_errors=True)
@@ -119,14 +127,11 @@ class RecorderTest(unittest.TestCase):
     @staticmethod
     def count_frames(out):
         try:
-            for line in open(os.path.join(out, 'dataset.yaml')):
-                if line.startswith('frames:'):
-                    return int(line.split(':')[1])
-        except (OSError, ValueError):
-            pass
-        return 0
+            return tum.read_dataset_info(out)['frames'] or 0
+        except tum.DatasetError:  # not there yet, or still without the camera
+            return 0
 
 
 if __name__ == '__main__':
     rospy.init_node('recorder_test')
-    rostest.rosrun('kinect_vo', 'dataset_recorder', RecorderTest)
+    rostest.rosrun('kinect_vo', 'recorder', RecorderTest)
