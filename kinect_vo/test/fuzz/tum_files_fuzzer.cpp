@@ -1,9 +1,9 @@
 // libFuzzer target: the TUM dataset files a user or a download hands the offline runner and the DatasetPlayer:
 // dataset.yaml (parseDatasetInfo), associations.txt (parseAssociations) and odometry.txt (parseBaseOdometry);
 // the first byte picks the file, the rest is its text. Invariants: nothing throws; an accepted dataset.yaml
-// gives a camera that validates and a positive finite depth scale; every accepted association has stamps that
-// ros::Time can hold and image paths that are relative without '..'; accepted odometry is finite and in stamp
-// order.
+// gives a camera that validates and a positive finite depth scale, and formatDatasetInfo writes it so that it
+// reads back to the same numbers; every accepted association has stamps that ros::Time can hold and image
+// paths that are relative without '..'; accepted odometry is finite and in stamp order.
 
 #include <cmath>
 #include <cstdio>
@@ -39,6 +39,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       check(info.camera.validate().empty());
       check(info.depth.depth_scale > 0.0 && std::isfinite(info.depth.depth_scale));
       for (int v : info.depth.invalid_values) check(v >= 0 && v <= 65535);
+      // What the writer makes of an accepted file reads back to the same numbers (names may lose quotes).
+      kinect_vo::DatasetInfo back;
+      check(kinect_vo::parseDatasetInfo(kinect_vo::formatDatasetInfo(info, 1), "written", back).empty());
+      check(back.camera.width == info.camera.width && back.camera.height == info.camera.height);
+      check(back.camera.fx == info.camera.fx && back.camera.fy == info.camera.fy);
+      check(back.camera.cx == info.camera.cx && back.camera.cy == info.camera.cy);
+      check(back.camera.distortion == info.camera.distortion);
+      check(back.depth.depth_scale == info.depth.depth_scale && back.depth.invalid_values == info.depth.invalid_values);
+      check(back.depth_registered_to_rgb == info.depth_registered_to_rgb && back.has_depth_to_rgb == info.has_depth_to_rgb);
+      if (info.has_depth_to_rgb)
+        check(back.depth_to_rgb.scale == info.depth_to_rgb.scale && back.depth_to_rgb.shift_u == info.depth_to_rgb.shift_u &&
+              back.depth_to_rgb.shift_v == info.depth_to_rgb.shift_v);
     }
   } else if (which == 1) {
     std::istringstream stream(text);
