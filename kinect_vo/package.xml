@@ -5,8 +5,9 @@
   <description>
     Feature-based RGB-D visual odometry for a Kinect v1 (depth crop mask, CLAHE on L, ORB, distance-filtered
     matching, modified RANSAC on 3D-3D correspondences, frame-to-local-model matching, static gating):
-    a ROS-free core library, an offline runner, an evaluation tool, and nodelets (FeatureFrontend,
-    PoseEstimator, DatasetPlayer) that run it in one nodelet manager with zero-copy messages.
+    a ROS-free core library, an offline runner, an evaluation tool, nodelets (FeatureFrontend,
+    PoseEstimator, DatasetPlayer) that run it in one nodelet manager with zero-copy messages, and a
+    recorder of TUM-format datasets (camera frames plus the base's odometry).
   </description>
   <maintainer email="dev@kinect-vo.invalid">kinect_vo developers</maintainer>
   <license>BSD-3-Clause</license>

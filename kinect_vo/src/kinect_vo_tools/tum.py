@@ -308,9 +308,15 @@ def format_number(value) -> str:
     return repr(value)
 
 
+def _one_line(text: str) -> str:
+    """`text` without control characters (C0, DEL, C1, as octomap_sink::withoutControlCharacters): a comment or
+    a value stays on its line."""
+    return "".join(c for c in str(text) if not (ord(c) < 0x20 or 0x7F <= ord(c) <= 0x9F))
+
+
 def _safe_name(text: str) -> str:
     """What formatDatasetInfo keeps of a name: no control characters, quotes or backslashes."""
-    return "".join(c for c in str(text) if ord(c) >= 0x20 and ord(c) != 0x7F and c not in "'\"\\")
+    return "".join(c for c in _one_line(text) if c not in "'\"\\")
 
 
 def format_dataset_yaml(info: Dict, header: Sequence[str] = (), comments: Optional[Dict[str, str]] = None) -> str:
@@ -345,11 +351,6 @@ def format_dataset_yaml(info: Dict, header: Sequence[str] = (), comments: Option
             note = notes.get(key)
             out.append(f"{key}: {values[key]}" + (f"   # {_one_line(note)}" if note else "") + "\n")
     return "".join(out)
-
-
-def _one_line(text: str) -> str:
-    """A comment stays one line."""
-    return "".join(c for c in str(text) if ord(c) >= 0x20 and ord(c) != 0x7F)
 
 
 def write_dataset_yaml(directory: str, info: Dict, header: Sequence[str] = (),

@@ -193,7 +193,7 @@ def test_dataset_yaml_round_trip(tmp_path):
 
 def test_a_name_cannot_add_a_key():
     info = cpp_test_info()
-    info["name"] = 'lab"\nfx: 1\\'
+    info["name"] = 'lab"\nfx: 1\\\u0085'
     text = tum.format_dataset_yaml(info)
     assert 'name: "labfx: 1"\n' in text
     assert tum.parse_dataset_info(text)["fx"] == 517.306408
