@@ -138,10 +138,6 @@ bool onlySpaceLeft(std::istringstream& fields) {
   return !(fields >> extra) || extra[0] == '#';
 }
 
-}  // namespace
-
-namespace {
-
 // The line loop of every TUM index file: '#' lines and empty lines are comments, a trailing '\r' (a file
 // from Windows) is dropped, and each other line goes to `parse_line`, which returns why it is refused (empty
 // when it is kept). Returns the count refused; the first one's reason goes to `first_problem`.
