@@ -52,6 +52,12 @@ target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIE
 add_executable(kinect_vo_pose_graph_bench src/tools/kinect_vo_pose_graph_bench.cpp)
 target_link_libraries(kinect_vo_pose_graph_bench kinect_vo_core)
 
+# The loop detector's vocabulary from TUM-format directories, and its recall, precision and query time.
+add_executable(kinect_vo_train_vocabulary src/tools/kinect_vo_train_vocabulary.cpp)
+target_link_libraries(kinect_vo_train_vocabulary kinect_vo_core)
+add_executable(kinect_vo_loop_index_bench src/tools/kinect_vo_loop_index_bench.cpp)
+target_link_libraries(kinect_vo_loop_index_bench kinect_vo_core)
+
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
 target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
 
@@ -89,7 +95,7 @@ install(TARGETS kinect_vo_core kinect_vo_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS kinect_vo_offline kinect_vo_pose_graph_bench RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS kinect_vo_offline kinect_vo_pose_graph_bench kinect_vo_train_vocabulary kinect_vo_loop_index_bench RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

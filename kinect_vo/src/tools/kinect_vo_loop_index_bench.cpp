@@ -1,0 +1,312 @@
+// Recall, precision and query time of loop detection by appearance (binary_vocabulary.h + loop_index.h) on a
+// TUM-format sequence with ground truth, and query time on large databases. Prints markdown tables.
+//
+// Keyframes are every N-th frame; each is queried against the earlier ones (then added), as the back-end will.
+// A ground-truth positive is an earlier keyframe more than --min-gap seconds older whose camera lies within
+// --max-distance and --max-angle of the query's. At a threshold on the normalised score:
+//   top-1 precision = queries whose best candidate is a positive / queries that return a candidate
+//   top-1 recall    = queries whose best candidate is a positive / queries that have a positive
+//   top-3 precision = positives among the returned candidates / returned candidates
+//   top-3 recall    = queries with a positive among their (up to 3) candidates / queries that have a positive
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "kinect_vo/binary_vocabulary.h"
+#include "kinect_vo/feature_frontend.h"
+#include "kinect_vo/loop_index.h"
+#include "kinect_vo/tum_dataset.h"
+#include "kinect_vo/vo_config.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const char* const kUsage =
+    "usage: kinect_vo_loop_index_bench --vocabulary FILE [--dataset DIR] [options]\n"
+    "  --dataset DIR       TUM-format directory with ground truth (dataset.yaml's groundtruth); without it only\n"
+    "                      the synthetic timing runs\n"
+    "  --every N           a keyframe every N frames (default 5)\n"
+    "  --min-gap S         ground-truth positives are more than S seconds apart (default 3); also the query's\n"
+    "                      min_age_s\n"
+    "  --max-distance M    ... within M metres (default 0.5)\n"
+    "  --max-angle DEG     ... and DEG degrees (default 30)\n"
+    "  --group-window S    grouping window of the query (default 1.0; 0 = off)\n"
+    "  --sizes A,B,...     database sizes for the timing runs (default 1000,10000)\n"
+    "  --preset NAME       front-end configuration (default default)\n";
+
+struct GroundTruth {
+  std::vector<double> stamps;
+  std::vector<Eigen::Isometry3d> poses;
+  // The pose nearest in time, if within 20 ms (motion capture runs at 100 Hz).
+  bool at(double t, Eigen::Isometry3d& pose) const {
+    const auto it = std::lower_bound(stamps.begin(), stamps.end(), t);
+    std::size_t best = stamps.size();
+    double best_dt = 0.02;
+    for (auto c : {it, it == stamps.begin() ? it : std::prev(it)}) {
+      if (c == stamps.end()) continue;
+      const double dt = std::abs(*c - t);
+      if (dt <= best_dt) {
+        best_dt = dt;
+        best = static_cast<std::size_t>(c - stamps.begin());
+      }
+    }
+    if (best == stamps.size()) return false;
+    pose = poses[best];
+    return true;
+  }
+};
+
+std::string readGroundTruth(const std::string& path, GroundTruth& gt) {
+  std::ifstream in(path);
+  if (!in) return "cannot open " + path;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    double t, x, y, z, qx, qy, qz, qw;
+    if (!(s >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) continue;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(x, y, z);
+    if (!gt.stamps.empty() && t <= gt.stamps.back()) continue;
+    gt.stamps.push_back(t);
+    gt.poses.push_back(pose);
+  }
+  return gt.stamps.empty() ? path + ": no poses" : "";
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(std::lround(p * (v.size() - 1))));
+  return v[i];
+}
+
+struct Keyframe {
+  double stamp;
+  Eigen::Isometry3d pose;
+  kinect_vo::BowVector bow;
+  int features;
+};
+
+// Query time on a database of `size` keyframes made of `pool` (repeated with fresh stamps), queried with every
+// vector of `queries`. Repeating real vectors keeps their word statistics but makes every inverted list as long as
+// in a room seen size/pool times: the pessimistic case for the inverted file.
+void timeDatabase(const std::vector<kinect_vo::BowVector>& pool, const std::vector<kinect_vo::BowVector>& queries,
+                  std::size_t size, const kinect_vo::LoopQueryParams& params, const std::string& label) {
+  kinect_vo::LoopIndex index;
+  for (std::size_t i = 0; i < size; ++i) index.add(static_cast<std::int64_t>(i), 0.1 * i, pool[i % pool.size()]);
+  std::vector<double> ms;
+  const double stamp = 0.1 * size + 100.0;
+  std::size_t returned = 0;
+  for (int repeat = 0; repeat < 3; ++repeat) {
+    for (const auto& q : queries) {
+      const Clock::time_point t0 = Clock::now();
+      const auto c = index.query(q, stamp, params);
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      returned += c.size();
+    }
+  }
+  std::cout << "| " << label << " | " << size << " | " << std::fixed << std::setprecision(3) << percentile(ms, 0.5)
+            << " | " << percentile(ms, 0.95) << " | " << percentile(ms, 1.0) << " |\n";
+  if (returned == 0) std::cout << "(no query returned a candidate)\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string vocabulary_path, dataset_dir, preset = "default";
+  int every = 5;
+  double min_gap = 3.0, max_distance = 0.5, max_angle_deg = 30.0, group_window = 1.0;
+  std::vector<std::size_t> sizes{1000, 10000};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool v = i + 1 < argc;
+    if (a == "-h" || a == "--help") {
+      std::cout << kUsage;
+      return 0;
+    } else if (a == "--vocabulary" && v) {
+      vocabulary_path = argv[++i];
+    } else if (a == "--dataset" && v) {
+      dataset_dir = argv[++i];
+    } else if (a == "--every" && v) {
+      every = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--min-gap" && v) {
+      min_gap = std::atof(argv[++i]);
+    } else if (a == "--max-distance" && v) {
+      max_distance = std::atof(argv[++i]);
+    } else if (a == "--max-angle" && v) {
+      max_angle_deg = std::atof(argv[++i]);
+    } else if (a == "--group-window" && v) {
+      group_window = std::atof(argv[++i]);
+    } else if (a == "--preset" && v) {
+      preset = argv[++i];
+    } else if (a == "--sizes" && v) {
+      sizes.clear();
+      std::stringstream s(argv[++i]);
+      std::string item;
+      while (std::getline(s, item, ',')) sizes.push_back(static_cast<std::size_t>(std::max(1L, std::atol(item.c_str()))));
+    } else {
+      std::cerr << "kinect_vo_loop_index_bench: unknown option or missing value: " << a << "\n" << kUsage;
+      return 2;
+    }
+  }
+  if (vocabulary_path.empty()) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  kinect_vo::BinaryVocabulary vocabulary;
+  std::string problem = vocabulary.load(vocabulary_path);
+  if (!problem.empty()) {
+    std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
+    return 2;
+  }
+  kinect_vo::VoConfig config;
+  if (!kinect_vo::VoConfig::byName(preset, config)) {
+    std::cerr << "kinect_vo_loop_index_bench: unknown preset " << preset << "\n";
+    return 2;
+  }
+  std::cout << "vocabulary " << vocabulary_path << ": k " << vocabulary.branching() << ", L " << vocabulary.depth()
+            << ", " << vocabulary.wordCount() << " words\n\n";
+
+  std::vector<Keyframe> keyframes;
+  std::vector<double> transform_ms;
+  if (!dataset_dir.empty()) {
+    kinect_vo::TumDataset dataset;
+    problem = dataset.open(dataset_dir);
+    GroundTruth gt;
+    if (problem.empty()) {
+      if (dataset.info().groundtruth.empty()) problem = dataset_dir + ": dataset.yaml names no ground truth";
+      else problem = readGroundTruth(dataset_dir + "/" + dataset.info().groundtruth, gt);
+    }
+    if (!problem.empty()) {
+      std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
+      return 2;
+    }
+    kinect_vo::FeatureFrontend frontend(config);
+    for (std::size_t f = 0; f < dataset.size(); f += static_cast<std::size_t>(every)) {
+      kinect_vo::RgbdFrame frame;
+      if (!dataset.load(f, frame).empty()) continue;
+      Keyframe k;
+      k.stamp = frame.stamp;
+      if (!gt.at(frame.stamp, k.pose)) continue;
+      kinect_vo::FrameFeatures features;
+      frontend.process(frame, features);
+      if (!features.problem.empty()) continue;
+      const Clock::time_point t0 = Clock::now();
+      k.bow = vocabulary.transform(features.features.descriptors);
+      transform_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      k.features = features.features.descriptors.rows;
+      keyframes.push_back(std::move(k));
+    }
+  }
+
+  kinect_vo::LoopQueryParams params;
+  params.min_age_s = min_gap;
+  params.max_results = 3;
+  params.group_window_s = group_window;
+
+  if (!keyframes.empty()) {
+    // Ground truth: for every keyframe, the earlier ones that see the same place.
+    const double max_angle = max_angle_deg * M_PI / 180.0;
+    std::vector<std::set<std::size_t>> positives(keyframes.size());
+    std::size_t with_positive = 0;
+    for (std::size_t q = 0; q < keyframes.size(); ++q) {
+      for (std::size_t j = 0; j < q; ++j) {
+        if (keyframes[q].stamp - keyframes[j].stamp <= min_gap) continue;
+        const Eigen::Isometry3d rel = keyframes[j].pose.inverse() * keyframes[q].pose;
+        if (rel.translation().norm() <= max_distance && Eigen::AngleAxisd(rel.linear()).angle() <= max_angle)
+          positives[q].insert(j);
+      }
+      if (!positives[q].empty()) ++with_positive;
+    }
+    std::cout << "dataset " << dataset_dir << ": " << keyframes.size() << " keyframes (every " << every
+              << " frames), " << with_positive << " with a ground-truth revisit (> " << min_gap << " s apart, <= "
+              << max_distance << " m, <= " << max_angle_deg << " deg)\n";
+    std::cout << "BoW transform per keyframe: median " << std::fixed << std::setprecision(3)
+              << percentile(transform_ms, 0.5) << " ms, max " << percentile(transform_ms, 1.0) << " ms\n\n";
+
+    std::map<double, std::size_t> id_of;  // stamp -> keyframe index
+    for (std::size_t i = 0; i < keyframes.size(); ++i) id_of[keyframes[i].stamp] = i;
+    const std::vector<double> thresholds{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2};
+    for (int grouping = 0; grouping < 2; ++grouping) {
+      kinect_vo::LoopQueryParams p = params;
+      p.group_window_s = grouping ? group_window : 0.0;
+      if (grouping && group_window <= 0.0) continue;
+      std::cout << (grouping ? "with grouping (window " + std::to_string(group_window) + " s)" : "without grouping")
+                << "\n\n| normalised score >= | queries answered | top-1 precision | top-1 recall | top-3 precision | "
+                   "top-3 recall | false top-1 on queries without revisit |\n|---|---|---|---|---|---|---|\n";
+      std::vector<double> query_ms;
+      for (double threshold : thresholds) {
+        p.min_normalised_score = threshold;
+        kinect_vo::LoopIndex index;
+        std::size_t answered = 0, top1_correct = 0, returned = 0, returned_correct = 0, top3_hit = 0, false_no_revisit = 0;
+        for (std::size_t q = 0; q < keyframes.size(); ++q) {
+          const Clock::time_point t0 = Clock::now();
+          const auto candidates = index.query(keyframes[q].bow, keyframes[q].stamp, p);
+          if (threshold == 0.0) query_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          index.add(static_cast<std::int64_t>(q), keyframes[q].stamp, keyframes[q].bow);
+          if (candidates.empty()) continue;
+          ++answered;
+          bool any = false;
+          for (std::size_t c = 0; c < candidates.size(); ++c) {
+            const bool ok = positives[q].count(id_of.at(candidates[c].stamp)) > 0;
+            if (c == 0 && ok) ++top1_correct;
+            if (c == 0 && positives[q].empty()) ++false_no_revisit;
+            returned++;
+            if (ok) {
+              returned_correct++;
+              any = true;
+            }
+          }
+          if (any) ++top3_hit;
+        }
+        const auto ratio = [](std::size_t a, std::size_t b) { return b == 0 ? std::string("-") : std::to_string(100.0 * a / b).substr(0, 5) + " %"; };
+        std::cout << "| " << std::setprecision(1) << threshold << " | " << answered << " | " << ratio(top1_correct, answered)
+                  << " | " << ratio(top1_correct, with_positive) << " | " << ratio(returned_correct, returned) << " | "
+                  << ratio(top3_hit, with_positive) << " | " << false_no_revisit << " |\n";
+      }
+      std::cout << "\nquery per keyframe (database of up to " << keyframes.size() << "): median " << std::setprecision(3)
+                << percentile(query_ms, 0.5) << " ms, max " << percentile(query_ms, 1.0) << " ms\n\n";
+    }
+  }
+
+  // Timing on large databases.
+  std::vector<kinect_vo::BowVector> real;
+  for (const auto& k : keyframes)
+    if (!k.bow.empty()) real.push_back(k.bow);
+  std::vector<kinect_vo::BowVector> random_vectors;
+  {
+    // Random descriptors spread over the words almost evenly: short inverted lists, the optimistic case.
+    std::mt19937 rng(7);
+    for (int i = 0; i < 200; ++i) {
+      cv::Mat d(500, kinect_vo::kVocabularyDescriptorBytes, CV_8UC1);
+      for (int r = 0; r < d.rows; ++r)
+        for (int c = 0; c < d.cols; ++c) d.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(rng());
+      random_vectors.push_back(vocabulary.transform(d));
+    }
+  }
+  kinect_vo::LoopQueryParams timing = params;
+  timing.min_age_s = 0.0;
+  timing.min_predecessor_score = 0.0;
+  std::cout << "| database | keyframes | query median [ms] | p95 [ms] | max [ms] |\n|---|---|---|---|---|\n";
+  for (std::size_t size : sizes) {
+    if (!real.empty()) timeDatabase(real, real, size, timing, "real keyframes repeated");
+    timeDatabase(random_vectors, random_vectors, size, timing, "random descriptors");
+  }
+  return 0;
+}
