@@ -29,6 +29,7 @@ struct VocabularyParams {
   int branching = 10;          ///< children per node, k [-] (2..64)
   int depth = 4;               ///< levels below the root, L [-] (1..8); at most k^L words
   int max_iterations = 15;     ///< k-majority rounds per node [-] (stops earlier when no assignment changes)
+  int attempts = 3;            ///< seedings per node [-]; the clustering with the least summed distance is kept
   std::uint32_t seed = 1;      ///< k-means++ seeding [-]; same seed and data give the same vocabulary
 };
 

@@ -77,25 +77,43 @@ std::vector<std::vector<std::uint32_t>> kMajority(const std::vector<Bits>& all, 
     const double d = hamming(all[members[i]], centres[0]);
     nearest_sq[i] = d * d;
   }
+  // Greedy k-means++ (as scikit-learn seeds): of a few candidates drawn in proportion to the squared distance,
+  // the one that lowers the summed squared distance most. Plain k-means++ often puts two seeds into one cluster
+  // when the clusters have clusters inside them, which the vocabulary's levels always have.
+  const int tries = 2 + static_cast<int>(std::log(static_cast<double>(k)));
+  std::vector<double> candidate_sq(members.size()), best_sq(members.size());
   while (static_cast<int>(centres.size()) < k) {
     double total = 0.0;
     for (double d : nearest_sq) total += d;
     if (total <= 0.0) break;  // every member equals a centre already
-    double pick = std::uniform_real_distribution<double>(0.0, total)(rng);
-    std::size_t chosen = members.size() - 1;
-    for (std::size_t i = 0; i < members.size(); ++i) {
-      pick -= nearest_sq[i];
-      if (pick < 0.0 && nearest_sq[i] > 0.0) {
+    double best_potential = std::numeric_limits<double>::infinity();
+    std::size_t best_candidate = members.size();
+    for (int t = 0; t < tries; ++t) {
+      double pick = std::uniform_real_distribution<double>(0.0, total)(rng);
+      std::size_t chosen = members.size();
+      for (std::size_t i = 0; i < members.size(); ++i) {
+        if (nearest_sq[i] <= 0.0) continue;
         chosen = i;
-        break;
+        pick -= nearest_sq[i];
+        if (pick < 0.0) break;
+      }
+      if (chosen == members.size()) break;
+      double potential = 0.0;
+      for (std::size_t i = 0; i < members.size(); ++i) {
+        const double d = hamming(all[members[i]], all[members[chosen]]);
+        candidate_sq[i] = std::min(nearest_sq[i], d * d);
+        potential += candidate_sq[i];
+      }
+      if (potential < best_potential) {
+        best_potential = potential;
+        best_candidate = chosen;
+        best_sq.swap(candidate_sq);
       }
     }
-    if (nearest_sq[chosen] <= 0.0) break;
-    centres.push_back(all[members[chosen]]);
-    for (std::size_t i = 0; i < members.size(); ++i) {
-      const double d = hamming(all[members[i]], centres.back());
-      nearest_sq[i] = std::min(nearest_sq[i], d * d);
-    }
+    if (best_candidate == members.size()) break;
+    centres.push_back(all[members[best_candidate]]);
+    nearest_sq.swap(best_sq);
+    best_sq.resize(members.size());
   }
 
   std::vector<int> assignment(members.size(), -1);
@@ -123,6 +141,35 @@ std::vector<std::vector<std::uint32_t>> kMajority(const std::vector<Bits>& all, 
   clusters.erase(std::remove_if(clusters.begin(), clusters.end(), [](const auto& c) { return c.empty(); }),
                  clusters.end());
   return clusters;
+}
+
+// The summed Hamming distance of the members to their cluster's majority centre.
+std::uint64_t distortion(const std::vector<Bits>& all, const std::vector<std::vector<std::uint32_t>>& clusters) {
+  std::uint64_t total = 0;
+  for (const auto& cluster : clusters) {
+    const Bits centre = majority(all, cluster);
+    for (std::uint32_t m : cluster) total += static_cast<std::uint64_t>(hamming(all[m], centre));
+  }
+  return total;
+}
+
+// k-means++ leaves a cluster of the data uncovered now and then (two seeds in one cluster), and the rounds after
+// rarely recover; the best of a few seedings costs training time only.
+std::vector<std::vector<std::uint32_t>> bestKMajority(const std::vector<Bits>& all,
+                                                      const std::vector<std::uint32_t>& members, int k,
+                                                      int max_iterations, int attempts, std::mt19937& rng) {
+  std::vector<std::vector<std::uint32_t>> best = kMajority(all, members, k, max_iterations, rng);
+  if (members.size() <= static_cast<std::size_t>(k)) return best;  // every descriptor its own cluster already
+  std::uint64_t best_distortion = distortion(all, best);
+  for (int a = 1; a < attempts && best_distortion > 0; ++a) {
+    std::vector<std::vector<std::uint32_t>> clusters = kMajority(all, members, k, max_iterations, rng);
+    const std::uint64_t d = distortion(all, clusters);
+    if (d < best_distortion) {
+      best_distortion = d;
+      best = std::move(clusters);
+    }
+  }
+  return best;
 }
 
 void putU32(std::string& out, std::uint32_t v) {
@@ -167,6 +214,7 @@ std::string BinaryVocabulary::train(const std::vector<cv::Mat>& images, const Vo
   *this = BinaryVocabulary();
   if (params.branching < 2 || params.branching > 64) return "branching must be within 2..64";
   if (params.depth < 1 || params.depth > 8) return "depth must be within 1..8";
+  if (params.attempts < 1 || params.attempts > 100) return "attempts must be within 1..100";
   if (maxTreeNodes(params.branching, params.depth) > kMaxNodes) return "branching^depth is too large a tree";
   std::vector<Bits> all;
   for (const cv::Mat& d : images) {
@@ -197,7 +245,7 @@ std::string BinaryVocabulary::train(const std::vector<cv::Mat>& images, const Vo
     queue.pop_front();
     if (p.depth >= params.depth || p.members.size() <= 1) continue;  // a leaf
     std::vector<std::vector<std::uint32_t>> clusters =
-        kMajority(all, p.members, params.branching, params.max_iterations, rng);
+        bestKMajority(all, p.members, params.branching, params.max_iterations, params.attempts, rng);
     if (clusters.size() <= 1 && p.node != 0) continue;  // identical descriptors: nothing left to tell apart
     nodes[p.node].first_child = static_cast<std::uint32_t>(nodes.size());
     nodes[p.node].child_count = static_cast<std::uint32_t>(clusters.size());

@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 #include <Eigen/Geometry>
 
 #include "kinect_vo/binary_vocabulary.h"
@@ -89,6 +91,13 @@ std::string readGroundTruth(const std::string& path, GroundTruth& gt) {
   return gt.stamps.empty() ? path + ": no poses" : "";
 }
 
+// CPU time of this thread [ms]: on a shared machine the wall clock also counts the time other processes ran.
+double threadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -110,19 +119,22 @@ void timeDatabase(const std::vector<kinect_vo::BowVector>& pool, const std::vect
                   std::size_t size, const kinect_vo::LoopQueryParams& params, const std::string& label) {
   kinect_vo::LoopIndex index;
   for (std::size_t i = 0; i < size; ++i) index.add(static_cast<std::int64_t>(i), 0.1 * i, pool[i % pool.size()]);
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   const double stamp = 0.1 * size + 100.0;
   std::size_t returned = 0;
   for (int repeat = 0; repeat < 3; ++repeat) {
     for (const auto& q : queries) {
       const Clock::time_point t0 = Clock::now();
+      const double cpu0 = threadCpuMs();
       const auto c = index.query(q, stamp, params);
+      cpu_ms.push_back(threadCpuMs() - cpu0);
       ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       returned += c.size();
     }
   }
   std::cout << "| " << label << " | " << size << " | " << std::fixed << std::setprecision(3) << percentile(ms, 0.5)
-            << " | " << percentile(ms, 0.95) << " | " << percentile(ms, 1.0) << " |\n";
+            << " | " << percentile(ms, 0.95) << " | " << percentile(ms, 1.0) << " | " << percentile(cpu_ms, 0.5) << " | "
+            << percentile(cpu_ms, 0.95) << " | " << percentile(cpu_ms, 1.0) << " |\n";
   if (returned == 0) std::cout << "(no query returned a candidate)\n";
 }
 
@@ -303,7 +315,8 @@ int main(int argc, char** argv) {
   kinect_vo::LoopQueryParams timing = params;
   timing.min_age_s = 0.0;
   timing.min_predecessor_score = 0.0;
-  std::cout << "| database | keyframes | query median [ms] | p95 [ms] | max [ms] |\n|---|---|---|---|---|\n";
+  std::cout << "| database | keyframes | query median [ms] | p95 [ms] | max [ms] | CPU median [ms] | CPU p95 [ms] | CPU max [ms] |\n"
+               "|---|---|---|---|---|---|---|---|\n";
   for (std::size_t size : sizes) {
     if (!real.empty()) timeDatabase(real, real, size, timing, "real keyframes repeated");
     timeDatabase(random_vectors, random_vectors, size, timing, "random descriptors");
