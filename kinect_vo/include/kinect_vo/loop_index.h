@@ -27,8 +27,10 @@ struct LoopQueryParams {
   /// Group candidates whose keyframes lie within this many seconds of each other (consecutive views of one
   /// place), rank the groups by their summed normalised score and return each group's best keyframe; 0 = no
   /// grouping [s]. Grouping keeps one place from filling every result slot and favours a place several
-  /// keyframes agree on over a single look-alike.
-  double group_window_s = 1.0;
+  /// keyframes agree on over a single look-alike. Off by default: with keyframes every 0.17 s on tum_fr1_rpy_a
+  /// (kinect_vo_loop_index_bench) it changed no top-1 answer at a useful threshold and only merged the top 3
+  /// into one place; it pays when keyframes are sparse and places many (a building, not a room).
+  double group_window_s = 0.0;
 };
 
 struct LoopCandidate {

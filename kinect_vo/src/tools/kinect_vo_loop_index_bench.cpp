@@ -46,7 +46,7 @@ const char* const kUsage =
     "                      min_age_s\n"
     "  --max-distance M    ... within M metres (default 0.5)\n"
     "  --max-angle DEG     ... and DEG degrees (default 30)\n"
-    "  --group-window S    grouping window of the query (default 1.0; 0 = off)\n"
+    "  --group-window S    also measure with grouping of this window (default 1.0; 0 = not)\n"
     "  --sizes A,B,...     database sizes for the timing runs (default 1000,10000)\n"
     "  --preset NAME       front-end configuration (default default)\n";
 
@@ -230,7 +230,6 @@ int main(int argc, char** argv) {
   kinect_vo::LoopQueryParams params;
   params.min_age_s = min_gap;
   params.max_results = 3;
-  params.group_window_s = group_window;
 
   if (!keyframes.empty()) {
     // Ground truth: for every keyframe, the earlier ones that see the same place.
