@@ -65,7 +65,7 @@ Bits majority(const std::vector<Bits>& all, const std::vector<std::uint32_t>& me
   return centre;
 }
 
-// k-majority clustering of `members`: k-means++ seeding with squared Hamming distances, then rounds of
+// k-majority clustering of `members`: greedy k-means++ seeding on squared Hamming distances, then rounds of
 // assignment to the nearest centre and majority centres until no assignment changes. Returns the clusters (no
 // empty ones; fewer than k when there are fewer distinct descriptors).
 std::vector<std::vector<std::uint32_t>> kMajority(const std::vector<Bits>& all, const std::vector<std::uint32_t>& members,
