@@ -262,6 +262,8 @@ int main(int argc, char** argv) {
                 << "\n\n| normalised score >= | queries answered | top-1 precision | top-1 recall | top-3 precision | "
                    "top-3 recall | false top-1 on queries without revisit |\n|---|---|---|---|---|---|---|\n";
       std::vector<double> query_ms;
+      std::ostringstream wrong_top1;
+      wrong_top1 << std::fixed;
       for (double threshold : thresholds) {
         p.min_normalised_score = threshold;
         kinect_vo::LoopIndex index;
@@ -273,6 +275,12 @@ int main(int argc, char** argv) {
           index.add(static_cast<std::int64_t>(q), keyframes[q].stamp, keyframes[q].bow);
           if (candidates.empty()) continue;
           ++answered;
+          if (threshold == 0.0 && grouping == 0 && positives[q].count(id_of.at(candidates[0].stamp)) == 0) {
+            // How far off a wrong best candidate is: a near miss of the 0.5 m / 30 deg criterion, or another place.
+            const Eigen::Isometry3d rel = keyframes[id_of.at(candidates[0].stamp)].pose.inverse() * keyframes[q].pose;
+            wrong_top1 << " " << std::setprecision(2) << rel.translation().norm() << " m/"
+                       << std::setprecision(0) << Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI << " deg";
+          }
           bool any = false;
           for (std::size_t c = 0; c < candidates.size(); ++c) {
             const bool ok = positives[q].count(id_of.at(candidates[c].stamp)) > 0;
@@ -291,6 +299,7 @@ int main(int argc, char** argv) {
                   << " | " << ratio(top1_correct, with_positive) << " | " << ratio(returned_correct, returned) << " | "
                   << ratio(top3_hit, with_positive) << " | " << false_no_revisit << " |\n";
       }
+      if (grouping == 0) std::cout << "\nwrong best candidates at threshold 0 (distance/angle to the query):" << wrong_top1.str() << "\n";
       std::cout << "\nquery per keyframe (database of up to " << keyframes.size() << "): median " << std::setprecision(3)
                 << percentile(query_ms, 0.5) << " ms, max " << percentile(query_ms, 1.0) << " ms\n\n";
     }
