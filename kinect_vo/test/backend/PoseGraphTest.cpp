@@ -128,7 +128,9 @@ TEST(PoseGraph, AWrongLoopIsRejectedAndDoesNotBendTheGraph) {
   EXPECT_EQ(report.loops_rejected, 1);
   EXPECT_FALSE(wrong.graph.edges()[alias_index].active);
   for (std::size_t e = 0; e < wrong.graph.edgeCount(); ++e)
-    if (static_cast<int>(e) != alias_index) EXPECT_TRUE(wrong.graph.edges()[e].active) << "edge " << e;
+    if (static_cast<int>(e) != alias_index) {
+      EXPECT_TRUE(wrong.graph.edges()[e].active) << "edge " << e;
+    }
   // Once it is out, the result is the one without it.
   EXPECT_LT(std::abs(rmsError(wrong) - rmsError(right)), 1e-4);
 }
