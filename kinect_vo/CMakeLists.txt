@@ -38,15 +38,18 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.
 # octomap_sink's ROS-free core holds the project's one atomic file writer (SafeFiles.h) and the offline
 # runner's map stage (octomap_sink does not depend on kinect_vo, so there is no cycle).
 find_package(octomap_sink REQUIRED)
+# urdfdom reads the camera mount from a URDF file (urdf_mount.cpp), as robot_state_publisher does for TF.
+find_package(urdfdom REQUIRED)
 add_library(kinect_vo_core ${CORE_SOURCES})
-target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES} ${urdfdom_LIBRARIES})
 
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
 target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIES})
 
-add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
+add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp src/tools/offline_options.cpp src/tools/offline_run.cpp
+  src/tools/offline_outputs.cpp)
 target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
 
 # OpenCV's RgbdOdometry for the real-time benchmark's speed ratio, when the contrib rgbd module is installed.

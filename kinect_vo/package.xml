@@ -17,6 +17,7 @@
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
+  <depend>urdfdom</depend>  <!-- the camera mount from a URDF file offline (kinect_vo_offline, option urdf) -->
 
   <depend>roscpp</depend>
   <depend>nodelet</depend>

@@ -17,6 +17,7 @@
 #include "kinect_vo/handover_slot.h"
 #include "kinect_vo/pose_estimator.h"
 #include "kinect_vo/rgbd_frame.h"
+#include "kinect_vo/tracker.h"
 #include "kinect_vo/tracking_types.h"
 
 namespace kinect_vo {
@@ -27,7 +28,8 @@ struct PipelineItem {
   double arrival = 0.0;           ///< when the grabber handed it in [s, steady clock]
   RgbdFrame frame;                ///< stage 1 -> 2
   FrameFeatures features;         ///< stage 2 -> 3 -> 4
-  FrameResult result;             ///< stage 3 -> 4
+  FrameResult result;             ///< stage 3 -> 4 (the estimator's, as tracked.result)
+  TrackedFrame tracked;           ///< stage 3 -> 4: the tracker's output (poses in the fixed frame)
   double frontend_done = 0.0;     ///< [s, steady clock]
   double pose_done = 0.0;         ///< [s, steady clock]
   /// CPU time the front-end / the estimator thread spent on this frame [ms]: unlike the wall-clock stage
@@ -54,7 +56,11 @@ class StagedPipeline {
 
   /// `drop_when_busy`: paced mode (a busy stage drops stale input); false: every hand-over waits.
   /// Warms the front-end up (FeatureFrontend::warmUp) before the threads start (no first-frame spike).
-  StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map);
+  /// The motion stage drives `tracker` (its mount and parameters as the caller set them).
+  StagedPipeline(Tracker tracker, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map);
+  /// A tracker with `config`, default parameters and no mount (planarMountFromParams(config.planar)).
+  StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map)
+      : StagedPipeline(Tracker(config), drop_when_busy, std::move(on_pose), std::move(on_map)) {}
   ~StagedPipeline();  // finish() then join
 
   /// Hands a frame to stage 2 (from the caller's thread, stage 1). Thread-compatible with itself only.
@@ -67,8 +73,10 @@ class StagedPipeline {
   void finish();
 
   PipelineCounts counts() const;
-  /// The motion stage's estimator (its map and pose); read it only after finish().
-  const PoseEstimator& estimator() const { return estimator_; }
+  /// The motion stage's tracker and its estimator (map, pose, record); read them only after finish() or in the
+  /// pose callback.
+  const Tracker& tracker() const { return tracker_; }
+  const PoseEstimator& estimator() const { return tracker_.estimator(); }
   /// Seconds on the pipeline's steady clock (same origin as PipelineItem's times).
   static double now();
   /// CPU time the calling thread has used [ms] (CLOCK_THREAD_CPUTIME_ID).
@@ -83,8 +91,8 @@ class StagedPipeline {
   // Records the exception being handled as the pipeline's error and wakes every stage to stop.
   void fail(const char* stage);
 
+  Tracker tracker_;
   FeatureFrontend frontend_;
-  PoseEstimator estimator_;
   const bool drop_when_busy_;
   PoseCallback on_pose_;
   MapCallback on_map_;

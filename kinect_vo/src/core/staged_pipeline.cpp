@@ -16,9 +16,9 @@ double StagedPipeline::threadCpuMs() {
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
-StagedPipeline::StagedPipeline(const VoConfig& config, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map)
-    : frontend_(config),
-      estimator_(config),
+StagedPipeline::StagedPipeline(Tracker tracker, bool drop_when_busy, PoseCallback on_pose, MapCallback on_map)
+    : tracker_(std::move(tracker)),
+      frontend_(tracker_.config()),
       drop_when_busy_(drop_when_busy),
       on_pose_(std::move(on_pose)),
       on_map_(std::move(on_map)) {
@@ -90,7 +90,8 @@ void StagedPipeline::estimatorLoop() {
     PipelineItem item;
     while (to_estimator_.take(item)) {
       const double cpu_start = threadCpuMs();
-      item.result = estimator_.estimate(item.features);
+      item.tracked = tracker_.track(item.features);
+      item.result = item.tracked.result;
       item.estimator_cpu_ms = threadCpuMs() - cpu_start;
       item.pose_done = now();
       ++estimated_;

@@ -3,25 +3,15 @@
 #include <chrono>
 
 #include "kinect_vo/staged_pipeline.h"
+#include "kinect_vo/tracker.h"
 
 namespace kinect_vo {
 
-Eigen::Isometry3d mapTWorld() {
-  Eigen::Matrix3d r;
-  // Columns: the optical frame's x (right), y (down), z (forward) written in the map frame.
-  r << 0, 0, 1,
-      -1, 0, 0,
-      0, -1, 0;
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = r;
-  return t;
-}
-
 MapStage::MapStage(const octomap_sink::MapParams& params) : map_(params) {}
 
-bool MapStage::add(const FrameResult& result, const cv::Mat& cloud) {
+bool MapStage::add(const FrameResult& result, const Eigen::Isometry3d& fixed_T_camera, const cv::Mat& cloud) {
   last_insert_ms_ = last_insert_cpu_ms_ = 0.0;
-  if (!result.tracked()) {
+  if (!result.tracked() || !fixed_T_camera.matrix().allFinite()) {
     ++skipped_untracked_;
     return false;
   }
@@ -33,7 +23,7 @@ bool MapStage::add(const FrameResult& result, const cv::Mat& cloud) {
   const cv::Mat points = cloud.isContinuous() ? cloud : cloud.clone();
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = StagedPipeline::threadCpuMs();
-  map_.insertCloud(points.ptr<float>(), points.total(), 3, mapTWorld() * result.world_T_camera);
+  map_.insertCloud(points.ptr<float>(), points.total(), 3, throughPoseMessage(fixed_T_camera));
   last_insert_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   last_insert_cpu_ms_ = StagedPipeline::threadCpuMs() - cpu_start;
   insert_ms_.push_back(last_insert_ms_);

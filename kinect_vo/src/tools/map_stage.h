@@ -2,8 +2,8 @@
 // The map stage of the offline runner (METHOD.md 11.8, thread 4): each tracked frame's organised cloud goes
 // into octomap_sink's occupancy map (its ROS-free core) at the frame's pose. No ROS.
 //
-// Frames: the visual odometry's world is the first camera's optical frame (x right, y down, z forward); an
-// OctoMap is read z up (REP-103), so the map frame is that camera's position with x forward, y left, z up.
+// Frames: the map frame is the tracker's fixed frame (odom, z up as REP-103 reads an OctoMap: the first camera
+// pose is the camera mount, see tracker.h), exactly as the graph's map server gets it on vo/camera_pose.
 
 #include <cstddef>
 #include <string>
@@ -17,20 +17,18 @@
 
 namespace kinect_vo {
 
-/// Pose of the first camera's optical frame in the map frame: a pure rotation (optical z -> map x,
-/// optical x -> map -y, optical y -> map -z).
-Eigen::Isometry3d mapTWorld();
-
 class MapStage {
  public:
   /// Throws std::invalid_argument when params.validate() is not empty (as OccupancyMap does).
   explicit MapStage(const octomap_sink::MapParams& params);
 
   /// Ray-casts `cloud` (CV_32FC3, organised, camera optical frame [m], NaN where there is no depth) into the
-  /// map at `result.world_T_camera` when the frame was tracked (TRACKING, STATIC, RECOVERED). LOST and
-  /// REJECTED frames never enter the map: their pose is only the last one held. Returns true when inserted,
-  /// and then times the insertion (insertMs()). An empty cloud or one of another type is skipped.
-  bool add(const FrameResult& result, const cv::Mat& cloud);
+  /// map at `fixed_T_camera` (the tracker's output for the frame) when the frame was tracked (TRACKING, STATIC,
+  /// RECOVERED). The pose goes through throughPoseMessage first, as the graph's does on its way to the map
+  /// server, so both paths insert from the same bits. LOST and REJECTED frames never enter the map: their pose
+  /// is only the last one held; nor does a non-finite pose. Returns true when inserted, and then times the
+  /// insertion (insertMs()). An empty cloud or one of another type is skipped.
+  bool add(const FrameResult& result, const Eigen::Isometry3d& fixed_T_camera, const cv::Mat& cloud);
 
   const octomap_sink::OccupancyMap& map() const { return map_; }
   /// Wall time of every insertion, in order [ms].

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <limits>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include <octomap/OcTree.h>
 
 #include "kinect_vo/staged_pipeline.h"
+#include "kinect_vo/tracker.h"
 #include "kinect_vo/visual_odometry.h"
 #include "map_stage.h"
 #include "synthetic_scene.h"
@@ -69,25 +71,44 @@ class TempDir {
 
 }  // namespace
 
-TEST(MapStage, MapFrameIsZUpWithXAlongTheFirstCamerasView) {
-  const Eigen::Isometry3d t = mapTWorld();
-  EXPECT_TRUE((t * Eigen::Vector3d(0, 0, 1)).isApprox(Eigen::Vector3d(1, 0, 0)));   // forward -> x
-  EXPECT_TRUE((t * Eigen::Vector3d(1, 0, 0)).isApprox(Eigen::Vector3d(0, -1, 0)));  // right -> -y
-  EXPECT_TRUE((t * Eigen::Vector3d(0, 1, 0)).isApprox(Eigen::Vector3d(0, 0, -1)));  // down -> -z
-  EXPECT_NEAR(t.linear().determinant(), 1.0, 1e-12);
+TEST(MapStage, InsertsAtThePoseAsTheMapServerRebuildsItFromTheMessage) {
+  // A rotation whose quaternion does not round-trip bit for bit: the map stage must insert at the rebuilt pose.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()) *
+                   Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(0.123456789, -2.5, 0.75);
+  MapStage stage(tenCentimetres());
+  const cv::Mat cloud = wallCloud(2.0f);
+  ASSERT_TRUE(stage.add(resultWithState(TrackingState::kTracking), pose, cloud));
+  // What the map server does with the same cloud and the pose it rebuilt from vo/camera_pose.
+  octomap_sink::OccupancyMap server(tenCentimetres());
+  server.insertCloud(cloud.ptr<float>(), cloud.total(), 3, throughPoseMessage(pose));
+  EXPECT_EQ(stage.map().toFullBytes(), server.toFullBytes());
+  EXPECT_GT(stage.map().leafCounts().occupied, 0u);
+}
+
+TEST(MapStage, ANonFinitePoseNeverEntersTheMap) {
+  MapStage stage(tenCentimetres());
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kTracking), pose, wallCloud(2.0f)));
+  EXPECT_EQ(stage.skippedUntracked(), 1u);
+  EXPECT_EQ(stage.map().leafCounts().occupied, 0u);
 }
 
 TEST(MapStage, OnlyTrackedFramesEnterTheMap) {
   MapStage stage(tenCentimetres());
+  // The default mount: a level camera at height 0, so the map frame is z up with x along its view.
+  const Eigen::Isometry3d mount = planarMountFromParams(PlanarParams());
   const cv::Mat cloud = wallCloud(2.0f);
-  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kLost), cloud));
-  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kRejected), cloud));
+  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kLost), mount, cloud));
+  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kRejected), mount, cloud));
   EXPECT_EQ(stage.skippedUntracked(), 2u);
   EXPECT_EQ(stage.map().leafCounts().occupied, 0u);
   EXPECT_TRUE(stage.insertMs().empty());
 
-  EXPECT_TRUE(stage.add(resultWithState(TrackingState::kTracking), cloud));
-  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kStatic), cv::Mat()));  // no cloud: skipped, counted
+  EXPECT_TRUE(stage.add(resultWithState(TrackingState::kTracking), mount, cloud));
+  EXPECT_FALSE(stage.add(resultWithState(TrackingState::kStatic), mount, cv::Mat()));  // no cloud: skipped, counted
   EXPECT_EQ(stage.skippedNoCloud(), 1u);
   ASSERT_EQ(stage.insertMs().size(), 1u);
   EXPECT_GT(stage.map().leafCounts().occupied, 0u);
@@ -104,13 +125,16 @@ TEST(MapStage, StagedPipelineWithTheMapEqualsTheSequentialPath) {
   const std::vector<RgbdFrame> input = kinect_vo::testing::slowMotionFrames(20);
   const VoConfig config = VoConfig::defaults();
 
-  VisualOdometry sequential(config);
+  FeatureFrontend frontend(config);
+  Tracker sequential(config);
   MapStage sequential_map(tenCentimetres());
   std::vector<Eigen::Isometry3d> expected;
+  FrameFeatures features;
   for (const RgbdFrame& f : input) {
-    const FrameResult r = sequential.process(f);
-    expected.push_back(r.world_T_camera);
-    sequential_map.add(r, sequential.lastFrame().cloud);
+    frontend.process(f, features);
+    const TrackedFrame t = sequential.track(features);
+    expected.push_back(t.fixed_T_camera);
+    sequential_map.add(t.result, t.fixed_T_camera, features.cloud);
   }
   ASSERT_GT(sequential_map.insertMs().size(), 15u);
 
@@ -122,9 +146,9 @@ TEST(MapStage, StagedPipelineWithTheMapEqualsTheSequentialPath) {
         config, /*drop_when_busy=*/false,
         [&](const PipelineItem& item) {
           std::lock_guard<std::mutex> lock(m);
-          got.push_back(item.result.world_T_camera);
+          got.push_back(item.tracked.fixed_T_camera);
         },
-        [&](const PipelineItem& item) { staged_map.add(item.result, item.features.cloud); });
+        [&](const PipelineItem& item) { staged_map.add(item.result, item.tracked.fixed_T_camera, item.features.cloud); });
     for (std::size_t i = 0; i < input.size(); ++i) {
       RgbdFrame copy = input[i];
       pipeline.submit(static_cast<std::int64_t>(i), std::move(copy));
@@ -143,10 +167,11 @@ TEST(MapStage, SavedMapIsAnOctomapBinaryFile) {
   TempDir dir;
   ASSERT_TRUE(dir.ok());
   MapStage stage(tenCentimetres());
-  FrameResult moved = resultWithState(TrackingState::kTracking);
-  stage.add(moved, wallCloud(2.0f));
-  moved.world_T_camera.translation() = Eigen::Vector3d(0.3, 0.0, 0.2);
-  stage.add(moved, wallCloud(1.5f));
+  const FrameResult tracked = resultWithState(TrackingState::kTracking);
+  Eigen::Isometry3d pose = planarMountFromParams(PlanarParams());
+  stage.add(tracked, pose, wallCloud(2.0f));
+  pose.translation() = Eigen::Vector3d(0.3, 0.0, 0.2);
+  stage.add(tracked, pose, wallCloud(1.5f));
   const std::string path = dir.file("map.bt");
   ASSERT_EQ(stage.map().saveBt(path), "");
 

@@ -1,0 +1,265 @@
+#include "kinect_vo/tracker.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "kinect_vo/landmark_io.h"
+
+namespace kinect_vo {
+
+namespace {
+
+std::string formatted(const char* format, double a, double b, double c) {
+  char text[160];
+  std::snprintf(text, sizeof(text), format, a, b, c);
+  return text;
+}
+
+}  // namespace
+
+Eigen::Isometry3d throughPoseMessage(const Eigen::Isometry3d& pose) {
+  // Publisher side (kinect_vo convert::toMsg): the rotation as a normalised quaternion, the translation as is.
+  const Eigen::Quaterniond published = Eigen::Quaterniond(pose.linear()).normalized();
+  // Receiver side (octomap_sink conversions::toIsometry): the four numbers, divided by their norm once more.
+  Eigen::Quaterniond received(published.w(), published.x(), published.y(), published.z());
+  received.coeffs() /= received.norm();
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = received.toRotationMatrix();
+  out.translation() = Eigen::Vector3d(pose.translation().x(), pose.translation().y(), pose.translation().z());
+  return out;
+}
+
+Tracker::Tracker(const VoConfig& config, const TrackerParams& params, Log log)
+    : config_(config), params_(params), log_(std::move(log)), estimator_(new PoseEstimator(config)) {
+  if (params_.trajectory_max_poses < 1) {
+    say(Severity::kWarning, "trajectory/max_poses " + std::to_string(params_.trajectory_max_poses) +
+                                " is not positive: using 1000000");
+    params_.trajectory_max_poses = 1000000;
+  }
+  mount_ = anchor_ = planarMountFromParams(config_.planar);
+}
+
+void Tracker::say(Severity severity, const std::string& text) const {
+  if (log_) log_(severity, text);
+}
+
+void Tracker::setMount(const Eigen::Isometry3d& base_T_camera, const std::string& camera_frame) {
+  mount_ = base_T_camera;
+  camera_frame_ = camera_frame;
+  have_mount_ = true;
+  if (anchor_at_mount_) anchor_ = mount_;
+}
+
+void Tracker::restart(bool keep_pose, const std::string& why) {
+  if (keep_pose) {
+    // The new segment's world frame is the camera's current pose, so the published pose does not jump.
+    anchor_ = anchor_ * estimator_->pose();
+    anchor_at_mount_ = false;
+  } else {
+    anchor_at_mount_ = true;
+    anchor_ = mount_;
+    trajectory_.clear();
+    trajectory_dropped_ = 0;
+    have_previous_base_ = false;
+    started_over_ = true;
+  }
+  relocalising_ = false;
+  have_odom_base_ = false;
+  estimator_.reset(new PoseEstimator(config_));
+  ++segment_;
+  say(Severity::kWarning,
+      why + ": new trajectory segment " + std::to_string(segment_) +
+          (keep_pose ? " continuing from the current pose (the landmark map starts over)" : " at the origin"));
+}
+
+void Tracker::reset(const std::string& why) { restart(false, why); }
+
+void Tracker::reconfigure(const VoConfig& config) {
+  config_ = config;
+  if (!have_mount_) mount_ = planarMountFromParams(config_.planar);
+  // The core has no setters: a new estimator, anchored at the current pose (this runs between two frames).
+  if (estimator_->initialised()) restart(true, "reconfigured");
+  else estimator_.reset(new PoseEstimator(config_));
+}
+
+bool Tracker::checkStamp(double stamp) {
+  bool went_back = false;
+  if (have_last_stamp_ && stamp < last_stamp_) {
+    std::ostringstream why;
+    why << "stamps went back by " << (last_stamp_ - stamp) << " s (bag loop or restarted clock)";
+    restart(false, why.str());
+    stamps_went_back_ = went_back = true;
+  }
+  have_last_stamp_ = true;
+  last_stamp_ = stamp;
+  return went_back;
+}
+
+void Tracker::loadLandmarkMap(const CameraModel& camera) {
+  landmark_map_tried_ = true;
+  SavedLandmarks saved;
+  const std::string error = loadLandmarks(params_.landmark_map_file, saved);
+  if (!error.empty()) {
+    say(Severity::kError, "cannot load the landmark map: " + error + "; starting without it");
+    return;
+  }
+  FrameFeatures seed;
+  seedFrameFromLandmarks(saved, camera, 0.0, seed);
+  const FrameResult r = estimator_->estimate(seed);
+  if (r.state != TrackingState::kTracking) {
+    say(Severity::kError, "the landmark map " + params_.landmark_map_file + " (" + std::to_string(saved.size()) +
+                              " landmarks) cannot seed the estimator (" + r.reason + "): starting without it");
+    estimator_.reset(new PoseEstimator(config_));
+    return;
+  }
+  // The loaded landmarks are in the fixed frame, and they are now the estimator's world.
+  anchor_.setIdentity();
+  anchor_at_mount_ = false;
+  relocalising_ = true;
+  relocalise_attempts_ = 0;
+  say(Severity::kInfo, "loaded " + std::to_string(saved.size()) + " landmarks from " + params_.landmark_map_file +
+                           ": localising in that map");
+}
+
+bool Tracker::motionPrior(const Eigen::Isometry3d* odom_T_base, Eigen::Isometry3d& previous_camera_T_camera) {
+  if (odom_T_base == nullptr) return false;
+  const bool had = have_odom_base_;
+  const Eigen::Isometry3d previous = odom_base_;
+  odom_base_ = *odom_T_base;
+  have_odom_base_ = true;
+  if (!had) return false;
+  if (!prior_announced_) {
+    prior_announced_ = true;
+    say(Severity::kInfo, "using the base's odometry as the motion guess on frames the camera cannot measure");
+  }
+  previous_camera_T_camera = mount_.inverse() * (previous.inverse() * *odom_T_base) * mount_;
+  return true;
+}
+
+TrackedFrame Tracker::reject(double stamp, const std::string& reason) {
+  checkStamp(stamp);
+  FrameResult result;
+  result.state = TrackingState::kRejected;
+  result.reason = reason;
+  result.world_T_camera = estimator_->pose();
+  TrackedFrame out;
+  out.stamp = stamp;
+  out.result = result;
+  out.segment = segment_;
+  out.frames_processed = processed_;
+  out.landmarks = estimator_->map().landmarkCount();
+  out.started_over = started_over_;
+  out.stamps_went_back = stamps_went_back_;
+  started_over_ = stamps_went_back_ = false;
+  return out;
+}
+
+TrackedFrame Tracker::track(const FrameFeatures& features, const Eigen::Isometry3d* odom_T_base) {
+  const double stamp = features.stamp;
+  checkStamp(stamp);
+  if (!landmark_map_tried_ && !params_.landmark_map_file.empty() && features.camera.validate().empty())
+    loadLandmarkMap(features.camera);
+
+  Eigen::Isometry3d prior;
+  const bool have_prior = motionPrior(odom_T_base, prior);
+  // Planar mode: the floor is the fixed frame's z = 0 plane, the mount is the URDF's.
+  estimator_->setPlanarFrames(anchor_, mount_);
+  FrameResult result;
+  try {
+    result = estimator_->estimate(features, have_prior ? &prior : nullptr);
+  } catch (...) {
+    // Never expected (the core reports bad input as REJECTED); a clean restart beats ending the run.
+    const std::string what = describeCurrentException();
+    say(Severity::kError, formatted("estimator failed on the frame at %.3f: ", stamp, 0, 0) + what);
+    restart(false, "estimator failure");
+    result = FrameResult();
+    result.state = TrackingState::kRejected;
+    result.reason = "estimator failed: " + what;
+    result.world_T_camera = estimator_->pose();
+  }
+  ++processed_;
+  if (relocalising_) {
+    if (result.tracked()) {
+      relocalising_ = false;
+      const Eigen::Vector3d t = result.world_T_camera.translation();
+      say(Severity::kInfo, formatted("localised in the loaded landmark map: camera at (%.3f, %.3f, %.3f) m in ",
+                                     t.x(), t.y(), t.z()) + params_.fixed_frame);
+    } else if (++relocalise_attempts_ >= params_.relocalise_frames) {
+      restart(false, "no match with the loaded landmark map in " + std::to_string(relocalise_attempts_) + " frames");
+      result.world_T_camera = estimator_->pose();
+    }
+  }
+  return output(stamp, result);
+}
+
+TrackedFrame Tracker::output(double stamp, const FrameResult& result) {
+  TrackedFrame out;
+  out.stamp = stamp;
+  out.result = result;
+  out.estimated = true;
+  out.segment = segment_;
+  out.frames_processed = processed_;
+  out.landmarks = estimator_->map().landmarkCount();
+  out.started_over = started_over_;
+  out.stamps_went_back = stamps_went_back_;
+  started_over_ = stamps_went_back_ = false;
+  out.fixed_T_camera = anchor_ * result.world_T_camera;
+  out.fixed_T_base = out.fixed_T_camera * mount_.inverse();
+  out.finite = out.fixed_T_camera.matrix().allFinite() && out.fixed_T_base.matrix().allFinite();
+  // A non-finite pose is never recorded nor differentiated; its covariance says "unknown".
+  const bool tracked = result.tracked() && out.finite;
+  double position = params_.lost_variance, orientation = params_.lost_variance;
+  if (tracked && estimator_->initialised()) {
+    const double factor = result.state == TrackingState::kRecovered ? params_.recovered_factor : 1.0;
+    position = params_.position_variance * factor;
+    orientation = params_.orientation_variance * factor;
+  }
+  for (int i = 0; i < 6; ++i) {
+    const double v = i < 3 ? position : orientation;
+    out.pose_variance[i] = v;
+    // Velocities come from two poses, so they are good only when the pose is.
+    out.twist_variance[i] = tracked && have_previous_base_ ? 2.0 * v : params_.lost_variance;
+  }
+  if (!out.finite) return out;
+
+  trajectory_.push_back({stamp, out.fixed_T_camera.translation(),
+                         Eigen::Quaterniond(out.fixed_T_camera.linear()).normalized()});
+  if (static_cast<int64_t>(trajectory_.size()) > params_.trajectory_max_poses) {
+    if (trajectory_dropped_ == 0)
+      say(Severity::kWarning, "trajectory/max_poses " + std::to_string(params_.trajectory_max_poses) +
+                                  " reached: the record keeps only the newest poses from now on");
+    trajectory_.pop_front();
+    ++trajectory_dropped_;
+  }
+
+  const double dt = stamp - previous_base_stamp_;
+  if (tracked && have_previous_base_ && dt > 1e-6) {
+    // Twist in the child frame (REP-105 / nav_msgs): the base's motion since the last tracked frame.
+    const Eigen::Isometry3d delta = previous_base_.inverse() * out.fixed_T_base;
+    const Eigen::AngleAxisd rotation(delta.linear());
+    const Eigen::Vector3d v = delta.translation() / dt, w = rotation.axis() * rotation.angle() / dt;
+    if (v.allFinite() && w.allFinite()) {
+      out.has_twist = true;
+      out.linear_velocity = v;
+      out.angular_velocity = w;
+    }
+  }
+  if (tracked) {
+    have_previous_base_ = true;
+    previous_base_ = out.fixed_T_base;
+    previous_base_stamp_ = stamp;
+  }
+  return out;
+}
+
+std::string Tracker::trajectoryText() const {
+  std::ostringstream comment;
+  comment << "kinect_vo trajectory: " << (camera_frame_.empty() ? "camera optical frame" : camera_frame_) << " in "
+          << params_.fixed_frame << ", segment " << segment_;
+  if (trajectory_dropped_ > 0)
+    comment << " (the oldest " << trajectory_dropped_ << " poses dropped at trajectory/max_poses)";
+  comment << ": t tx ty tz qx qy qz qw";
+  return formatTumTrajectory(comment.str(), trajectoryPoses());
+}
+
+}  // namespace kinect_vo
