@@ -99,6 +99,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
     target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+    # UrdfMountTest reads the robot description the launch files use (the sources may sit behind a link).
+    get_filename_component(KINECT_VO_REAL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR} REALPATH)
+    target_compile_definitions(kinect_vo_core_tests PRIVATE
+      KINECT_VO_TEST_URDF="${KINECT_VO_REAL_SOURCE_DIR}/../launch/turtlebot2_kinect.urdf")
   elseif(CI)  # catkin_add_gtest only warns without googletest
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
   endif()

@@ -1,5 +1,6 @@
 #include "kinect_vo/tracker.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -8,6 +9,8 @@
 namespace kinect_vo {
 
 namespace {
+
+constexpr double kSeedMinDepth = 0.1;  // [m] the nearest loaded landmark in front of the seed frame
 
 std::string formatted(const char* format, double a, double b, double c) {
   char text[160];
@@ -103,8 +106,18 @@ void Tracker::loadLandmarkMap(const CameraModel& camera) {
     say(Severity::kError, "cannot load the landmark map: " + error + "; starting without it");
     return;
   }
+  // The loaded landmarks are in the fixed frame. The estimator's world becomes a camera frame that sees all of
+  // them in front (a seed point needs positive depth; the fixed frame's z is up, not a viewing direction): the
+  // camera at the mount, moved back along its optical axis as far as the nearest landmark needs.
+  double nearest = 0.0;
+  for (const Eigen::Vector3f& p : saved.positions)
+    nearest = std::min(nearest, (mount_.inverse() * p.cast<double>()).z() - kSeedMinDepth);
+  const Eigen::Isometry3d fixed_T_seed = mount_ * Eigen::Translation3d(0.0, 0.0, nearest);
+  const Eigen::Isometry3d seed_T_fixed = fixed_T_seed.inverse();
+  SavedLandmarks in_seed = saved;
+  for (Eigen::Vector3f& p : in_seed.positions) p = (seed_T_fixed * p.cast<double>()).cast<float>();
   FrameFeatures seed;
-  seedFrameFromLandmarks(saved, camera, 0.0, seed);
+  seedFrameFromLandmarks(in_seed, camera, 0.0, seed);
   const FrameResult r = estimator_->estimate(seed);
   if (r.state != TrackingState::kTracking) {
     say(Severity::kError, "the landmark map " + params_.landmark_map_file + " (" + std::to_string(saved.size()) +
@@ -112,8 +125,7 @@ void Tracker::loadLandmarkMap(const CameraModel& camera) {
     estimator_.reset(new PoseEstimator(config_));
     return;
   }
-  // The loaded landmarks are in the fixed frame, and they are now the estimator's world.
-  anchor_.setIdentity();
+  anchor_ = fixed_T_seed;
   anchor_at_mount_ = false;
   relocalising_ = true;
   relocalise_attempts_ = 0;
