@@ -73,6 +73,7 @@ add_library(kinect_vo_nodelets
   src/ros/vo_params.cpp
   src/nodelets/feature_frontend_nodelet.cpp
   src/nodelets/pose_estimator_nodelet.cpp
+  src/nodelets/pose_estimator_services.cpp
   src/nodelets/dataset_player_nodelet.cpp
 )
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
