@@ -79,14 +79,22 @@ def quaternion_angle_deg(q):
     return math.degrees(2.0 * math.acos(w))
 
 
+def relative_quaternion(q0, q):
+    """q0^-1 q (x y z w): the rotation from the first pose to `q`."""
+    x0, y0, z0, w0 = -q0[0], -q0[1], -q0[2], q0[3]
+    x, y, z, w = q
+    return [w0 * x + x0 * w + y0 * z - z0 * y, w0 * y - x0 * z + y0 * w + z0 * x,
+            w0 * z + x0 * y - y0 * x + z0 * w, w0 * w - x0 * x - y0 * y - z0 * z]
+
+
 def drift(trajectory_path):
-    """Largest distance [m] and rotation [deg] of any pose from the first one, and the end pose's."""
+    """Largest distance [m] and rotation [deg] of any pose from the first one, and the end pose's. The first pose
+    is the camera mount in the fixed frame (the runner's trajectory is in odom), so both are relative to it."""
     poses = [list(map(float, l.split())) for l in open(trajectory_path) if l.strip() and not l.startswith("#")]
     p0 = np.array(poses[0][1:4])
     q0 = poses[0][4:8]
-    assert abs(quaternion_angle_deg(q0)) < 1e-6, "the first pose is the origin"
     dist = [float(np.linalg.norm(np.array(p[1:4]) - p0)) for p in poses]
-    angle = [quaternion_angle_deg(p[4:8]) for p in poses]
+    angle = [quaternion_angle_deg(relative_quaternion(q0, p[4:8])) for p in poses]
     return {"frames": len(poses), "max_translation_m": max(dist), "max_rotation_deg": max(angle),
             "end_translation_m": dist[-1], "end_rotation_deg": angle[-1]}
 

@@ -42,6 +42,10 @@ struct TrackerParams {
   std::string landmark_map_file;       ///< landmark PCD to localise in (empty: none); loaded on the first frame
   int relocalise_frames = 90;          ///< [-] frames to find the loaded map before a clean start without it
   std::string fixed_frame = "odom";    ///< the fixed frame's name, for messages and the trajectory's comment
+  /// Stamps going backwards start a clean segment (a bag loop, a restarted clock: the graph). False: the frames'
+  /// order is the truth and a wrong stamp is only a wrong stamp (kinect_vo_offline, which reads a dataset by
+  /// index and keeps time running forward across --loops).
+  bool restart_when_stamps_go_back = true;
 };
 
 /// What one frame gave, in the fixed frame.
@@ -87,7 +91,7 @@ class Tracker {
   const Eigen::Isometry3d& mount() const { return mount_; }
 
   /// Estimates one frame (`features.stamp` [s]; a frame the front-end or the caller marked unusable comes back
-  /// REJECTED or LOST). Stamps going backwards start a clean segment first. Without a mount set, the
+  /// REJECTED or LOST). Stamps going backwards start a clean segment first (restart_when_stamps_go_back). Without a mount set, the
   /// planarMountFromParams(config.planar) one is used. `odom_T_base`, when given, is the base's own odometry
   /// at this frame (e.g. odom -> base_footprint from the wheels): its change since the previous frame that had
   /// one, through the mount, is the estimator's motion prior (PoseEstimator::estimate). Never throws: a

@@ -87,7 +87,7 @@ void Tracker::reconfigure(const VoConfig& config) {
 
 bool Tracker::checkStamp(double stamp) {
   bool went_back = false;
-  if (have_last_stamp_ && stamp < last_stamp_) {
+  if (params_.restart_when_stamps_go_back && have_last_stamp_ && stamp < last_stamp_) {
     std::ostringstream why;
     why << "stamps went back by " << (last_stamp_ - stamp) << " s (bag loop or restarted clock)";
     restart(false, why.str());

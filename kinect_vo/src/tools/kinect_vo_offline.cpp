@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
 
   TrackerParams params;
   params.fixed_frame = names.fixed_frame;
+  params.restart_when_stamps_go_back = false;  // the dataset's order is the truth (see TrackerParams)
   // The record keeps every frame of the run (the graph's cap guards a node that runs for days).
   const std::size_t frames = dataset.size() * static_cast<std::size_t>(opt.loops);
   params.trajectory_max_poses = static_cast<int>(std::min<std::size_t>(std::max<std::size_t>(frames, 1000000), 1u << 30));

@@ -183,7 +183,17 @@ RunOutcome run(const Options& opt, const TumDataset& dataset, Tracker tracker, M
   if (pipeline) out.counts = pipeline->counts();
   out.landmarks = used.map().landmarkCount();
   out.map_poses = used.map().poseCount();
-  out.trajectory = used.trajectoryPoses();
+  // Only frames that completed the motion stage: a stage that failed on a frame after the tracker recorded it
+  // leaves that frame out, as frames.csv does. Record and records are in the same (frame) order.
+  std::size_t next = 0;
+  for (const TumPose& pose : used.trajectory()) {
+    while (next < out.records.size() &&
+           !(out.records[next].kind == FrameRecord::kEstimated && out.records[next].stamp == pose.stamp))
+      ++next;
+    if (next == out.records.size()) break;
+    out.trajectory.push_back(pose);
+    ++next;
+  }
   out.trajectory_dropped = used.trajectoryDropped();
   out.rss.push_back({static_cast<std::int64_t>(total) - 1, out.wall_s, currentRssMb(), out.landmarks,
                      out.map_poses, true});
