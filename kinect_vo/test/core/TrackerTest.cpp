@@ -117,6 +117,16 @@ TEST(Tracker, StampsGoingBackStartACleanSegmentAtTheMount) {
   EXPECT_EQ(messages.count(Tracker::Severity::kWarning, "stamps went back"), 1);
   // Equal stamps are not "backwards".
   EXPECT_FALSE(tracker.track(feed(looped)).started_over);
+
+  // The offline runner keeps the dataset's order: a wrong stamp is only a wrong stamp.
+  TrackerParams in_order;
+  in_order.restart_when_stamps_go_back = false;
+  Tracker offline(VoConfig::defaults(), in_order);
+  for (int i = 0; i < 5; ++i) offline.track(feed(frames[i]));
+  const TrackedFrame kept = offline.track(feed(looped));
+  EXPECT_FALSE(kept.started_over || kept.stamps_went_back);
+  EXPECT_EQ(kept.segment, 0u);
+  EXPECT_EQ(offline.trajectory().size(), 6u);
 }
 
 TEST(Tracker, ResetStartsOverAndReconfigureContinuesFromTheCurrentPose) {
