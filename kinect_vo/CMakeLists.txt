@@ -38,9 +38,11 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.
 # octomap_sink's ROS-free core holds the project's one atomic file writer (SafeFiles.h) and the offline
 # runner's map stage (octomap_sink does not depend on kinect_vo, so there is no cycle).
 find_package(octomap_sink REQUIRED)
+# urdfdom reads the camera mount from a URDF file (urdf_mount.cpp), as robot_state_publisher does for TF.
+find_package(urdfdom REQUIRED)
 add_library(kinect_vo_core ${CORE_SOURCES})
-target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES})
+target_include_directories(kinect_vo_core SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(kinect_vo_core ${OpenCV_LIBS} yaml-cpp ${octomap_sink_LIBRARIES} ${urdfdom_LIBRARIES})
 # PCL's PCD reader and writer for the landmark map (landmark_io.cpp only; no public header includes PCL).
 find_package(PCL REQUIRED COMPONENTS common io)
 target_include_directories(kinect_vo_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
@@ -66,7 +68,8 @@ target_link_libraries(kinect_vo_train_vocabulary kinect_vo_core)
 add_executable(kinect_vo_loop_index_bench src/tools/kinect_vo_loop_index_bench.cpp)
 target_link_libraries(kinect_vo_loop_index_bench kinect_vo_core)
 
-add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp)
+add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp src/tools/offline_options.cpp src/tools/offline_run.cpp
+  src/tools/offline_outputs.cpp)
 target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
 
 # OpenCV's RgbdOdometry for the real-time benchmark's speed ratio, when the contrib rgbd module is installed.
@@ -102,6 +105,7 @@ add_library(kinect_vo_nodelets
   src/ros/vo_params.cpp
   src/nodelets/feature_frontend_nodelet.cpp
   src/nodelets/pose_estimator_nodelet.cpp
+  src/nodelets/pose_estimator_services.cpp
   src/nodelets/dataset_player_nodelet.cpp
 )
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
@@ -134,6 +138,10 @@ if(CATKIN_ENABLE_TESTING)
     # LandmarkIoTest reads and writes PCD files with PCL's own functions (interchange both ways).
     target_include_directories(kinect_vo_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
     target_link_libraries(kinect_vo_core_tests ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
+    # UrdfMountTest reads the robot description the launch files use (the sources may sit behind a link).
+    get_filename_component(KINECT_VO_REAL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR} REALPATH)
+    target_compile_definitions(kinect_vo_core_tests PRIVATE
+      KINECT_VO_TEST_URDF="${KINECT_VO_REAL_SOURCE_DIR}/../launch/turtlebot2_kinect.urdf")
   elseif(CI)  # catkin_add_gtest only warns without googletest
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_core_tests would not be built")
   endif()

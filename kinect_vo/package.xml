@@ -20,6 +20,7 @@
   <depend>yaml-cpp</depend>
   <depend>libceres-dev</depend>
   <depend>libpcl-all-dev</depend>
+  <depend>urdfdom</depend>  <!-- the camera mount from a URDF file offline (kinect_vo_offline, option urdf) -->
 
   <depend>roscpp</depend>
   <depend>nodelet</depend>
