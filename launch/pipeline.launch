@@ -11,6 +11,7 @@
   <arg name="map" default="true"/>                  <!-- load octomap_sink/MapServer (if it is not installed, only it fails) -->
   <arg name="landmark_map_file" default=""/>        <!-- a saved landmark map to localise in at start -->
   <arg name="output_directory" default=""/>         <!-- the only directory the save services write into; empty: the nodelets' default -->
+  <arg name="map_resolution" default="0.10"/>       <!-- [m] voxel edge of the map server's map -->
   <arg name="debug_addresses" default="false"/>     <!-- publish message addresses (zero-copy test) -->
   <arg name="robot_state_publisher" default="true"/>
   <arg name="fixed_frame" value="$(eval 'map' if publish_map_to_odom else 'odom')"/>
@@ -48,6 +49,7 @@
   <node if="$(arg map)" pkg="nodelet" type="nodelet" name="map_server" output="screen"
         args="load octomap_sink/MapServer $(arg manager)">
     <param name="frame_id" value="$(arg fixed_frame)"/>
+    <param name="resolution" value="$(arg map_resolution)"/>
     <param if="$(eval output_directory != '')" name="output_directory" value="$(arg output_directory)"/>
   </node>
 </launch>

@@ -2,6 +2,11 @@
 // camera topics at a chosen rate, as a simulated Kinect: camera/rgb/image_raw, camera/depth_registered/image_raw
 // (16UC1 [mm] or 32FC1 [m]), camera/rgb/camera_info; odometry.txt (t x y theta of the base per line), when the
 // directory has one, as nav_msgs/Odometry on base_odom. Loops keep time running forward.
+//
+// Lock-step (lockstep: true): the next frame goes out only when vo/status of the last one arrived and, for a
+// tracked frame with a map that acknowledges frames (lockstep_map_topic), when the map took it; a frame that is
+// not through in lockstep_timeout is reported and playback moves on. With 32FC1 depth the graph then sees
+// exactly the frames kinect_vo_offline --sequential reads (test/rostest/lockstep_equality_map.test).
 
 #include <sys/stat.h>
 
@@ -9,22 +14,23 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
-#include <sstream>
 #include <thread>
 
 #include <boost/make_shared.hpp>
+#include <kinect_vo_msgs/VoStatus.h>
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
-#include <opencv2/imgproc.hpp>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
-#include <sensor_msgs/CameraInfo.h>
-#include <sensor_msgs/Image.h>
-#include <sensor_msgs/image_encodings.h>
 #include <std_msgs/Bool.h>
+#include <std_msgs/Header.h>
+#include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 
+#include "kinect_vo/lockstep_gate.h"
+#include "kinect_vo/ros/conversions.h"
 #include "kinect_vo/ros/stream_diagnostics.h"
 #include "kinect_vo/tum_dataset.h"
 
@@ -39,9 +45,9 @@ class DatasetPlayerNodelet : public nodelet::Nodelet {
   void run();
   void play();
   bool sleepUntil(const ros::WallTime& when);
-  void publishFrame(const RgbdFrame& frame, const ros::Time& stamp);
+  bool waitForGraph();
+  bool publishFrame(const RgbdFrame& frame, const ros::Time& stamp);
   void publishOdometry(const BaseOdometry& o, const ros::Time& stamp);
-  std::string readOdometry(const std::string& path);
 
   // Parameters.
   std::string dataset_dir_, stamp_mode_ = "dataset", frame_id_ = "camera_rgb_optical_frame";
@@ -51,10 +57,16 @@ class DatasetPlayerNodelet : public nodelet::Nodelet {
   int start_ = 0, end_ = -1, loop_count_ = 0;
   bool loop_ = false, publish_clock_ = false, shutdown_when_done_ = false, preload_ = false;
   bool wait_for_subscribers_ = true, odom_tf_ = false;
+  bool lockstep_ = false;
+  double lockstep_timeout_ = 10.0, lockstep_startup_timeout_ = 60.0;  // [s] wall
+  std::string lockstep_map_topic_, lockstep_mount_frame_ = "base_footprint";
+  std::vector<std::string> lockstep_ready_topics_{"vo/feature_frame"};
 
   ros::Publisher rgb_pub_, depth_pub_, info_pub_, odom_pub_, done_pub_, clock_pub_;
+  ros::Subscriber status_sub_, map_sub_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
   StreamDiagnostics diagnostics_;
+  LockstepGate gate_;
   std::vector<BaseOdometry> odometry_;
   std::atomic<bool> stop_{false};
   std::atomic<uint32_t> published_{0};
@@ -63,6 +75,7 @@ class DatasetPlayerNodelet : public nodelet::Nodelet {
 
 DatasetPlayerNodelet::~DatasetPlayerNodelet() {
   stop_ = true;
+  gate_.stop();
   if (worker_.joinable()) worker_.join();
 }
 
@@ -79,7 +92,6 @@ void DatasetPlayerNodelet::onInit() {
   pnh.param("stamp_offset", stamp_offset_, stamp_offset_);
   pnh.param("publish_clock", publish_clock_, publish_clock_);
   pnh.param("frame_id", frame_id_, frame_id_);
-  while (!frame_id_.empty() && frame_id_[0] == '/') frame_id_.erase(0, 1);
   pnh.param("colour_encoding", colour_encoding_, colour_encoding_);
   pnh.param("depth_encoding", depth_encoding_, depth_encoding_);
   pnh.param("preload", preload_, preload_);
@@ -89,6 +101,16 @@ void DatasetPlayerNodelet::onInit() {
   pnh.param("odometry/frame_id", odom_frame_, odom_frame_);
   pnh.param("odometry/child_frame_id", odom_child_frame_, odom_child_frame_);
   pnh.param("odometry/publish_tf", odom_tf_, odom_tf_);
+  pnh.param("lockstep", lockstep_, lockstep_);
+  pnh.param("lockstep_timeout", lockstep_timeout_, lockstep_timeout_);
+  pnh.param("lockstep_startup_timeout", lockstep_startup_timeout_, lockstep_startup_timeout_);
+  pnh.param("lockstep_map_topic", lockstep_map_topic_, lockstep_map_topic_);
+  pnh.param("lockstep_mount_frame", lockstep_mount_frame_, lockstep_mount_frame_);
+  pnh.param("lockstep_ready_topics", lockstep_ready_topics_, lockstep_ready_topics_);
+  frame_id_ = convert::normaliseFrameId(frame_id_);
+  odom_frame_ = convert::normaliseFrameId(odom_frame_);
+  odom_child_frame_ = convert::normaliseFrameId(odom_child_frame_);
+  lockstep_mount_frame_ = convert::normaliseFrameId(lockstep_mount_frame_);
   if (!(rate_ > 0.0)) {
     NODELET_WARN("rate %.3f Hz is not positive: using 30 Hz", rate_);
     rate_ = 30.0;
@@ -105,6 +127,13 @@ void DatasetPlayerNodelet::onInit() {
     NODELET_WARN("depth_encoding '%s' is neither 16UC1 nor 32FC1: using 16UC1", depth_encoding_.c_str());
     depth_encoding_ = "16UC1";
   }
+  if (!(lockstep_timeout_ > 0.0)) {
+    NODELET_WARN("lockstep_timeout %.3f s is not positive: using 10 s", lockstep_timeout_);
+    lockstep_timeout_ = 10.0;
+  }
+  if (lockstep_ && depth_encoding_ == "16UC1")
+    NODELET_WARN("lockstep with depth_encoding 16UC1 rounds depth to millimetres: the graph does not see the "
+                 "dataset's depth (use 32FC1 to compare with kinect_vo_offline)");
   if (publish_clock_ && stamp_mode_ == "now")
     NODELET_WARN("publish_clock with stamps 'now' makes the clock follow itself: use stamps 'dataset'");
   if (loop_count_ > 0 && !loop_) NODELET_WARN("loop_count %d has no effect without loop: true", loop_count_);
@@ -116,6 +145,17 @@ void DatasetPlayerNodelet::onInit() {
   done_pub_ = nh.advertise<std_msgs::Bool>("player/done", 1, true);
   if (publish_clock_) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
   if (odom_tf_) tf_broadcaster_.reset(new tf2_ros::TransformBroadcaster);
+  if (lockstep_) {
+    status_sub_ = nh.subscribe<kinect_vo_msgs::VoStatus>("vo/status", 10, [this](const kinect_vo_msgs::VoStatusConstPtr& s) {
+      const bool tracked = s->state == kinect_vo_msgs::VoStatus::TRACKING ||
+                           s->state == kinect_vo_msgs::VoStatus::STATIC || s->state == kinect_vo_msgs::VoStatus::RECOVERED;
+      gate_.statusArrived(static_cast<int64_t>(s->header.stamp.toNSec()), tracked);
+    });
+    if (!lockstep_map_topic_.empty())
+      map_sub_ = nh.subscribe<std_msgs::Header>(lockstep_map_topic_, 10, [this](const std_msgs::HeaderConstPtr& h) {
+        gate_.mapTook(static_cast<int64_t>(h->stamp.toNSec()));
+      });
+  }
   std_msgs::Bool done;
   done.data = false;
   done_pub_.publish(done);
@@ -128,14 +168,11 @@ void DatasetPlayerNodelet::onInit() {
                stamp_mode_.c_str(), publish_clock_ ? ", publishing /clock" : "", colour_encoding_.c_str(),
                depth_encoding_.c_str(), rgb_pub_.getTopic().c_str(), depth_pub_.getTopic().c_str(),
                info_pub_.getTopic().c_str(), odom_pub_.getTopic().c_str(), done_pub_.getTopic().c_str());
+  if (lockstep_)
+    NODELET_INFO("lock-step: the next frame after %s%s%s (timeout %.1f s)", status_sub_.getTopic().c_str(),
+                 map_sub_ ? " and, for tracked frames, " : "", map_sub_ ? map_sub_.getTopic().c_str() : "",
+                 lockstep_timeout_);
   worker_ = std::thread(&DatasetPlayerNodelet::run, this);
-}
-
-std::string DatasetPlayerNodelet::readOdometry(const std::string& path) {
-  std::ifstream in(path);
-  std::string first_problem;
-  const int bad = parseBaseOdometry(in, odometry_, first_problem);
-  return bad > 0 ? std::to_string(bad) + " lines skipped (first: " + first_problem + ")" : std::string();
 }
 
 namespace {
@@ -148,6 +185,21 @@ bool toRosTime(double seconds, ros::Time& out) {
   return true;
 }
 
+// True when the master lists a subscriber of `topic` (resolved) other than `except_node` (empty: any).
+bool masterListsSubscriber(const std::string& topic, const std::string& except_node) {
+  XmlRpc::XmlRpcValue request, response, payload;
+  request[0] = ros::this_node::getName();
+  if (!ros::master::execute("getSystemState", request, response, payload, false)) return false;
+  if (payload.getType() != XmlRpc::XmlRpcValue::TypeArray || payload.size() < 2) return false;
+  XmlRpc::XmlRpcValue& subscribers = payload[1];  // [[topic, [node, ...]], ...]
+  for (int i = 0; i < subscribers.size(); ++i) {
+    if (static_cast<std::string>(subscribers[i][0]) != topic) continue;
+    for (int n = 0; n < subscribers[i][1].size(); ++n)
+      if (static_cast<std::string>(subscribers[i][1][n]) != except_node) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 bool DatasetPlayerNodelet::sleepUntil(const ros::WallTime& when) {
@@ -158,6 +210,41 @@ bool DatasetPlayerNodelet::sleepUntil(const ros::WallTime& when) {
     std::min(left, ros::WallDuration(0.05)).sleep();
   }
   return false;
+}
+
+bool DatasetPlayerNodelet::waitForGraph() {
+  // A first frame sent while a nodelet is still loading, or before the estimator knows the camera mount, would
+  // be lost or refused: wait (at most lockstep_startup_timeout) until the graph can take it.
+  ros::NodeHandle& nh = getNodeHandle();
+  tf2_ros::Buffer tf_buffer;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener;
+  if (!lockstep_mount_frame_.empty()) tf_listener.reset(new tf2_ros::TransformListener(tf_buffer, nh));
+  const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(lockstep_startup_timeout_);
+  std::string missing;
+  while (!stop_ && ros::ok()) {
+    missing.clear();
+    if (status_sub_.getNumPublishers() == 0) missing = "a publisher of " + status_sub_.getTopic();
+    for (const std::string& topic : lockstep_ready_topics_) {
+      const std::string resolved = nh.resolveName(topic);
+      // The player's own subscriptions do not count: a recorder must be listening too.
+      const bool own = resolved == status_sub_.getTopic() || (map_sub_ && resolved == map_sub_.getTopic());
+      if (missing.empty() && !masterListsSubscriber(resolved, own ? ros::this_node::getName() : ""))
+        missing = "a subscriber of " + resolved;
+    }
+    if (missing.empty() && tf_listener && !tf_buffer.canTransform(lockstep_mount_frame_, frame_id_, ros::Time(0)))
+      missing = "the transform " + lockstep_mount_frame_ + " -> " + frame_id_;
+    if (missing.empty() || ros::WallTime::now() > give_up) break;
+    NODELET_INFO_THROTTLE(5.0, "lock-step: waiting for %s", missing.c_str());
+    ros::WallDuration(0.05).sleep();
+  }
+  if (!missing.empty() && !stop_ && ros::ok())
+    NODELET_WARN("lock-step: still no %s after %.0f s: starting anyway", missing.c_str(), lockstep_startup_timeout_);
+  // Without anyone acknowledging frames, a map cannot be waited for (and says nothing about drops).
+  const bool map_acknowledges = map_sub_ && map_sub_.getNumPublishers() > 0;
+  gate_.setMapAcknowledges(map_acknowledges);
+  if (map_sub_ && !map_acknowledges)
+    NODELET_WARN("lock-step: nobody publishes %s: not waiting for the map", map_sub_.getTopic().c_str());
+  return !stop_ && ros::ok();
 }
 
 void DatasetPlayerNodelet::run() {
@@ -194,8 +281,11 @@ void DatasetPlayerNodelet::play() {
   struct stat st;
   const std::string odom_path = dataset_dir_ + "/odometry.txt";
   if (::stat(odom_path.c_str(), &st) == 0) {
-    const std::string warning = readOdometry(odom_path);
-    NODELET_INFO("odometry.txt: %zu base poses%s%s", odometry_.size(), warning.empty() ? "" : ", ", warning.c_str());
+    std::ifstream in(odom_path);
+    std::string first_problem;
+    const int bad = parseBaseOdometry(in, odometry_, first_problem);
+    NODELET_INFO("odometry.txt: %zu base poses%s", odometry_.size(),
+                 bad > 0 ? (", " + std::to_string(bad) + " lines skipped (first: " + first_problem + ")").c_str() : "");
   }
 
   std::vector<RgbdFrame> preloaded;
@@ -221,6 +311,7 @@ void DatasetPlayerNodelet::play() {
       ros::WallDuration(0.05).sleep();
     }
   }
+  if (lockstep_ && !waitForGraph()) return;
   if (start_delay_ > 0.0) sleepUntil(ros::WallTime::now() + ros::WallDuration(start_delay_));
 
   const double t_first = dataset.entries()[first].rgb_stamp, t_last = dataset.entries()[last - 1].rgb_stamp;
@@ -229,11 +320,12 @@ void DatasetPlayerNodelet::play() {
   const double pass_length = t_last - t_first + period;
   const ros::WallTime wall_start = ros::WallTime::now();
   RgbdFrame frame;
-  int failures = 0, passes = 0;
+  int failures = 0, passes = 0, no_status = 0, no_map = 0;
   long tick = 0;
   for (int pass = 0; !stop_ && ros::ok(); ++pass) {
     std::size_t next_odom = 0;
     for (int i = first; i < last && !stop_ && ros::ok(); ++i, ++tick) {
+      // In lock-step the rate is a ceiling: a frame goes when it is due and the last one is through.
       if (!sleepUntil(wall_start + ros::WallDuration(tick / rate_))) break;
       const RgbdFrame* f = &frame;
       std::string e;
@@ -243,17 +335,14 @@ void DatasetPlayerNodelet::play() {
       } else {
         e = dataset.load(i, frame);
       }
+      const double shift = pass * pass_length + stamp_offset_;
+      ros::Time stamp = ros::Time::now();
+      if (e.empty() && stamp_mode_ != "now" && !toRosTime(f->stamp + shift, stamp))
+        e = "stamp " + std::to_string(f->stamp + shift) + " s (dataset stamp plus offset and loops) is outside what "
+            "ros::Time holds";
       if (!e.empty()) {
         ++failures;
         NODELET_WARN_THROTTLE(5.0, "frame %d skipped: %s", i, e.c_str());
-        continue;
-      }
-      const double shift = pass * pass_length + stamp_offset_;
-      ros::Time stamp = ros::Time::now();
-      if (stamp_mode_ != "now" && !toRosTime(f->stamp + shift, stamp)) {
-        ++failures;
-        NODELET_WARN_THROTTLE(5.0, "frame %d skipped: stamp %.3f s (dataset stamp plus offset and loops) is "
-                              "outside what ros::Time holds", i, f->stamp + shift);
         continue;
       }
       if (publish_clock_) {
@@ -266,80 +355,56 @@ void DatasetPlayerNodelet::play() {
         if (stamp_mode_ != "now" && !toRosTime(odometry_[next_odom].stamp + shift, odom_stamp)) continue;
         publishOdometry(odometry_[next_odom], odom_stamp);
       }
-      publishFrame(*f, stamp);
+      gate_.expect(static_cast<int64_t>(stamp.toNSec()));
+      if (!publishFrame(*f, stamp)) {
+        ++failures;
+        continue;
+      }
+      if (!lockstep_) continue;
+      const LockstepGate::Outcome outcome =
+          gate_.wait(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+              std::chrono::duration<double>(lockstep_timeout_)));
+      if (outcome == LockstepGate::Outcome::kNoStatus || outcome == LockstepGate::Outcome::kNoMap) {
+        ++(outcome == LockstepGate::Outcome::kNoStatus ? no_status : no_map);
+        NODELET_WARN_THROTTLE(5.0, "lock-step: frame %d (%.6f s) got no %s in %.1f s: publishing the next one", i,
+                              stamp.toSec(), outcome == LockstepGate::Outcome::kNoStatus ? "status" : "map acknowledgement",
+                              lockstep_timeout_);
+      }
     }
     ++passes;
     if (!loop_ || (loop_count_ > 0 && passes >= loop_count_)) break;
   }
   const double wall = (ros::WallTime::now() - wall_start).toSec();
-  NODELET_INFO("done: %u frames in %d passes over %.1f s (%.1f Hz)%s", published_.load(), passes, wall,
+  NODELET_INFO("done: %u frames in %d passes over %.1f s (%.1f Hz)%s%s", published_.load(), passes, wall,
                wall > 0 ? published_.load() / wall : 0.0,
-               failures ? (", " + std::to_string(failures) + " unreadable frames skipped").c_str() : "");
+               failures ? (", " + std::to_string(failures) + " unreadable frames skipped").c_str() : "",
+               lockstep_ ? ("; lock-step: " + std::to_string(no_status) + " frames timed out without a status, " +
+                            std::to_string(no_map) + " without the map's acknowledgement").c_str() : "");
 }
 
-void DatasetPlayerNodelet::publishFrame(const RgbdFrame& frame, const ros::Time& stamp) {
-  namespace enc = sensor_msgs::image_encodings;
+bool DatasetPlayerNodelet::publishFrame(const RgbdFrame& frame, const ros::Time& stamp) {
   std_msgs::Header header;
   header.seq = published_.load();
   header.stamp = stamp;
   header.frame_id = frame_id_;
-
-  const CameraModel& c = frame.camera;
   const sensor_msgs::CameraInfoPtr info = boost::make_shared<sensor_msgs::CameraInfo>();
-  info->header = header;
-  info->width = c.width;
-  info->height = c.height;
-  info->distortion_model = "plumb_bob";
-  info->D.assign(c.distortion.begin(), c.distortion.end());
-  info->K = {c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0};
-  info->R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
-  info->P = {c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0};
-
   const sensor_msgs::ImagePtr depth = boost::make_shared<sensor_msgs::Image>();
-  depth->header = header;
-  depth->height = frame.depth.rows;
-  depth->width = frame.depth.cols;
-  depth->is_bigendian = false;
-  if (depth_encoding_ == "16UC1") {
-    // The core holds metres (TUM: raw / 5000); REP-118 integer depth is millimetres, 0 = no measurement.
-    depth->encoding = enc::TYPE_16UC1;
-    depth->step = depth->width * 2;
-    depth->data.resize(depth->step * depth->height);
-    for (int r = 0; r < frame.depth.rows; ++r) {
-      const float* in = frame.depth.ptr<float>(r);
-      uint16_t* out = reinterpret_cast<uint16_t*>(&depth->data[r * depth->step]);
-      for (int col = 0; col < frame.depth.cols; ++col)
-        out[col] = in[col] > 0.0f ? static_cast<uint16_t>(std::min(65535.0f, std::round(in[col] * 1000.0f))) : 0;
-    }
-  } else {
-    depth->encoding = enc::TYPE_32FC1;
-    depth->step = depth->width * 4;
-    depth->data.resize(depth->step * depth->height);
-    for (int r = 0; r < frame.depth.rows; ++r) {
-      const float* in = frame.depth.ptr<float>(r);
-      float* out = reinterpret_cast<float*>(&depth->data[r * depth->step]);
-      for (int col = 0; col < frame.depth.cols; ++col) out[col] = in[col] > 0.0f ? in[col] : NAN;  // REP-118
-    }
-  }
-
   const sensor_msgs::ImagePtr rgb = boost::make_shared<sensor_msgs::Image>();
-  rgb->header = header;
-  rgb->height = frame.bgr.rows;
-  rgb->width = frame.bgr.cols;
-  rgb->is_bigendian = false;
-  rgb->encoding = colour_encoding_;
-  rgb->step = rgb->width * 3;
-  rgb->data.resize(rgb->step * rgb->height);
-  cv::Mat view(frame.bgr.rows, frame.bgr.cols, CV_8UC3, rgb->data.data(), rgb->step);
-  if (colour_encoding_ == "rgb8") cv::cvtColor(frame.bgr, view, cv::COLOR_BGR2RGB);
-  else frame.bgr.copyTo(view);
-
+  convert::modelToCameraInfo(frame.camera, *info);
+  std::string e = convert::metresToDepthImage(frame.depth, depth_encoding_, *depth);
+  if (e.empty()) e = convert::bgrToImage(frame.bgr, colour_encoding_, *rgb);
+  if (!e.empty()) {
+    NODELET_WARN_THROTTLE(5.0, "frame at %.6f s skipped: %s", stamp.toSec(), e.c_str());
+    return false;
+  }
+  info->header = depth->header = rgb->header = header;
   // camera_info first: the front-end pairs colour with depth and takes the newest camera_info.
   info_pub_.publish(info);
   depth_pub_.publish(depth);
   rgb_pub_.publish(rgb);
   ++published_;
   diagnostics_.tick(stamp);
+  return true;
 }
 
 void DatasetPlayerNodelet::publishOdometry(const BaseOdometry& o, const ros::Time& stamp) {

@@ -47,6 +47,22 @@ std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv:
 /// refuses (zero, non-finite or absurd intrinsics); `camera` is untouched on error.
 std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& camera);
 
+/// CameraModel -> CameraInfo of an unrectified pinhole camera: size, plumb_bob D (k1 k2 p1 p2 k3), K, R = I and
+/// P = [K | 0] (a monocular camera). The header is the caller's. cameraInfoToModel() reads it back unchanged.
+void modelToCameraInfo(const CameraModel& camera, sensor_msgs::CameraInfo& info);
+
+/// Depth in metres (CV_32FC1, 0 / NaN / Inf / negative = no measurement) -> Image per REP-118:
+///   "16UC1": millimetres, rounded to the nearest, 0 = no measurement; a depth beyond 65.535 m cannot be written
+///            and becomes 0 as well (a clamped value would claim a wrong distance);
+///   "32FC1": metres, bit for bit the input's valid floats (lossless), NaN = no measurement.
+/// The header is the caller's. Refuses an empty image, another type or another encoding (reason returned,
+/// `out` untouched).
+std::string metresToDepthImage(const cv::Mat& depth_m, const std::string& encoding, sensor_msgs::Image& out);
+
+/// Colour (CV_8UC3 BGR) -> Image as "bgr8" (copied as it is) or "rgb8" (channels swapped). The header is the
+/// caller's. Refuses an empty image, another type or another encoding (reason returned, `out` untouched).
+std::string bgrToImage(const cv::Mat& bgr, const std::string& encoding, sensor_msgs::Image& out);
+
 /// Front-end result -> feature frame message (copies keypoints, points, descriptors; header, frame_index and
 /// dropped_input are the caller's).
 void toMsg(const FrameFeatures& in, kinect_vo_msgs::FeatureFrame& out);
@@ -56,8 +72,10 @@ void toMsg(const FrameFeatures& in, kinect_vo_msgs::FeatureFrame& out);
 /// or with a non-finite keypoint or a point without positive depth is refused with the reason.
 std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out);
 
-/// Organised cloud (CV_32FC3 [m], NaN invalid) -> PointCloud2 with float32 x y z, width x height as the image,
-/// is_dense false (one copy). Header is the caller's.
+/// Organised cloud (CV_32FC3 [m], NaN invalid) -> PointCloud2 with float32 x y z (point_step 12), width x height
+/// as the image, is_dense false (one copy). The fields come from sensor_msgs' PointCloud2Modifier, so any
+/// PointCloud2 reader (iterators, pcl_conversions) finds x y z. Another type gives an empty cloud (0 x 0, the
+/// fields still set). Header is the caller's.
 void cloudToMsg(const cv::Mat& cloud, sensor_msgs::PointCloud2& out);
 
 /// Landmark positions [m] -> unorganised PointCloud2 (float32 x y z, float32 observations) in the frame

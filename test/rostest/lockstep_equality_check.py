@@ -1,0 +1,220 @@
+#!/usr/bin/env python3
+"""The graph in lock-step and kinect_vo_offline --sequential give the same run on the same frames.
+
+The .test plays the sample directory through dataset.launch with lockstep:=true (32FC1 depth, every frame waits
+for the last one's vo/status and, for a tracked frame, the map's acknowledgement). When the player is done this
+check saves the graph's trajectory and map, runs kinect_vo_offline --sequential on the same directory with the
+same configuration and map resolution (and --urdf, so both are in the shared fixed frame), and requires:
+  - every frame has a status and none was refused, and the map server dropped none;
+  - the same stamps in both trajectories, each pose within ~max_translation [m] and ~max_rotation [rad];
+  - the same map.bt bytes.
+An offline runner without --urdf writes its poses in the first camera's frame and its map in another one: the
+check then compares mount * offline pose (the mount from TF, as the estimator takes it), reports that figure, and
+fails on the frame convention (the map cannot be compared).
+
+Parameters: ~dataset (string), ~urdf (string), ~map_resolution (double [m]), ~config (string, a preset name),
+~max_translation (double [m], 1e-6), ~max_rotation (double [rad], 1e-6), ~timeout (double [s, wall], 600),
+~expected_frames (int, frames in the dataset).
+"""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+import tf2_ros
+from diagnostic_msgs.msg import DiagnosticArray
+from kinect_vo_msgs.srv import SaveFile
+from std_msgs.msg import Bool
+
+from graph_helpers import TRACKED, StatusLog
+
+
+def read_tum(path):
+    """{stamp in microseconds: (t, q)} of a TUM trajectory; t = (x, y, z), q = (x, y, z, w)."""
+    poses = {}
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            v = [float(x) for x in line.split()]
+            poses[round(v[0] * 1e6)] = (tuple(v[1:4]), tuple(v[4:8]))
+    return poses
+
+
+def quat_mul(a, b):
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
+
+def rotate(q, v):
+    x, y, z, _ = quat_mul(quat_mul(q, (v[0], v[1], v[2], 0.0)), (-q[0], -q[1], -q[2], q[3]))
+    return (x, y, z)
+
+
+def compose(a, b):
+    """Pose a * pose b."""
+    t = rotate(a[1], b[0])
+    return ((a[0][0] + t[0], a[0][1] + t[1], a[0][2] + t[2]), quat_mul(a[1], b[1]))
+
+
+def rotation_angle(qa, qb):
+    dot = abs(sum(x * y for x, y in zip(qa, qb)) / (math.sqrt(sum(x * x for x in qa)) * math.sqrt(sum(x * x for x in qb))))
+    return 2.0 * math.acos(min(1.0, dot))
+
+
+def compare_poses(graph, offline):
+    """(missing in the graph, extra in the graph, worst translation [m], worst rotation [rad], stamp of the worst)."""
+    missing = sorted(set(offline) - set(graph))
+    extra = sorted(set(graph) - set(offline))
+    worst_t = worst_r = 0.0
+    worst_stamp = None
+    for stamp in sorted(set(graph) & set(offline)):
+        (tg, qg), (to, qo) = graph[stamp], offline[stamp]
+        dt = math.sqrt(sum((a - b) ** 2 for a, b in zip(tg, to)))
+        dr = rotation_angle(qg, qo)
+        if dt > worst_t or dr > worst_r:
+            worst_stamp = stamp
+        worst_t, worst_r = max(worst_t, dt), max(worst_r, dr)
+    return missing, extra, worst_t, worst_r, worst_stamp
+
+
+def first_difference(a, b):
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x != y:
+            return i
+    return min(len(a), len(b)) if len(a) != len(b) else None
+
+
+class MapDiagnostics:
+    """The map server's counters from /diagnostics (its status named '... map')."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.values = {}
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self._on, queue_size=20)
+
+    def _on(self, msg):
+        for status in msg.status:
+            if status.name.endswith("map") and "map_server" in status.name:
+                with self.lock:
+                    self.values = {kv.key: kv.value for kv in status.values}
+
+    def get(self, key, default=None):
+        with self.lock:
+            return self.values.get(key, default)
+
+
+class LockstepEquality(unittest.TestCase):
+    def test_graph_equals_offline(self):
+        dataset = rospy.get_param("~dataset")
+        urdf = rospy.get_param("~urdf")
+        resolution = float(rospy.get_param("~map_resolution", 0.10))
+        preset = rospy.get_param("~config", "default")
+        max_t = float(rospy.get_param("~max_translation", 1e-6))
+        max_r = float(rospy.get_param("~max_rotation", 1e-6))
+        timeout = float(rospy.get_param("~timeout", 600.0))
+        expected = int(rospy.get_param("~expected_frames", 0))
+
+        statuses = StatusLog()
+        diagnostics = MapDiagnostics()
+        done = threading.Event()
+        rospy.Subscriber("player/done", Bool, lambda m: done.set() if m.data else None, queue_size=1)
+        tf_buffer = tf2_ros.Buffer()
+        tf2_ros.TransformListener(tf_buffer)
+        deadline = time.time() + timeout
+        while not done.is_set() and time.time() < deadline and not rospy.is_shutdown():
+            time.sleep(0.1)
+        self.assertTrue(done.is_set(), "the player did not finish in %.0f s" % timeout)
+
+        messages = statuses.snapshot()
+        states = [m.state_name for m in messages]
+        tracked = sum(1 for m in messages if m.state in TRACKED)
+        refused = ["%.6f %s: %s" % (m.header.stamp.to_sec(), m.state_name, m.reason) for m in messages
+                   if m.state_name == "REJECTED"]
+        rospy.loginfo("lockstep equality: %d statuses (%d tracked): %s", len(messages), tracked,
+                      {s: states.count(s) for s in set(states)})
+        if expected:
+            self.assertEqual(len(messages), expected, "statuses: %d of %d frames" % (len(messages), expected))
+        self.assertEqual(refused, [], "frames refused in the graph: %s" % refused[:5])
+        # The last frames may still be in the map server's worker: wait (diagnostics come once a second) until it
+        # has handled every tracked frame, or a generous while.
+        handled = lambda: sum(int(diagnostics.get(k, 0)) for k in
+                              ("frames inserted", "frames skipped (bad input)", "frames dropped (worker busy)"))
+        until = time.time() + 30.0
+        while handled() < tracked and time.time() < until and not rospy.is_shutdown():
+            time.sleep(0.2)
+        map_counts = {k: diagnostics.get(k) for k in ("clouds received", "frames inserted",
+                                                        "frames skipped (bad input)", "frames dropped (worker busy)")}
+        rospy.loginfo("lockstep equality: map server %s", map_counts)
+
+        out_root = rospy.get_param("/pose_estimator/output_directory")
+        for service, name in (("vo/save_trajectory", "trajectory.txt"), ("map_server/save_map", "map.bt")):
+            rospy.wait_for_service(service, timeout=30.0)
+            reply = rospy.ServiceProxy(service, SaveFile)(name)
+            self.assertTrue(reply.success, reply.message)
+
+        offline_out = tempfile.mkdtemp(prefix="kinect_vo_lockstep_offline_")
+        usage = subprocess.run(["kinect_vo_offline", "--help"], capture_output=True, text=True).stdout
+        has_urdf = "--urdf" in usage
+        command = ["kinect_vo_offline", "--dataset", dataset, "--out", offline_out, "--sequential", "--quiet",
+                   "--preset", preset, "--map-resolution", "%g" % resolution]
+        if has_urdf:
+            command += ["--urdf", urdf]
+        run = subprocess.run(command, capture_output=True, text=True)
+        rospy.loginfo("lockstep equality: %s -> %d: %s", " ".join(command), run.returncode, run.stdout.strip())
+        self.assertEqual(run.returncode, 0, run.stderr)
+
+        graph = read_tum(os.path.join(out_root, "trajectory.txt"))
+        offline = read_tum(os.path.join(offline_out, "trajectory.txt"))
+        problems = []
+        if map_counts["frames dropped (worker busy)"] not in (None, "0"):
+            problems.append("the map server dropped %s frames (worker busy)" % map_counts["frames dropped (worker busy)"])
+        if not has_urdf:
+            # Today's offline runner: poses in the first camera's frame. The graph's fixed frame puts that camera at
+            # the mount base_footprint -> camera frame (from TF, as the estimator takes it).
+            mount = tf_buffer.lookup_transform("base_footprint", "camera_rgb_optical_frame", rospy.Time(0),
+                                               rospy.Duration(5.0)).transform
+            mount_pose = ((mount.translation.x, mount.translation.y, mount.translation.z),
+                          (mount.rotation.x, mount.rotation.y, mount.rotation.z, mount.rotation.w))
+            offline = {s: compose(mount_pose, p) for s, p in offline.items()}
+        missing, extra, worst_t, worst_r, worst_stamp = compare_poses(graph, offline)
+        rospy.loginfo("lockstep equality: %d graph poses, %d offline poses%s; %d missing in the graph, %d extra; "
+                      "worst difference %.3g m, %.3g rad (at %s)", len(graph), len(offline),
+                      "" if has_urdf else " (offline without --urdf: compared as mount * offline pose)",
+                      len(missing), len(extra), worst_t, worst_r,
+                      "%.6f" % (worst_stamp * 1e-6) if worst_stamp is not None else "-")
+        if missing or extra:
+            problems.append("stamps differ: %d offline poses missing in the graph (first %s), %d extra" %
+                            (len(missing), missing[:3], len(extra)))
+        if worst_t > max_t or worst_r > max_r:
+            problems.append("poses differ by up to %.3g m and %.3g rad (limits %.g m, %.g rad)" %
+                            (worst_t, worst_r, max_t, max_r))
+
+        with open(os.path.join(out_root, "map.bt"), "rb") as f:
+            graph_map = f.read()
+        with open(os.path.join(offline_out, "map.bt"), "rb") as f:
+            offline_map = f.read()
+        at = first_difference(graph_map, offline_map)
+        rospy.loginfo("lockstep equality: map.bt %d bytes (graph) and %d bytes (offline), %s", len(graph_map),
+                      len(offline_map), "identical" if at is None else "first difference at byte %d" % at)
+        if not has_urdf:
+            problems.append("kinect_vo_offline has no --urdf: its map.bt is in another frame than the graph's "
+                            "(the shared map-frame convention is missing), so the maps cannot be compared")
+        elif at is not None:
+            problems.append("map.bt differs (%d against %d bytes, first difference at byte %d)" %
+                            (len(graph_map), len(offline_map), at))
+        self.assertEqual(problems, [], "; ".join(problems) + " (graph outputs in %s, offline in %s)" %
+                         (out_root, offline_out))
+
+
+if __name__ == "__main__":
+    rospy.init_node("lockstep_equality_check")
+    rostest.rosrun("kinect_vo_bringup", "lockstep_equality", LockstepEquality, sys.argv)
