@@ -135,10 +135,8 @@ dataset_player:                   # kinect_vo/DatasetPlayer
   lockstep_timeout: 10.0          # double [s, wall]: a frame not through by then is reported (warning, count in the
                                   #   done line) and the next one goes
   lockstep_startup_timeout: 60.0  # double [s, wall]: longest wait before the first frame for the graph to be ready
-                                  #   (vo/status published, lockstep_ready_topics subscribed, lockstep_mount_frame in TF)
+                                  #   (vo/status published, every lockstep_ready_topics subscribed)
   lockstep_map_topic: ""          # string: std_msgs/Header per frame the map took (stamp = the cloud's); "": no map
                                   #   wait; nobody publishing it: no map wait either, with a warning
-  lockstep_mount_frame: base_footprint  # string: wait until TF has it -> frame_id (the estimator refuses frames
-                                  #   until it knows the camera mount); "": do not wait
   lockstep_ready_topics: [vo/feature_frame]  # list of strings: topics that must have a subscriber (per the master;
                                   #   for vo/status one besides this player) before the first frame

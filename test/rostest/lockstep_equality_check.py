@@ -27,10 +27,10 @@ import unittest
 
 import rospy
 import rostest
-import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
 from kinect_vo_msgs.srv import SaveFile
 from std_msgs.msg import Bool
+from tf2_msgs.msg import TFMessage
 
 from graph_helpers import TRACKED, StatusLog
 
@@ -66,8 +66,9 @@ def compose(a, b):
 
 
 def rotation_angle(qa, qb):
-    dot = abs(sum(x * y for x, y in zip(qa, qb)) / (math.sqrt(sum(x * x for x in qa)) * math.sqrt(sum(x * x for x in qb))))
-    return 2.0 * math.acos(min(1.0, dot))
+    """The angle of qa^-1 qb [rad], by atan2 (acos near 1 would lose half the digits)."""
+    x, y, z, w = quat_mul((-qa[0], -qa[1], -qa[2], qa[3]), qb)
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
 
 
 def compare_poses(graph, offline):
@@ -112,6 +113,34 @@ class MapDiagnostics:
             return self.values.get(key, default)
 
 
+class StaticTransforms:
+    """/tf_static (robot_state_publisher's URDF joints): child -> (parent, pose)."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.parent = {}
+        rospy.Subscriber("/tf_static", TFMessage, self._on, queue_size=10)
+
+    def _on(self, msg):
+        with self.lock:
+            for t in msg.transforms:
+                r, q = t.transform.translation, t.transform.rotation
+                self.parent[t.child_frame_id.lstrip("/")] = (t.header.frame_id.lstrip("/"),
+                                                             ((r.x, r.y, r.z), (q.x, q.y, q.z, q.w)))
+
+    def pose(self, parent, child):
+        """parent_T_child through the chain of static transforms, or None."""
+        with self.lock:
+            pose = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+            frame = child
+            while frame != parent:
+                if frame not in self.parent:
+                    return None
+                frame, step = self.parent[frame]
+                pose = compose(step, pose)
+            return pose
+
+
 class LockstepEquality(unittest.TestCase):
     def test_graph_equals_offline(self):
         dataset = rospy.get_param("~dataset")
@@ -127,8 +156,7 @@ class LockstepEquality(unittest.TestCase):
         diagnostics = MapDiagnostics()
         done = threading.Event()
         rospy.Subscriber("player/done", Bool, lambda m: done.set() if m.data else None, queue_size=1)
-        tf_buffer = tf2_ros.Buffer()
-        tf2_ros.TransformListener(tf_buffer)
+        static_tf = StaticTransforms()
         deadline = time.time() + timeout
         while not done.is_set() and time.time() < deadline and not rospy.is_shutdown():
             time.sleep(0.1)
@@ -180,10 +208,8 @@ class LockstepEquality(unittest.TestCase):
         if not has_urdf:
             # Today's offline runner: poses in the first camera's frame. The graph's fixed frame puts that camera at
             # the mount base_footprint -> camera frame (from TF, as the estimator takes it).
-            mount = tf_buffer.lookup_transform("base_footprint", "camera_rgb_optical_frame", rospy.Time(0),
-                                               rospy.Duration(5.0)).transform
-            mount_pose = ((mount.translation.x, mount.translation.y, mount.translation.z),
-                          (mount.rotation.x, mount.rotation.y, mount.rotation.z, mount.rotation.w))
+            mount_pose = static_tf.pose("base_footprint", "camera_rgb_optical_frame")
+            self.assertIsNotNone(mount_pose, "no base_footprint -> camera_rgb_optical_frame on /tf_static")
             offline = {s: compose(mount_pose, p) for s, p in offline.items()}
         missing, extra, worst_t, worst_r, worst_stamp = compare_poses(graph, offline)
         rospy.loginfo("lockstep equality: %d graph poses, %d offline poses%s; %d missing in the graph, %d extra; "

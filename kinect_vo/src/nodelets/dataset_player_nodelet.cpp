@@ -25,9 +25,7 @@
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/Header.h>
-#include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
-#include <tf2_ros/transform_listener.h>
 
 #include "kinect_vo/lockstep_gate.h"
 #include "kinect_vo/ros/conversions.h"
@@ -59,7 +57,7 @@ class DatasetPlayerNodelet : public nodelet::Nodelet {
   bool wait_for_subscribers_ = true, odom_tf_ = false;
   bool lockstep_ = false;
   double lockstep_timeout_ = 10.0, lockstep_startup_timeout_ = 60.0;  // [s] wall
-  std::string lockstep_map_topic_, lockstep_mount_frame_ = "base_footprint";
+  std::string lockstep_map_topic_;
   std::vector<std::string> lockstep_ready_topics_{"vo/feature_frame"};
 
   ros::Publisher rgb_pub_, depth_pub_, info_pub_, odom_pub_, done_pub_, clock_pub_;
@@ -105,12 +103,10 @@ void DatasetPlayerNodelet::onInit() {
   pnh.param("lockstep_timeout", lockstep_timeout_, lockstep_timeout_);
   pnh.param("lockstep_startup_timeout", lockstep_startup_timeout_, lockstep_startup_timeout_);
   pnh.param("lockstep_map_topic", lockstep_map_topic_, lockstep_map_topic_);
-  pnh.param("lockstep_mount_frame", lockstep_mount_frame_, lockstep_mount_frame_);
   pnh.param("lockstep_ready_topics", lockstep_ready_topics_, lockstep_ready_topics_);
   frame_id_ = convert::normaliseFrameId(frame_id_);
   odom_frame_ = convert::normaliseFrameId(odom_frame_);
   odom_child_frame_ = convert::normaliseFrameId(odom_child_frame_);
-  lockstep_mount_frame_ = convert::normaliseFrameId(lockstep_mount_frame_);
   if (!(rate_ > 0.0)) {
     NODELET_WARN("rate %.3f Hz is not positive: using 30 Hz", rate_);
     rate_ = 30.0;
@@ -213,12 +209,9 @@ bool DatasetPlayerNodelet::sleepUntil(const ros::WallTime& when) {
 }
 
 bool DatasetPlayerNodelet::waitForGraph() {
-  // A first frame sent while a nodelet is still loading, or before the estimator knows the camera mount, would
-  // be lost or refused: wait (at most lockstep_startup_timeout) until the graph can take it.
+  // A first frame sent while a nodelet is still loading would be lost: wait (at most lockstep_startup_timeout)
+  // until the graph can take it.
   ros::NodeHandle& nh = getNodeHandle();
-  tf2_ros::Buffer tf_buffer;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener;
-  if (!lockstep_mount_frame_.empty()) tf_listener.reset(new tf2_ros::TransformListener(tf_buffer, nh));
   const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(lockstep_startup_timeout_);
   std::string missing;
   while (!stop_ && ros::ok()) {
@@ -231,8 +224,6 @@ bool DatasetPlayerNodelet::waitForGraph() {
       if (missing.empty() && !masterListsSubscriber(resolved, own ? ros::this_node::getName() : ""))
         missing = "a subscriber of " + resolved;
     }
-    if (missing.empty() && tf_listener && !tf_buffer.canTransform(lockstep_mount_frame_, frame_id_, ros::Time(0)))
-      missing = "the transform " + lockstep_mount_frame_ + " -> " + frame_id_;
     if (missing.empty() || ros::WallTime::now() > give_up) break;
     NODELET_INFO_THROTTLE(5.0, "lock-step: waiting for %s", missing.c_str());
     ros::WallDuration(0.05).sleep();

@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <sensor_msgs/image_encodings.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 
 #include "kinect_vo/ros/conversions.h"
 
@@ -169,6 +171,155 @@ TEST(Conversions, OrganisedCloud) {
   float first[3];
   std::memcpy(first, &msg.data[0], 12);
   EXPECT_FLOAT_EQ(first[2], 3.0f);
+}
+
+TEST(Conversions, CloudFieldsAreWhatPointCloud2ReadersExpect) {
+  cv::Mat cloud(4, 5, CV_32FC3);
+  cv::randu(cloud, cv::Scalar::all(-3.0), cv::Scalar::all(3.0));
+  cloud.at<cv::Vec3f>(3, 4) = cv::Vec3f(NAN, NAN, NAN);
+  sensor_msgs::PointCloud2 msg;
+  convert::cloudToMsg(cloud, msg);
+  ASSERT_EQ(msg.fields.size(), 3u);
+  EXPECT_EQ(msg.point_step, 12u);
+  EXPECT_EQ(msg.row_step, 60u);
+  EXPECT_FALSE(msg.is_bigendian);
+  // Read back with the field's own iterators, by name: every value bit for bit, in image order.
+  sensor_msgs::PointCloud2ConstIterator<float> x(msg, "x"), y(msg, "y"), z(msg, "z");
+  for (int r = 0; r < cloud.rows; ++r)
+    for (int c = 0; c < cloud.cols; ++c, ++x, ++y, ++z) {
+      const cv::Vec3f p = cloud.at<cv::Vec3f>(r, c);
+      EXPECT_EQ(std::memcmp(&*x, &p[0], 4), 0);
+      EXPECT_EQ(std::memcmp(&*y, &p[1], 4), 0);
+      EXPECT_EQ(std::memcmp(&*z, &p[2], 4), 0);
+    }
+  EXPECT_FALSE(x != x.end());  // every point read, none left over
+
+  // Not a CV_32FC3 cloud: an empty message, never stale data of an earlier one.
+  convert::cloudToMsg(cv::Mat(4, 5, CV_32FC1, cv::Scalar(1.0f)), msg);
+  EXPECT_EQ(msg.width * msg.height, 0u);
+  EXPECT_TRUE(msg.data.empty());
+  convert::cloudToMsg(cv::Mat(), msg);
+  EXPECT_TRUE(msg.data.empty());
+}
+
+TEST(Conversions, CameraModelRoundTrip) {
+  CameraModel camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = 517.306408;
+  camera.fy = 516.469215;
+  camera.cx = 318.643040;
+  camera.cy = 255.313989;
+  camera.distortion = {0.262383, -0.953104, -0.005358, 0.002628, 1.163314};
+  sensor_msgs::CameraInfo info;
+  info.header.frame_id = "kept";
+  convert::modelToCameraInfo(camera, info);
+  EXPECT_EQ(info.header.frame_id, "kept");  // the header is the caller's
+  EXPECT_EQ(info.distortion_model, "plumb_bob");
+  EXPECT_EQ(info.P[0], camera.fx);
+  EXPECT_EQ(info.P[3], 0.0);  // a monocular camera: no baseline
+  EXPECT_EQ(info.R[0] + info.R[4] + info.R[8], 3.0);
+  CameraModel back;
+  ASSERT_EQ(convert::cameraInfoToModel(info, back), "");
+  EXPECT_EQ(back.width, camera.width);
+  EXPECT_EQ(back.height, camera.height);
+  EXPECT_EQ(back.fx, camera.fx);
+  EXPECT_EQ(back.fy, camera.fy);
+  EXPECT_EQ(back.cx, camera.cx);
+  EXPECT_EQ(back.cy, camera.cy);
+  EXPECT_EQ(back.distortion, camera.distortion);
+
+  // An invalid model makes a CameraInfo the reader refuses, not one that looks fine.
+  CameraModel bad = camera;
+  bad.fx = 0.0;
+  convert::modelToCameraInfo(bad, info);
+  EXPECT_NE(convert::cameraInfoToModel(info, back), "");
+}
+
+TEST(Conversions, MetresTo32FC1IsLossless) {
+  // TUM depth: raw / 5000, the floats TumDataset produces; 0 = no measurement.
+  cv::Mat depth(3, 4, CV_32FC1);
+  for (int i = 0; i < 12; ++i) depth.at<float>(i / 4, i % 4) = static_cast<float>(1000 + 3717 * i) / 5000.0f;
+  depth.at<float>(0, 1) = 0.0f;
+  depth.at<float>(1, 1) = -1.0f;
+  depth.at<float>(2, 1) = std::numeric_limits<float>::infinity();
+  depth.at<float>(2, 2) = std::nextafter(1.0f, 2.0f);  // one ulp: must survive
+  sensor_msgs::Image msg;
+  ASSERT_EQ(convert::metresToDepthImage(depth, enc::TYPE_32FC1, msg), "");
+  EXPECT_EQ(msg.encoding, enc::TYPE_32FC1);
+  EXPECT_EQ(msg.step, 16u);
+  float raw[12];
+  std::memcpy(raw, msg.data.data(), sizeof(raw));
+  EXPECT_TRUE(std::isnan(raw[1]));  // REP-118: NaN, no measurement
+  EXPECT_TRUE(std::isnan(raw[5]));
+  EXPECT_TRUE(std::isnan(raw[9]));
+  cv::Mat back;
+  ASSERT_EQ(convert::depthToMetres(msg, back), "");
+  ASSERT_EQ(back.type(), CV_32FC1);
+  for (int r = 0; r < depth.rows; ++r)
+    for (int c = 0; c < depth.cols; ++c) {
+      const float expected = c == 1 ? 0.0f : depth.at<float>(r, c);
+      EXPECT_EQ(std::memcmp(&back.at<float>(r, c), &expected, 4), 0) << r << "," << c;
+    }
+}
+
+TEST(Conversions, MetresTo16UC1RoundsToMillimetres) {
+  cv::Mat depth(1, 6, CV_32FC1);
+  const float values[6] = {1.2344f, 1.2346f, 0.0f, NAN, 65.535f, 70.0f};
+  for (int c = 0; c < 6; ++c) depth.at<float>(0, c) = values[c];
+  sensor_msgs::Image msg;
+  ASSERT_EQ(convert::metresToDepthImage(depth, enc::TYPE_16UC1, msg), "");
+  EXPECT_EQ(msg.encoding, enc::TYPE_16UC1);
+  uint16_t mm[6];
+  std::memcpy(mm, msg.data.data(), sizeof(mm));
+  EXPECT_EQ(mm[0], 1234);
+  EXPECT_EQ(mm[1], 1235);
+  EXPECT_EQ(mm[2], 0);
+  EXPECT_EQ(mm[3], 0);
+  EXPECT_EQ(mm[4], 65535);
+  EXPECT_EQ(mm[5], 0);  // beyond 16 bits: no measurement, not a wrong distance
+  cv::Mat back;
+  ASSERT_EQ(convert::depthToMetres(msg, back), "");
+  EXPECT_NEAR(back.at<float>(0, 0), 1.2344f, 0.0005f);
+  EXPECT_EQ(back.at<float>(0, 5), 0.0f);
+}
+
+TEST(Conversions, BgrToImageRoundTrip) {
+  cv::Mat bgr(3, 5, CV_8UC3);
+  cv::randu(bgr, cv::Scalar::all(0), cv::Scalar::all(256));
+  for (const std::string& encoding : {enc::BGR8, enc::RGB8}) {
+    sensor_msgs::Image msg;
+    ASSERT_EQ(convert::bgrToImage(bgr, encoding, msg), "") << encoding;
+    EXPECT_EQ(msg.encoding, encoding);
+    EXPECT_EQ(msg.step, 15u);
+    EXPECT_EQ(msg.data[0], encoding == enc::BGR8 ? bgr.at<cv::Vec3b>(0, 0)[0] : bgr.at<cv::Vec3b>(0, 0)[2]);
+    cv::Mat back;
+    ASSERT_EQ(convert::colourToBgr(msg, back), "") << encoding;
+    EXPECT_EQ(cv::norm(back, bgr, cv::NORM_INF), 0.0) << encoding;
+  }
+  // A view into a larger image (not continuous) is written row by row.
+  cv::Mat big(6, 8, CV_8UC3);
+  cv::randu(big, cv::Scalar::all(0), cv::Scalar::all(256));
+  const cv::Mat view = big(cv::Rect(1, 2, 5, 3));
+  sensor_msgs::Image msg;
+  ASSERT_EQ(convert::bgrToImage(view, enc::BGR8, msg), "");
+  cv::Mat back;
+  ASSERT_EQ(convert::colourToBgr(msg, back), "");
+  EXPECT_EQ(cv::norm(back, view, cv::NORM_INF), 0.0);
+}
+
+TEST(Conversions, ImagesFromBadMatricesAreRefused) {
+  sensor_msgs::Image msg;
+  msg.encoding = "untouched";
+  EXPECT_NE(convert::metresToDepthImage(cv::Mat(), enc::TYPE_32FC1, msg), "");
+  EXPECT_NE(convert::metresToDepthImage(cv::Mat(2, 2, CV_16UC1), enc::TYPE_16UC1, msg), "");  // not metres
+  EXPECT_NE(convert::metresToDepthImage(cv::Mat(2, 2, CV_32FC1, cv::Scalar(1.0f)), "mono16", msg), "");
+  EXPECT_NE(convert::bgrToImage(cv::Mat(), enc::BGR8, msg), "");
+  EXPECT_NE(convert::bgrToImage(cv::Mat(2, 2, CV_8UC1), enc::BGR8, msg), "");
+  EXPECT_NE(convert::bgrToImage(cv::Mat(2, 2, CV_8UC4), enc::BGR8, msg), "");
+  EXPECT_NE(convert::bgrToImage(cv::Mat(2, 2, CV_8UC3), enc::MONO8, msg), "");
+  EXPECT_EQ(msg.encoding, "untouched");
+  EXPECT_TRUE(msg.data.empty());
 }
 
 TEST(Conversions, PoseRefusesNonFinite) {
