@@ -5,7 +5,8 @@ The .test plays the sample directory through dataset.launch with lockstep:=true 
 for the last one's vo/status and, for a tracked frame, the map's acknowledgement). When the player is done this
 check saves the graph's trajectory and map, runs kinect_vo_offline --sequential on the same directory with the
 same configuration and map resolution (and --urdf, so both are in the shared fixed frame), and requires:
-  - every frame has a status and none was refused, and the map server dropped none;
+  - every frame has a status and none was refused, and the map server acknowledged every tracked frame
+    (when it publishes map_server/frame_taken);
   - the same stamps in both trajectories, each pose within ~max_translation [m] and ~max_rotation [rad];
   - the same map.bt bytes.
 An offline runner without --urdf writes its poses in the first camera's frame and its map in another one: the
@@ -27,9 +28,8 @@ import unittest
 
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray
 from kinect_vo_msgs.srv import SaveFile
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
 from tf2_msgs.msg import TFMessage
 
 from graph_helpers import TRACKED, StatusLog
@@ -94,23 +94,21 @@ def first_difference(a, b):
     return min(len(a), len(b)) if len(a) != len(b) else None
 
 
-class MapDiagnostics:
-    """The map server's counters from /diagnostics (its status named '... map')."""
+class Acknowledgements:
+    """Stamps on the map server's map_server/frame_taken (one per frame it handled), when it publishes them."""
 
     def __init__(self):
         self.lock = threading.Lock()
-        self.values = {}
-        rospy.Subscriber("/diagnostics", DiagnosticArray, self._on, queue_size=20)
+        self.stamps = set()
+        self.subscriber = rospy.Subscriber("map_server/frame_taken", Header, self._on, queue_size=200)
 
     def _on(self, msg):
-        for status in msg.status:
-            if status.name.endswith("map") and "map_server" in status.name:
-                with self.lock:
-                    self.values = {kv.key: kv.value for kv in status.values}
-
-    def get(self, key, default=None):
         with self.lock:
-            return self.values.get(key, default)
+            self.stamps.add(msg.stamp.to_nsec())
+
+    def count(self):
+        with self.lock:
+            return len(self.stamps)
 
 
 class StaticTransforms:
@@ -152,8 +150,9 @@ class LockstepEquality(unittest.TestCase):
         timeout = float(rospy.get_param("~timeout", 600.0))
         expected = int(rospy.get_param("~expected_frames", 0))
 
+        # Both before vo/status: the player starts once someone besides it listens to vo/status.
+        acknowledgements = Acknowledgements()
         statuses = StatusLog()
-        diagnostics = MapDiagnostics()
         done = threading.Event()
         rospy.Subscriber("player/done", Bool, lambda m: done.set() if m.data else None, queue_size=1)
         static_tf = StaticTransforms()
@@ -172,16 +171,18 @@ class LockstepEquality(unittest.TestCase):
         if expected:
             self.assertEqual(len(messages), expected, "statuses: %d of %d frames" % (len(messages), expected))
         self.assertEqual(refused, [], "frames refused in the graph: %s" % refused[:5])
-        # The last frames may still be in the map server's worker: wait (diagnostics come once a second) until it
-        # has handled every tracked frame, or a generous while.
-        handled = lambda: sum(int(diagnostics.get(k, 0)) for k in
-                              ("frames inserted", "frames skipped (bad input)", "frames dropped (worker busy)"))
-        until = time.time() + 30.0
-        while handled() < tracked and time.time() < until and not rospy.is_shutdown():
-            time.sleep(0.2)
-        map_counts = {k: diagnostics.get(k) for k in ("clouds received", "frames inserted",
-                                                        "frames skipped (bad input)", "frames dropped (worker busy)")}
-        rospy.loginfo("lockstep equality: map server %s", map_counts)
+        # The last frame may still be in the map server's worker. With acknowledgements (the player waited for
+        # each) every tracked frame has one; without them only a generous pause remains (the diagnostics cannot
+        # tell: their clock is the dataset's, which stops with the last frame).
+        map_acknowledges = acknowledgements.subscriber.get_num_connections() > 0
+        if map_acknowledges:
+            until = time.time() + 30.0
+            while acknowledgements.count() < tracked and time.time() < until and not rospy.is_shutdown():
+                time.sleep(0.1)
+        else:
+            time.sleep(5.0)
+        rospy.loginfo("lockstep equality: the map server acknowledged %s", "%d frames" % acknowledgements.count()
+                      if map_acknowledges else "nothing (it does not publish map_server/frame_taken)")
 
         out_root = rospy.get_param("/pose_estimator/output_directory")
         for service, name in (("vo/save_trajectory", "trajectory.txt"), ("map_server/save_map", "map.bt")):
@@ -203,8 +204,8 @@ class LockstepEquality(unittest.TestCase):
         graph = read_tum(os.path.join(out_root, "trajectory.txt"))
         offline = read_tum(os.path.join(offline_out, "trajectory.txt"))
         problems = []
-        if map_counts["frames dropped (worker busy)"] not in (None, "0"):
-            problems.append("the map server dropped %s frames (worker busy)" % map_counts["frames dropped (worker busy)"])
+        if map_acknowledges and acknowledgements.count() < tracked:
+            problems.append("the map server acknowledged %d of %d tracked frames" % (acknowledgements.count(), tracked))
         if not has_urdf:
             # Today's offline runner: poses in the first camera's frame. The graph's fixed frame puts that camera at
             # the mount base_footprint -> camera frame (from TF, as the estimator takes it).
