@@ -135,8 +135,12 @@ dataset_player:                   # kinect_vo/DatasetPlayer
   lockstep_timeout: 10.0          # double [s, wall]: a frame not through by then is reported (warning, count in the
                                   #   done line) and the next one goes
   lockstep_startup_timeout: 60.0  # double [s, wall]: longest wait before the first frame for the graph to be ready
-                                  #   (vo/status published, every lockstep_ready_topics subscribed)
+                                  #   (vo/status published, every lockstep_ready_topics subscribed, the mount)
   lockstep_map_topic: ""          # string: std_msgs/Header per frame the map took (stamp = the cloud's); "": no map
                                   #   wait; nobody publishing it: no map wait either, with a warning
+  lockstep_mount_frame: base_footprint  # string: before the first frame, wait until this player's TF has it ->
+                                  #   frame_id (the estimator refuses frames until it knows the camera mount); "": no wait
+  lockstep_mount_wait: 5.0        # double [s, wall]: at most this long (robot_state_publisher may have latched the
+                                  #   transform before the player listened; the estimator then has it already)
   lockstep_ready_topics: [vo/feature_frame]  # list of strings: topics that must have a subscriber (per the master;
                                   #   for vo/status one besides this player) before the first frame

@@ -25,7 +25,9 @@
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/Header.h>
+#include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 
 #include "kinect_vo/lockstep_gate.h"
 #include "kinect_vo/ros/conversions.h"
@@ -56,13 +58,15 @@ class DatasetPlayerNodelet : public nodelet::Nodelet {
   bool loop_ = false, publish_clock_ = false, shutdown_when_done_ = false, preload_ = false;
   bool wait_for_subscribers_ = true, odom_tf_ = false;
   bool lockstep_ = false;
-  double lockstep_timeout_ = 10.0, lockstep_startup_timeout_ = 60.0;  // [s] wall
-  std::string lockstep_map_topic_;
+  double lockstep_timeout_ = 10.0, lockstep_startup_timeout_ = 60.0, lockstep_mount_wait_ = 5.0;  // [s] wall
+  std::string lockstep_map_topic_, lockstep_mount_frame_ = "base_footprint";
   std::vector<std::string> lockstep_ready_topics_{"vo/feature_frame"};
 
   ros::Publisher rgb_pub_, depth_pub_, info_pub_, odom_pub_, done_pub_, clock_pub_;
   ros::Subscriber status_sub_, map_sub_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  tf2_ros::Buffer tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   StreamDiagnostics diagnostics_;
   LockstepGate gate_;
   std::vector<BaseOdometry> odometry_;
@@ -103,10 +107,13 @@ void DatasetPlayerNodelet::onInit() {
   pnh.param("lockstep_timeout", lockstep_timeout_, lockstep_timeout_);
   pnh.param("lockstep_startup_timeout", lockstep_startup_timeout_, lockstep_startup_timeout_);
   pnh.param("lockstep_map_topic", lockstep_map_topic_, lockstep_map_topic_);
+  pnh.param("lockstep_mount_frame", lockstep_mount_frame_, lockstep_mount_frame_);
+  pnh.param("lockstep_mount_wait", lockstep_mount_wait_, lockstep_mount_wait_);
   pnh.param("lockstep_ready_topics", lockstep_ready_topics_, lockstep_ready_topics_);
   frame_id_ = convert::normaliseFrameId(frame_id_);
   odom_frame_ = convert::normaliseFrameId(odom_frame_);
   odom_child_frame_ = convert::normaliseFrameId(odom_child_frame_);
+  lockstep_mount_frame_ = convert::normaliseFrameId(lockstep_mount_frame_);
   if (!(rate_ > 0.0)) {
     NODELET_WARN("rate %.3f Hz is not positive: using 30 Hz", rate_);
     rate_ = 30.0;
@@ -142,6 +149,9 @@ void DatasetPlayerNodelet::onInit() {
   if (publish_clock_) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
   if (odom_tf_) tf_broadcaster_.reset(new tf2_ros::TransformBroadcaster);
   if (lockstep_) {
+    // Listening from the start: /tf_static is latched, and a listener added later in this process may never
+    // see what the process already received.
+    if (!lockstep_mount_frame_.empty()) tf_listener_.reset(new tf2_ros::TransformListener(tf_buffer_, nh));
     status_sub_ = nh.subscribe<kinect_vo_msgs::VoStatus>("vo/status", 10, [this](const kinect_vo_msgs::VoStatusConstPtr& s) {
       const bool tracked = s->state == kinect_vo_msgs::VoStatus::TRACKING ||
                            s->state == kinect_vo_msgs::VoStatus::STATIC || s->state == kinect_vo_msgs::VoStatus::RECOVERED;
@@ -209,9 +219,10 @@ bool DatasetPlayerNodelet::sleepUntil(const ros::WallTime& when) {
 }
 
 bool DatasetPlayerNodelet::waitForGraph() {
-  // A first frame sent while a nodelet is still loading would be lost: wait (at most lockstep_startup_timeout)
-  // until the graph can take it.
+  // A first frame sent while a nodelet is still loading would be lost, one sent before the estimator knows the
+  // camera mount refused: wait (at most lockstep_startup_timeout) until the graph can take it.
   ros::NodeHandle& nh = getNodeHandle();
+  const ros::WallTime mount_give_up = ros::WallTime::now() + ros::WallDuration(lockstep_mount_wait_);
   const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(lockstep_startup_timeout_);
   std::string missing;
   while (!stop_ && ros::ok()) {
@@ -224,6 +235,10 @@ bool DatasetPlayerNodelet::waitForGraph() {
       if (missing.empty() && !masterListsSubscriber(resolved, own ? ros::this_node::getName() : ""))
         missing = "a subscriber of " + resolved;
     }
+    // Within lockstep_mount_wait only: robot_state_publisher may have latched it before this player listened.
+    if (missing.empty() && tf_listener_ && ros::WallTime::now() < mount_give_up &&
+        !tf_buffer_.canTransform(lockstep_mount_frame_, frame_id_, ros::Time(0)))
+      missing = "the transform " + lockstep_mount_frame_ + " -> " + frame_id_;
     if (missing.empty() || ros::WallTime::now() > give_up) break;
     NODELET_INFO_THROTTLE(5.0, "lock-step: waiting for %s", missing.c_str());
     ros::WallDuration(0.05).sleep();
@@ -233,6 +248,7 @@ bool DatasetPlayerNodelet::waitForGraph() {
   // Without anyone acknowledging frames, a map cannot be waited for (and says nothing about drops).
   const bool map_acknowledges = map_sub_ && map_sub_.getNumPublishers() > 0;
   gate_.setMapAcknowledges(map_acknowledges);
+  tf_listener_.reset();
   if (map_sub_ && !map_acknowledges)
     NODELET_WARN("lock-step: nobody publishes %s: not waiting for the map", map_sub_.getTopic().c_str());
   return !stop_ && ros::ok();
