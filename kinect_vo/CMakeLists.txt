@@ -68,6 +68,7 @@ add_library(kinect_vo_nodelets
   src/ros/conversions.cpp
   src/ros/stream_diagnostics.cpp
   src/ros/vo_params.cpp
+  src/ros/lockstep_link.cpp
   src/nodelets/feature_frontend_nodelet.cpp
   src/nodelets/pose_estimator_nodelet.cpp
   src/nodelets/dataset_player_nodelet.cpp

@@ -202,6 +202,20 @@ std::string metresToDepthImage(const cv::Mat& depth_m, const std::string& encodi
   return "depth encoding '" + encoding + "' cannot be written (16UC1 [mm] or 32FC1 [m])";
 }
 
+void baseOdometryToMsg(const BaseOdometry& base, nav_msgs::Odometry& out) {
+  out.pose.pose.position.x = base.x;
+  out.pose.pose.position.y = base.y;
+  out.pose.pose.position.z = 0.0;
+  out.pose.pose.orientation.x = out.pose.pose.orientation.y = 0.0;
+  out.pose.pose.orientation.z = std::sin(0.5 * base.theta);
+  out.pose.pose.orientation.w = std::cos(0.5 * base.theta);
+  // Planar wheel odometry: x, y and yaw are measured, z, roll and pitch are fixed by the floor.
+  const double variances[6] = {1e-3, 1e-3, 1e-6, 1e-6, 1e-6, 1e-3};
+  out.pose.covariance.fill(0.0);
+  for (int i = 0; i < 6; ++i) out.pose.covariance[i * 7] = variances[i];
+  out.twist = geometry_msgs::TwistWithCovariance();
+}
+
 std::string bgrToImage(const cv::Mat& bgr, const std::string& encoding, sensor_msgs::Image& out) {
   if (bgr.empty()) return "colour image is empty";
   if (bgr.type() != CV_8UC3) return "colour image is not CV_8UC3 BGR (type " + std::to_string(bgr.type()) + ")";

@@ -322,6 +322,27 @@ TEST(Conversions, ImagesFromBadMatricesAreRefused) {
   EXPECT_TRUE(msg.data.empty());
 }
 
+TEST(Conversions, BaseOdometryIsPlanar) {
+  BaseOdometry base;
+  base.x = 1.5;
+  base.y = -0.25;
+  base.theta = 3.0;
+  nav_msgs::Odometry msg;
+  msg.child_frame_id = "kept";
+  msg.pose.covariance[1] = 7.0;  // stale values of a reused message go
+  convert::baseOdometryToMsg(base, msg);
+  EXPECT_EQ(msg.child_frame_id, "kept");
+  Eigen::Isometry3d pose;
+  ASSERT_EQ(convert::fromMsg(msg.pose.pose, pose), "");
+  EXPECT_NEAR(pose.translation().x(), 1.5, 1e-12);
+  EXPECT_NEAR(pose.translation().y(), -0.25, 1e-12);
+  EXPECT_EQ(pose.translation().z(), 0.0);
+  EXPECT_NEAR(std::atan2(pose.linear()(1, 0), pose.linear()(0, 0)), 3.0, 1e-12);
+  EXPECT_NEAR(pose.linear()(2, 2), 1.0, 1e-12);  // no roll, no pitch
+  EXPECT_EQ(msg.pose.covariance[1], 0.0);
+  EXPECT_GT(msg.pose.covariance[0], msg.pose.covariance[14]);  // x less certain than z
+}
+
 TEST(Conversions, PoseRefusesNonFinite) {
   Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
   bad.translation().x() = NAN;

@@ -9,6 +9,7 @@
 #include <geometry_msgs/Transform.h>
 #include <kinect_vo_msgs/FeatureFrame.h>
 #include <kinect_vo_msgs/VoStatus.h>
+#include <nav_msgs/Odometry.h>
 #include <opencv2/core.hpp>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
@@ -18,6 +19,7 @@
 #include "kinect_vo/feature_frontend.h"
 #include "kinect_vo/landmark_io.h"
 #include "kinect_vo/tracking_types.h"
+#include "kinect_vo/tum_dataset.h"
 
 namespace kinect_vo {
 namespace convert {
@@ -62,6 +64,11 @@ std::string metresToDepthImage(const cv::Mat& depth_m, const std::string& encodi
 /// Colour (CV_8UC3 BGR) -> Image as "bgr8" (copied as it is) or "rgb8" (channels swapped). The header is the
 /// caller's. Refuses an empty image, another type or another encoding (reason returned, `out` untouched).
 std::string bgrToImage(const cv::Mat& bgr, const std::string& encoding, sensor_msgs::Image& out);
+
+/// A planar base pose (odometry.txt: x, y [m], theta [rad]) -> Odometry: the pose with z = 0, roll = pitch = 0,
+/// and a diagonal covariance that trusts x, y and yaw (1e-3) less than what the floor fixes (1e-6); twist zero.
+/// Header and child frame are the caller's.
+void baseOdometryToMsg(const BaseOdometry& base, nav_msgs::Odometry& out);
 
 /// Front-end result -> feature frame message (copies keypoints, points, descriptors; header, frame_index and
 /// dropped_input are the caller's).
