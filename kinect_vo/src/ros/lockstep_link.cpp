@@ -1,6 +1,7 @@
 #include "kinect_vo/ros/lockstep_link.h"
 
 #include <chrono>
+#include <cstdio>
 
 #include <kinect_vo_msgs/VoStatus.h>
 #include <std_msgs/Header.h>
@@ -60,9 +61,11 @@ bool LockstepLink::start(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::s
 
 std::string LockstepLink::describe() const {
   if (!enabled_) return "lock-step off";
+  char timeout[32];
+  std::snprintf(timeout, sizeof(timeout), "%.1f", timeout_);
   return "lock-step: the next frame after " + status_sub_.getTopic() +
-         (map_sub_ ? " and, for tracked frames, " + map_sub_.getTopic() : std::string()) + " (timeout " +
-         std::to_string(timeout_) + " s)";
+         (map_sub_ ? " and, for tracked frames, " + map_sub_.getTopic() : std::string()) + " (timeout " + timeout +
+         " s)";
 }
 
 bool LockstepLink::waitForGraph(const std::string& camera_frame, const std::atomic<bool>& stop) {
