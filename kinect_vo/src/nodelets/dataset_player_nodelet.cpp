@@ -133,7 +133,7 @@ void DatasetPlayerNodelet::onInit() {
                stamp_mode_.c_str(), publish_clock_ ? ", publishing /clock" : "", colour_encoding_.c_str(),
                depth_encoding_.c_str(), rgb_pub_.getTopic().c_str(), depth_pub_.getTopic().c_str(),
                info_pub_.getTopic().c_str(), odom_pub_.getTopic().c_str(), done_pub_.getTopic().c_str());
-  NODELET_INFO("%s", lockstep_.describe().c_str());
+  if (lockstep_.enabled()) NODELET_INFO("%s", lockstep_.describe().c_str());
   worker_ = std::thread(&DatasetPlayerNodelet::run, this);
 }
 
