@@ -103,6 +103,7 @@ add_library(kinect_vo_nodelets
   src/ros/rgbd_input.cpp
   src/ros/stream_diagnostics.cpp
   src/ros/vo_params.cpp
+  src/ros/lockstep_link.cpp
   src/nodelets/feature_frontend_nodelet.cpp
   src/nodelets/pose_estimator_nodelet.cpp
   src/nodelets/pose_estimator_services.cpp
