@@ -12,8 +12,9 @@
 # diagnostics, and the next good pair is inserted. Points outside the map's extent or non-finite are skipped.
 # Outputs (latched, rebuilt at most once per publish_period while subscribed): octomap_binary and
 # octomap_full (kinect_vo_msgs/Octomap), occupied_cells_vis_array (visualization_msgs/MarkerArray),
-# projected_map (nav_msgs/OccupancyGrid). Services: map_server/save_map, map_server/reset,
-# map_server/get_map.
+# projected_map (nav_msgs/OccupancyGrid); map_server/frame_taken (std_msgs/Header, not latched): the stamp of each
+# synchronised pair once inserted, refused or dropped (what a lock-step player waits for). Services:
+# map_server/save_map, map_server/reset, map_server/get_map.
 
 # ---- map (sensor model); checked together, on a bad value all of them fall back to the defaults ----
 resolution: 0.10          # double [m]: edge of a leaf voxel; a map_file's own resolution wins

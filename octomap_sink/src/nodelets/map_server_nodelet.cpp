@@ -1,6 +1,8 @@
 // octomap_sink/MapServer: organised clouds (vo/cloud) and camera poses (vo/camera_pose) of the same
 // stamp -> OccupancyMap -> octomap_binary, octomap_full, occupied_cells_vis_array and projected_map
-// (latched), plus services to save, reset and fetch the map.
+// (latched), plus services to save, reset and fetch the map. Each synchronised pair is acknowledged on
+// map_server/frame_taken (std_msgs/Header with the cloud's stamp) once it is handled or dropped, so a lock-step
+// player (DatasetPlayer lockstep) can wait for the map as well as for the pose.
 //
 // The pose estimator publishes a pose only for tracked frames, so pairing by exact stamp is what
 // keeps frames taken while tracking was lost out of the map. The synchroniser callback only queues
@@ -31,6 +33,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/Header.h>
 #include <std_srvs/Trigger.h>
 #include <visualization_msgs/MarkerArray.h>
 
@@ -103,6 +106,7 @@ private:
   void refuseFrame(const ros::Time& stamp, const std::string& problem);
   void publishOutdated();
   void requestPublish();
+  void acknowledge(const ros::Time& stamp);
   std_msgs::Header mapHeader() const;  // caller holds map_mutex_
   bool saveMap(kinect_vo_msgs::SaveFile::Request& request, kinect_vo_msgs::SaveFile::Response& response);
   bool resetMap(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
@@ -152,7 +156,7 @@ private:
 
   // Declared last so they are destroyed first: no callback reaches a half-destroyed object.
   std::unique_ptr<MapOutputs> outputs_;
-  ros::Publisher address_pub_;
+  ros::Publisher address_pub_, taken_pub_;
   ros::ServiceServer save_srv_, reset_srv_, get_srv_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<MapServerConfig>> reconfigure_server_;
@@ -226,6 +230,9 @@ void MapServerNodelet::onInit()
   save_srv_ = nh.advertiseService("map_server/save_map", &MapServerNodelet::saveMap, this);
   reset_srv_ = nh.advertiseService("map_server/reset", &MapServerNodelet::resetMap, this);
   get_srv_ = nh.advertiseService("map_server/get_map", &MapServerNodelet::getMap, this);
+  // One message per synchronised pair once it is handled (inserted, refused or dropped): the DatasetPlayer's
+  // lock-step waits for it, so no frame is lost on the way into the map.
+  taken_pub_ = nh.advertise<std_msgs::Header>("map_server/frame_taken", 10);
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
   updater_->setHardwareID("none");
@@ -276,18 +283,30 @@ void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& clo
                                      const geometry_msgs::PoseStampedConstPtr& pose)
 {
   bool dropped = false;
+  ros::Time dropped_stamp;
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     if (pending_.size() >= kMaxPendingFrames)
     {
+      dropped_stamp = pending_.front().cloud->header.stamp;
       pending_.pop_front();
       dropped = true;
     }
     pending_.push_back({cloud, pose});
   }
   wake_.notify_one();
+  if (dropped)
+    acknowledge(dropped_stamp);
   std::lock_guard<std::mutex> lock(stats_mutex_);
   stats_.frameSynced(dropped);
+}
+
+void MapServerNodelet::acknowledge(const ros::Time& stamp)
+{
+  std_msgs::Header taken;
+  taken.stamp = stamp;
+  taken.frame_id = settings_.frame_id;
+  taken_pub_.publish(taken);
 }
 
 void MapServerNodelet::requestPublish()
@@ -343,6 +362,7 @@ void MapServerNodelet::workerLoop()
       {
         refuseFrame(frame.cloud->header.stamp, "failed: unknown exception");
       }
+      acknowledge(frame.cloud->header.stamp);
       lock.lock();
     }
     const auto now = Clock::now();
