@@ -208,7 +208,7 @@ sensor_msgs::CameraInfoPtr KinectDriverNodelet::cameraInfo(camera_info_manager::
   camera.fy = k.fy;
   camera.cx = k.cx;
   camera.cy = k.cy;
-  convert::cameraModelToInfo(camera, *info);
+  convert::modelToCameraInfo(camera, *info);
   info->header.frame_id = frame_id;
   return info;
 }

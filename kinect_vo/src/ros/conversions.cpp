@@ -632,19 +632,6 @@ std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t 
   return {};
 }
 
-void cameraModelToInfo(const CameraModel& camera, sensor_msgs::CameraInfo& out) {
-  const double fx = camera.fx, fy = camera.fy, cx = camera.cx, cy = camera.cy;
-  out.width = static_cast<uint32_t>(camera.width);
-  out.height = static_cast<uint32_t>(camera.height);
-  out.distortion_model = "plumb_bob";
-  out.D.assign(camera.distortion.begin(), camera.distortion.end());
-  out.K = {fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0};
-  out.R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
-  out.P = {fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0};
-  out.binning_x = out.binning_y = 0;
-  out.roi = sensor_msgs::RegionOfInterest();
-}
-
 std::string featuresImageToMsg(const cv::Mat& bgr, const std::vector<cv::KeyPoint>& keypoints,
                                sensor_msgs::Image& out) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return "features image: the colour image is empty or not CV_8UC3";

@@ -586,7 +586,7 @@ TEST(Conversions, CameraModelToInfoAndBackIsTheSameCamera) {
   camera.distortion = {{0.1, -0.2, 0.001, 0.002, 0.03}};
   sensor_msgs::CameraInfo info;
   info.binning_x = 2;  // stale values are overwritten
-  convert::cameraModelToInfo(camera, info);
+  convert::modelToCameraInfo(camera, info);
   EXPECT_EQ(info.width, 640u);
   EXPECT_EQ(info.height, 480u);
   EXPECT_EQ(info.distortion_model, "plumb_bob");
@@ -614,7 +614,7 @@ TEST(Conversions, CameraModelToInfoAndBackIsTheSameCamera) {
   for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(back.distortion[i], camera.distortion[i]);
 
   CameraModel zero;  // a camera without intrinsics goes out as it is, and the receiver refuses it
-  convert::cameraModelToInfo(zero, info);
+  convert::modelToCameraInfo(zero, info);
   EXPECT_DOUBLE_EQ(info.K[0], 0.0);
   EXPECT_NE(convert::cameraInfoToModel(info, back), "");
 }

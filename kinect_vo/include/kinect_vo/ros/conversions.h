@@ -117,10 +117,6 @@ bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out);
 std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t height, const std::string& encoding,
                           sensor_msgs::Image& out);
 
-/// The CameraInfo of `camera`: its size, K from its intrinsics, plumb_bob with its distortion, R identity,
-/// P = [K | 0], no binning or ROI; the header is the caller's. Copies what `camera` holds, valid or not (a
-/// receiver's cameraInfoToModel refuses what CameraModel::validate() refuses).
-void cameraModelToInfo(const CameraModel& camera, sensor_msgs::CameraInfo& out);
 
 /// For people watching the front-end: the colour image `bgr` (CV_8UC3) with `keypoints` drawn as green circles
 /// (radius from the keypoint size) -> bgr8 Image (one copy, drawn in place in the message). Header is the
