@@ -1,5 +1,6 @@
-// kinect_vo_rgbd_odometry_bench: OpenCV's RgbdOdometry (contrib rgbd module) over the frames kinect_vo_offline
-// reads, for the speed ratio the real-time benchmark reports. Frames are decoded and converted (grey, depth in
+// kinect_vo_rgbd_odometry_bench: OpenCV's dense odometry (contrib rgbd module: RgbdOdometry, photometric, or
+// RgbdICPOdometry, photometric plus point-to-plane ICP) over the frames kinect_vo_offline reads, for the speed
+// ratio the real-time benchmark reports and the peers of the fold benchmark. Frames are decoded and converted (grey, depth in
 // metres) before timing; each frame's time is OpenCV's compute() against the previous frame, pyramids of the
 // previous frame reused, i.e. the odometry alone. Writes summary.json and trajectory.txt (TUM format) into --out.
 
@@ -29,9 +30,11 @@ namespace {
 using kinect_vo::percentile;
 
 const char* const kUsage =
-    "usage: kinect_vo_rgbd_odometry_bench --dataset DIR --out DIR [--frames N] [--threads N] [--registration M]\n"
+    "usage: kinect_vo_rgbd_odometry_bench --dataset DIR --out DIR [--method M] [--frames N] [--threads N]\n"
+    "                                     [--registration M]\n"
     "  --dataset DIR     TUM-format directory (as kinect_vo_offline reads it)\n"
     "  --out DIR         output directory (created): summary.json, trajectory.txt\n"
+    "  --method M        rgbd (default): RgbdOdometry | rgbd_icp: RgbdICPOdometry\n"
     "  --frames N        use at most N frames\n"
     "  --threads N       OpenCV worker threads (default: all cores)\n"
     "  --registration M  auto (default) | off, as kinect_vo_offline\n";
@@ -46,7 +49,7 @@ double processCpuMs() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string dataset_dir, out, registration = "auto";
+  std::string dataset_dir, out, registration = "auto", method = "rgbd";
   long max_frames = -1;
   int threads = -1;
   for (int i = 1; i < argc; ++i) {
@@ -58,6 +61,7 @@ int main(int argc, char** argv) {
       else if (a == "--frames" && has_value) max_frames = std::stol(argv[++i]);
       else if (a == "--threads" && has_value) threads = std::stoi(argv[++i]);
       else if (a == "--registration" && has_value) registration = argv[++i];
+      else if (a == "--method" && has_value) method = argv[++i];
       else if (a == "-h" || a == "--help") { std::cout << kUsage; return 0; }
       else { std::cerr << "kinect_vo_rgbd_odometry_bench: bad argument " << a << "\n" << kUsage; return 2; }
     } catch (const std::exception&) {
@@ -65,7 +69,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (dataset_dir.empty() || out.empty() || (registration != "auto" && registration != "off")) {
+  if (dataset_dir.empty() || out.empty() || (registration != "auto" && registration != "off") ||
+      (method != "rgbd" && method != "rgbd_icp")) {
     std::cerr << kUsage;
     return 2;
   }
@@ -107,10 +112,16 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  // OpenCV's defaults otherwise (depth 0..4 m, 4 pyramid levels, 7/7/7/10 iterations).
-  cv::Ptr<cv::rgbd::RgbdOdometry> odometry = cv::rgbd::RgbdOdometry::create(camera_matrix);
+  // OpenCV's defaults otherwise (depth 0..4 m, 4 pyramid levels, 7/7/7/10 iterations; ICP's normals from
+  // its default estimator).
+  const bool icp = method == "rgbd_icp";
+  const std::string method_name = icp ? "RgbdICPOdometry" : "RgbdOdometry";
+  cv::Ptr<cv::rgbd::Odometry> odometry;
+  if (icp) odometry = cv::rgbd::RgbdICPOdometry::create(camera_matrix);
+  else odometry = cv::rgbd::RgbdOdometry::create(camera_matrix);
   std::ofstream trajectory(out + "/trajectory.txt");
-  trajectory << "# OpenCV RgbdOdometry on " << dataset.info().name << ": t tx ty tz qx qy qz qw\n" << std::fixed;
+  trajectory << "# OpenCV " << method_name << " on " << dataset.info().name << ": t tx ty tz qx qy qz qw\n"
+             << std::fixed;
   cv::Ptr<cv::rgbd::OdometryFrame> previous;
   cv::Mat world_T_camera = cv::Mat::eye(4, 4, CV_64FC1);
   std::vector<double> ms, cpu_ms;
@@ -140,14 +151,15 @@ int main(int argc, char** argv) {
   double total_ms = 0.0;
   for (double m : ms) total_ms += m;
   std::ofstream summary(out + "/summary.json");
-  summary << std::fixed << std::setprecision(3) << "{\n  \"method\": \"OpenCV RgbdOdometry " << CV_VERSION
+  summary << std::fixed << std::setprecision(3) << "{\n  \"method\": \"OpenCV " << method_name << " " << CV_VERSION
           << "\",\n  \"dataset\": \"" << dataset.info().name << "\",\n  \"frames\": " << ms.size()
           << ",\n  \"unreadable\": " << unreadable << ",\n  \"failures\": " << failures
           << ",\n  \"threads\": " << cv::getNumThreads() << ",\n  \"fps\": "
           << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0) << ",\n  \"ms_median\": " << percentile(ms, 50)
           << ",\n  \"ms_p95\": " << percentile(ms, 95) << ",\n  \"cpu_ms_median\": " << percentile(cpu_ms, 50)
           << ",\n  \"cpu_ms_p95\": " << percentile(cpu_ms, 95) << "\n}\n";
-  std::cout << "kinect_vo_rgbd_odometry_bench: " << ms.size() << " frames, " << failures << " failed, "
-            << std::fixed << std::setprecision(1) << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0) << " fps\n";
+  std::cout << "kinect_vo_rgbd_odometry_bench: " << method_name << ", " << ms.size() << " frames, " << failures
+            << " failed, " << std::fixed << std::setprecision(1)
+            << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0) << " fps\n";
   return 0;
 }
