@@ -4,7 +4,8 @@ halves of each development sequence, with leave-one-fold-out scoring of candidat
 
 A fold is a temporary dataset directory: dataset.yaml, the ground truth and the image folders symlinked from
 the sequence, and an associations.txt cut to the fold's frames (written under --out or a temp dir, never
-beside the data). kinect_vo runs with --sequential (deterministic for a seed); each kinect_vo configuration
+beside the data). Where depth is not registered to colour, the mapping every run would estimate from the fold's
+frames is estimated once and written into a copy of the fold's dataset.yaml. kinect_vo runs with --sequential (deterministic for a seed); each kinect_vo configuration
 is run with RANSAC seeds 1..--seeds and reported as mean +- half the spread (max - min). The OpenCV peers
 (RgbdOdometry, RgbdICPOdometry, via kinect_vo_rgbd_odometry_bench) are deterministic and run once.
 
@@ -46,11 +47,9 @@ def fold_name(fold):
     return f"{sequence}:{first}-{end - 1}"
 
 
-def make_fold(data, fold, root, frames_limit):
+def make_fold(data, fold, root):
     """Writes the fold's dataset directory under root; returns its path."""
     sequence, first, end = fold
-    if frames_limit:
-        end = min(end, first + frames_limit)
     source = os.path.abspath(os.path.join(data, sequence))
     target = os.path.join(root, "folds", f"{sequence}_{first}-{end - 1}")
     os.makedirs(target, exist_ok=True)
@@ -64,12 +63,35 @@ def make_fold(data, fold, root, frames_limit):
         f.write("\n".join(comments + frames[first:end]) + "\n")
     # Everything else the readers open (dataset.yaml, the ground truth it names, the image folders) is linked.
     for entry in os.listdir(source):
-        if entry == "associations.txt":
+        if entry == "associations.txt" or (entry == "dataset.yaml" and os.path.exists(os.path.join(target, entry))):
             continue
         link = os.path.join(target, entry)
         if not os.path.lexists(link):
             os.symlink(os.path.join(source, entry), link)
     return target
+
+
+def cache_registration(fold_dir, out_root):
+    """Estimates the depth-to-colour mapping of an unregistered fold once (as every run would, from the same
+    frames of the fold) and writes it into the fold's dataset.yaml as depth_to_rgb, so that the runs skip the
+    estimate (the slow part of opening such a sequence). The mapping lies on the estimator's grid (0.0025 in
+    scale, 0.5 px in shift), so the four decimals the runner prints carry it (to float rounding)."""
+    link = os.path.join(fold_dir, "dataset.yaml")
+    with open(link) as f:
+        text = f.read()
+    if not os.path.islink(link) or "depth_to_rgb:" in text:
+        return
+    out = os.path.join(out_root, "runs", "registration_" + os.path.basename(fold_dir))
+    summary = benchmarking.run_runner(fold_dir, out, ["--frames", "1", "--no-map", "--sequential"])
+    mapping = summary.get("depth_to_rgb", {})
+    if not mapping.get("applied"):
+        return  # registered already, or no estimate: every run does the same
+    os.unlink(link)
+    with open(link, "w") as f:
+        f.write(text.rstrip("\n") + "\n# estimated once for this fold by benchmark_folds.py (" +
+                summary["depth_registration"] + ")\n" +
+                f"depth_to_rgb: {{scale: {mapping['scale']}, shift_u: {mapping['shift_u']}, "
+                f"shift_v: {mapping['shift_v']}}}\n")
 
 
 def groundtruth_path(fold_dir):
@@ -216,6 +238,8 @@ def main():
     parser.add_argument("--baseline", default="default", help="reference of the ratios and the protocol check")
     parser.add_argument("--json", default=None, help="write every run and summary here")
     parser.add_argument("--out", default=None, help="fold directories and runs (default: a new temp dir)")
+    parser.add_argument("--estimate-registration-every-run", action="store_true",
+                        help="do not estimate an unregistered fold's depth-to-colour mapping once for all its runs")
     parser.add_argument("--jobs", type=int, default=1, help="runs at once (results do not depend on it)")
     args = parser.parse_args()
     if args.seeds < 1 or args.frames_limit < 0 or args.jobs < 1:
@@ -225,7 +249,12 @@ def main():
     if os.path.commonpath([out_root, data]) == data:
         parser.error("--out must not lie inside --data")
     os.makedirs(out_root, exist_ok=True)
-    fold_dirs = [make_fold(data, fold, out_root, args.frames_limit) for fold in FOLDS]
+    if args.frames_limit:  # the first frames of each fold
+        FOLDS[:] = [(sequence, first, min(end, first + args.frames_limit)) for sequence, first, end in FOLDS]
+    fold_dirs = [make_fold(data, fold, out_root) for fold in FOLDS]
+    if not args.estimate_registration_every_run:
+        for fold_dir in fold_dirs:
+            cache_registration(fold_dir, out_root)
 
     configs = [c for c in args.configs.split(",") if c]
     candidates = [c for c in args.candidates.split(",") if c]
