@@ -22,6 +22,19 @@ struct RefineParams {
   double huber = 2.0;                  ///< residuals beyond this many sigmas count linearly [-]
   /// After refinement, a correspondence stays an inlier if its normalised residual norm is below this [-].
   double inlier_sigmas = 4.0;
+  /// Measure the noise instead of assuming it: after a first pass with the sigmas above, the pixel and the
+  /// depth sigma are each multiplied by a robust scale of this frame's normalised residuals (1.4826 x median
+  /// absolute value) and the pose is refined again. The fixed model's ratio of pixel to depth weight is right
+  /// for one sensor and one quality of depth-to-colour registration only.
+  bool estimate_scales = false;
+  /// Each estimated factor stays within [1 / scale_bound, scale_bound] of the configured sigma [-].
+  double scale_bound = 4.0;
+};
+
+/// Multipliers of the configured pixel and depth sigmas (1, 1: the fixed model).
+struct NoiseScales {
+  double pixel = 1.0;  ///< [-]
+  double depth = 1.0;  ///< [-]
 };
 
 /// One correspondence: a world point and what the current camera measured of it.
@@ -38,7 +51,8 @@ struct RefineResult {
   int iterations = 0;
   double initial_cost = 0.0;   ///< robust cost before [-]
   double final_cost = 0.0;     ///< robust cost after [-]
-  std::vector<int> inliers;    ///< observations within inlier_sigmas after refinement
+  std::vector<int> inliers;    ///< observations within inlier_sigmas after refinement (under `scales`)
+  NoiseScales scales;          ///< what the final pass used (estimated, or 1, 1)
 };
 
 /// Refines `world_T_camera` so the observations agree best; never returns a non-finite pose (falls back to the
@@ -48,6 +62,17 @@ RefineResult refinePose(const std::vector<PointObservation>& observations, const
 
 /// Indices of the observations whose normalised residual under `world_T_camera` is below params.inlier_sigmas.
 std::vector<int> selectInliers(const std::vector<PointObservation>& observations, const CameraModel& camera,
-                               const Eigen::Isometry3d& world_T_camera, const RefineParams& params);
+                               const Eigen::Isometry3d& world_T_camera, const RefineParams& params,
+                               const NoiseScales& scales = NoiseScales());
+
+/// Robust scales (1.4826 x median absolute value) of the pixel and the depth residuals under `world_T_camera`,
+/// times `scales` (the sigmas they multiply), each factor limited to [1 / params.scale_bound,
+/// params.scale_bound]; `scales` unchanged with fewer than kMinObservationsForScales usable observations.
+NoiseScales estimateNoiseScales(const std::vector<PointObservation>& observations, const CameraModel& camera,
+                                const Eigen::Isometry3d& world_T_camera, const RefineParams& params,
+                                const NoiseScales& scales = NoiseScales());
+
+/// Below this many observations a median of residuals says more about the pose than about the noise.
+constexpr int kMinObservationsForScales = 20;
 
 }  // namespace kinect_vo

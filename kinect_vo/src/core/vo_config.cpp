@@ -59,6 +59,7 @@ std::string VoConfig::validate() const {
   if (refine.iterations < 0 || !(refine.pixel_sigma > 0) || !(refine.depth_sigma_at_1m > 0) || !(refine.huber > 0) ||
       !(refine.inlier_sigmas > 0))
     return "refine: iterations >= 0 and positive sigmas, huber and inlier_sigmas";
+  if (!(refine.scale_bound >= 1.0 && refine.scale_bound <= 100.0)) return "refine: scale_bound must be within 1..100";
   if (local_model.frames < 1 || local_model.stride < 1) return "local_model: frames and stride must be >= 1";
   if (gate.translation < 0.0 || gate.rotation_deg < 0.0) return "gate: thresholds must be >= 0";
   if (!std::isfinite(planar.camera_height) || !(std::abs(planar.camera_pitch_deg) < 90.0))
@@ -168,6 +169,8 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "depth_sigma_at_1m", c.refine.depth_sigma_at_1m, k);
     read(n, "huber", c.refine.huber, k);
     read(n, "inlier_sigmas", c.refine.inlier_sigmas, k);
+    read(n, "estimate_scales", c.refine.estimate_scales, k);
+    read(n, "scale_bound", c.refine.scale_bound, k);
   });
   section("local_model", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "frames", c.local_model.frames, k);
@@ -243,7 +246,9 @@ std::string toYaml(const VoConfig& c) {
       << ", confidence: " << c.ransac.confidence << "}\n"
       << "refine: {enabled: " << (c.refine.enabled ? "true" : "false") << ", iterations: " << c.refine.iterations
       << ", pixel_sigma: " << c.refine.pixel_sigma << ", depth_sigma_at_1m: " << c.refine.depth_sigma_at_1m
-      << ", huber: " << c.refine.huber << ", inlier_sigmas: " << c.refine.inlier_sigmas << "}\n"
+      << ", huber: " << c.refine.huber << ", inlier_sigmas: " << c.refine.inlier_sigmas
+      << ", estimate_scales: " << (c.refine.estimate_scales ? "true" : "false")
+      << ", scale_bound: " << c.refine.scale_bound << "}\n"
       << "local_model: {frames: " << c.local_model.frames << ", stride: " << c.local_model.stride
       << ", depth_weighted_fusion: " << (c.local_model.depth_weighted_fusion ? "true" : "false")
       << ", keyframes: " << c.local_model.keyframes << ", keyframe_angle_deg: " << c.local_model.keyframe_angle_deg
