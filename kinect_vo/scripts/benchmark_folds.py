@@ -131,10 +131,16 @@ def label(config):
 
 def run_one(job):
     """One run: (config, fold index, seed or None, fold dir, out root) -> row dict."""
-    config, index, seed, fold_dir, out_root = job
+    config, index, seed, fold_dir, out_root, reuse = job
     tag = f"{label(config)}_fold{index}" + (f"_seed{seed}" if seed is not None else "")
     out = os.path.join(out_root, "runs", tag)
-    if config in PEERS:
+    done = all(os.path.exists(os.path.join(out, name)) for name in ("summary.json", "trajectory.txt"))
+    if reuse and done:
+        with open(os.path.join(out, "summary.json")) as f:
+            summary = json.load(f)
+        frames, lost = ((summary["frames"] + 1, summary["failures"]) if config in PEERS else
+                        (summary["frames_in"], summary["frames_lost"]))
+    elif config in PEERS:
         import subprocess
         subprocess.run([benchmarking.tool("kinect_vo_rgbd_odometry_bench"), "--dataset", fold_dir, "--out", out,
                         "--method", config, "--threads", "1"], check=True, stdout=subprocess.DEVNULL)
@@ -240,6 +246,9 @@ def main():
     parser.add_argument("--out", default=None, help="fold directories and runs (default: a new temp dir)")
     parser.add_argument("--estimate-registration-every-run", action="store_true",
                         help="do not estimate an unregistered fold's depth-to-colour mapping once for all its runs")
+    parser.add_argument("--reuse", action="store_true",
+                        help="take runs already in --out (same configuration name, fold and seed) instead of "
+                             "running them again: only while neither the binaries nor those configurations changed")
     parser.add_argument("--jobs", type=int, default=1, help="runs at once (results do not depend on it)")
     args = parser.parse_args()
     if args.seeds < 1 or args.frames_limit < 0 or args.jobs < 1:
@@ -267,7 +276,7 @@ def main():
             config_args(config)  # fail early on a bad name
         for index, fold_dir in enumerate(fold_dirs):
             for seed in ([None] if config in PEERS else range(1, args.seeds + 1)):
-                jobs.append((config, index, seed, fold_dir, out_root))
+                jobs.append((config, index, seed, fold_dir, out_root, args.reuse))
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         rows = list(pool.map(run_one, jobs))
 

@@ -29,6 +29,9 @@ struct RefineParams {
   bool estimate_scales = false;
   /// Each estimated factor stays within [1 / scale_bound, scale_bound] of the configured sigma [-].
   double scale_bound = 4.0;
+  /// With estimate_scales: the matches that count as inliers after refinement are judged in the measured sigmas
+  /// too (inlier_sigmas of them), not in the configured ones.
+  bool scaled_inlier_gate = false;
 };
 
 /// Multipliers of the configured pixel and depth sigmas (1, 1: the fixed model).

@@ -189,7 +189,8 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
     for (int k : fit.inliers) inlier_observations_.push_back(observations_[k]);
     const RefineResult refined = refinePose(inlier_observations_, frame.camera, fit.transform, config_.refine);
     if (refined.converged) {
-      refined_inliers = selectInliers(observations_, frame.camera, refined.world_T_camera, config_.refine);
+      refined_inliers = selectInliers(observations_, frame.camera, refined.world_T_camera, config_.refine,
+                                      config_.refine.scaled_inlier_gate ? refined.scales : NoiseScales());
       if (static_cast<int>(refined_inliers.size()) >= config_.ransac.min_inliers) {
         measured = refined.world_T_camera;
         inliers = &refined_inliers;

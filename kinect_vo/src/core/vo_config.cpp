@@ -171,6 +171,7 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "inlier_sigmas", c.refine.inlier_sigmas, k);
     read(n, "estimate_scales", c.refine.estimate_scales, k);
     read(n, "scale_bound", c.refine.scale_bound, k);
+    read(n, "scaled_inlier_gate", c.refine.scaled_inlier_gate, k);
   });
   section("local_model", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "frames", c.local_model.frames, k);
@@ -248,7 +249,8 @@ std::string toYaml(const VoConfig& c) {
       << ", pixel_sigma: " << c.refine.pixel_sigma << ", depth_sigma_at_1m: " << c.refine.depth_sigma_at_1m
       << ", huber: " << c.refine.huber << ", inlier_sigmas: " << c.refine.inlier_sigmas
       << ", estimate_scales: " << (c.refine.estimate_scales ? "true" : "false")
-      << ", scale_bound: " << c.refine.scale_bound << "}\n"
+      << ", scale_bound: " << c.refine.scale_bound
+      << ", scaled_inlier_gate: " << (c.refine.scaled_inlier_gate ? "true" : "false") << "}\n"
       << "local_model: {frames: " << c.local_model.frames << ", stride: " << c.local_model.stride
       << ", depth_weighted_fusion: " << (c.local_model.depth_weighted_fusion ? "true" : "false")
       << ", keyframes: " << c.local_model.keyframes << ", keyframe_angle_deg: " << c.local_model.keyframe_angle_deg
