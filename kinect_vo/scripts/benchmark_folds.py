@@ -5,14 +5,15 @@ halves of each development sequence, with leave-one-fold-out scoring of candidat
 A fold is a temporary dataset directory: dataset.yaml, the ground truth and the image folders symlinked from
 the sequence, and an associations.txt cut to the fold's frames (written under --out or a temp dir, never
 beside the data). Where depth is not registered to colour, the mapping every run would estimate from the fold's
-frames is estimated once and written into a copy of the fold's dataset.yaml. kinect_vo runs with --sequential (deterministic for a seed); each kinect_vo configuration
-is run with RANSAC seeds 1..--seeds and reported as mean +- half the spread (max - min). The OpenCV peers
+frames is estimated once and written into a copy of the fold's dataset.yaml. kinect_vo runs with --sequential
+(deterministic for a seed); each kinect_vo configuration is run with RANSAC seeds 1..--seeds and reported as
+mean +- half the spread (max - min). The OpenCV peers
 (RgbdOdometry, RgbdICPOdometry, via kinect_vo_rgbd_odometry_bench) are deterministic and run once.
 
 Usage (after sourcing the workspace):
     /usr/bin/python3 kinect_vo/scripts/benchmark_folds.py [--data DIR] [--configs default,thesis,rgbd,rgbd_icp]
         [--seeds 3] [--frames-limit N] [--candidates A.yaml,B.yaml,...] [--baseline default] [--json FILE]
-        [--out DIR] [--jobs N]
+        [--out DIR] [--jobs N] [--reuse]
 --configs: preset names (default, thesis), config YAML paths, and the peers rgbd / rgbd_icp.
 --candidates: presets or YAMLs; each is run on every fold, and for each fold the candidate that scores best on
 the other three (mean ratio of the three metrics to --baseline's) is reported on the held-out fold, beside the

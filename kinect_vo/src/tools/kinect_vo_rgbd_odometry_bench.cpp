@@ -1,8 +1,9 @@
 // kinect_vo_rgbd_odometry_bench: OpenCV's dense odometry (contrib rgbd module: RgbdOdometry, photometric, or
 // RgbdICPOdometry, photometric plus point-to-plane ICP) over the frames kinect_vo_offline reads, for the speed
 // ratio the real-time benchmark reports and the peers of the fold benchmark. Frames are decoded and converted
-// (grey, depth in metres) before timing; each frame's time is OpenCV's compute() against the previous frame, pyramids of the
-// previous frame reused, i.e. the odometry alone. Writes summary.json and trajectory.txt (TUM format) into --out.
+// (grey, depth in metres) before timing; each frame's time is OpenCV's compute() against the previous frame,
+// pyramids of the previous frame reused, i.e. the odometry alone. Writes summary.json and trajectory.txt (TUM
+// format) into --out.
 
 #include <sys/stat.h>
 #include <time.h>
