@@ -147,6 +147,14 @@ std::vector<VoKey> buildSchema() {
       VO_KEY(refine, huber, "-", "residuals beyond this many sigmas count linearly").above(0).stage(kEstimatorStage),
       VO_KEY(refine, inlier_sigmas, "-", "after refinement, inliers have a normalised residual below this")
           .above(0).stage(kEstimatorStage),
+      VO_KEY(refine, estimate_scales, "",
+             "after a first pass, scale the pixel and depth sigmas by robust scales of this frame's residuals "
+             "(1.4826 x median absolute value, at least 20 observations) and refine again")
+          .stage(kEstimatorStage),
+      VO_KEY(refine, scale_bound, "-", "estimate_scales: each factor stays within [1 / this, this]")
+          .between(1, 100).stage(kEstimatorStage),
+      VO_KEY(refine, scaled_inlier_gate, "", "estimate_scales: judge the inliers after refinement in the measured sigmas")
+          .stage(kEstimatorStage),
       VO_KEY(local_model, frames, "-", "recent poses the local model is drawn from (1: frame to frame; thesis 17)")
           .atLeast(1).stage(kEstimatorStage),
       VO_KEY(local_model, stride, "-", "every stride-th recent pose is used").atLeast(1).stage(kEstimatorStage),
