@@ -113,6 +113,8 @@ class LandmarkMap {
   std::vector<int> last_model_stamp_;  // per landmark: extraction that last included it (dedup marker)
   int extraction_counter_ = 0;
   std::vector<int> updated_in_frame_;  // per landmark: pose index that last updated it
+  std::vector<int> appended_rows_;     // addPose: feature rows that became new landmarks (scratch)
+  std::vector<int> sort_scratch_;      // extractLocalModel: radix sort buffer
 };
 
 }  // namespace kinect_vo

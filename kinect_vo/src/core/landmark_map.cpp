@@ -1,9 +1,41 @@
 #include "kinect_vo/landmark_map.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 
 namespace kinect_vo {
+
+namespace {
+
+// One descriptor row into another matrix of the same width and type: a plain copy (Mat::row().copyTo() builds
+// two headers per row, which cost more than the 32 bytes themselves for a model of thousands).
+void copyRow(const cv::Mat& from, int from_row, cv::Mat& to, int to_row) {
+  std::memcpy(to.ptr(to_row), from.ptr(from_row), from.cols * from.elemSize());
+}
+
+// Sorts non-negative ints ascending: least significant digit first, 11 bits per pass; `scratch` is reused.
+// The local model's ids (thousands per frame) sort in a few passes instead of n log n comparisons.
+void radixSort(std::vector<int>& values, std::vector<int>& scratch) {
+  if (values.size() < 256) {
+    std::sort(values.begin(), values.end());
+    return;
+  }
+  int max_value = 0;
+  for (int v : values) max_value = std::max(max_value, v);
+  constexpr int kBits = 11, kBuckets = 1 << kBits;
+  scratch.resize(values.size());
+  for (int shift = 0; shift < 31 && (max_value >> shift) > 0; shift += kBits) {
+    std::array<int, kBuckets + 1> start{};
+    for (int v : values) ++start[static_cast<std::size_t>(((v >> shift) & (kBuckets - 1)) + 1)];
+    for (int b = 1; b <= kBuckets; ++b) start[static_cast<std::size_t>(b)] += start[static_cast<std::size_t>(b - 1)];
+    for (int v : values) scratch[static_cast<std::size_t>(start[static_cast<std::size_t>((v >> shift) & (kBuckets - 1))]++)] = v;
+    values.swap(scratch);
+  }
+}
+
+}  // namespace
 
 int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
                          const std::vector<Eigen::Vector3f>& points_camera, const cv::Mat& descriptors,
@@ -15,6 +47,15 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
   record.landmark_ids.reserve(points_camera.size());
   const Eigen::Matrix3f r = world_T_camera.linear().cast<float>();
   const Eigen::Vector3f t = world_T_camera.translation().cast<float>();
+  // A landmark matched twice in this frame (updated_in_frame_) cannot be one appended in it: new landmarks
+  // take their descriptor rows in one block at the end, in the order their ids were given.
+  appended_rows_.clear();
+  if (!points_camera.empty()) {
+    // Rows are copied as plain bytes: one row per point, of the width and type the map already holds.
+    CV_Assert(descriptors.rows >= static_cast<int>(points_camera.size()) && descriptors.isContinuous());
+    if (descriptors_.cols == 0) descriptors_.create(0, descriptors.cols, descriptors.type());
+    CV_Assert(descriptors.cols == descriptors_.cols && descriptors.type() == descriptors_.type());
+  }
 
   for (std::size_t i = 0; i < points_camera.size(); ++i) {
     const Eigen::Vector3f world = r * points_camera[i] + t;
@@ -29,7 +70,7 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
       ++landmark.matched;
       landmark.position = (position_sums_[id] / weight_sums_[id]).cast<float>();
       landmark.last_frame = pose_index;
-      descriptors.row(static_cast<int>(i)).copyTo(descriptors_.row(id));
+      copyRow(descriptors, static_cast<int>(i), descriptors_, id);
     } else {
       Landmark landmark;
       landmark.position = world;
@@ -42,14 +83,14 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
         in_keyframe_[id] = false;
         position_sums_[id] = weight * world.cast<double>();
         weight_sums_[id] = weight;
-        descriptors.row(static_cast<int>(i)).copyTo(descriptors_.row(id));
+        copyRow(descriptors, static_cast<int>(i), descriptors_, id);
         last_model_stamp_[id] = -1;
       } else {
         id = static_cast<int>(landmarks_.size());
         landmarks_.push_back(landmark);
         position_sums_.push_back(weight * world.cast<double>());
         weight_sums_.push_back(weight);
-        descriptors_.push_back(descriptors.row(static_cast<int>(i)));
+        appended_rows_.push_back(static_cast<int>(i));
         last_model_stamp_.push_back(-1);
         updated_in_frame_.push_back(-1);
         in_keyframe_.push_back(false);
@@ -58,6 +99,15 @@ int LandmarkMap::addPose(double stamp, const Eigen::Isometry3d& world_T_camera,
     }
     updated_in_frame_[id] = pose_index;
     record.landmark_ids.push_back(id);
+  }
+  if (!appended_rows_.empty()) {
+    const int first = descriptors_.rows;
+    const std::size_t rows = static_cast<std::size_t>(first) + appended_rows_.size();
+    // Mat::resize reserves exactly what it needs: grow by half so the map is not copied on every frame.
+    descriptors_.reserve(std::max(rows, static_cast<std::size_t>(first) * 3 / 2));
+    descriptors_.resize(rows);
+    for (std::size_t k = 0; k < appended_rows_.size(); ++k)
+      copyRow(descriptors, appended_rows_[k], descriptors_, first + static_cast<int>(k));
   }
   poses_.push_back(std::move(record));
   return pose_index;
@@ -147,14 +197,14 @@ void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& 
     for (std::size_t i = 0; i < count; ++i) take(ranked[i].second);
   }
   // Oldest landmarks first keeps the model's row order stable between frames.
-  std::sort(model.landmark_ids.begin(), model.landmark_ids.end());
+  radixSort(model.landmark_ids, sort_scratch_);
   model.descriptors.create(static_cast<int>(model.landmark_ids.size()), descriptors_.cols, CV_8U);
   model.points.reserve(model.landmark_ids.size());
   for (std::size_t k = 0; k < model.landmark_ids.size(); ++k) {
     const int id = model.landmark_ids[k];
     ++landmarks_[id].seen;
     model.points.push_back(landmarks_[id].position);
-    descriptors_.row(id).copyTo(model.descriptors.row(static_cast<int>(k)));
+    copyRow(descriptors_, id, model.descriptors, static_cast<int>(k));
   }
 }
 
