@@ -20,6 +20,15 @@ struct ContrastParams {
   int auto_min_features = 300;
 };
 
+/// CIELAB L of an 8-bit BGR image into `lightness` (CV_8UC1, L * 255 / 100), bit for bit what
+/// cv::cvtColor(COLOR_BGR2Lab) gives in its first channel, at a fraction of its cost: a and b are never
+/// computed. Other input types go through cvtColor.
+void bgrToLightness(const cv::Mat& bgr, cv::Mat& lightness);
+/// True when bgrToLightness uses its own tables: they are checked against this OpenCV's conversion once per
+/// process (on every grey, every channel sweep and 64k random colours); a mismatch (another OpenCV's
+/// arithmetic) makes bgrToLightness fall back to the full cvtColor.
+bool lightnessTablesMatchOpenCv();
+
 /// Turns a BGR image into the 8-bit single-channel image that features are detected on.
 /// Keeps its CLAHE object and buffers between frames (no per-frame allocation).
 class ContrastEnhancer {
@@ -37,8 +46,7 @@ class ContrastEnhancer {
  private:
   ContrastParams params_;
   cv::Ptr<cv::CLAHE> clahe_;
-  cv::Mat lab_;
-  cv::Mat channels_[3];
+  cv::Mat lightness_;
   int last_feature_count_ = -1;  // -1: no frame yet, so kAuto starts with CLAHE on
 };
 
