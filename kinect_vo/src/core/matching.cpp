@@ -92,7 +92,7 @@ struct CellIndex {
 // (found by the feature_frame fuzzer), so the two 32-bit halves are packed as unsigned.
 class HashedCells {
  public:
-  HashedCells(const CellIndex& index, const std::vector<Eigen::Vector2f>& projected) {
+  HashedCells(const CellIndex& index, const std::vector<Eigen::Vector2f>& projected) : projected_(&projected) {
     cells_.reserve(projected.size());
     for (int t = 0; t < static_cast<int>(projected.size()); ++t) {
       int cx = 0, cy = 0;
@@ -103,19 +103,22 @@ class HashedCells {
   void forEach(int cx, int cy, Visit&& visit) const {
     const auto it = cells_.find(key(cx, cy));
     if (it == cells_.end()) return;
-    for (int t : it->second) visit(t);
+    for (int t : it->second) visit(t, (*projected_)[static_cast<std::size_t>(t)], -1);
   }
 
  private:
   static unsigned long long key(int cx, int cy) {
     return (static_cast<unsigned long long>(static_cast<unsigned int>(cx)) << 32) | static_cast<unsigned int>(cy);
   }
+  const std::vector<Eigen::Vector2f>* projected_;
   std::unordered_map<unsigned long long, std::vector<int>> cells_;
 };
 
 // Flat cells over the queries' cell range plus one cell of margin (nothing outside it can be within a radius
 // of a query): one counting pass and one fill, no allocation per cell. Landmarks are filled in ascending
-// index, so each cell lists them in the order the hashed cells do.
+// index, so each cell lists them in the order the hashed cells do. Their pixels (and, for 256-bit descriptors,
+// the descriptors) are copied in cell order, so a query reads its neighbours from consecutive memory instead
+// of from all over a model of thousands.
 class FlatCells {
  public:
   // Cells spanned by the queries above which the hashed index is used instead [-] (a frame of 640x480 with
@@ -123,7 +126,7 @@ class FlatCells {
   static constexpr long kMaxCells = 1 << 20;
 
   FlatCells(const CellIndex& index, const std::vector<Eigen::Vector2f>& projected, int x0, int y0, int width,
-            int height)
+            int height, const uint64_t* train_words = nullptr)
       : x0_(x0), y0_(y0), width_(width), height_(height),
         start_(static_cast<std::size_t>(width) * height + 1, 0) {
     std::vector<int> cell_of(projected.size(), -1);
@@ -136,37 +139,49 @@ class FlatCells {
       ++start_[static_cast<std::size_t>(cell_of[t]) + 1];
     }
     for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
-    members_.resize(static_cast<std::size_t>(start_.back()));
+    const std::size_t members = static_cast<std::size_t>(start_.back());
+    members_.resize(members);
+    pixels_.resize(members);
+    if (train_words) words_.resize(4 * members);
     std::vector<int> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t t = 0; t < projected.size(); ++t)
-      if (cell_of[t] >= 0) members_[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[t])]++)] = static_cast<int>(t);
+    for (std::size_t t = 0; t < projected.size(); ++t) {
+      if (cell_of[t] < 0) continue;
+      const std::size_t k = static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[t])]++);
+      members_[k] = static_cast<int>(t);
+      pixels_[k] = projected[t];
+      if (train_words) std::copy(train_words + 4 * t, train_words + 4 * t + 4, words_.begin() + 4 * k);
+    }
   }
   template <typename Visit>
   void forEach(int cx, int cy, Visit&& visit) const {
     const long x = static_cast<long>(cx) - x0_, y = static_cast<long>(cy) - y0_;
     if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
     const std::size_t c = static_cast<std::size_t>(y * width_ + x);
-    for (int k = start_[c]; k < start_[c + 1]; ++k) visit(members_[static_cast<std::size_t>(k)]);
+    for (int k = start_[c]; k < start_[c + 1]; ++k)
+      visit(members_[static_cast<std::size_t>(k)], pixels_[static_cast<std::size_t>(k)], k);
   }
+  /// The k-th member's descriptor words (when built with train_words).
+  const uint64_t* words(int k) const { return words_.data() + 4 * static_cast<std::size_t>(k); }
 
  private:
   long x0_, y0_, width_, height_;
-  std::vector<int> start_;    // cell c holds members_[start_[c] .. start_[c + 1])
-  std::vector<int> members_;
+  std::vector<int> start_;    // cell c holds members k in [start_[c], start_[c + 1])
+  std::vector<int> members_;  // train index of member k
+  std::vector<Eigen::Vector2f> pixels_;
+  std::vector<uint64_t> words_;
 };
 
 template <typename Cells, typename Distance>
 void bestGuided(const Cells& cells, const CellIndex& index, const std::vector<Eigen::Vector2f>& query_pixels,
-                const std::vector<Eigen::Vector2f>& projected, float r2, int max_distance, Distance&& distance,
-                std::vector<DescriptorMatch>& best) {
+                float r2, int max_distance, Distance&& distance, std::vector<DescriptorMatch>& best) {
   for (int q = 0; q < static_cast<int>(query_pixels.size()); ++q) {
     const Eigen::Vector2f& u = query_pixels[q];
     int cx = 0, cy = 0;
     if (!index.of(u, cx, cy)) continue;
     int best_distance = max_distance + 1, best_train = -1;
-    auto visit = [&](int t) {
-      if ((projected[t] - u).squaredNorm() > r2) return;
-      const int d = distance(q, t);
+    auto visit = [&](int t, const Eigen::Vector2f& p, int k) {
+      if ((p - u).squaredNorm() > r2) return;
+      const int d = distance(cells, q, t, k);
       if (d < best_distance) {
         best_distance = d;
         best_train = t;
@@ -181,7 +196,8 @@ void bestGuided(const Cells& cells, const CellIndex& index, const std::vector<Ei
 template <typename Distance>
 void bestGuidedAnyIndex(const CellIndex& index, const std::vector<Eigen::Vector2f>& query_pixels,
                         const std::vector<Eigen::Vector2f>& projected, float r2, int max_distance,
-                        Distance&& distance, std::vector<DescriptorMatch>& best) {
+                        Distance&& distance, std::vector<DescriptorMatch>& best,
+                        const uint64_t* train_words = nullptr) {
   // The queries' cell range decides between the flat and the hashed index.
   bool any = false;
   int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
@@ -201,11 +217,12 @@ void bestGuidedAnyIndex(const CellIndex& index, const std::vector<Eigen::Vector2
   if (!any) return;
   const long width = static_cast<long>(x_max) - x_min + 3, height = static_cast<long>(y_max) - y_min + 3;
   if (width * height <= FlatCells::kMaxCells) {
-    const FlatCells cells(index, projected, x_min - 1, y_min - 1, static_cast<int>(width), static_cast<int>(height));
-    bestGuided(cells, index, query_pixels, projected, r2, max_distance, distance, best);
+    const FlatCells cells(index, projected, x_min - 1, y_min - 1, static_cast<int>(width), static_cast<int>(height),
+                          train_words);
+    bestGuided(cells, index, query_pixels, r2, max_distance, distance, best);
   } else {
     const HashedCells cells(index, projected);
-    bestGuided(cells, index, query_pixels, projected, r2, max_distance, distance, best);
+    bestGuided(cells, index, query_pixels, r2, max_distance, distance, best);
   }
 }
 
@@ -216,8 +233,16 @@ __attribute__((target("popcnt"))) void bestGuidedPopcnt(const cv::Mat& query, co
                                                          int max_distance, std::vector<DescriptorMatch>& best) {
   const uint64_t* q_words = query.ptr<uint64_t>(0);
   const uint64_t* t_words = train.ptr<uint64_t>(0);
-  bestGuidedAnyIndex(index, query_pixels, projected, r2, max_distance,
-                     [&](int q, int t) { return hamming256Popcnt(q_words + 4 * q, t_words + 4 * t); }, best);
+  struct Distance {
+    const uint64_t *q_words, *t_words;
+    int operator()(const FlatCells& cells, int q, int, int k) const {
+      return hamming256Popcnt(q_words + 4 * q, cells.words(k));
+    }
+    int operator()(const HashedCells&, int q, int t, int) const {
+      return hamming256Popcnt(q_words + 4 * q, t_words + 4 * t);
+    }
+  };
+  bestGuidedAnyIndex(index, query_pixels, projected, r2, max_distance, Distance{q_words, t_words}, best, t_words);
 }
 
 }  // namespace
@@ -239,7 +264,7 @@ void matchDescriptorsGuided(const cv::Mat& query, const std::vector<Eigen::Vecto
     bestGuidedPopcnt(query, train, index, query_pixels, projected, r2, max_distance, best);
   } else {
     bestGuidedAnyIndex(index, query_pixels, projected, r2, max_distance,
-                       [&](int q, int t) {
+                       [&](const auto&, int q, int t, int) {
                          return cv::hal::normHamming(query.ptr<uchar>(q), train.ptr<uchar>(t), query.cols);
                        },
                        best);
