@@ -29,11 +29,6 @@ struct FeatureParams {
   /// textured region (a poster, a passing object) cannot take every feature. 0 = off: the strongest overall.
   int balance_cells = 0;            ///< grid cells across the image width [-]
   double balance_oversample = 2.0;  ///< candidates detected per kept feature [-] (>= 1)
-  /// ORB only, 0 = off: detect `orb_unmasked_oversample` x `max_features` keypoints on the whole image, then
-  /// keep those inside the depth mask, the strongest first within each pyramid level's share (ORB's own split
-  /// of max_features over the levels). OpenCV's ORB with a mask costs about twice as much as without one
-  /// (5.9 against 3.2 ms of CPU for 4 levels of 500 here); >= 1 when on [-].
-  double orb_unmasked_oversample = 0.0;
   /// Undistort keypoint pixels before back-projection (matters for TUM fr1, k1 = 0.26); the thesis does not,
   /// the `default` configuration does.
   bool undistort_keypoints = false;
@@ -63,14 +58,10 @@ class FeatureExtractor {
   const FeatureParams& params() const { return params_; }
 
  private:
-  // orb_unmasked_oversample: keeps the keypoints inside `mask`, each level's share, strongest first.
-  void keepInsideMask(const cv::Mat& mask);
-
   FeatureParams params_;
   cv::Ptr<cv::Feature2D> detector_;
   std::vector<cv::KeyPoint> keypoints_;
   cv::Mat descriptors_;
-  std::vector<int> kept_;  // indices of keypoints_ kept by the mask (orb_unmasked_oversample)
 };
 
 }  // namespace kinect_vo

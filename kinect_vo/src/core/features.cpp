@@ -55,12 +55,10 @@ std::vector<int> balancedSelection(const std::vector<cv::KeyPoint>& keypoints, i
 }  // namespace
 
 FeatureExtractor::FeatureExtractor(const FeatureParams& params) : params_(params) {
-  int orb_candidates =
+  const int orb_candidates =
       params.balance_cells > 0
           ? static_cast<int>(std::ceil(params.max_features * std::max(1.0, params.balance_oversample)))
           : params.max_features;
-  if (params.orb_unmasked_oversample > 0.0)
-    orb_candidates = static_cast<int>(std::ceil(orb_candidates * std::max(1.0, params.orb_unmasked_oversample)));
   switch (params.detector) {
     case DetectorType::kOrb:
       detector_ = cv::ORB::create(orb_candidates, static_cast<float>(params.orb_scale), params.orb_levels,
@@ -71,63 +69,12 @@ FeatureExtractor::FeatureExtractor(const FeatureParams& params) : params_(params
   }
 }
 
-void FeatureExtractor::keepInsideMask(const cv::Mat& mask) {
-  // ORB's split of max_features over its levels: a geometric series with ratio 1 / scale, the last level
-  // taking what is left.
-  const int levels = std::max(1, params_.orb_levels);
-  const double factor = 1.0 / params_.orb_scale;
-  std::vector<int> share(static_cast<std::size_t>(levels), 0);
-  double desired = params_.max_features * (1.0 - factor) / (1.0 - std::pow(factor, levels));
-  int assigned = 0;
-  for (int level = 0; level < levels - 1; ++level) {
-    share[static_cast<std::size_t>(level)] = static_cast<int>(std::lround(desired));
-    assigned += share[static_cast<std::size_t>(level)];
-    desired *= factor;
-  }
-  share[static_cast<std::size_t>(levels - 1)] = std::max(params_.max_features - assigned, 0);
-  // Inside the mask (level-0 pixel), strongest first per level; the kept ones stay in ORB's order.
-  std::vector<int> inside;
-  inside.reserve(keypoints_.size());
-  for (std::size_t i = 0; i < keypoints_.size(); ++i) {
-    const cv::Point2f& pt = keypoints_[i].pt;
-    const int u = static_cast<int>(std::lround(pt.x)), v = static_cast<int>(std::lround(pt.y));
-    if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || mask.at<uchar>(v, u) == 0) continue;
-    inside.push_back(static_cast<int>(i));
-  }
-  std::stable_sort(inside.begin(), inside.end(), [&](int a, int b) {
-    const cv::KeyPoint &ka = keypoints_[static_cast<std::size_t>(a)], &kb = keypoints_[static_cast<std::size_t>(b)];
-    if (ka.octave != kb.octave) return ka.octave < kb.octave;
-    return ka.response > kb.response;
-  });
-  kept_.clear();
-  std::vector<int> taken(static_cast<std::size_t>(levels), 0);
-  for (int i : inside) {
-    const int level = std::min(levels - 1, std::max(0, keypoints_[static_cast<std::size_t>(i)].octave));
-    if (taken[static_cast<std::size_t>(level)]++ < share[static_cast<std::size_t>(level)]) kept_.push_back(i);
-  }
-  std::sort(kept_.begin(), kept_.end());
-  std::vector<cv::KeyPoint> kept_keypoints;
-  kept_keypoints.reserve(kept_.size());
-  cv::Mat kept_descriptors(static_cast<int>(kept_.size()), descriptors_.cols, descriptors_.type());
-  for (std::size_t k = 0; k < kept_.size(); ++k) {
-    kept_keypoints.push_back(keypoints_[static_cast<std::size_t>(kept_[k])]);
-    descriptors_.row(kept_[k]).copyTo(kept_descriptors.row(static_cast<int>(k)));
-  }
-  keypoints_.swap(kept_keypoints);
-  descriptors_ = kept_descriptors;
-}
-
 void FeatureExtractor::extract(const cv::Mat& gray, const cv::Mat& mask, const cv::Mat& depth_m,
                                const CameraModel& camera, FeatureSet& out) {
   keypoints_.clear();
   const bool balanced = params_.balance_cells > 0;
   if (params_.detector == DetectorType::kOrb) {
-    if (params_.orb_unmasked_oversample > 0.0) {
-      detector_->detectAndCompute(gray, cv::noArray(), keypoints_, descriptors_);
-      keepInsideMask(mask);
-    } else {
-      detector_->detectAndCompute(gray, mask, keypoints_, descriptors_);
-    }
+    detector_->detectAndCompute(gray, mask, keypoints_, descriptors_);
     if (balanced && static_cast<int>(keypoints_.size()) > params_.max_features) {
       // ORB described all its candidates (one pyramid for both); keep the selected rows.
       const std::vector<int> selected =

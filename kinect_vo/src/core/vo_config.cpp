@@ -20,7 +20,9 @@ VoConfig VoConfig::defaults() {
   // (README.md, "Accuracy", has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
-  c.features.orb_levels = 4;                                   // finer keypoints, half the ORB time
+  // 3 levels (thesis 8): finer keypoints; OpenCV's masked ORB takes 1.9x the CPU with 4 (issue 18), which
+  // measured no better on the four folds (3 levels: within 3 % on every fold and metric, better on 7 of 12).
+  c.features.orb_levels = 3;
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
   c.ransac.min_iterations = 20;
   c.refine.enabled = true;                                     // noise-weighted reprojection + depth refinement
@@ -51,8 +53,6 @@ std::string VoConfig::validate() const {
   if (features.orb_levels < 1 || features.orb_scale <= 1.0) return "features: orb_levels >= 1, orb_scale > 1";
   if (features.balance_cells < 0 || !(features.balance_oversample >= 1.0))
     return "features: balance_cells >= 0 (0 = off), balance_oversample >= 1";
-  if (!(features.orb_unmasked_oversample == 0.0 || features.orb_unmasked_oversample >= 1.0))
-    return "features: orb_unmasked_oversample 0 (off) or >= 1";
   if (ransac.base_size < 3) return "ransac: base_size must be >= 3 (a rigid fit needs 3 points)";
   if (ransac.min_correspondences < 3) return "ransac: min_correspondences must be >= 3";
   if (!(ransac.inlier_threshold > 0.0)) return "ransac: inlier_threshold must be > 0";
@@ -141,7 +141,6 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     read(n, "undistort_keypoints", c.features.undistort_keypoints, k);
     read(n, "balance_cells", c.features.balance_cells, k);
     read(n, "balance_oversample", c.features.balance_oversample, k);
-    read(n, "orb_unmasked_oversample", c.features.orb_unmasked_oversample, k);
   });
   section("matching", [&](const YAML::Node& n, std::set<std::string>& k) {
     read(n, "max_distance", c.matching.max_distance, k);
@@ -234,7 +233,7 @@ std::string toYaml(const VoConfig& c) {
       << ", orb_fast_threshold: " << c.features.orb_fast_threshold
       << ", undistort_keypoints: " << (c.features.undistort_keypoints ? "true" : "false")
       << ", balance_cells: " << c.features.balance_cells << ", balance_oversample: " << c.features.balance_oversample
-      << ", orb_unmasked_oversample: " << c.features.orb_unmasked_oversample << "}\n"
+      << "}\n"
       << "matching: {max_distance: " << c.matching.max_distance << ", guided: " << (c.matching.guided ? "true" : "false")
       << ", guided_radius: " << c.matching.guided_radius << ", guided_min_matches: " << c.matching.guided_min_matches
       << "}\n"

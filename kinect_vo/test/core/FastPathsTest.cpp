@@ -1,5 +1,5 @@
 // The speed paths of issue 18 against plain references: guided matching's flat cell index, the landmark map's
-// byte-wise rows and radix-sorted local model, and ORB detection without the mask.
+// byte-wise rows and radix-sorted local model.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,9 +7,6 @@
 #include <set>
 #include <utility>
 
-#include <opencv2/imgproc.hpp>
-
-#include "kinect_vo/features.h"
 #include "kinect_vo/landmark_map.h"
 #include "kinect_vo/matching.h"
 
@@ -166,50 +163,4 @@ TEST(FastPaths, LocalModelOfThousandsIsSortedWithItsOwnRows) {
     EXPECT_EQ(model.points[k], map.landmarks()[id].position);
     EXPECT_EQ(cv::norm(model.descriptors.row(static_cast<int>(k)), map.descriptors().row(id), cv::NORM_INF), 0.0);
   }
-}
-
-TEST(FastPaths, UnmaskedOrbKeepsEachLevelsShareInsideTheMask) {
-  cv::Mat blocks(48, 64, CV_8UC1), gray;
-  cv::RNG(5).fill(blocks, cv::RNG::UNIFORM, 0, 256);
-  cv::resize(blocks, gray, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
-  cv::GaussianBlur(gray, gray, cv::Size(3, 3), 0);
-  cv::Mat mask(gray.size(), CV_8UC1, cv::Scalar(0));
-  mask(cv::Rect(0, 0, 400, 480)).setTo(255);  // the right part has no depth
-  const cv::Mat depth(gray.size(), CV_32FC1, cv::Scalar(1.5f));
-  CameraModel camera;
-  camera.fx = camera.fy = 525.0;
-  camera.cx = 319.5;
-  camera.cy = 239.5;
-  FeatureParams params;
-  params.max_features = 500;
-  params.orb_levels = 4;
-  params.orb_unmasked_oversample = 1.5;
-  FeatureExtractor extractor(params);
-  FeatureSet features;
-  extractor.extract(gray, mask, depth, camera, features);
-  ASSERT_GT(features.size(), 300u);
-  EXPECT_LE(features.size(), 500u);
-  ASSERT_EQ(features.descriptors.rows, static_cast<int>(features.size()));
-  std::vector<int> per_level(4, 0);
-  for (const cv::KeyPoint& kp : features.keypoints) {
-    EXPECT_GT(mask.at<uchar>(static_cast<int>(std::lround(kp.pt.y)), static_cast<int>(std::lround(kp.pt.x))), 0);
-    ++per_level[static_cast<std::size_t>(kp.octave)];
-  }
-  // ORB's split of 500 over 4 levels of scale 1.2: 161, 134, 112, 93.
-  const int share[] = {161, 134, 112, 93};
-  for (int level = 0; level < 4; ++level) EXPECT_LE(per_level[level], share[level]) << level;
-  // Each kept keypoint's descriptor is the one ORB computed for it (same as describing it alone).
-  cv::Ptr<cv::ORB> orb = cv::ORB::create(750, 1.2f, 4, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);
-  std::vector<cv::KeyPoint> all;
-  cv::Mat all_descriptors;
-  orb->detectAndCompute(gray, cv::noArray(), all, all_descriptors);
-  int found = 0;
-  for (int i = 0; i < static_cast<int>(features.size()); ++i)
-    for (int j = 0; j < static_cast<int>(all.size()); ++j)
-      if (all[j].pt == features.keypoints[i].pt && all[j].octave == features.keypoints[i].octave) {
-        EXPECT_EQ(cv::norm(all_descriptors.row(j), features.descriptors.row(i), cv::NORM_HAMMING), 0.0);
-        ++found;
-        break;
-      }
-  EXPECT_EQ(found, static_cast<int>(features.size()));
 }
