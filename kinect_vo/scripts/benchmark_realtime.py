@@ -8,7 +8,8 @@ Per sequence and per configuration (ORB 200 / 500 / 2000, each with CLAHE on and
     the thesis's (METHOD.md 11.8);
   - unpaced with --preload: throughput including map insertion, beside OpenCV's RgbdOdometry on the same frames;
   - peak RSS.
-Also: warm-up (per-frame VO time of the first 100 frames against the rest, over two passes), memory over
+Also: the target configuration at 30 Hz beside a busy-looping process pinned to core 0 (issue 18), warm-up
+(per-frame VO time of the first 100 frames against the rest, over two passes), memory over
 --memory-frames frames of a looped sequence with time running forward, and the nodelet graph's drops at 30 Hz
 (test/benchmark_graph.sh).
 
@@ -89,6 +90,18 @@ def rgbd_odometry(dataset, out, threads):
     subprocess.run(args, check=True, stdout=subprocess.DEVNULL)
     with open(os.path.join(out, "summary.json")) as f:
         return json.load(f)
+
+
+def busy_core_run(dataset, out, config, limit):
+    """The target configuration paced at 30 Hz while a busy-looping process holds core 0 (what a robot's other
+    work does to the pipeline); returns the runner's summary. The busy process is always stopped."""
+    busy = subprocess.Popen(["taskset", "-c", "0", "/bin/sh", "-c", "while :; do :; done"])
+    try:
+        return benchmarking.run_runner(dataset, out, ["--config", config, "--preload", "--realtime", str(RATE_HZ),
+                                                      *limit])
+    finally:
+        busy.kill()
+        busy.wait()
 
 
 def warmup(dataset, out_root, config, frames):
@@ -249,7 +262,7 @@ def main():
     print(f"load average before: {load_before}; {os.cpu_count()} cores; results in {out_root}", file=sys.stderr)
     limit = ["--frames", str(frames)] if frames else []
 
-    rows, rgbd = [], {}
+    rows, rgbd, busy = [], {}, {}
     for sequence in args.sequences.split(","):
         dataset = os.path.join(args.data, sequence)
         # The ratio: RgbdOdometry and our target configuration (unpaced, preloaded, map on) run alternately,
@@ -276,6 +289,12 @@ def main():
             print(f"  {sequence} OpenCV RgbdOdometry: {rgbd[sequence]['fps']:.1f} fps ({o['threads']} threads), "
                   f"ours {rgbd[sequence]['ours_fps']:.1f} fps; {o1['ms_median']:.1f} ms/frame on one thread",
                   file=sys.stderr)
+        b = busy_core_run(dataset, os.path.join(out_root, f"{sequence}_busy_core_30hz"), target_config, limit)
+        busy[sequence] = dict(frames=b["frames_in"], dropped=b["frames_dropped"], output_hz=b["output_hz"],
+                              latency_median=b["latency_ms_median"], latency_p99=b["latency_ms_p99"],
+                              vo_cpu_ms_median=b["vo_cpu_ms_median"])
+        print(f"  {sequence} busy core: {b['frames_dropped']} dropped, latency p99 {b['latency_ms_p99']:.1f} ms",
+              file=sys.stderr)
         for orb in orbs:
             for clahe in (True, False):
                 name, config = config_file(out_root, orb, clahe)
@@ -373,6 +392,13 @@ def main():
                   f"bytes/frame, {mem['growth_mb_per_10k']:+.1f} MB per 10,000 frames); peak RSS "
                   f"{mem['peak_rss_mb']:.0f} MB; OctoMap {mem['map_memory_mb']:.1f} MB, {mem['map_occupied']} "
                   f"occupied leaves."]
+    if busy:
+        lines += ["", "### At 30 Hz beside a busy-looping process pinned to core 0 (ORB 500, CLAHE on, map on)", "",
+                  "| sequence | frames | dropped | output [Hz] | latency median / p99 [ms] | VO CPU median [ms] |",
+                  "|---|---|---|---|---|---|"]
+        for s, b in busy.items():
+            lines.append(f"| `{s}` | {b['frames']} | {b['dropped']} | {b['output_hz']:.1f} | "
+                         f"{b['latency_median']:.1f} / {b['latency_p99']:.1f} | {b['vo_cpu_ms_median']:.2f} |")
     if graph:
         lines += ["", "### Nodelet graph at 30 Hz (sample bag, `test/benchmark_graph.sh`)", "",
                   "| run | frames reached the estimator | drops counted | dropped |", "|---|---|---|---|"]
@@ -395,6 +421,15 @@ def main():
         lp = max(r["latency_p99"] for r in t)
         lines.append(f"| latency median <= 20 ms | {lm:.1f} | {yes(lm <= 20)} |")
         lines.append(f"| latency p99 <= 40 ms | {lp:.1f} | {yes(lp <= 40)} |")
+        cpu = max(r["vo_cpu_ms_median"] for r in t)
+        lines.append(f"| VO CPU median <= 6 ms per frame (issue 18) | {cpu:.2f} | {yes(cpu <= 6)} |")
+        if ratios:
+            lines.append(f"| >= 4x RgbdOdometry (issue 18) | {min(ratios):.2f}x | {yes(min(ratios) >= 4)} |")
+        if busy:
+            dropped = max(b["dropped"] for b in busy.values())
+            p99 = max(b["latency_p99"] for b in busy.values())
+            lines.append(f"| busy core: 0 dropped, latency p99 <= 25 ms (issue 18) | {dropped} dropped, "
+                         f"{p99:.1f} ms | {yes(dropped == 0 and p99 <= 25)} |")
         if mem:
             lines.append(f"| RSS growth <= 50 MB / 10k frames | {mem['growth_mb_per_10k']:+.1f} MB | "
                          f"{yes(mem['growth_mb_per_10k'] <= 50)} |")
