@@ -20,7 +20,9 @@ VoConfig VoConfig::defaults() {
   // (docs/accuracy_and_speed.md has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
-  c.features.orb_levels = 4;                                   // finer keypoints, half the ORB time
+  // 3 levels (thesis 8): finer keypoints; OpenCV's masked ORB takes 1.9x the CPU with 4 (issue 18), which
+  // measured no better on the four folds (3 levels: within 3 % on every fold and metric, better on 7 of 12).
+  c.features.orb_levels = 3;
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
   c.ransac.min_iterations = 20;
   c.refine.enabled = true;                                     // noise-weighted reprojection + depth refinement
