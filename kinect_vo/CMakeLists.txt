@@ -35,7 +35,7 @@ include_directories(include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 # ROS-free core: everything the visual odometry computes.
 # Core sources and tests are globbed (re-checked at every build) so adding a core file needs no CMake edit.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
-# octomap_sink's ROS-free core holds the project's one atomic file writer (SafeFiles.h) and the offline
+# octomap_sink's ROS-free core holds the project's one atomic file writer (safe_files.h) and the offline
 # runner's map stage (octomap_sink does not depend on kinect_vo, so there is no cycle).
 find_package(octomap_sink REQUIRED)
 # urdfdom reads the camera mount from a URDF file (urdf_mount.cpp), as robot_state_publisher does for TF.

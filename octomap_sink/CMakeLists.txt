@@ -30,16 +30,16 @@ include_directories(include ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ---- ROS-free core ------------------------------------------------------------------------
 add_library(octomap_sink_core
-  src/core/SafeFiles.cpp
-  src/core/MapParams.cpp
-  src/core/OccupancyMap.cpp
-  src/core/OccupancyMapIo.cpp
-  src/core/TreeStreams.cpp
-  src/core/VoxelKeys.cpp
+  src/core/safe_files.cpp
+  src/core/map_params.cpp
+  src/core/occupancy_map.cpp
+  src/core/occupancy_map_io.cpp
+  src/core/tree_streams.cpp
+  src/core/voxel_keys.cpp
   src/core/map_statistics.cpp
 )
-# Lets GCC vectorise the per-point pass (see VoxelKeys.h); results are unchanged.
-set_source_files_properties(src/core/VoxelKeys.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+# Lets GCC vectorise the per-point pass (see voxel_keys.h); results are unchanged.
+set_source_files_properties(src/core/voxel_keys.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 target_link_libraries(octomap_sink_core ${OCTOMAP_LIBRARIES})
 
 # ---- ROS layer: messages <-> core types, and the nodelet -----------------------------------

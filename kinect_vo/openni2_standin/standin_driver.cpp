@@ -147,8 +147,8 @@ class StandinStream : public oni::driver::StreamBase {
         if (size != static_cast<int>(sizeof(OniVideoMode))) return ONI_STATUS_BAD_PARAMETER;
         const OniVideoMode& wanted = *static_cast<const OniVideoMode*>(data);
         // Only the mode this stand-in (and the application) needs: 640x480 at the configured rate.
-        if (wanted.pixelFormat != mode_.pixelFormat || wanted.resolutionX != kWidth ||
-            wanted.resolutionY != kHeight || wanted.fps != mode_.fps)
+        if (wanted.pixelFormat != mode_.pixelFormat || wanted.resolutionX != kWidth || wanted.resolutionY != kHeight ||
+            wanted.fps != mode_.fps)
           return ONI_STATUS_NOT_SUPPORTED;
         return ONI_STATUS_OK;
       }
@@ -178,7 +178,8 @@ class StandinStream : public oni::driver::StreamBase {
     const double period = 1.0 / config_.fps;
     const double delay = type_ == ONI_SENSOR_DEPTH ? config_.depth_delay : 0.0;
     auto due = [&](long k) {
-      return device_->start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(k * period + delay));
+      return device_->start +
+             std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(k * period + delay));
     };
     const double since_start = std::chrono::duration<double>(Clock::now() - device_->start).count();
     long k = static_cast<long>(std::ceil((since_start - delay) / period));
@@ -345,7 +346,7 @@ class StandinDriver : public oni::driver::DriverBase {
     std::snprintf(info_.uri, sizeof(info_.uri), "%s", kUri);
     std::snprintf(info_.vendor, sizeof(info_.vendor), "Microsoft");
     std::snprintf(info_.name, sizeof(info_.name), "Kinect (stand-in)");
-    info_.usbVendorId = 0x045e;   // the Kinect v1 camera's USB ids
+    info_.usbVendorId = 0x045e;  // the Kinect v1 camera's USB ids
     info_.usbProductId = 0x02ae;
   }
   ~StandinDriver() override { shutdown(); }

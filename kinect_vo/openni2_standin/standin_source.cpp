@@ -83,8 +83,7 @@ SourceFrame SyntheticScene::render(std::size_t index, bool registered) {
     const int shift_box = static_cast<int>(std::lround(kFx * kBaseline / (kBoxMm * 1e-3)));
     f.depth_mm.setTo(0);
     f.depth_mm(cv::Rect(shift_bg, 0, kWidth - shift_bg, kHeight)).setTo(kBackgroundMm);
-    f.depth_mm(cv::Rect(left + shift_box, kBoxTop, kBoxWidth, kBoxBottom - kBoxTop) &
-               cv::Rect(0, 0, kWidth, kHeight))
+    f.depth_mm(cv::Rect(left + shift_box, kBoxTop, kBoxWidth, kBoxBottom - kBoxTop) & cv::Rect(0, 0, kWidth, kHeight))
         .setTo(kBoxMm);
   }
   return f;

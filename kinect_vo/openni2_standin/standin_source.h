@@ -22,17 +22,17 @@ struct StandinConfig {
   /// KINECT_STANDIN_DATASET: a TUM-format directory (associations.txt, rgb/, depth/, dataset.yaml with
   /// depth_scale), or "synthetic" for the built-in scene (see SyntheticScene). Unset: no device appears.
   std::string dataset;
-  bool loop = true;                ///< KINECT_STANDIN_LOOP (1/0): start over at the end, else go silent
-  double fps = 30.0;               ///< KINECT_STANDIN_FPS [Hz]
-  double depth_delay = 0.007;      ///< KINECT_STANDIN_DEPTH_DELAY_MS [ms]: depth frame k after colour frame k
+  bool loop = true;            ///< KINECT_STANDIN_LOOP (1/0): start over at the end, else go silent
+  double fps = 30.0;           ///< KINECT_STANDIN_FPS [Hz]
+  double depth_delay = 0.007;  ///< KINECT_STANDIN_DEPTH_DELAY_MS [ms]: depth frame k after colour frame k
   /// KINECT_STANDIN_UNPLUG_FILE: while this file exists the device is unplugged (disconnect event, streams
   /// stop); when it goes, the device reappears (connect event). Relative paths: to the working directory.
   std::string unplug_file;
-  double unplug_at = -1.0;         ///< KINECT_STANDIN_UNPLUG_AT [s] after the driver loads: one timed unplug
-  double unplug_for = 1.0;         ///< KINECT_STANDIN_UNPLUG_FOR [s]: how long the timed unplug lasts
-  int corrupt_every = 0;           ///< KINECT_STANDIN_CORRUPT_EVERY [frames]: every Nth frame of each stream
-                                   ///< comes at 320x240 (a corrupt frame); 0: never
-  int cache_frames = 300;          ///< KINECT_STANDIN_CACHE [frames]: decoded frames kept in memory
+  double unplug_at = -1.0;  ///< KINECT_STANDIN_UNPLUG_AT [s] after the driver loads: one timed unplug
+  double unplug_for = 1.0;  ///< KINECT_STANDIN_UNPLUG_FOR [s]: how long the timed unplug lasts
+  int corrupt_every = 0;    ///< KINECT_STANDIN_CORRUPT_EVERY [frames]: every Nth frame of each stream
+                            ///< comes at 320x240 (a corrupt frame); 0: never
+  int cache_frames = 300;   ///< KINECT_STANDIN_CACHE [frames]: decoded frames kept in memory
   /// KINECT_STANDIN_COLOUR_LAG_MS, KINECT_STANDIN_DEPTH_LAG_MS [ms]: frame k of that stream leaves up to this much
   /// late (a fixed pseudo-random share of it per k and stream), as on a host too loaded to read a stream in time;
   /// its device timestamp stays k / fps (+ depth_delay). 0: never
@@ -56,11 +56,11 @@ struct SourceFrame {
 /// by fx * 0.025 / z (13 px at 1 m).
 struct SyntheticScene {
   static constexpr int kWidth = 640, kHeight = 480;
-  static constexpr double kFx = 525.0;                     ///< [px]
-  static constexpr int kBoxTop = 140, kBoxBottom = 340;    ///< rows [top, bottom)
-  static constexpr int kBoxWidth = 200;                    ///< [px]
+  static constexpr double kFx = 525.0;                   ///< [px]
+  static constexpr int kBoxTop = 140, kBoxBottom = 340;  ///< rows [top, bottom)
+  static constexpr int kBoxWidth = 200;                  ///< [px]
   static constexpr int kBackgroundMm = 2000, kBoxMm = 1000;
-  static constexpr double kBaseline = 0.025;               ///< [m] depth camera to colour camera
+  static constexpr double kBaseline = 0.025;  ///< [m] depth camera to colour camera
   /// First column of the box in colour (and registered depth) for frame `index`.
   static int boxLeft(std::size_t index) { return 160 + 4 * static_cast<int>(index % 40); }
   static SourceFrame render(std::size_t index, bool registered);

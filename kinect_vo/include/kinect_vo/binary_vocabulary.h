@@ -26,11 +26,11 @@ struct BowVector {
 };
 
 struct VocabularyParams {
-  int branching = 10;          ///< children per node, k [-] (2..64)
-  int depth = 4;               ///< levels below the root, L [-] (1..8); at most k^L words
-  int max_iterations = 15;     ///< k-majority rounds per node [-] (stops earlier when no assignment changes)
-  int attempts = 3;            ///< seedings per node [-]; the clustering with the least summed distance is kept
-  std::uint32_t seed = 1;      ///< k-means++ seeding [-]; same seed and data give the same vocabulary
+  int branching = 10;       ///< children per node, k [-] (2..64)
+  int depth = 4;            ///< levels below the root, L [-] (1..8); at most k^L words
+  int max_iterations = 15;  ///< k-majority rounds per node [-] (stops earlier when no assignment changes)
+  int attempts = 3;         ///< seedings per node [-]; the clustering with the least summed distance is kept
+  std::uint32_t seed = 1;   ///< k-means++ seeding [-]; same seed and data give the same vocabulary
 };
 
 class BinaryVocabulary {
@@ -79,11 +79,11 @@ class BinaryVocabulary {
 
  private:
   struct Node {
-    std::uint64_t bits[4] = {0, 0, 0, 0};   // the centre
-    std::uint32_t first_child = 0;          // index into nodes_ (children are contiguous)
-    std::uint32_t child_count = 0;          // 0 for a leaf
-    std::uint32_t word = 0;                 // for leaves
-    std::uint32_t parent = 0;               // 0 = the root (for serialisation)
+    std::uint64_t bits[4] = {0, 0, 0, 0};  // the centre
+    std::uint32_t first_child = 0;         // index into nodes_ (children are contiguous)
+    std::uint32_t child_count = 0;         // 0 for a leaf
+    std::uint32_t word = 0;                // for leaves
+    std::uint32_t parent = 0;              // 0 = the root (for serialisation)
   };
   int branching_ = 0;
   int depth_ = 0;

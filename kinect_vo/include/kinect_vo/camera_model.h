@@ -10,12 +10,12 @@ namespace kinect_vo {
 
 /// Intrinsics of the colour camera that depth is registered to.
 struct CameraModel {
-  int width = 640;    ///< image width [px]
-  int height = 480;   ///< image height [px]
-  double fx = 0.0;    ///< focal length x [px]
-  double fy = 0.0;    ///< focal length y [px]
-  double cx = 0.0;    ///< principal point x [px]
-  double cy = 0.0;    ///< principal point y [px]
+  int width = 640;   ///< image width [px]
+  int height = 480;  ///< image height [px]
+  double fx = 0.0;   ///< focal length x [px]
+  double fy = 0.0;   ///< focal length y [px]
+  double cx = 0.0;   ///< principal point x [px]
+  double cy = 0.0;   ///< principal point y [px]
   /// Distortion k1 k2 p1 p2 k3 [-]; all zero for a rectified image.
   std::array<double, 5> distortion{{0, 0, 0, 0, 0}};
 

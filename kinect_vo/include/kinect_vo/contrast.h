@@ -14,8 +14,8 @@ enum class ClaheMode {
 
 struct ContrastParams {
   ClaheMode mode = ClaheMode::kOn;
-  double clip_limit = 3.0;   ///< CLAHE contrast limit [-] (per-tile histogram clip, OpenCV's unit)
-  int tile_grid = 8;         ///< CLAHE tiles per image side [-]
+  double clip_limit = 3.0;  ///< CLAHE contrast limit [-] (per-tile histogram clip, OpenCV's unit)
+  int tile_grid = 8;        ///< CLAHE tiles per image side [-]
   /// kAuto switches CLAHE on while the last frame had fewer features than this [-].
   int auto_min_features = 300;
 };

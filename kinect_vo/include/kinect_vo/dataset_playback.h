@@ -25,8 +25,8 @@ class DatasetPlayback {
   /// One frame in play order. `frame` points into the playback (valid until the next next()); when `error` is
   /// not empty the frame could not be read and is to be skipped.
   struct Item {
-    int index = 0;  ///< frame index in the dataset [-]
-    int pass = 0;   ///< 0 on the first pass [-]
+    int index = 0;       ///< frame index in the dataset [-]
+    int pass = 0;        ///< 0 on the first pass [-]
     double stamp = 0.0;  ///< dataset stamp + passes + offset [s]
     const RgbdFrame* frame = nullptr;
     std::string error;

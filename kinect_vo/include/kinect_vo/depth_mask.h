@@ -6,8 +6,8 @@
 namespace kinect_vo {
 
 struct DepthMaskParams {
-  double min_depth = 0.3;   ///< nearest usable depth [m] (Kinect v1 returns nothing below ~0.5 m)
-  double max_depth = 6.0;   ///< farthest usable depth [m] (noise ~40 mm at 5 m, unreliable past 6 m)
+  double min_depth = 0.3;  ///< nearest usable depth [m] (Kinect v1 returns nothing below ~0.5 m)
+  double max_depth = 6.0;  ///< farthest usable depth [m] (noise ~40 mm at 5 m, unreliable past 6 m)
   /// Erosion radius [px]: keeps keypoints off depth edges, where depth jumps between surfaces.
   int erode_radius = 2;
 };

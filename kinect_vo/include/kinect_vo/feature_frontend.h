@@ -16,13 +16,13 @@ namespace kinect_vo {
 
 /// What the front-end hands to the pose estimator for one frame.
 struct FrameFeatures {
-  double stamp = 0.0;                 ///< [s]
+  double stamp = 0.0;  ///< [s]
   CameraModel camera;
-  FeatureSet features;                ///< features with depth, camera optical frame [m]
-  cv::Mat cloud;                      ///< organised cloud, CV_32FC3 [m], NaN invalid (empty when unusable)
-  double mask_fraction = 0.0;         ///< usable depth pixels [0..1]
+  FeatureSet features;         ///< features with depth, camera optical frame [m]
+  cv::Mat cloud;               ///< organised cloud, CV_32FC3 [m], NaN invalid (empty when unusable)
+  double mask_fraction = 0.0;  ///< usable depth pixels [0..1]
   bool clahe_applied = false;
-  StageTimes stage_ms{};              ///< front-end stages filled [ms]
+  StageTimes stage_ms{};  ///< front-end stages filled [ms]
   /// Empty when usable. Otherwise why not; `rejected` tells a bad input (REJECTED) from a scene without
   /// usable depth (LOST).
   std::string problem;

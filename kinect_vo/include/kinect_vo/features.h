@@ -20,10 +20,10 @@ std::string toString(DetectorType type);
 
 struct FeatureParams {
   DetectorType detector = DetectorType::kOrb;
-  int max_features = 500;      ///< feature cap per frame [-] (strongest responses kept)
-  int orb_levels = 8;          ///< ORB pyramid levels [-]
-  double orb_scale = 1.2;      ///< ORB pyramid scale factor [-]
-  int orb_fast_threshold = 20; ///< ORB FAST threshold [grey levels]
+  int max_features = 500;       ///< feature cap per frame [-] (strongest responses kept)
+  int orb_levels = 8;           ///< ORB pyramid levels [-]
+  double orb_scale = 1.2;       ///< ORB pyramid scale factor [-]
+  int orb_fast_threshold = 20;  ///< ORB FAST threshold [grey levels]
   /// Spread the keypoints over the image: detect `balance_oversample` x `max_features` candidates, then keep
   /// the best of every cell of a grid `balance_cells` wide (rows in proportion) in turn, so a small strongly
   /// textured region (a poster, a passing object) cannot take every feature. 0 = off: the strongest overall.
@@ -37,10 +37,10 @@ struct FeatureParams {
 /// The features of one frame that have a depth measurement. Index i refers to the same feature in
 /// every member.
 struct FeatureSet {
-  std::vector<cv::KeyPoint> keypoints;   ///< image position [px] (as detected, distorted)
-  cv::Mat descriptors;                   ///< one row per feature, CV_8U (binary descriptors)
-  std::vector<Eigen::Vector3f> points;   ///< position in the camera optical frame [m]
-  int detected = 0;                      ///< keypoints found before dropping those without depth [-]
+  std::vector<cv::KeyPoint> keypoints;  ///< image position [px] (as detected, distorted)
+  cv::Mat descriptors;                  ///< one row per feature, CV_8U (binary descriptors)
+  std::vector<Eigen::Vector3f> points;  ///< position in the camera optical frame [m]
+  int detected = 0;                     ///< keypoints found before dropping those without depth [-]
 
   std::size_t size() const { return keypoints.size(); }
 };

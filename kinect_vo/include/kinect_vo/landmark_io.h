@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 #include <opencv2/core.hpp>
 
 #include "kinect_vo/feature_frontend.h"
@@ -32,8 +32,9 @@ void collectLandmarks(const LandmarkMap& map, const Eigen::Isometry3d& target_T_
 std::string descriptorPathFor(const std::string& pcd_path);
 
 /// Writes `landmarks` as a PCD v0.7 file at `pcd_path` (fields x y z [m] float, observations uint32; DATA binary
-/// or ascii; the header from PCL's PCDWriter, so PCL's tools read it) and its descriptors at descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 2 <rows>
-/// <cols> <save id>" followed by rows x cols raw bytes). The PCD header carries the same save id in a comment
+/// or ascii; the header from PCL's PCDWriter, so PCL's tools read it) and its descriptors at
+/// descriptorPathFor(pcd_path) (a text line "KINECT_VO_DESCRIPTORS 2 <rows> <cols> <save id>" followed by rows x cols
+/// raw bytes). The PCD header carries the same save id in a comment
 /// ("# kinect_vo_save_id <id>"), so loadLandmarks refuses a .pcd and a .desc of different saves. Both files go
 /// through octomap_sink::writeFilesAtomically: both temporaries are written and flushed before either is
 /// renamed (a failure replaces neither), then the descriptors are renamed, then the positions. A crash between
@@ -60,7 +61,7 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
 void seedFrameFromLandmarks(const SavedLandmarks& landmarks, const CameraModel& camera, double stamp,
                             FrameFeatures& out);
 
-/// The project's one atomic writer (octomap_sink/SafeFiles.h), also under this namespace for kinect_vo's callers.
+/// The project's one atomic writer (octomap_sink/safe_files.h), also under this namespace for kinect_vo's callers.
 using octomap_sink::writeFileAtomically;
 
 }  // namespace kinect_vo

@@ -14,17 +14,17 @@ namespace kinect_vo {
 /// A 3D feature in the world (first camera) frame.
 struct Landmark {
   Eigen::Vector3f position = Eigen::Vector3f::Zero();  ///< mean of all observations [m]
-  int observations = 0;   ///< observations merged into `position` [-]
-  int seen = 0;           ///< frames whose local model offered it for matching [-]
-  int matched = 0;        ///< frames that matched it as a RANSAC inlier [-]
-  int last_frame = -1;    ///< index of the pose that last observed it [-]
+  int observations = 0;                                ///< observations merged into `position` [-]
+  int seen = 0;                                        ///< frames whose local model offered it for matching [-]
+  int matched = 0;                                     ///< frames that matched it as a RANSAC inlier [-]
+  int last_frame = -1;                                 ///< index of the pose that last observed it [-]
   /// 0 marks a culled slot (see LandmarkMap::cullStale) that a later landmark will reuse.
   bool alive() const { return observations > 0; }
 };
 
 /// A camera pose in the world frame and the landmarks observed from it (for later graph optimisation).
 struct PoseRecord {
-  double stamp = 0.0;                                          ///< [s]
+  double stamp = 0.0;                                                ///< [s]
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();  ///< camera optical frame in world [m]
   /// Landmarks observed from this pose; emptied once the pose is culled (out of the local-model window and
   /// not a keyframe), since nothing reads it again.
@@ -33,10 +33,10 @@ struct PoseRecord {
 
 /// The landmarks a frame is matched against: the ones observed from the last few poses.
 struct LocalModel {
-  std::vector<int> landmark_ids;         ///< index into the landmark map, one per row
-  std::vector<Eigen::Vector3f> points;   ///< world position [m]
-  cv::Mat descriptors;                   ///< one row per landmark (a copy; the map may grow meanwhile)
-  int frames_used = 0;                   ///< poses the model was drawn from [-]
+  std::vector<int> landmark_ids;        ///< index into the landmark map, one per row
+  std::vector<Eigen::Vector3f> points;  ///< world position [m]
+  cv::Mat descriptors;                  ///< one row per landmark (a copy; the map may grow meanwhile)
+  int frames_used = 0;                  ///< poses the model was drawn from [-]
 
   std::size_t size() const { return landmark_ids.size(); }
 };
@@ -105,11 +105,11 @@ class LandmarkMap {
   std::vector<double> weight_sums_;
   cv::Mat descriptors_;
   std::vector<PoseRecord> poses_;
-  std::vector<int> keyframes_;  // pose indices
-  std::vector<int> free_slots_;  // culled landmark slots to reuse
+  std::vector<int> keyframes_;     // pose indices
+  std::vector<int> free_slots_;    // culled landmark slots to reuse
   std::vector<bool> in_keyframe_;  // per landmark: observed from a keyframe
   long live_landmarks_ = 0;
-  int culled_up_to_ = 0;        // poses below this index were culled already
+  int culled_up_to_ = 0;               // poses below this index were culled already
   std::vector<int> last_model_stamp_;  // per landmark: extraction that last included it (dedup marker)
   int extraction_counter_ = 0;
   std::vector<int> updated_in_frame_;  // per landmark: pose index that last updated it

@@ -13,7 +13,7 @@
 namespace kinect_vo {
 
 struct LoopQueryParams {
-  std::size_t max_results = 3;     ///< candidates returned at most [-]
+  std::size_t max_results = 3;  ///< candidates returned at most [-]
   /// Keyframes younger than this relative to the query's stamp are never candidates: they are the recent
   /// track, which the odometry already links [s].
   double min_age_s = 3.0;
@@ -35,16 +35,16 @@ struct LoopQueryParams {
 
 struct LoopCandidate {
   std::int64_t keyframe_id = 0;
-  double stamp = 0.0;             ///< the candidate keyframe's stamp [s]
-  double score = 0.0;             ///< L1 score against the query, 0..1 [-]
+  double stamp = 0.0;  ///< the candidate keyframe's stamp [s]
+  double score = 0.0;  ///< L1 score against the query, 0..1 [-]
   /// score / (the query's score against its predecessor keyframe) [-]. Raw scores depend on the scene (how
   /// many features, how distinctive their words): a textured room scores higher everywhere than a bare wall. The
   /// keyframe just before the query sees almost the same view, so its score is what this place can reach; the
   /// ratio makes one threshold mean the same in every scene (the normalisation of Galvez-Lopez and Tardos). It
   /// can exceed 1 when the candidate looks more like the query than its predecessor does.
   double normalised_score = 0.0;
-  double group_score = 0.0;       ///< summed normalised score of the candidate's group (= normalised_score without grouping)
-  std::size_t group_size = 1;     ///< keyframes in the group [-]
+  double group_score = 0.0;  ///< summed normalised score of the candidate's group (= normalised_score without grouping)
+  std::size_t group_size = 1;  ///< keyframes in the group [-]
 };
 
 class LoopIndex {
@@ -56,7 +56,8 @@ class LoopIndex {
   /// The earlier keyframes that look most like `bow` (a keyframe at `stamp`, normally not yet added), best
   /// first. The predecessor used for the normalisation is the newest keyframe older than `stamp`. Cost: the
   /// lengths of the inverted lists of the query's words, plus one pass over the database.
-  std::vector<LoopCandidate> query(const BowVector& bow, double stamp, const LoopQueryParams& params = LoopQueryParams()) const;
+  std::vector<LoopCandidate> query(const BowVector& bow, double stamp,
+                                   const LoopQueryParams& params = LoopQueryParams()) const;
 
   /// The query's L1 score against the newest keyframe older than `stamp` (0 when there is none).
   double predecessorScore(const BowVector& bow, double stamp) const;

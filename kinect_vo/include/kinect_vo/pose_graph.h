@@ -21,8 +21,8 @@ struct PoseGraphEdge {
   int from = -1, to = -1;
   Eigen::Isometry3d from_T_to = Eigen::Isometry3d::Identity();
   Information6 information = Information6::Identity();
-  bool loop = false;    ///< a loop closure (robust loss, may be rejected) rather than an odometry edge
-  bool active = true;   ///< false once the consistency check has rejected it
+  bool loop = false;   ///< a loop closure (robust loss, may be rejected) rather than an odometry edge
+  bool active = true;  ///< false once the consistency check has rejected it
 };
 
 struct PoseGraphOptions {
@@ -43,8 +43,8 @@ struct PoseGraphOptions {
 };
 
 struct PoseGraphReport {
-  bool converged = false;     ///< Ceres reached its convergence criteria in the last round
-  bool usable = false;        ///< the poses were updated (also when the iterations ran out first)
+  bool converged = false;  ///< Ceres reached its convergence criteria in the last round
+  bool usable = false;     ///< the poses were updated (also when the iterations ran out first)
   int rounds = 0;
   int iterations = 0;         ///< over all rounds [-]
   double initial_cost = 0.0;  ///< Ceres cost before the first round [-]

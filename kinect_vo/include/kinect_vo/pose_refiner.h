@@ -15,11 +15,11 @@ namespace kinect_vo {
 
 struct RefineParams {
   bool enabled = false;
-  int iterations = 8;                  ///< Gauss-Newton steps at most [-]
-  double pixel_sigma = 1.0;            ///< keypoint position noise at pyramid level 0 [px]
+  int iterations = 8;        ///< Gauss-Newton steps at most [-]
+  double pixel_sigma = 1.0;  ///< keypoint position noise at pyramid level 0 [px]
   /// Depth noise sigma(z) = depth_sigma_at_1m * z^2 (structured light: error grows with distance squared)
-  double depth_sigma_at_1m = 0.0030;   ///< [m]
-  double huber = 2.0;                  ///< residuals beyond this many sigmas count linearly [-]
+  double depth_sigma_at_1m = 0.0030;  ///< [m]
+  double huber = 2.0;                 ///< residuals beyond this many sigmas count linearly [-]
   /// After refinement, a correspondence stays an inlier if its normalised residual norm is below this [-].
   double inlier_sigmas = 4.0;
   /// Measure the noise instead of assuming it: after a first pass with the sigmas above, the pixel and the
@@ -42,20 +42,20 @@ struct NoiseScales {
 
 /// One correspondence: a world point and what the current camera measured of it.
 struct PointObservation {
-  Eigen::Vector3d world;   ///< landmark position in the world frame [m]
-  Eigen::Vector2d pixel;   ///< keypoint position [px] (same model as the back-projection)
-  double depth = 0.0;      ///< measured depth [m]
-  double pixel_sigma = 1.0;///< [px], grows with the keypoint's pyramid level
+  Eigen::Vector3d world;     ///< landmark position in the world frame [m]
+  Eigen::Vector2d pixel;     ///< keypoint position [px] (same model as the back-projection)
+  double depth = 0.0;        ///< measured depth [m]
+  double pixel_sigma = 1.0;  ///< [px], grows with the keypoint's pyramid level
 };
 
 struct RefineResult {
   bool converged = false;
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();
   int iterations = 0;
-  double initial_cost = 0.0;   ///< robust cost before [-]
-  double final_cost = 0.0;     ///< robust cost after [-]
-  std::vector<int> inliers;    ///< observations within inlier_sigmas after refinement (under `scales`)
-  NoiseScales scales;          ///< what the final pass used (estimated, or 1, 1)
+  double initial_cost = 0.0;  ///< robust cost before [-]
+  double final_cost = 0.0;    ///< robust cost after [-]
+  std::vector<int> inliers;   ///< observations within inlier_sigmas after refinement (under `scales`)
+  NoiseScales scales;         ///< what the final pass used (estimated, or 1, 1)
 };
 
 /// Refines `world_T_camera` so the observations agree best; never returns a non-finite pose (falls back to the

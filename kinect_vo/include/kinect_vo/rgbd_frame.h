@@ -13,10 +13,10 @@ namespace kinect_vo {
 /// A colour image with a depth image registered to it.
 /// Depth is always CV_32FC1 in metres with 0 meaning "no measurement", whatever the source encoding.
 struct RgbdFrame {
-  double stamp = 0.0;    ///< acquisition time [s]
-  cv::Mat bgr;           ///< colour, CV_8UC3, BGR order
-  cv::Mat depth;         ///< depth, CV_32FC1 [m], 0 = invalid
-  CameraModel camera;    ///< intrinsics of the colour camera
+  double stamp = 0.0;  ///< acquisition time [s]
+  cv::Mat bgr;         ///< colour, CV_8UC3, BGR order
+  cv::Mat depth;       ///< depth, CV_32FC1 [m], 0 = invalid
+  CameraModel camera;  ///< intrinsics of the colour camera
 };
 
 /// How a raw depth image encodes distance.

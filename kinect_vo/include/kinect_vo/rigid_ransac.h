@@ -11,11 +11,11 @@
 namespace kinect_vo {
 
 struct RansacParams {
-  int base_size = 7;             ///< correspondences per hypothesis [-] (thesis tested 5-8, chose 7)
-  double inlier_threshold = 0.10;///< inlier if |T*src - dst| is below this [m]
-  int min_iterations = 60;       ///< no early stop before this many hypotheses [-]
-  int max_iterations = 1000;     ///< hard cap on hypotheses [-]
-  int min_correspondences = 5;   ///< fewer: no estimate, LOST [-]
+  int base_size = 7;               ///< correspondences per hypothesis [-] (thesis tested 5-8, chose 7)
+  double inlier_threshold = 0.10;  ///< inlier if |T*src - dst| is below this [m]
+  int min_iterations = 60;         ///< no early stop before this many hypotheses [-]
+  int max_iterations = 1000;       ///< hard cap on hypotheses [-]
+  int min_correspondences = 5;     ///< fewer: no estimate, LOST [-]
   /// Fewer inliers than this in the best hypothesis: no estimate, LOST [-].
   int min_inliers = 5;
   /// How RANSAC decides it has seen enough hypotheses (both only after min_iterations).
@@ -25,16 +25,16 @@ struct RansacParams {
   /// seen with probability `confidence`, given the best inlier ratio so far (consensus is typical).
   enum class EarlyStop { kRunningMean, kAdaptive };
   EarlyStop early_stop = EarlyStop::kRunningMean;
-  double confidence = 0.999;     ///< kAdaptive: probability of having drawn one all-inlier base [-]
-  std::uint32_t seed = 42;       ///< random seed [-] (runs are reproducible per seed)
+  double confidence = 0.999;  ///< kAdaptive: probability of having drawn one all-inlier base [-]
+  std::uint32_t seed = 42;    ///< random seed [-] (runs are reproducible per seed)
 };
 
 struct RansacResult {
-  bool valid = false;                      ///< false: too few correspondences, degenerate, or too few inliers
+  bool valid = false;  ///< false: too few correspondences, degenerate, or too few inliers
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();  ///< maps src onto dst [m]
-  std::vector<int> inliers;                ///< indices into the correspondence list
-  int iterations = 0;                      ///< hypotheses evaluated [-]
-  double inlier_ratio = 0.0;               ///< inliers / correspondences of the final fit [-]
+  std::vector<int> inliers;                                     ///< indices into the correspondence list
+  int iterations = 0;                                           ///< hypotheses evaluated [-]
+  double inlier_ratio = 0.0;                                    ///< inliers / correspondences of the final fit [-]
 };
 
 /// Least-squares rigid transform mapping `src` onto `dst` (Eigen::umeyama, no scale) over the given indices

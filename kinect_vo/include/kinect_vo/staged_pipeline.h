@@ -24,14 +24,14 @@ namespace kinect_vo {
 
 /// One frame travelling through the stages.
 struct PipelineItem {
-  std::int64_t index = -1;        ///< position in the input sequence
-  double arrival = 0.0;           ///< when the grabber handed it in [s, steady clock]
-  RgbdFrame frame;                ///< stage 1 -> 2
-  FrameFeatures features;         ///< stage 2 -> 3 -> 4
-  FrameResult result;             ///< stage 3 -> 4 (the estimator's, as tracked.result)
-  TrackedFrame tracked;           ///< stage 3 -> 4: the tracker's output (poses in the fixed frame)
-  double frontend_done = 0.0;     ///< [s, steady clock]
-  double pose_done = 0.0;         ///< [s, steady clock]
+  std::int64_t index = -1;     ///< position in the input sequence
+  double arrival = 0.0;        ///< when the grabber handed it in [s, steady clock]
+  RgbdFrame frame;             ///< stage 1 -> 2
+  FrameFeatures features;      ///< stage 2 -> 3 -> 4
+  FrameResult result;          ///< stage 3 -> 4 (the estimator's, as tracked.result)
+  TrackedFrame tracked;        ///< stage 3 -> 4: the tracker's output (poses in the fixed frame)
+  double frontend_done = 0.0;  ///< [s, steady clock]
+  double pose_done = 0.0;      ///< [s, steady clock]
   /// CPU time the front-end / the estimator thread spent on this frame [ms]: unlike the wall-clock stage
   /// times it does not grow when other processes take the cores, so it shows the work itself.
   double frontend_cpu_ms = 0.0;
@@ -97,8 +97,7 @@ class StagedPipeline {
   PoseCallback on_pose_;
   MapCallback on_map_;
   HandoverSlot<PipelineItem> to_frontend_, to_estimator_, to_map_;
-  std::atomic<std::int64_t> submitted_{0}, dropped_frontend_{0}, dropped_estimator_{0}, dropped_map_{0},
-      estimated_{0};
+  std::atomic<std::int64_t> submitted_{0}, dropped_frontend_{0}, dropped_estimator_{0}, dropped_map_{0}, estimated_{0};
   std::thread frontend_thread_, estimator_thread_, map_thread_;
   bool finished_ = false;
   std::atomic<bool> failed_{false};

@@ -50,8 +50,8 @@ struct TrackerParams {
 
 /// What one frame gave, in the fixed frame.
 struct TrackedFrame {
-  double stamp = 0.0;                 ///< [s]
-  FrameResult result;                 ///< the estimator's result (world_T_camera in the segment's world)
+  double stamp = 0.0;  ///< [s]
+  FrameResult result;  ///< the estimator's result (world_T_camera in the segment's world)
   /// False for a frame refused before the estimator (reject()): only its status is worth reporting.
   bool estimated = false;
   /// False when the pose is not finite: then nothing was recorded and nothing may be published but the status.
@@ -91,9 +91,9 @@ class Tracker {
   const Eigen::Isometry3d& mount() const { return mount_; }
 
   /// Estimates one frame (`features.stamp` [s]; a frame the front-end or the caller marked unusable comes back
-  /// REJECTED or LOST). Stamps going backwards start a clean segment first (restart_when_stamps_go_back). Without a mount set, the
-  /// planarMountFromParams(config.planar) one is used. `odom_T_base`, when given, is the base's own odometry
-  /// at this frame (e.g. odom -> base_footprint from the wheels): its change since the previous frame that had
+  /// REJECTED or LOST). Stamps going backwards start a clean segment first (restart_when_stamps_go_back). Without a
+  /// mount set, the planarMountFromParams(config.planar) one is used. `odom_T_base`, when given, is the base's own
+  /// odometry at this frame (e.g. odom -> base_footprint from the wheels): its change since the previous frame that had
   /// one, through the mount, is the estimator's motion prior (PoseEstimator::estimate). Never throws: a
   /// failing estimator restarts the segment and the frame comes back REJECTED.
   TrackedFrame track(const FrameFeatures& features, const Eigen::Isometry3d* odom_T_base = nullptr);

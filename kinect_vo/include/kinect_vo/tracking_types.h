@@ -20,8 +20,17 @@ enum class TrackingState {
 const char* toString(TrackingState state);
 
 /// Stages timed per frame, in pipeline order. The front-end fills the first four, the estimator the rest.
-enum Stage { kStageMask, kStageContrast, kStageCloud, kStageFeatures, kStageLocalModel, kStageMatch,
-             kStageRansac, kStageIntegrate, kStageCount };
+enum Stage {
+  kStageMask,
+  kStageContrast,
+  kStageCloud,
+  kStageFeatures,
+  kStageLocalModel,
+  kStageMatch,
+  kStageRansac,
+  kStageIntegrate,
+  kStageCount
+};
 const char* stageName(int stage);
 
 /// What the exception being handled says (call only inside a catch block): its what() for a
@@ -32,22 +41,21 @@ using StageTimes = std::array<double, kStageCount>;  ///< [ms] per stage
 
 struct FrameResult {
   TrackingState state = TrackingState::kLost;
-  std::string reason;              ///< why a frame is LOST or REJECTED; empty otherwise
+  std::string reason;  ///< why a frame is LOST or REJECTED; empty otherwise
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();  ///< pose after this frame [m]
-  int features = 0;                ///< features with depth [-]
-  int model_size = 0;              ///< landmarks in the local model [-]
-  int matches = 0;                 ///< matches surviving the distance filter [-]
-  int inliers = 0;                 ///< RANSAC inliers [-]
-  int iterations = 0;              ///< RANSAC hypotheses [-]
+  int features = 0;                                                  ///< features with depth [-]
+  int model_size = 0;                                                ///< landmarks in the local model [-]
+  int matches = 0;                                                   ///< matches surviving the distance filter [-]
+  int inliers = 0;                                                   ///< RANSAC inliers [-]
+  int iterations = 0;                                                ///< RANSAC hypotheses [-]
   bool clahe_applied = false;
-  double mask_fraction = 0.0;      ///< usable pixels [0..1]
-  StageTimes stage_ms{};           ///< time per stage [ms]
-  double total_ms = 0.0;           ///< front-end + estimator [ms]
+  double mask_fraction = 0.0;  ///< usable pixels [0..1]
+  StageTimes stage_ms{};       ///< time per stage [ms]
+  double total_ms = 0.0;       ///< front-end + estimator [ms]
 
   /// True when the pose came from this frame's own measurement (TRACKING, STATIC, RECOVERED).
   bool tracked() const {
-    return state == TrackingState::kTracking || state == TrackingState::kStatic ||
-           state == TrackingState::kRecovered;
+    return state == TrackingState::kTracking || state == TrackingState::kStatic || state == TrackingState::kRecovered;
   }
 };
 

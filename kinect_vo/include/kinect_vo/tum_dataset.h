@@ -25,7 +25,7 @@ struct DatasetInfo {
   CameraModel camera;
   DepthEncoding depth;
   bool depth_registered_to_rgb = true;
-  std::string groundtruth;   ///< file name of the ground truth inside the directory, may be empty
+  std::string groundtruth;  ///< file name of the ground truth inside the directory, may be empty
   /// dataset.yaml `depth_to_rgb: {scale, shift_u, shift_v}` for unregistered depth, if given.
   bool has_depth_to_rgb = false;
   DepthToColourMapping depth_to_rgb;
@@ -177,9 +177,9 @@ class TumDatasetWriter {
 
 /// One pose of a trajectory in the TUM format: a frame (e.g. the camera optical frame) in a fixed frame.
 struct TumPose {
-  double stamp = 0.0;                                                 ///< [s]
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();                 ///< [m]
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    ///< unit
+  double stamp = 0.0;                                               ///< [s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< [m]
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< unit
 };
 
 /// A trajectory as TUM text: "# <comment>" (control characters removed, so outside text such as a frame id

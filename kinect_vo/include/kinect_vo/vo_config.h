@@ -25,7 +25,7 @@ struct PlanarParams {
 };
 
 struct VoConfig {
-  std::string name = "thesis";   ///< named configuration this was built from
+  std::string name = "thesis";  ///< named configuration this was built from
   DepthMaskParams mask;
   ContrastParams contrast;
   FeatureParams features;

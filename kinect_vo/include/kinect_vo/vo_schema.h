@@ -39,18 +39,18 @@ struct VoKey {
   std::string section;  ///< YAML map and ROS parameter namespace ("ransac")
   std::string name;     ///< key inside it ("min_iterations")
   VoType type = VoType::kReal;
-  std::string unit;     ///< "m", "deg", "px", "bits", "-" (dimensionless) ...; empty for bool and choice keys
-  std::string doc;      ///< one sentence for the YAML files and config/nodelets.yaml
+  std::string unit;  ///< "m", "deg", "px", "bits", "-" (dimensionless) ...; empty for bool and choice keys
+  std::string doc;   ///< one sentence for the YAML files and config/nodelets.yaml
   std::vector<std::string> choices;                          ///< kChoice: the names, in the enum's order
   std::vector<std::pair<std::string, std::string>> aliases;  ///< kChoice: other accepted spellings -> name
   double min = -std::numeric_limits<double>::infinity();     ///< valid range (int and real keys)
   double max = std::numeric_limits<double>::infinity();
-  bool min_open = false, max_open = false;                   ///< exclusive bounds
+  bool min_open = false, max_open = false;                     ///< exclusive bounds
   double type_min = -std::numeric_limits<double>::infinity();  ///< what the member type can hold
   double type_max = std::numeric_limits<double>::infinity();
-  std::string live;     ///< its dynamic_reconfigure parameter (cfg/*.cfg); empty: not changeable live
+  std::string live;  ///< its dynamic_reconfigure parameter (cfg/*.cfg); empty: not changeable live
   unsigned stages = kBothStages;
-  std::function<VoValue(const VoConfig&)> get;            ///< the value, of the key's type
+  std::function<VoValue(const VoConfig&)> get;           ///< the value, of the key's type
   std::function<void(VoConfig&, const VoValue&)> store;  ///< stores a value of the key's type (use set())
 
   std::string path() const { return section + "/" + name; }
@@ -68,13 +68,38 @@ struct VoKey {
   std::string rangeText() const;
 
   // Table builders (voSchema() only).
-  VoKey& atLeast(double lo) { min = lo; return *this; }
-  VoKey& above(double lo) { min = lo; min_open = true; return *this; }
-  VoKey& between(double lo, double hi) { min = lo; max = hi; return *this; }
-  VoKey& inside(double lo, double hi) { min = lo; max = hi; min_open = max_open = true; return *this; }
-  VoKey& liveAs(const char* parameter) { live = parameter; return *this; }
-  VoKey& stage(unsigned s) { stages = s; return *this; }
-  VoKey& alias(const char* spelling, const char* choice) { aliases.emplace_back(spelling, choice); return *this; }
+  VoKey& atLeast(double lo) {
+    min = lo;
+    return *this;
+  }
+  VoKey& above(double lo) {
+    min = lo;
+    min_open = true;
+    return *this;
+  }
+  VoKey& between(double lo, double hi) {
+    min = lo;
+    max = hi;
+    return *this;
+  }
+  VoKey& inside(double lo, double hi) {
+    min = lo;
+    max = hi;
+    min_open = max_open = true;
+    return *this;
+  }
+  VoKey& liveAs(const char* parameter) {
+    live = parameter;
+    return *this;
+  }
+  VoKey& stage(unsigned s) {
+    stages = s;
+    return *this;
+  }
+  VoKey& alias(const char* spelling, const char* choice) {
+    aliases.emplace_back(spelling, choice);
+    return *this;
+  }
 };
 
 /// Every key, section by section, in the order the YAML files list them.

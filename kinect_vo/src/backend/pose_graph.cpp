@@ -18,7 +18,9 @@ namespace {
 class RelativePoseError {
  public:
   RelativePoseError(const Eigen::Isometry3d& measured, const Information6& sqrt_information)
-      : t_(measured.translation()), q_(Eigen::Quaterniond(measured.linear()).normalized()), sqrt_information_(sqrt_information) {}
+      : t_(measured.translation()),
+        q_(Eigen::Quaterniond(measured.linear()).normalized()),
+        sqrt_information_(sqrt_information) {}
 
   template <typename T>
   bool operator()(const T* t_a, const T* q_a, const T* t_b, const T* q_b, T* residual) const {
@@ -49,7 +51,8 @@ class RelativePoseError {
   Information6 sqrt_information_;
 };
 
-Eigen::Matrix<double, 6, 1> edgeError(const PoseGraphEdge& edge, const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+Eigen::Matrix<double, 6, 1> edgeError(const PoseGraphEdge& edge, const Eigen::Isometry3d& a,
+                                      const Eigen::Isometry3d& b) {
   const Eigen::Quaterniond qa(a.linear()), qb(b.linear());
   const Eigen::Quaterniond q_ab = qa.conjugate() * qb;
   const Eigen::Vector3d t_ab = qa.conjugate() * (b.translation() - a.translation());
@@ -272,7 +275,8 @@ std::string PoseGraph::fromG2o(const std::string& text, PoseGraph& graph) {
     } else if (tag == "EDGE_SE3:QUAT") {
       long from = -1, to = -1;
       double v[7];
-      if (!(fields >> from >> to >> v[0] >> v[1] >> v[2] >> v[3] >> v[4] >> v[5] >> v[6])) return fail("malformed edge");
+      if (!(fields >> from >> to >> v[0] >> v[1] >> v[2] >> v[3] >> v[4] >> v[5] >> v[6]))
+        return fail("malformed edge");
       PoseGraphEdge edge;
       edge.from = static_cast<int>(from);
       edge.to = static_cast<int>(to);

@@ -11,7 +11,7 @@
 #include <random>
 #include <sstream>
 
-#include "octomap_sink/SafeFiles.h"
+#include "octomap_sink/safe_files.h"
 
 namespace kinect_vo {
 
@@ -37,13 +37,13 @@ Bits bitsOf(const std::uint8_t* descriptor) {
 }
 
 int hamming(const Bits& a, const Bits& b) {
-  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
-         __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) + __builtin_popcountll(a[2] ^ b[2]) +
+         __builtin_popcountll(a[3] ^ b[3]);
 }
 
 int hamming(const std::uint64_t* a, const Bits& b) {
-  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
-         __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) + __builtin_popcountll(a[2] ^ b[2]) +
+         __builtin_popcountll(a[3] ^ b[3]);
 }
 
 // The bitwise majority of the members (ties give 0): the centre that minimises the summed Hamming distance.
@@ -68,8 +68,9 @@ Bits majority(const std::vector<Bits>& all, const std::vector<std::uint32_t>& me
 // k-majority clustering of `members`: greedy k-means++ seeding on squared Hamming distances, then rounds of
 // assignment to the nearest centre and majority centres until no assignment changes. Returns the clusters (no
 // empty ones; fewer than k when there are fewer distinct descriptors).
-std::vector<std::vector<std::uint32_t>> kMajority(const std::vector<Bits>& all, const std::vector<std::uint32_t>& members,
-                                                  int k, int max_iterations, std::mt19937& rng) {
+std::vector<std::vector<std::uint32_t>> kMajority(const std::vector<Bits>& all,
+                                                  const std::vector<std::uint32_t>& members, int k, int max_iterations,
+                                                  std::mt19937& rng) {
   std::vector<Bits> centres;
   centres.push_back(all[members[std::uniform_int_distribution<std::size_t>(0, members.size() - 1)(rng)]]);
   std::vector<double> nearest_sq(members.size());
@@ -286,7 +287,8 @@ std::string BinaryVocabulary::train(const std::vector<cv::Mat>& images, const Vo
   }
   word_weights_.resize(word_nodes_.size());
   for (std::size_t w = 0; w < word_nodes_.size(); ++w)
-    word_weights_[w] = static_cast<float>(std::log(static_cast<double>(image_count) / std::max<std::uint32_t>(1, images_with_word[w])));
+    word_weights_[w] = static_cast<float>(
+        std::log(static_cast<double>(image_count) / std::max<std::uint32_t>(1, images_with_word[w])));
   return "";
 }
 
@@ -387,7 +389,8 @@ std::string BinaryVocabulary::parse(const std::string& bytes) {
            std::to_string(kHeaderBytes + kTrailerBytes);
   if (std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) return "not a kinect_vo vocabulary (wrong magic)";
   const std::uint32_t version = getU32(bytes, 8), k = getU32(bytes, 12), levels = getU32(bytes, 16),
-                      descriptor_bytes = getU32(bytes, 20), node_count = getU32(bytes, 24), word_count = getU32(bytes, 28);
+                      descriptor_bytes = getU32(bytes, 20), node_count = getU32(bytes, 24),
+                      word_count = getU32(bytes, 28);
   if (version != kVersion) return "unsupported vocabulary version " + std::to_string(version);
   if (descriptor_bytes != kVocabularyDescriptorBytes)
     return "descriptor size " + std::to_string(descriptor_bytes) + " bytes, only 32 (ORB) is supported";
@@ -399,9 +402,8 @@ std::string BinaryVocabulary::parse(const std::string& bytes) {
            " and depth " + std::to_string(levels);
   const std::uint64_t expected = kHeaderBytes + std::uint64_t{node_count} * kNodeBytes + kTrailerBytes;
   if (bytes.size() != expected)
-    return std::string(bytes.size() < expected ? "truncated" : "trailing bytes") + ": " +
-           std::to_string(bytes.size()) + " bytes, " + std::to_string(node_count) + " nodes need " +
-           std::to_string(expected);
+    return std::string(bytes.size() < expected ? "truncated" : "trailing bytes") + ": " + std::to_string(bytes.size()) +
+           " bytes, " + std::to_string(node_count) + " nodes need " + std::to_string(expected);
   if (word_count < 1 || word_count > node_count)
     return "word count " + std::to_string(word_count) + " impossible for " + std::to_string(node_count) + " nodes";
   if (getU64(bytes, bytes.size() - kTrailerBytes) != fnv1a(bytes, bytes.size() - kTrailerBytes))
@@ -429,7 +431,8 @@ std::string BinaryVocabulary::parse(const std::string& bytes) {
     if (leaf > 1) return where + "leaf flag " + std::to_string(leaf);
     Node& p = nodes[parent];
     if (p.child_count == 0) p.first_child = i;
-    if (++p.child_count > k) return where + "more than " + std::to_string(k) + " children of node " + std::to_string(parent);
+    if (++p.child_count > k)
+      return where + "more than " + std::to_string(k) + " children of node " + std::to_string(parent);
     node_depth[i] = static_cast<std::uint8_t>(node_depth[parent] + 1);
     if (node_depth[i] > levels) return where + "deeper than " + std::to_string(levels) + " levels";
     if (!std::isfinite(weight) || weight < 0.0f || weight > kMaxWeight)
@@ -440,7 +443,8 @@ std::string BinaryVocabulary::parse(const std::string& bytes) {
     node.parent = parent;
     is_leaf[i] = leaf == 1;
     if (leaf) {
-      if (word_nodes.size() >= word_count) return where + "more leaves than the " + std::to_string(word_count) + " words";
+      if (word_nodes.size() >= word_count)
+        return where + "more leaves than the " + std::to_string(word_count) + " words";
       node.word = static_cast<std::uint32_t>(word_nodes.size());
       word_nodes.push_back(i);
       weights.push_back(weight);

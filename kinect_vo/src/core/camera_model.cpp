@@ -22,8 +22,7 @@ std::string CameraModel::validate() const {
            std::to_string(static_cast<int>(100.0 * side)) + " px)";
   if (!std::isfinite(cx) || !std::isfinite(cy)) return "camera principal point is not finite";
   if (cx < -width || cx > 2.0 * width || cy < -height || cy > 2.0 * height)
-    return "camera principal point (" + std::to_string(cx) + ", " + std::to_string(cy) +
-           ") lies far outside the image";
+    return "camera principal point (" + std::to_string(cx) + ", " + std::to_string(cy) + ") lies far outside the image";
   for (double d : distortion)
     if (!std::isfinite(d) || std::fabs(d) > 1000.0) return "camera distortion is not finite or absurd (|d| > 1000)";
   return {};
@@ -36,8 +35,7 @@ bool CameraModel::hasDistortion() const {
 }
 
 Eigen::Vector2d CameraModel::undistortPixel(double u, double v) const {
-  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3],
-               k3 = distortion[4];
+  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
   const double xd = (u - cx) / fx, yd = (v - cy) / fy;
   double x = xd, y = yd;
   // Fixed-point iteration on the forward model; converges in a few steps for Kinect-sized distortion.

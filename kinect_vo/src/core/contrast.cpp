@@ -15,7 +15,7 @@ namespace {
 // Y give L exactly, without computing a and b.
 struct LightnessTables {
   std::array<std::int32_t, 256> blue{}, green{}, red{};  // weighted linearised channel [Y * 2^12]
-  std::array<std::uint8_t, 2048> lightness{};           // L [0..255] by Y index (Y * 255 * 8)
+  std::array<std::uint8_t, 2048> lightness{};            // L [0..255] by Y index (Y * 255 * 8)
   bool exact = false;  // matches this OpenCV's own conversion (checked once; else the full conversion is used)
 };
 
@@ -36,8 +36,8 @@ LightnessTables buildTables() {
     // scaled to 255 * 8 steps.
     const float x = static_cast<float>(i) / 255.0f;
     const double xd = x;
-    const float linear = static_cast<float>(xd <= 809.0 / 20000.0 ? xd / (323.0 / 25.0)
-                                                                  : std::pow((xd + 0.055) / 1.055, 2.4));
+    const float linear =
+        static_cast<float>(xd <= 809.0 / 20000.0 ? xd / (323.0 / 25.0) : std::pow((xd + 0.055) / 1.055, 2.4));
     const int value = static_cast<int>(std::lrint(static_cast<float>(kMaxY) * linear));
     t.red[static_cast<std::size_t>(i)] = value * w_red;
     t.green[static_cast<std::size_t>(i)] = value * w_green;
@@ -51,8 +51,8 @@ LightnessTables buildTables() {
   packed_colour_of_y.fill(-1);
   for (int r = 0; r < 256; ++r)
     for (int g = 0; g < 256; ++g) {
-      const std::int32_t base = t.green[static_cast<std::size_t>(g)] + t.red[static_cast<std::size_t>(r)] +
-                                (1 << (kXyzShift - 1));
+      const std::int32_t base =
+          t.green[static_cast<std::size_t>(g)] + t.red[static_cast<std::size_t>(r)] + (1 << (kXyzShift - 1));
       for (int b = 0; b < 256; ++b)
         packed_colour_of_y[static_cast<std::size_t>((base + t.blue[static_cast<std::size_t>(b)]) >> kXyzShift)] =
             (r << 16) | (g << 8) | b;
@@ -78,7 +78,8 @@ void lightnessByTables(const LightnessTables& t, const cv::Mat& bgr, cv::Mat& li
     const std::uint8_t* in = bgr.ptr<std::uint8_t>(r);
     std::uint8_t* out = lightness.ptr<std::uint8_t>(r);
     for (int c = 0; c < bgr.cols; ++c, in += 3) {
-      out[c] = t.lightness[static_cast<std::size_t>((t.blue[in[0]] + t.green[in[1]] + t.red[in[2]] + round) >> kXyzShift)];
+      out[c] =
+          t.lightness[static_cast<std::size_t>((t.blue[in[0]] + t.green[in[1]] + t.red[in[2]] + round) >> kXyzShift)];
     }
   }
 }
@@ -122,8 +123,7 @@ void bgrToLightness(const cv::Mat& bgr, cv::Mat& lightness) {
 }
 
 ContrastEnhancer::ContrastEnhancer(const ContrastParams& params)
-    : params_(params),
-      clahe_(cv::createCLAHE(params.clip_limit, cv::Size(params.tile_grid, params.tile_grid))) {
+    : params_(params), clahe_(cv::createCLAHE(params.clip_limit, cv::Size(params.tile_grid, params.tile_grid))) {
   // The lightness tables are built and checked against OpenCV's CIELAB conversion once per process; that
   // check fills OpenCV's own CIELAB tables too (about 110 ms of CPU here, which made the first frame's CLAHE
   // take 110-600 ms and the frames after it be dropped at 30 Hz: the thesis's warm-up, measured). One 8x8

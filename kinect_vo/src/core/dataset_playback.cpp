@@ -14,8 +14,8 @@ std::string DatasetPlayback::open(const std::string& dir, const PlaybackOptions&
   if (!error.empty()) return error;
   options_ = options;
   if (dataset_.skippedLines() > 0)
-    notes += "associations.txt: " + std::to_string(dataset_.skippedLines()) + " lines skipped (first: " +
-             dataset_.firstSkipReason() + ")\n";
+    notes += "associations.txt: " + std::to_string(dataset_.skippedLines()) +
+             " lines skipped (first: " + dataset_.firstSkipReason() + ")\n";
   const int size = static_cast<int>(dataset_.size());
   first_ = std::max(0, std::min(options.start, size - 1));
   last_ = options.end < 0 ? size : std::max(first_ + 1, std::min(options.end, size));

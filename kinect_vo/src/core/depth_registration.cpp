@@ -24,8 +24,10 @@ struct PreparedSample {
 PreparedSample prepare(const RegistrationSample& s) {
   PreparedSample out;
   cv::Mat grey;
-  if (s.colour.channels() == 3) cv::cvtColor(s.colour, grey, cv::COLOR_BGR2GRAY);
-  else grey = s.colour;
+  if (s.colour.channels() == 3)
+    cv::cvtColor(s.colour, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = s.colour;
   cv::Mat blurred, edges;
   cv::GaussianBlur(grey, blurred, cv::Size(5, 5), 1.2);
   cv::Canny(blurred, edges, 30, 90);

@@ -7,18 +7,25 @@
 namespace kinect_vo {
 
 bool parseDetectorType(const std::string& name, DetectorType& type) {
-  if (name == "orb") type = DetectorType::kOrb;
-  else if (name == "akaze") type = DetectorType::kAkaze;
-  else if (name == "brisk") type = DetectorType::kBrisk;
-  else return false;
+  if (name == "orb")
+    type = DetectorType::kOrb;
+  else if (name == "akaze")
+    type = DetectorType::kAkaze;
+  else if (name == "brisk")
+    type = DetectorType::kBrisk;
+  else
+    return false;
   return true;
 }
 
 std::string toString(DetectorType type) {
   switch (type) {
-    case DetectorType::kOrb: return "orb";
-    case DetectorType::kAkaze: return "akaze";
-    case DetectorType::kBrisk: return "brisk";
+    case DetectorType::kOrb:
+      return "orb";
+    case DetectorType::kAkaze:
+      return "akaze";
+    case DetectorType::kBrisk:
+      return "brisk";
   }
   return "unknown";
 }
@@ -61,11 +68,15 @@ FeatureExtractor::FeatureExtractor(const FeatureParams& params) : params_(params
           : params.max_features;
   switch (params.detector) {
     case DetectorType::kOrb:
-      detector_ = cv::ORB::create(orb_candidates, static_cast<float>(params.orb_scale), params.orb_levels,
-                                  31, 0, 2, cv::ORB::HARRIS_SCORE, 31, params.orb_fast_threshold);
+      detector_ = cv::ORB::create(orb_candidates, static_cast<float>(params.orb_scale), params.orb_levels, 31, 0, 2,
+                                  cv::ORB::HARRIS_SCORE, 31, params.orb_fast_threshold);
       break;
-    case DetectorType::kAkaze: detector_ = cv::AKAZE::create(); break;
-    case DetectorType::kBrisk: detector_ = cv::BRISK::create(); break;
+    case DetectorType::kAkaze:
+      detector_ = cv::AKAZE::create();
+      break;
+    case DetectorType::kBrisk:
+      detector_ = cv::BRISK::create();
+      break;
   }
 }
 

@@ -47,8 +47,8 @@ bool parseCount(const std::string& word, std::uint64_t max, std::uint64_t& out) 
 }
 
 std::string newSaveId() {
-  static std::mt19937_64 random{std::random_device{}() ^
-                                static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count())};
+  static std::mt19937_64 random{
+      std::random_device{}() ^ static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count())};
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
   char text[20];
@@ -105,11 +105,11 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
   const std::size_t n = landmarks.size();
   if (landmarks.observations.size() != n || static_cast<std::size_t>(landmarks.descriptors.rows) != n)
     return "inconsistent landmarks: " + std::to_string(n) + " positions, " +
-           std::to_string(landmarks.observations.size()) + " counts, " +
-           std::to_string(landmarks.descriptors.rows) + " descriptors";
+           std::to_string(landmarks.observations.size()) + " counts, " + std::to_string(landmarks.descriptors.rows) +
+           " descriptors";
   if (n > 0 && landmarks.descriptors.type() != CV_8UC1) return "descriptors must be CV_8UC1";
-  if (n > 0 && (landmarks.descriptors.cols <= 0 ||
-                static_cast<std::uint64_t>(landmarks.descriptors.cols) > kMaxDescriptorBytes))
+  if (n > 0 &&
+      (landmarks.descriptors.cols <= 0 || static_cast<std::uint64_t>(landmarks.descriptors.cols) > kMaxDescriptorBytes))
     return "descriptors must be 1.." + std::to_string(kMaxDescriptorBytes) + " bytes wide";
   for (const Eigen::Vector3f& p : landmarks.positions)
     if (!p.allFinite()) return "a landmark position is not finite: nothing saved";
@@ -162,8 +162,8 @@ std::string saveLandmarks(const std::string& pcd_path, const SavedLandmarks& lan
   }
 
   const std::size_t cols = n > 0 ? static_cast<std::size_t>(landmarks.descriptors.cols) : 0;
-  std::string desc_text = std::string(kDescriptorMagic) + " 2 " + std::to_string(n) + " " + std::to_string(cols) +
-                          " " + save_id + "\n";
+  std::string desc_text =
+      std::string(kDescriptorMagic) + " 2 " + std::to_string(n) + " " + std::to_string(cols) + " " + save_id + "\n";
   const std::size_t header = desc_text.size();
   desc_text.resize(header + n * cols);
   for (std::size_t i = 0; i < n; ++i)
@@ -189,7 +189,8 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
   std::size_t pos = 0;
   std::set<std::string> seen_keys;
   for (std::uint64_t lines = 0; data.empty() && nextLine(pcd_bytes, pos, line); ++lines) {
-    if (lines >= kMaxHeaderLines) return where + ": no DATA line in the first " + std::to_string(kMaxHeaderLines) + " lines";
+    if (lines >= kMaxHeaderLines)
+      return where + ": no DATA line in the first " + std::to_string(kMaxHeaderLines) + " lines";
     if (line.compare(0, std::strlen(kSaveIdComment), kSaveIdComment) == 0) {
       save_id = line.substr(std::strlen(kSaveIdComment));
       continue;
@@ -200,9 +201,10 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
     words >> key;
     std::vector<std::string> values;
     for (std::string w; words >> w;) values.push_back(w);
-    if (values.size() > kMaxFields) return where + ": " + key + " has more than " + std::to_string(kMaxFields) + " entries";
-    static const char* const kKeys[] = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH",
-                                        "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    if (values.size() > kMaxFields)
+      return where + ": " + key + " has more than " + std::to_string(kMaxFields) + " entries";
+    static const char* const kKeys[] = {"VERSION", "FIELDS", "SIZE",      "TYPE",   "COUNT",
+                                        "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
     if (std::find_if(std::begin(kKeys), std::end(kKeys), [&](const char* k) { return key == k; }) == std::end(kKeys))
       return where + ": unknown header line '" + key.substr(0, 32) + "'";
     if (!seen_keys.insert(key).second) return where + ": " + key + " is given twice";
@@ -215,13 +217,15 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
       sizes.clear();
       for (const std::string& w : values) {
         std::uint64_t s = 0;
-        if (!parseCount(w, 8, s) || (s != 1 && s != 2 && s != 4 && s != 8)) return where + ": SIZE " + w + " is not 1, 2, 4 or 8";
+        if (!parseCount(w, 8, s) || (s != 1 && s != 2 && s != 4 && s != 8))
+          return where + ": SIZE " + w + " is not 1, 2, 4 or 8";
         sizes.push_back(s);
       }
     } else if (key == "TYPE") {
       types.clear();
       for (const std::string& w : values) {
-        if (w.size() != 1 || (w[0] != 'F' && w[0] != 'U' && w[0] != 'I')) return where + ": TYPE " + w + " is not F, U or I";
+        if (w.size() != 1 || (w[0] != 'F' && w[0] != 'U' && w[0] != 'I'))
+          return where + ": TYPE " + w + " is not F, U or I";
         types.push_back(w[0]);
       }
     } else if (key == "COUNT") {
@@ -252,7 +256,8 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
   for (int k = 0; k < 3; ++k)
     if (sizes[k] != 4 || types[k] != 'F') return where + ": x y z must be 4-byte floats";
   for (std::size_t k = 0; k < fields.size(); ++k)  // PCL has no 1- or 2-byte float
-    if (types[k] == 'F' && sizes[k] < 4) return where + ": field " + fields[k] + " is a float of " + std::to_string(sizes[k]) + " bytes";
+    if (types[k] == 'F' && sizes[k] < 4)
+      return where + ": field " + fields[k] + " is a float of " + std::to_string(sizes[k]) + " bytes";
   if (!have_points) return where + " lacks POINTS";
   if (have_width) {
     // 64-bit product without wrapping: width x height must be POINTS exactly.
@@ -304,8 +309,7 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
   if (rows > 0 && rows > desc_body / cols) return desc_where + " is truncated";
   if (rows * cols != desc_body)
     return desc_where + " has " + std::to_string(desc_body - rows * cols) + " bytes after its descriptors";
-  if (rows > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
-    return where + ": too many landmarks";
+  if (rows > static_cast<std::uint64_t>(std::numeric_limits<int>::max())) return where + ": too many landmarks";
 
   // PCL reads the header that passed, given only the header lines: its reader goes on past DATA and would
   // parse a binary body's first bytes as one more header line.
@@ -365,10 +369,12 @@ std::string parseLandmarks(const std::string& pcd_bytes, const std::string& desc
         if (!(values >> v[k])) return where + ": bad point line " + std::to_string(i);
       for (int k = 0; k < 3; ++k)  // a double beyond float's range has no float value (undefined cast)
         if (!(std::abs(v[k]) <= std::numeric_limits<float>::max())) return where + " holds a non-finite position";
-      result.positions[i] = Eigen::Vector3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
+      result.positions[i] =
+          Eigen::Vector3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
       if (observations_field >= 0) {
         const double count = v[observations_field];
-        if (!std::isfinite(count)) return where + ": observation count of point " + std::to_string(i) + " is not finite";
+        if (!std::isfinite(count))
+          return where + ": observation count of point " + std::to_string(i) + " is not finite";
         result.observations[i] = static_cast<int>(std::clamp(count, 0.0, double(std::numeric_limits<int>::max())));
       }
     }

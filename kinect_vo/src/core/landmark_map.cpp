@@ -30,7 +30,8 @@ void radixSort(std::vector<int>& values, std::vector<int>& scratch) {
     std::array<int, kBuckets + 1> start{};
     for (int v : values) ++start[static_cast<std::size_t>(((v >> shift) & (kBuckets - 1)) + 1)];
     for (int b = 1; b <= kBuckets; ++b) start[static_cast<std::size_t>(b)] += start[static_cast<std::size_t>(b - 1)];
-    for (int v : values) scratch[static_cast<std::size_t>(start[static_cast<std::size_t>((v >> shift) & (kBuckets - 1))]++)] = v;
+    for (int v : values)
+      scratch[static_cast<std::size_t>(start[static_cast<std::size_t>((v >> shift) & (kBuckets - 1))]++)] = v;
     values.swap(scratch);
   }
 }
@@ -188,8 +189,8 @@ void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& 
     for (int k : keyframes_) {
       if (k >= oldest_recent) continue;  // already among the recent poses
       const Eigen::Isometry3d& pose = poses_[k].world_T_camera;
-      const double cost = angleBetween(pose, predicted) * 180.0 / M_PI +
-                          10.0 * (pose.translation() - predicted.translation()).norm();
+      const double cost =
+          angleBetween(pose, predicted) * 180.0 / M_PI + 10.0 * (pose.translation() - predicted.translation()).norm();
       ranked.emplace_back(cost, k);
     }
     const std::size_t count = std::min<std::size_t>(params.keyframes, ranked.size());

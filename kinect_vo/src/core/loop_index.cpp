@@ -9,8 +9,8 @@ namespace kinect_vo {
 std::string LoopIndex::add(std::int64_t keyframe_id, double stamp, const BowVector& bow) {
   if (!std::isfinite(stamp)) return "keyframe " + std::to_string(keyframe_id) + ": stamp is not finite";
   if (!keyframes_.empty() && stamp < keyframes_.back().stamp)
-    return "keyframe " + std::to_string(keyframe_id) + ": stamp " + std::to_string(stamp) + " before the newest keyframe's " +
-           std::to_string(keyframes_.back().stamp);
+    return "keyframe " + std::to_string(keyframe_id) + ": stamp " + std::to_string(stamp) +
+           " before the newest keyframe's " + std::to_string(keyframes_.back().stamp);
   // Ids follow the stamps in every caller; a linear check would cost O(n) per add, so only the newest is compared
   // (a repeated id is then a repeated add of the same keyframe, the mistake that happens).
   if (!keyframes_.empty() && keyframes_.back().id == keyframe_id)
@@ -18,7 +18,8 @@ std::string LoopIndex::add(std::int64_t keyframe_id, double stamp, const BowVect
   for (std::size_t i = 0; i < bow.entries.size(); ++i) {
     const float v = bow.entries[i].second;
     if (!(v > 0.0f) || !std::isfinite(v) || (i > 0 && bow.entries[i].first <= bow.entries[i - 1].first))
-      return "keyframe " + std::to_string(keyframe_id) + ": not a bag-of-words vector (words unsorted or values not positive)";
+      return "keyframe " + std::to_string(keyframe_id) +
+             ": not a bag-of-words vector (words unsorted or values not positive)";
   }
   const std::uint32_t index = static_cast<std::uint32_t>(keyframes_.size());
   keyframes_.push_back(Keyframe{keyframe_id, stamp, bow});
@@ -50,10 +51,10 @@ std::vector<LoopCandidate> LoopIndex::query(const BowVector& bow, double stamp, 
 
   // Candidates are a prefix of the database: keyframes old enough and not among the newest.
   const double newest_allowed = stamp - params.min_age_s;
-  std::size_t limit = static_cast<std::size_t>(
-      std::upper_bound(keyframes_.begin(), keyframes_.end(), newest_allowed,
-                       [](double t, const Keyframe& k) { return t < k.stamp; }) -
-      keyframes_.begin());
+  std::size_t limit =
+      static_cast<std::size_t>(std::upper_bound(keyframes_.begin(), keyframes_.end(), newest_allowed,
+                                                [](double t, const Keyframe& k) { return t < k.stamp; }) -
+                               keyframes_.begin());
   limit = std::min(limit, keyframes_.size() - std::min(keyframes_.size(), params.exclude_newest));
   if (limit == 0) return out;
 

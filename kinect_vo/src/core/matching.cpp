@@ -13,9 +13,12 @@ namespace kinect_vo {
 
 int defaultMaxDistance(DetectorType type) {
   switch (type) {
-    case DetectorType::kOrb: return 35;
-    case DetectorType::kAkaze: return 70;
-    case DetectorType::kBrisk: return 80;
+    case DetectorType::kOrb:
+      return 35;
+    case DetectorType::kAkaze:
+      return 70;
+    case DetectorType::kBrisk:
+      return 80;
   }
   return 35;
 }
@@ -25,12 +28,12 @@ namespace {
 // 256-bit ORB descriptors as four 64-bit words: XOR and hardware popcount beat a generic kernel call per pair,
 // which dominates when 500 descriptors meet a model of thousands.
 __attribute__((target("popcnt"))) int hamming256Popcnt(const uint64_t* a, const uint64_t* b) {
-  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
-         __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) + __builtin_popcountll(a[2] ^ b[2]) +
+         __builtin_popcountll(a[3] ^ b[3]);
 }
 
 __attribute__((target("popcnt"))) void nearest256Popcnt(const cv::Mat& query, const cv::Mat& train,
-                                                         const cv::Range& rows, std::vector<DescriptorMatch>& best) {
+                                                        const cv::Range& rows, std::vector<DescriptorMatch>& best) {
   for (int q = rows.start; q < rows.end; ++q) {
     const uint64_t* qd = query.ptr<uint64_t>(q);
     int best_distance = std::numeric_limits<int>::max(), best_train = -1;
@@ -127,8 +130,7 @@ class FlatCells {
 
   FlatCells(const CellIndex& index, const std::vector<Eigen::Vector2f>& projected, int x0, int y0, int width,
             int height, const uint64_t* train_words = nullptr)
-      : x0_(x0), y0_(y0), width_(width), height_(height),
-        start_(static_cast<std::size_t>(width) * height + 1, 0) {
+      : x0_(x0), y0_(y0), width_(width), height_(height), start_(static_cast<std::size_t>(width) * height + 1, 0) {
     std::vector<int> cell_of(projected.size(), -1);
     for (std::size_t t = 0; t < projected.size(); ++t) {
       int cx = 0, cy = 0;
@@ -172,8 +174,8 @@ class FlatCells {
 };
 
 template <typename Cells, typename Distance>
-void bestGuided(const Cells& cells, const CellIndex& index, const std::vector<Eigen::Vector2f>& query_pixels,
-                float r2, int max_distance, Distance&& distance, std::vector<DescriptorMatch>& best) {
+void bestGuided(const Cells& cells, const CellIndex& index, const std::vector<Eigen::Vector2f>& query_pixels, float r2,
+                int max_distance, Distance&& distance, std::vector<DescriptorMatch>& best) {
   for (int q = 0; q < static_cast<int>(query_pixels.size()); ++q) {
     const Eigen::Vector2f& u = query_pixels[q];
     int cx = 0, cy = 0;
@@ -195,9 +197,8 @@ void bestGuided(const Cells& cells, const CellIndex& index, const std::vector<Ei
 
 template <typename Distance>
 void bestGuidedAnyIndex(const CellIndex& index, const std::vector<Eigen::Vector2f>& query_pixels,
-                        const std::vector<Eigen::Vector2f>& projected, float r2, int max_distance,
-                        Distance&& distance, std::vector<DescriptorMatch>& best,
-                        const uint64_t* train_words = nullptr) {
+                        const std::vector<Eigen::Vector2f>& projected, float r2, int max_distance, Distance&& distance,
+                        std::vector<DescriptorMatch>& best, const uint64_t* train_words = nullptr) {
   // The queries' cell range decides between the flat and the hashed index.
   bool any = false;
   int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
@@ -227,10 +228,10 @@ void bestGuidedAnyIndex(const CellIndex& index, const std::vector<Eigen::Vector2
 }
 
 __attribute__((target("popcnt"))) void bestGuidedPopcnt(const cv::Mat& query, const cv::Mat& train,
-                                                         const CellIndex& index,
-                                                         const std::vector<Eigen::Vector2f>& query_pixels,
-                                                         const std::vector<Eigen::Vector2f>& projected, float r2,
-                                                         int max_distance, std::vector<DescriptorMatch>& best) {
+                                                        const CellIndex& index,
+                                                        const std::vector<Eigen::Vector2f>& query_pixels,
+                                                        const std::vector<Eigen::Vector2f>& projected, float r2,
+                                                        int max_distance, std::vector<DescriptorMatch>& best) {
   const uint64_t* q_words = query.ptr<uint64_t>(0);
   const uint64_t* t_words = train.ptr<uint64_t>(0);
   struct Distance {
@@ -263,11 +264,12 @@ void matchDescriptorsGuided(const cv::Mat& query, const std::vector<Eigen::Vecto
   if (fastLayout(query, train)) {
     bestGuidedPopcnt(query, train, index, query_pixels, projected, r2, max_distance, best);
   } else {
-    bestGuidedAnyIndex(index, query_pixels, projected, r2, max_distance,
-                       [&](const auto&, int q, int t, int) {
-                         return cv::hal::normHamming(query.ptr<uchar>(q), train.ptr<uchar>(t), query.cols);
-                       },
-                       best);
+    bestGuidedAnyIndex(
+        index, query_pixels, projected, r2, max_distance,
+        [&](const auto&, int q, int t, int) {
+          return cv::hal::normHamming(query.ptr<uchar>(q), train.ptr<uchar>(t), query.cols);
+        },
+        best);
   }
   // One query per landmark: the closest descriptor wins (the earlier query on a tie).
   std::vector<int> owner(static_cast<std::size_t>(train.rows), -1);  // train -> index in best
@@ -287,8 +289,7 @@ void matchDescriptorsGuided(const cv::Mat& query, const std::vector<Eigen::Vecto
     if (keep[i]) out.push_back(best[i]);
 }
 
-void matchDescriptors(const cv::Mat& query, const cv::Mat& train, int max_distance,
-                      std::vector<DescriptorMatch>& out) {
+void matchDescriptors(const cv::Mat& query, const cv::Mat& train, int max_distance, std::vector<DescriptorMatch>& out) {
   out.clear();
   if (query.empty() || train.empty()) return;
   CV_Assert(query.type() == CV_8U && train.type() == CV_8U && query.cols == train.cols);
@@ -297,8 +298,10 @@ void matchDescriptors(const cv::Mat& query, const cv::Mat& train, int max_distan
   std::vector<DescriptorMatch> best(query.rows);
   // Brute force split over query rows, so both cores share it.
   cv::parallel_for_(cv::Range(0, query.rows), [&](const cv::Range& range) {
-    if (fast) nearest256Popcnt(query, train, range, best);
-    else nearestGeneric(query, train, range, best);
+    if (fast)
+      nearest256Popcnt(query, train, range, best);
+    else
+      nearestGeneric(query, train, range, best);
   });
   for (const DescriptorMatch& m : best)
     if (m.train >= 0 && m.distance <= max_distance) out.push_back(m);

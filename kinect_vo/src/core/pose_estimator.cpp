@@ -10,9 +10,7 @@ namespace kinect_vo {
 
 Eigen::Isometry3d planarMountFromParams(const PlanarParams& params) {
   Eigen::Matrix3d optical;  // columns: the optical axes x (right), y (down), z (forward) in the base frame
-  optical << 0, 0, 1,
-            -1, 0, 0,
-             0, -1, 0;
+  optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
   // A positive pitch about the base's y axis turns the forward axis towards the floor.
   mount.linear() = Eigen::AngleAxisd(params.camera_pitch_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()) * optical;
@@ -62,13 +60,15 @@ void PoseEstimator::matchToModel(const FrameFeatures& frame) {
     projected_.clear();
     for (const Eigen::Vector3f& w : model_.points) {
       const Eigen::Vector3d p = camera_T_world * w.cast<double>();
-      projected_.push_back(p.z() > 0.1 ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
-                                       : Eigen::Vector2f(nan, nan));
+      projected_.push_back(p.z() > 0.1
+                               ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
+                               : Eigen::Vector2f(nan, nan));
     }
     query_pixels_.clear();
     for (const Eigen::Vector3f& p : features.points)
-      query_pixels_.push_back(p.z() > 0.0f ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
-                                           : Eigen::Vector2f(nan, nan));  // no pixel: matched unguided only
+      query_pixels_.push_back(p.z() > 0.0f
+                                  ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
+                                  : Eigen::Vector2f(nan, nan));  // no pixel: matched unguided only
     matchDescriptorsGuided(features.descriptors, query_pixels_, model_.descriptors, projected_,
                            config_.matching.guided_radius, max_distance, matches_);
     if (static_cast<int>(matches_.size()) >= config_.matching.guided_min_matches) return;
@@ -85,7 +85,8 @@ void PoseEstimator::buildObservations(const FrameFeatures& frame) {
     o.world = model_.points[m.train].cast<double>();
     // The refiner projects with the plain pinhole model, so it compares with the pixel the back-projection used.
     const Eigen::Vector3f& p = frame.features.points[m.query];
-    o.pixel = Eigen::Vector2d(frame.camera.fx * p.x() / p.z() + frame.camera.cx, frame.camera.fy * p.y() / p.z() + frame.camera.cy);
+    o.pixel = Eigen::Vector2d(frame.camera.fx * p.x() / p.z() + frame.camera.cx,
+                              frame.camera.fy * p.y() / p.z() + frame.camera.cy);
     o.depth = p.z();
     o.pixel_sigma = config_.refine.pixel_sigma * std::pow(scale, std::max(0, kp.octave));
     observations_.push_back(o);
@@ -129,7 +130,8 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
     return unmeasured(TrackingState::kRejected, "feature arrays disagree in length");
   for (std::size_t i = 0; i < features.points.size(); ++i)
     if (!features.points[i].allFinite() || !(features.points[i].z() > 0.0f))
-      return unmeasured(TrackingState::kRejected, "feature point " + std::to_string(i) + " has no positive finite depth");
+      return unmeasured(TrackingState::kRejected,
+                        "feature point " + std::to_string(i) + " has no positive finite depth");
   if (features.size() > 0) {
     const std::string camera_error = frame.camera.validate();
     if (!camera_error.empty()) return unmeasured(TrackingState::kRejected, camera_error);
@@ -176,7 +178,8 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
     velocity_ = Eigen::Isometry3d::Identity();
     if (result.matches < needed)
       return unmeasured(TrackingState::kLost, "only " + std::to_string(result.matches) + " matches");
-    return unmeasured(TrackingState::kLost, "no consistent motion among " + std::to_string(result.matches) + " matches");
+    return unmeasured(TrackingState::kLost,
+                      "no consistent motion among " + std::to_string(result.matches) + " matches");
   }
 
   Eigen::Isometry3d measured = fit.transform;
@@ -217,8 +220,7 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
   const int index = map_.addPose(frame.stamp, pose_, features.points, features.descriptors, matched_landmark_,
                                  config_.local_model.depth_weighted_fusion);
   map_.considerKeyframe(index, config_.local_model);
-  if (config_.local_model.cull_stale)
-    map_.cullStale(config_.local_model.frames * config_.local_model.stride);
+  if (config_.local_model.cull_stale) map_.cullStale(config_.local_model.frames * config_.local_model.stride);
   result.stage_ms[kStageIntegrate] = watch.lap();
   return finish(recovering ? TrackingState::kRecovered : TrackingState::kTracking, "");
 }

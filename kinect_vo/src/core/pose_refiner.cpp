@@ -31,8 +31,8 @@ Eigen::Isometry3d expSE3(const Eigen::Matrix<double, 6, 1>& xi) {
 }
 
 struct Residual {
-  Eigen::Vector3d r;                 // normalised (u, v, depth) residual [sigmas]
-  Eigen::Matrix<double, 3, 6> j;     // d r / d xi
+  Eigen::Vector3d r;              // normalised (u, v, depth) residual [sigmas]
+  Eigen::Matrix<double, 3, 6> j;  // d r / d xi
   bool valid = false;
 };
 

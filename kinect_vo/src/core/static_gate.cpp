@@ -13,8 +13,7 @@ double rotationAngle(const Eigen::Isometry3d& transform) {
 bool isStatic(const Eigen::Isometry3d& held, const Eigen::Isometry3d& measured, const StaticGateParams& params) {
   if (!params.enabled) return false;
   const Eigen::Isometry3d delta = held.inverse() * measured;
-  return delta.translation().norm() < params.translation &&
-         rotationAngle(delta) < params.rotation_deg * M_PI / 180.0;
+  return delta.translation().norm() < params.translation && rotationAngle(delta) < params.rotation_deg * M_PI / 180.0;
 }
 
 }  // namespace kinect_vo

@@ -35,8 +35,8 @@ Eigen::Isometry3d throughPoseMessage(const Eigen::Isometry3d& pose) {
 Tracker::Tracker(const VoConfig& config, const TrackerParams& params, Log log)
     : config_(config), params_(params), log_(std::move(log)), estimator_(new PoseEstimator(config)) {
   if (params_.trajectory_max_poses < 1) {
-    say(Severity::kWarning, "trajectory/max_poses " + std::to_string(params_.trajectory_max_poses) +
-                                " is not positive: using 1000000");
+    say(Severity::kWarning,
+        "trajectory/max_poses " + std::to_string(params_.trajectory_max_poses) + " is not positive: using 1000000");
     params_.trajectory_max_poses = 1000000;
   }
   mount_ = anchor_ = planarMountFromParams(config_.planar);
@@ -81,8 +81,10 @@ void Tracker::reconfigure(const VoConfig& config) {
   config_ = config;
   if (!have_mount_) mount_ = planarMountFromParams(config_.planar);
   // The core has no setters: a new estimator, anchored at the current pose (this runs between two frames).
-  if (estimator_->initialised()) restart(true, "reconfigured");
-  else estimator_.reset(new PoseEstimator(config_));
+  if (estimator_->initialised())
+    restart(true, "reconfigured");
+  else
+    estimator_.reset(new PoseEstimator(config_));
 }
 
 bool Tracker::checkStamp(double stamp) {
@@ -194,8 +196,9 @@ TrackedFrame Tracker::track(const FrameFeatures& features, const Eigen::Isometry
     if (result.tracked()) {
       relocalising_ = false;
       const Eigen::Vector3d t = result.world_T_camera.translation();
-      say(Severity::kInfo, formatted("localised in the loaded landmark map: camera at (%.3f, %.3f, %.3f) m in ",
-                                     t.x(), t.y(), t.z()) + params_.fixed_frame);
+      say(Severity::kInfo,
+          formatted("localised in the loaded landmark map: camera at (%.3f, %.3f, %.3f) m in ", t.x(), t.y(), t.z()) +
+              params_.fixed_frame);
     } else if (++relocalise_attempts_ >= params_.relocalise_frames) {
       restart(false, "no match with the loaded landmark map in " + std::to_string(relocalise_attempts_) + " frames");
       result.world_T_camera = estimator_->pose();
@@ -234,8 +237,8 @@ TrackedFrame Tracker::output(double stamp, const FrameResult& result) {
   }
   if (!out.finite) return out;
 
-  trajectory_.push_back({stamp, out.fixed_T_camera.translation(),
-                         Eigen::Quaterniond(out.fixed_T_camera.linear()).normalized()});
+  trajectory_.push_back(
+      {stamp, out.fixed_T_camera.translation(), Eigen::Quaterniond(out.fixed_T_camera.linear()).normalized()});
   if (static_cast<int64_t>(trajectory_.size()) > params_.trajectory_max_poses) {
     if (trajectory_dropped_ == 0)
       say(Severity::kWarning, "trajectory/max_poses " + std::to_string(params_.trajectory_max_poses) +

@@ -6,18 +6,23 @@ namespace kinect_vo {
 
 const char* toString(TrackingState state) {
   switch (state) {
-    case TrackingState::kTracking: return "TRACKING";
-    case TrackingState::kStatic: return "STATIC";
-    case TrackingState::kLost: return "LOST";
-    case TrackingState::kRecovered: return "RECOVERED";
-    case TrackingState::kRejected: return "REJECTED";
+    case TrackingState::kTracking:
+      return "TRACKING";
+    case TrackingState::kStatic:
+      return "STATIC";
+    case TrackingState::kLost:
+      return "LOST";
+    case TrackingState::kRecovered:
+      return "RECOVERED";
+    case TrackingState::kRejected:
+      return "REJECTED";
   }
   return "UNKNOWN";
 }
 
 const char* stageName(int stage) {
-  static const char* const kNames[kStageCount] = {"mask", "clahe", "cloud", "features", "local_model",
-                                                   "match", "ransac", "integrate"};
+  static const char* const kNames[kStageCount] = {"mask",        "clahe", "cloud",  "features",
+                                                  "local_model", "match", "ransac", "integrate"};
   return stage >= 0 && stage < kStageCount ? kNames[stage] : "unknown";
 }
 

@@ -15,7 +15,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 #include <opencv2/imgcodecs.hpp>
 #include <yaml-cpp/yaml.h>
 
@@ -72,7 +72,8 @@ std::string parseDatasetInfo(const std::string& text, const std::string& path, D
       if (result.depth.invalid_values.size() > 65536)
         return "'" + path + "': depth_invalid lists more values than a 16-bit image has";
       for (int v : result.depth.invalid_values)
-        if (v < 0 || v > 65535) return "'" + path + "': depth_invalid value " + std::to_string(v) + " is outside 0..65535";
+        if (v < 0 || v > 65535)
+          return "'" + path + "': depth_invalid value " + std::to_string(v) + " is outside 0..65535";
     }
     if (root["depth_registered_to_rgb"]) result.depth_registered_to_rgb = root["depth_registered_to_rgb"].as<bool>();
     if (root["groundtruth"]) result.groundtruth = root["groundtruth"].as<std::string>();
@@ -121,8 +122,9 @@ namespace {
 std::string checkStamp(double stamp) {
   if (!std::isfinite(stamp)) return "stamp is not finite";
   if (stamp < 0.0) return "stamp " + std::to_string(stamp) + " is negative";
-  if (stamp > kMaxDatasetStamp) return "stamp " + std::to_string(stamp) + " is beyond " +
-                                       std::to_string(static_cast<long long>(kMaxDatasetStamp)) + " s";
+  if (stamp > kMaxDatasetStamp)
+    return "stamp " + std::to_string(stamp) + " is beyond " + std::to_string(static_cast<long long>(kMaxDatasetStamp)) +
+           " s";
   return {};
 }
 
@@ -230,8 +232,8 @@ std::string TumDataset::open(const std::string& dir, RegistrationMode mode) {
     RegistrationEstimate estimate;
     const std::string error = estimateDepthToColour(samples, info_.camera.cx, info_.camera.cy, estimate);
     if (!error.empty()) {
-      registration_note_ = "depth is not registered to colour and the registration could not be estimated (" +
-                           error + "); treated as registered";
+      registration_note_ = "depth is not registered to colour and the registration could not be estimated (" + error +
+                           "); treated as registered";
       return {};
     }
     const double centre_u = mapping.centre_u, centre_v = mapping.centre_v;
@@ -287,8 +289,8 @@ std::string formatTumTrajectory(const std::string& comment, const std::vector<Tu
     out.precision(6);
     out << pose.stamp;
     out.precision(7);
-    out << " " << p.x() << " " << p.y() << " " << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " "
-        << q.w() << "\n";
+    out << " " << p.x() << " " << p.y() << " " << p.z() << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w()
+        << "\n";
   }
   return out.str();
 }

@@ -13,13 +13,20 @@ namespace {
 
 const char* jointTypeName(int type) {
   switch (type) {
-    case urdf::Joint::REVOLUTE: return "revolute";
-    case urdf::Joint::CONTINUOUS: return "continuous";
-    case urdf::Joint::PRISMATIC: return "prismatic";
-    case urdf::Joint::FLOATING: return "floating";
-    case urdf::Joint::PLANAR: return "planar";
-    case urdf::Joint::FIXED: return "fixed";
-    default: return "unknown";
+    case urdf::Joint::REVOLUTE:
+      return "revolute";
+    case urdf::Joint::CONTINUOUS:
+      return "continuous";
+    case urdf::Joint::PRISMATIC:
+      return "prismatic";
+    case urdf::Joint::FLOATING:
+      return "floating";
+    case urdf::Joint::PLANAR:
+      return "planar";
+    case urdf::Joint::FIXED:
+      return "fixed";
+    default:
+      return "unknown";
   }
 }
 
@@ -68,7 +75,8 @@ std::string cameraMountFromUrdf(const std::string& path, const std::string& base
     const std::string suffix = "rgb_optical_frame";
     std::vector<std::string> candidates;
     for (const urdf::LinkSharedPtr& l : links)
-      if (l->name.size() >= suffix.size() && l->name.compare(l->name.size() - suffix.size(), suffix.size(), suffix) == 0)
+      if (l->name.size() >= suffix.size() &&
+          l->name.compare(l->name.size() - suffix.size(), suffix.size(), suffix) == 0)
         candidates.push_back(l->name);
     if (candidates.size() != 1)
       return "'" + path + "' has " + std::to_string(candidates.size()) +

@@ -25,19 +25,22 @@ VoConfig VoConfig::defaults() {
   c.features.orb_levels = 3;
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
   c.ransac.min_iterations = 20;
-  c.refine.enabled = true;                                     // noise-weighted reprojection + depth refinement
-  c.matching.guided = true;                                    // constant-velocity guided matching
-  c.local_model.depth_weighted_fusion = true;                  // near observations weigh more
-  c.local_model.keyframes = 6;                                 // anchor the model to nearby keyframes
-  c.local_model.cull_stale = true;                        // the map stops growing on revisits
-  c.features.undistort_keypoints = true;  // back-project through the lens model: fr1 rotation RPE -11 %
+  c.refine.enabled = true;                     // noise-weighted reprojection + depth refinement
+  c.matching.guided = true;                    // constant-velocity guided matching
+  c.local_model.depth_weighted_fusion = true;  // near observations weigh more
+  c.local_model.keyframes = 6;                 // anchor the model to nearby keyframes
+  c.local_model.cull_stale = true;             // the map stops growing on revisits
+  c.features.undistort_keypoints = true;       // back-project through the lens model: fr1 rotation RPE -11 %
   return c;
 }
 
 bool VoConfig::byName(const std::string& name, VoConfig& config) {
-  if (name == "thesis") config = thesis();
-  else if (name == "default") config = defaults();
-  else return false;
+  if (name == "thesis")
+    config = thesis();
+  else if (name == "default")
+    config = defaults();
+  else
+    return false;
   return true;
 }
 
@@ -58,9 +61,12 @@ std::string VoConfig::validate() const {
 
 const char* claheModeName(ClaheMode mode) {
   switch (mode) {
-    case ClaheMode::kOff: return "off";
-    case ClaheMode::kOn: return "on";
-    case ClaheMode::kAuto: return "auto";
+    case ClaheMode::kOff:
+      return "off";
+    case ClaheMode::kOn:
+      return "on";
+    case ClaheMode::kAuto:
+      return "auto";
   }
   return "on";
 }
@@ -77,10 +83,14 @@ namespace {
 // A YAML scalar as a value of `key`'s type (yaml-cpp throws on anything else: another type, a map, nothing).
 VoValue yamlValue(const YAML::Node& node, const VoKey& key) {
   switch (key.type) {
-    case VoType::kBool: return VoValue(node.as<bool>());
-    case VoType::kInt: return VoValue(node.as<std::int64_t>());
-    case VoType::kReal: return VoValue(node.as<double>());
-    case VoType::kChoice: break;
+    case VoType::kBool:
+      return VoValue(node.as<bool>());
+    case VoType::kInt:
+      return VoValue(node.as<std::int64_t>());
+    case VoType::kReal:
+      return VoValue(node.as<double>());
+    case VoType::kChoice:
+      break;
   }
   return VoValue(node.as<std::string>());
 }
@@ -90,8 +100,7 @@ std::string applySections(const YAML::Node& root, VoConfig& c) {
     const std::string section = item.first.as<std::string>();
     if (section == "base" || section == "name") continue;
     const auto& sections = voSections();
-    if (std::find(sections.begin(), sections.end(), section) == sections.end())
-      return "unknown key '" + section + "'";
+    if (std::find(sections.begin(), sections.end(), section) == sections.end()) return "unknown key '" + section + "'";
     if (!item.second.IsMap()) return section + " must be a map";
     for (const auto& entry : item.second) {
       const std::string name = entry.first.as<std::string>();
@@ -133,10 +142,12 @@ std::string loadVoConfig(const std::string& path, VoConfig& config) {
 
 std::string toYaml(const VoConfig& c) {
   std::string out =
-      "# kinect_vo configuration \"" + c.name + "\", every key of every section (the schema in\n"
+      "# kinect_vo configuration \"" + c.name +
+      "\", every key of every section (the schema in\n"
       "# include/kinect_vo/vo_schema.h). kinect_vo_offline --config and the nodelets' config parameter read it; a\n"
       "# file may also give only some keys, over the named configuration of a `base: default` or `base: thesis` line.\n"
-      "name: " + c.name + "\n";
+      "name: " +
+      c.name + "\n";
   std::string section;
   for (const VoKey& key : voSchema()) {
     if (key.section != section) out += (section = key.section) + ":\n";

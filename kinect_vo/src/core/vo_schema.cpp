@@ -78,114 +78,154 @@ VoKey makeKey(const char* section, const char* name, const char* unit, const cha
 std::vector<VoKey> buildSchema() {
   std::vector<VoKey> keys = {
       VO_KEY(mask, min_depth, "m", "nearest usable depth (the Kinect v1 sees nothing below 0.5 m)")
-          .atLeast(0).liveAs("min_depth").stage(kFrontendStage),
+          .atLeast(0)
+          .liveAs("min_depth")
+          .stage(kFrontendStage),
       VO_KEY(mask, max_depth, "m", "farthest usable depth (noise about 40 mm at 5 m)")
-          .liveAs("max_depth").stage(kFrontendStage),
+          .liveAs("max_depth")
+          .stage(kFrontendStage),
       VO_KEY(mask, erode_radius, "px", "erosion of the valid-depth mask: keypoints stay off depth edges")
-          .atLeast(0).stage(kFrontendStage),
+          .atLeast(0)
+          .stage(kFrontendStage),
       VO_KEY_NAMED(contrast, mode, "clahe", "",
                    "CLAHE on the L channel; auto: only while the last frame had fewer than auto_min_features "
                    "features (true/false read as on/off)")
-          .alias("true", "on").alias("false", "off").liveAs("clahe").stage(kFrontendStage),
+          .alias("true", "on")
+          .alias("false", "off")
+          .liveAs("clahe")
+          .stage(kFrontendStage),
       VO_KEY(contrast, clip_limit, "-", "CLAHE contrast limit (per-tile histogram clip, OpenCV's unit)")
-          .above(0).liveAs("clip_limit").stage(kFrontendStage),
+          .above(0)
+          .liveAs("clip_limit")
+          .stage(kFrontendStage),
       VO_KEY(contrast, tile_grid, "-", "CLAHE tiles per image side").atLeast(1).stage(kFrontendStage),
       VO_KEY(contrast, auto_min_features, "-", "clahe auto: CLAHE while the last frame had fewer features than this")
           .stage(kFrontendStage),
       VO_KEY(features, detector, "", "feature detector and descriptor; also sets the default matching/max_distance"),
       VO_KEY(features, max_features, "-", "feature cap per frame (the strongest responses are kept)")
-          .atLeast(1).liveAs("max_features").stage(kFrontendStage),
+          .atLeast(1)
+          .liveAs("max_features")
+          .stage(kFrontendStage),
       VO_KEY(features, orb_levels, "-", "ORB pyramid levels").atLeast(1).stage(kFrontendStage),
-      VO_KEY(features, orb_scale, "-", "ORB pyramid scale factor (the estimator scales guided_radius by it)")
-          .above(1),
+      VO_KEY(features, orb_scale, "-", "ORB pyramid scale factor (the estimator scales guided_radius by it)").above(1),
       VO_KEY(features, orb_fast_threshold, "grey levels", "ORB FAST corner threshold")
-          .liveAs("orb_fast_threshold").stage(kFrontendStage),
+          .liveAs("orb_fast_threshold")
+          .stage(kFrontendStage),
       VO_KEY(features, undistort_keypoints, "", "undistort keypoint pixels before back-projection (TUM fr1: k1 = 0.26)")
           .stage(kFrontendStage),
       VO_KEY(features, balance_cells, "-",
              "spread the keypoints over a grid this many cells wide (0: off, the strongest overall; 8 against "
              "strongly textured moving objects, docs/robustness.md)")
-          .atLeast(0).stage(kFrontendStage),
+          .atLeast(0)
+          .stage(kFrontendStage),
       VO_KEY(features, balance_oversample, "-", "with balance_cells: candidates detected per kept feature")
-          .atLeast(1).stage(kFrontendStage),
+          .atLeast(1)
+          .stage(kFrontendStage),
       VO_KEY(matching, max_distance, "bits",
              "matches with a larger Hamming distance are dropped; negative: the detector's default (ORB 35, "
              "AKAZE 70, BRISK 80)")
-          .liveAs("max_distance").stage(kEstimatorStage),
-      VO_KEY(matching, guided, "", "guided matching: compare each feature only with landmarks projected near it "
-                                   "by a constant-velocity pose guess")
+          .liveAs("max_distance")
+          .stage(kEstimatorStage),
+      VO_KEY(matching, guided, "",
+             "guided matching: compare each feature only with landmarks projected near it "
+             "by a constant-velocity pose guess")
           .stage(kEstimatorStage),
       VO_KEY(matching, guided_radius, "px", "guided search radius around a feature at pyramid level 0")
           .stage(kEstimatorStage),
       VO_KEY(matching, guided_min_matches, "-", "fewer guided matches: match again by brute force")
           .stage(kEstimatorStage),
       VO_KEY(ransac, base_size, "-", "correspondences per hypothesis (the thesis tested 5-8 and chose 7)")
-          .atLeast(3).stage(kEstimatorStage),
+          .atLeast(3)
+          .stage(kEstimatorStage),
       VO_KEY(ransac, inlier_threshold, "m", "a correspondence is an inlier if |T*src - dst| is below this")
-          .above(0).liveAs("inlier_threshold").stage(kEstimatorStage),
+          .above(0)
+          .liveAs("inlier_threshold")
+          .stage(kEstimatorStage),
       VO_KEY(ransac, min_iterations, "-", "hypotheses before the early stop may trigger")
-          .atLeast(0).liveAs("min_iterations").stage(kEstimatorStage),
-      VO_KEY(ransac, max_iterations, "-", "hypotheses at most").atLeast(1).liveAs("max_iterations")
+          .atLeast(0)
+          .liveAs("min_iterations")
+          .stage(kEstimatorStage),
+      VO_KEY(ransac, max_iterations, "-", "hypotheses at most")
+          .atLeast(1)
+          .liveAs("max_iterations")
           .stage(kEstimatorStage),
       VO_KEY(ransac, min_correspondences, "-", "fewer matches: no estimate, LOST").atLeast(3).stage(kEstimatorStage),
       VO_KEY(ransac, min_inliers, "-", "fewer inliers in the best hypothesis: no estimate, LOST")
-          .liveAs("min_inliers").stage(kEstimatorStage),
+          .liveAs("min_inliers")
+          .stage(kEstimatorStage),
       VO_KEY(ransac, seed, "-", "random seed (runs are reproducible per seed)").stage(kEstimatorStage),
       VO_KEY(ransac, early_stop, "",
              "running_mean (the thesis): stop when a hypothesis beats the running mean inlier ratio; adaptive: "
              "once an all-inlier base was drawn with probability confidence")
           .stage(kEstimatorStage),
       VO_KEY(ransac, confidence, "-", "early_stop adaptive: probability of having drawn one all-inlier base")
-          .inside(0, 1).stage(kEstimatorStage),
-      VO_KEY(refine, enabled, "", "refine the RANSAC pose by Gauss-Newton on noise-weighted reprojection and depth "
-                                  "residuals")
+          .inside(0, 1)
+          .stage(kEstimatorStage),
+      VO_KEY(refine, enabled, "",
+             "refine the RANSAC pose by Gauss-Newton on noise-weighted reprojection and depth "
+             "residuals")
           .stage(kEstimatorStage),
       VO_KEY(refine, iterations, "-", "Gauss-Newton steps at most").atLeast(0).stage(kEstimatorStage),
       VO_KEY(refine, pixel_sigma, "px", "keypoint position noise at pyramid level 0").above(0).stage(kEstimatorStage),
       VO_KEY(refine, depth_sigma_at_1m, "m", "depth noise at 1 m; it grows with the depth squared")
-          .above(0).stage(kEstimatorStage),
+          .above(0)
+          .stage(kEstimatorStage),
       VO_KEY(refine, huber, "-", "residuals beyond this many sigmas count linearly").above(0).stage(kEstimatorStage),
       VO_KEY(refine, inlier_sigmas, "-", "after refinement, inliers have a normalised residual below this")
-          .above(0).stage(kEstimatorStage),
+          .above(0)
+          .stage(kEstimatorStage),
       VO_KEY(refine, estimate_scales, "",
              "after a first pass, scale the pixel and depth sigmas by robust scales of this frame's residuals "
              "(1.4826 x median absolute value, at least 20 observations) and refine again")
           .stage(kEstimatorStage),
       VO_KEY(refine, scale_bound, "-", "estimate_scales: each factor stays within [1 / this, this]")
-          .between(1, 100).stage(kEstimatorStage),
-      VO_KEY(refine, scaled_inlier_gate, "", "estimate_scales: judge the inliers after refinement in the measured sigmas")
+          .between(1, 100)
+          .stage(kEstimatorStage),
+      VO_KEY(refine, scaled_inlier_gate, "",
+             "estimate_scales: judge the inliers after refinement in the measured sigmas")
           .stage(kEstimatorStage),
       VO_KEY(local_model, frames, "-", "recent poses the local model is drawn from (1: frame to frame; thesis 17)")
-          .atLeast(1).stage(kEstimatorStage),
+          .atLeast(1)
+          .stage(kEstimatorStage),
       VO_KEY(local_model, stride, "-", "every stride-th recent pose is used").atLeast(1).stage(kEstimatorStage),
       VO_KEY(local_model, depth_weighted_fusion, "",
              "fuse repeated observations weighted by their inverse depth variance instead of the plain mean")
           .stage(kEstimatorStage),
-      VO_KEY(local_model, keyframes, "-", "also use the landmarks of this many keyframes nearest the predicted pose "
-                                          "(0: recent poses only)")
+      VO_KEY(local_model, keyframes, "-",
+             "also use the landmarks of this many keyframes nearest the predicted pose "
+             "(0: recent poses only)")
           .stage(kEstimatorStage),
-      VO_KEY(local_model, keyframe_angle_deg, "deg", "a pose farther than this and keyframe_distance from every "
-                                                     "keyframe becomes one")
+      VO_KEY(local_model, keyframe_angle_deg, "deg",
+             "a pose farther than this and keyframe_distance from every "
+             "keyframe becomes one")
           .stage(kEstimatorStage),
       VO_KEY(local_model, keyframe_distance, "m", "the distance limit of the keyframe rule").stage(kEstimatorStage),
-      VO_KEY(local_model, cull_stale, "", "forget landmarks no recent pose or keyframe holds (the map then grows "
-                                          "with new places, not with time)")
+      VO_KEY(local_model, cull_stale, "",
+             "forget landmarks no recent pose or keyframe holds (the map then grows "
+             "with new places, not with time)")
           .stage(kEstimatorStage),
       VO_KEY(gate, enabled, "", "static gating: motion below both limits keeps the held pose")
-          .liveAs("gate_enabled").stage(kEstimatorStage),
-      VO_KEY(gate, translation, "m", "static gate translation limit").atLeast(0).liveAs("gate_translation")
+          .liveAs("gate_enabled")
           .stage(kEstimatorStage),
-      VO_KEY(gate, rotation_deg, "deg", "static gate rotation limit").atLeast(0).liveAs("gate_rotation_deg")
+      VO_KEY(gate, translation, "m", "static gate translation limit")
+          .atLeast(0)
+          .liveAs("gate_translation")
+          .stage(kEstimatorStage),
+      VO_KEY(gate, rotation_deg, "deg", "static gate rotation limit")
+          .atLeast(0)
+          .liveAs("gate_rotation_deg")
           .stage(kEstimatorStage),
       VO_KEY(planar, enabled, "",
              "ground-robot planar mode: z, roll and pitch of the camera stay at the mount's values (base_frame "
              "-> camera frame from TF), x, y and yaw follow the measurement")
           .stage(kEstimatorStage),
-      VO_KEY(planar, camera_height, "m", "optical centre above the floor, used only when no mount is known "
-                                         "(offline runner)")
+      VO_KEY(planar, camera_height, "m",
+             "optical centre above the floor, used only when no mount is known "
+             "(offline runner)")
           .stage(kEstimatorStage),
       VO_KEY(planar, camera_pitch_deg, "deg", "downward tilt of the optical axis, used only when no mount is known")
-          .inside(-90, 90).stage(kEstimatorStage),
+          .inside(-90, 90)
+          .stage(kEstimatorStage),
   };
   return keys;
 }
@@ -229,10 +269,14 @@ const VoKey* findLiveVoKey(const std::string& parameter) {
 
 std::string VoKey::typeName() const {
   switch (type) {
-    case VoType::kBool: return "bool";
-    case VoType::kInt: return "int";
-    case VoType::kReal: return "double";
-    case VoType::kChoice: return "string";
+    case VoType::kBool:
+      return "bool";
+    case VoType::kInt:
+      return "int";
+    case VoType::kReal:
+      return "double";
+    case VoType::kChoice:
+      return "string";
   }
   return "?";
 }
@@ -257,7 +301,8 @@ std::string VoKey::set(VoConfig& config, const VoValue& value) const {
       if (!std::holds_alternative<std::int64_t>(value)) return where + "expected an integer";
       const auto v = std::get<std::int64_t>(value);
       if (static_cast<double>(v) < type_min || static_cast<double>(v) > type_max)
-        return where + std::to_string(v) + " does not fit (" + formatBound(type_min) + ".." + formatBound(type_max) + ")";
+        return where + std::to_string(v) + " does not fit (" + formatBound(type_min) + ".." + formatBound(type_max) +
+               ")";
       store(config, value);
       return {};
     }
@@ -271,9 +316,12 @@ std::string VoKey::set(VoConfig& config, const VoValue& value) const {
       return {};
     case VoType::kChoice: {
       std::string name;
-      if (std::holds_alternative<std::string>(value)) name = std::get<std::string>(value);
-      else if (std::holds_alternative<bool>(value)) name = std::get<bool>(value) ? "true" : "false";
-      else return where + "expected one of " + unitText();
+      if (std::holds_alternative<std::string>(value))
+        name = std::get<std::string>(value);
+      else if (std::holds_alternative<bool>(value))
+        name = std::get<bool>(value) ? "true" : "false";
+      else
+        return where + "expected one of " + unitText();
       for (const auto& a : aliases)
         if (a.first == name) name = a.second;
       for (const std::string& c : choices)
@@ -289,7 +337,8 @@ std::string VoKey::set(VoConfig& config, const VoValue& value) const {
 
 std::string VoKey::rangeText() const {
   if (std::isinf(min) && std::isinf(max)) return {};
-  return (min_open ? "(" : "[") + formatBound(min) + ", " + formatBound(max) + (max_open || std::isinf(max) ? ")" : "]");
+  return (min_open ? "(" : "[") + formatBound(min) + ", " + formatBound(max) +
+         (max_open || std::isinf(max) ? ")" : "]");
 }
 
 std::string VoKey::checkRange(const VoConfig& config) const {
@@ -341,7 +390,8 @@ std::string documentedLine(const std::string& head, const VoKey& key, bool with_
   if (with_live && !key.live.empty()) comment += key.live == key.name ? " (live)" : " (live: " + key.live + ")";
   std::string current = head + std::string(head.size() + 1 < kCommentColumn ? kCommentColumn - head.size() : 1, ' ');
   const std::size_t column = current.size();
-  const std::string wrapped = continuation + std::string(column > continuation.size() ? column - continuation.size() : 1, ' ') + "#   ";
+  const std::string wrapped =
+      continuation + std::string(column > continuation.size() ? column - continuation.size() : 1, ' ') + "#   ";
   // Word by word; a word that would pass the width starts a continuation line.
   std::ostringstream out;
   std::istringstream words(comment);

@@ -8,12 +8,11 @@
 namespace kinect_vo {
 namespace driver {
 
-std::string checkFrameGeometry(const FrameGeometry& frame, int expected_width, int expected_height,
-                               int bytes_per_pixel, int expected_format) {
+std::string checkFrameGeometry(const FrameGeometry& frame, int expected_width, int expected_height, int bytes_per_pixel,
+                               int expected_format) {
   std::ostringstream why;
   if (frame.width != expected_width || frame.height != expected_height) {
-    why << "size " << frame.width << "x" << frame.height << " instead of " << expected_width << "x"
-        << expected_height;
+    why << "size " << frame.width << "x" << frame.height << " instead of " << expected_width << "x" << expected_height;
   } else if (frame.pixel_format != expected_format) {
     why << "pixel format " << frame.pixel_format << " instead of " << expected_format;
   } else if (frame.stride != expected_width * bytes_per_pixel) {
@@ -68,8 +67,9 @@ std::vector<std::string> DeviceSettings::sanitise() {
   std::vector<std::string> fixed;
   char line[160];
   if (!(pair_tolerance > 0.0 && pair_tolerance < 1.0 / kFps)) {
-    std::snprintf(line, sizeof(line), "pair_tolerance %.4f s must be in (0, %.4f) s (under a frame period): using 1/60 s",
-                  pair_tolerance, 1.0 / kFps);
+    std::snprintf(line, sizeof(line),
+                  "pair_tolerance %.4f s must be in (0, %.4f) s (under a frame period): using 1/60 s", pair_tolerance,
+                  1.0 / kFps);
     fixed.emplace_back(line);
     pair_tolerance = 1.0 / 60.0;
   }

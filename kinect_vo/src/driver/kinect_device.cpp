@@ -137,8 +137,8 @@ void KinectDevice::step() {
   if (!openni_ready_ && !initializeOpenNI()) return waitFor(settings_.retry_period);
   if (!device_.isValid() && !openDevice()) return waitFor(settings_.retry_period);
   if (device_lost_) {
-    log(LogLevel::kWarn, format("Kinect %s was unplugged: reconnecting when it is back",
-                                device_.getDeviceInfo().getUri()));
+    log(LogLevel::kWarn,
+        format("Kinect %s was unplugged: reconnecting when it is back", device_.getDeviceInfo().getUri()));
     closeDevice();
     setState("no device", "unplugged");
     std::lock_guard<std::mutex> lock(status_mutex_);
@@ -156,8 +156,8 @@ void KinectDevice::step() {
   int ready = -1;
   if (openni::OpenNI::waitForAnyStream(streams, 2, &ready, 100) != openni::STATUS_OK || ready < 0) {
     if (msSince(last_frame_) > 1e3 * settings_.frame_timeout) {
-      log(LogLevel::kWarn, format("no frame from the Kinect for %.1f s: closing it and reconnecting",
-                                  settings_.frame_timeout));
+      log(LogLevel::kWarn,
+          format("no frame from the Kinect for %.1f s: closing it and reconnecting", settings_.frame_timeout));
       closeDevice();
       setState("no device", format("no frame for %.1f s", settings_.frame_timeout));
       std::lock_guard<std::mutex> lock(status_mutex_);
@@ -206,8 +206,10 @@ bool KinectDevice::configureStream(openni::VideoStream& stream, openni::SensorTy
     }
   }
   setState("device error", format("the %s stream offers no %dx%d at %d Hz mode", what, kWidth, kHeight, kFps));
-  log(LogLevel::kError, format("the Kinect's %s stream cannot run %dx%d at %d Hz (%s)", what, kWidth, kHeight, kFps,
-                               openniError().c_str()), "mode", 10.0);
+  log(LogLevel::kError,
+      format("the Kinect's %s stream cannot run %dx%d at %d Hz (%s)", what, kWidth, kHeight, kFps,
+             openniError().c_str()),
+      "mode", 10.0);
   return false;
 }
 
@@ -241,8 +243,9 @@ bool KinectDevice::openDevice() {
                 device_.isImageRegistrationModeSupported(openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR) &&
                 device_.setImageRegistrationMode(openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR) == openni::STATUS_OK;
   if (settings_.registration && !registered_)
-    log(LogLevel::kWarn, "the Kinect does not register depth to colour: depth goes to the unregistered depth topic, "
-                         "in the depth camera's frame");
+    log(LogLevel::kWarn,
+        "the Kinect does not register depth to colour: depth goes to the unregistered depth topic, "
+        "in the depth camera's frame");
   const openni::DeviceInfo& info = device_.getDeviceInfo();
   log(LogLevel::kInfo, format("opened %s %s (%s); depth registered to colour: %s", info.getVendor(), info.getName(),
                               info.getUri(), registered_ ? "yes" : "no"));
@@ -320,15 +323,16 @@ void KinectDevice::handleFrame(StreamKind kind, openni::VideoStream& stream) {
     if (!bad.empty()) ++status_.corrupt;
   }
   if (!bad.empty()) {
-    log(LogLevel::kWarn, std::string("dropped a corrupt ") + (depth ? "depth" : "colour") + " frame from the Kinect: " +
-                             bad, "corrupt", 5.0);
+    log(LogLevel::kWarn,
+        std::string("dropped a corrupt ") + (depth ? "depth" : "colour") + " frame from the Kinect: " + bad, "corrupt",
+        5.0);
     return;
   }
 
   DeviceFrame copy;
   const auto* data = static_cast<const std::uint8_t*>(frame.getData());
   copy.data.assign(data, data + static_cast<std::size_t>(kWidth) * bpp * kHeight);  // one copy, no zero-fill
-  frame.release();  // back to OpenNI at once
+  frame.release();                                                                  // back to OpenNI at once
   copy.cost_ms = msSince(started);
   copy.host_time = host_time;
 
@@ -343,8 +347,13 @@ void KinectDevice::handleFrame(StreamKind kind, openni::VideoStream& stream) {
   last_device_time = device_time;
   auto pair = pairer_.add(kind, std::move(copy), pair_by_device_time_ ? device_time : host_time);
   if (pair) {
-    DevicePair out{std::move(pair->depth), std::move(pair->colour), registered_,
-                   colour_hfov_, colour_vfov_, depth_hfov_, depth_vfov_};
+    DevicePair out{std::move(pair->depth),
+                   std::move(pair->colour),
+                   registered_,
+                   colour_hfov_,
+                   colour_vfov_,
+                   depth_hfov_,
+                   depth_vfov_};
     // The waiting frame's cost, plus this frame's read and copy and the receiver's work (publishing).
     const double waiting_ms = depth ? out.colour.cost_ms : out.depth.cost_ms;
     hooks_.on_pair(out);

@@ -80,12 +80,13 @@ KinectDriverNodelet::~KinectDriverNodelet() {
   device_->stop();
   const driver::DeviceStatus st = device_->status();
   const driver::CostStats::Snapshot cost = device_->cost();
-  NODELET_INFO("stopped: %lu pairs published, per-pair cost mean %.3f ms max %.3f ms, dropped %lu (unpaired %lu, "
-               "device index gaps %lu), corrupt %lu, reconnects %lu",
-               static_cast<unsigned long>(st.paired), cost.mean_ms, cost.max_ms,
-               static_cast<unsigned long>(st.unpaired + st.index_gaps), static_cast<unsigned long>(st.unpaired),
-               static_cast<unsigned long>(st.index_gaps), static_cast<unsigned long>(st.corrupt),
-               static_cast<unsigned long>(st.reconnects));
+  NODELET_INFO(
+      "stopped: %lu pairs published, per-pair cost mean %.3f ms max %.3f ms, dropped %lu (unpaired %lu, "
+      "device index gaps %lu), corrupt %lu, reconnects %lu",
+      static_cast<unsigned long>(st.paired), cost.mean_ms, cost.max_ms,
+      static_cast<unsigned long>(st.unpaired + st.index_gaps), static_cast<unsigned long>(st.unpaired),
+      static_cast<unsigned long>(st.index_gaps), static_cast<unsigned long>(st.corrupt),
+      static_cast<unsigned long>(st.reconnects));
 }
 
 void KinectDriverNodelet::onInit() {
@@ -111,14 +112,15 @@ void KinectDriverNodelet::onInit() {
 
   for (const std::string& fixed : settings_.sanitise()) NODELET_WARN("%s", fixed.c_str());
   if (!(min_rate_ < max_rate_)) {
-    NODELET_WARN("diagnostics/min_rate %.1f Hz is not below diagnostics/max_rate %.1f Hz: using 27..33 Hz",
-                 min_rate_, max_rate_);
+    NODELET_WARN("diagnostics/min_rate %.1f Hz is not below diagnostics/max_rate %.1f Hz: using 27..33 Hz", min_rate_,
+                 max_rate_);
     min_rate_ = 27.0;
     max_rate_ = 33.0;
   }
   if (!settings_.registration && !depth_url.empty() && rgb_url == depth_url)
-    NODELET_WARN("rgb_camera_info_url and depth_camera_info_url are the same file, but without registration the "
-                 "depth camera is a different camera");
+    NODELET_WARN(
+        "rgb_camera_info_url and depth_camera_info_url are the same file, but without registration the "
+        "depth camera is a different camera");
 
   // Before the publishers, whose subscriber callbacks wake it; its thread starts at the end of onInit.
   driver::DeviceHooks hooks;
@@ -149,23 +151,24 @@ void KinectDriverNodelet::onInit() {
   rgb_diagnostic_.reset(new diagnostic_updater::TopicDiagnostic(
       rgb_pub_.getTopic(), *updater_, diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.1, 10),
       diagnostic_updater::TimeStampStatusParam(-1.0, 0.5)));
-  depth_diagnostic_.reset(new diagnostic_updater::TopicDiagnostic(
-      depth_registered_pub_.getTopic(), *updater_,
-      diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.1, 10),
-      diagnostic_updater::TimeStampStatusParam(-1.0, 0.5)));
+  depth_diagnostic_.reset(
+      new diagnostic_updater::TopicDiagnostic(depth_registered_pub_.getTopic(), *updater_,
+                                              diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.1, 10),
+                                              diagnostic_updater::TimeStampStatusParam(-1.0, 0.5)));
   // A wall timer fires with sim time too; the updater publishes at most once per diagnostic_period.
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) { updater_->update(); });
+  diagnostics_timer_ =
+      nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) { updater_->update(); });
 
-  NODELET_INFO("Kinect on OpenNI2, device %s, %dx%d at %d Hz, registration %s; publishes (while subscribed) %s + "
-               "%s (rgb8, %s), %s + %s (16UC1 mm, %s)%s; pair_tolerance %.4f s, time_offset %.4f s, retry_period "
-               "%.1f s, frame_timeout %.1f s; camera_info from %s / %s (else from the field of view)",
-               settings_.uri.empty() ? "first found" : settings_.uri.c_str(), kWidth, kHeight, kFps,
-               settings_.registration ? "depth to colour" : "off", rgb_pub_.getTopic().c_str(),
-               rgb_pub_.getInfoTopic().c_str(), rgb_frame_id_.c_str(), depth_registered_pub_.getTopic().c_str(),
-               depth_registered_pub_.getInfoTopic().c_str(), rgb_frame_id_.c_str(),
-               (" or, unregistered, " + depth_pub_.getTopic() + " (" + depth_frame_id_ + ")").c_str(),
-               settings_.pair_tolerance, time_offset_, settings_.retry_period, settings_.frame_timeout,
-               rgb_url.empty() ? "(no rgb url)" : rgb_url.c_str(), depth_url.empty() ? "(no depth url)" : depth_url.c_str());
+  NODELET_INFO(
+      "Kinect on OpenNI2, device %s, %dx%d at %d Hz, registration %s; publishes (while subscribed) %s + "
+      "%s (rgb8, %s), %s + %s (16UC1 mm, %s)%s; pair_tolerance %.4f s, time_offset %.4f s, retry_period "
+      "%.1f s, frame_timeout %.1f s; camera_info from %s / %s (else from the field of view)",
+      settings_.uri.empty() ? "first found" : settings_.uri.c_str(), kWidth, kHeight, kFps,
+      settings_.registration ? "depth to colour" : "off", rgb_pub_.getTopic().c_str(), rgb_pub_.getInfoTopic().c_str(),
+      rgb_frame_id_.c_str(), depth_registered_pub_.getTopic().c_str(), depth_registered_pub_.getInfoTopic().c_str(),
+      rgb_frame_id_.c_str(), (" or, unregistered, " + depth_pub_.getTopic() + " (" + depth_frame_id_ + ")").c_str(),
+      settings_.pair_tolerance, time_offset_, settings_.retry_period, settings_.frame_timeout,
+      rgb_url.empty() ? "(no rgb url)" : rgb_url.c_str(), depth_url.empty() ? "(no depth url)" : depth_url.c_str());
 
   device_->start();
 }
@@ -178,15 +181,20 @@ bool KinectDriverNodelet::wanted() const {
 void KinectDriverNodelet::log(driver::LogLevel level, const std::string& text) {
   // KinectDevice throttles its repeated messages itself.
   switch (level) {
-    case driver::LogLevel::kInfo: NODELET_INFO("%s", text.c_str()); break;
-    case driver::LogLevel::kWarn: NODELET_WARN("%s", text.c_str()); break;
-    case driver::LogLevel::kError: NODELET_ERROR("%s", text.c_str()); break;
+    case driver::LogLevel::kInfo:
+      NODELET_INFO("%s", text.c_str());
+      break;
+    case driver::LogLevel::kWarn:
+      NODELET_WARN("%s", text.c_str());
+      break;
+    case driver::LogLevel::kError:
+      NODELET_ERROR("%s", text.c_str());
+      break;
   }
 }
 
-sensor_msgs::CameraInfoPtr KinectDriverNodelet::cameraInfo(camera_info_manager::CameraInfoManager& manager,
-                                                           double hfov, double vfov, const std::string& frame_id,
-                                                           bool& warned) {
+sensor_msgs::CameraInfoPtr KinectDriverNodelet::cameraInfo(camera_info_manager::CameraInfoManager& manager, double hfov,
+                                                           double vfov, const std::string& frame_id, bool& warned) {
   auto info = boost::make_shared<sensor_msgs::CameraInfo>();
   if (manager.isCalibrated()) {
     *info = manager.getCameraInfo();
@@ -227,17 +235,17 @@ void KinectDriverNodelet::publishPair(driver::DevicePair& pair) {
   const ros::Time stamp(pair.colour.host_time);
   // Registered depth is in the colour camera's geometry, so it shares its frame and its intrinsics.
   const std::string& depth_frame = pair.registered ? rgb_frame_id_ : depth_frame_id_;
-  sensor_msgs::ImagePtr rgb = image(std::move(pair.colour.data), sensor_msgs::image_encodings::RGB8, stamp,
-                                    rgb_frame_id_);
-  sensor_msgs::ImagePtr depth = image(std::move(pair.depth.data), sensor_msgs::image_encodings::TYPE_16UC1, stamp,
-                                      depth_frame);
+  sensor_msgs::ImagePtr rgb =
+      image(std::move(pair.colour.data), sensor_msgs::image_encodings::RGB8, stamp, rgb_frame_id_);
+  sensor_msgs::ImagePtr depth =
+      image(std::move(pair.depth.data), sensor_msgs::image_encodings::TYPE_16UC1, stamp, depth_frame);
   sensor_msgs::CameraInfoPtr rgb_info =
       cameraInfo(*rgb_info_manager_, pair.colour_hfov, pair.colour_vfov, rgb_frame_id_, rgb_info_warned_);
   rgb_info->header.stamp = stamp;
   sensor_msgs::CameraInfoPtr depth_info =
-      pair.registered ? boost::make_shared<sensor_msgs::CameraInfo>(*rgb_info)
-                      : cameraInfo(*depth_info_manager_, pair.depth_hfov, pair.depth_vfov, depth_frame_id_,
-                                   depth_info_warned_);
+      pair.registered
+          ? boost::make_shared<sensor_msgs::CameraInfo>(*rgb_info)
+          : cameraInfo(*depth_info_manager_, pair.depth_hfov, pair.depth_vfov, depth_frame_id_, depth_info_warned_);
   depth_info->header.stamp = stamp;
   // Shared pointers, never modified after this: zero-copy for subscribers in this manager.
   rgb_pub_.publish(rgb, rgb_info);

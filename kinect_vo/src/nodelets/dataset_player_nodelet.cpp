@@ -108,8 +108,9 @@ void DatasetPlayerNodelet::onInit() {
     depth_encoding_ = "16UC1";
   }
   if (lockstep_.start(nh, pnh, getName()) && depth_encoding_ == "16UC1")
-    NODELET_WARN("lockstep with depth_encoding 16UC1 rounds depth to millimetres: the graph does not see the "
-                 "dataset's depth (use 32FC1 to compare with kinect_vo_offline)");
+    NODELET_WARN(
+        "lockstep with depth_encoding 16UC1 rounds depth to millimetres: the graph does not see the "
+        "dataset's depth (use 32FC1 to compare with kinect_vo_offline)");
   if (publish_clock_ && stamp_mode_ == "now")
     NODELET_WARN("publish_clock with stamps 'now' makes the clock follow itself: use stamps 'dataset'");
   if (o.loop_count > 0 && !o.loop) NODELET_WARN("loop_count %d has no effect without loop: true", o.loop_count);
@@ -126,13 +127,14 @@ void DatasetPlayerNodelet::onInit() {
   done_pub_.publish(done);
   diagnostics_.start(nh, pnh, getName(), rgb_pub_.getTopic(), 0.5 * rate_, 1.5 * rate_, 1.0);
 
-  NODELET_INFO("plays %s at %.1f Hz (frames %d..%s, loop %s%s, stamps %s%s, %s + %s) on %s, %s, %s; odometry.txt "
-               "on %s; done flag on %s",
-               dataset_dir_.c_str(), rate_, o.start, o.end < 0 ? "end" : std::to_string(o.end).c_str(),
-               o.loop ? "on" : "off", o.loop && o.loop_count > 0 ? (", " + std::to_string(o.loop_count) + " passes").c_str() : "",
-               stamp_mode_.c_str(), publish_clock_ ? ", publishing /clock" : "", colour_encoding_.c_str(),
-               depth_encoding_.c_str(), rgb_pub_.getTopic().c_str(), depth_pub_.getTopic().c_str(),
-               info_pub_.getTopic().c_str(), odom_pub_.getTopic().c_str(), done_pub_.getTopic().c_str());
+  NODELET_INFO(
+      "plays %s at %.1f Hz (frames %d..%s, loop %s%s, stamps %s%s, %s + %s) on %s, %s, %s; odometry.txt "
+      "on %s; done flag on %s",
+      dataset_dir_.c_str(), rate_, o.start, o.end < 0 ? "end" : std::to_string(o.end).c_str(), o.loop ? "on" : "off",
+      o.loop && o.loop_count > 0 ? (", " + std::to_string(o.loop_count) + " passes").c_str() : "", stamp_mode_.c_str(),
+      publish_clock_ ? ", publishing /clock" : "", colour_encoding_.c_str(), depth_encoding_.c_str(),
+      rgb_pub_.getTopic().c_str(), depth_pub_.getTopic().c_str(), info_pub_.getTopic().c_str(),
+      odom_pub_.getTopic().c_str(), done_pub_.getTopic().c_str());
   if (lockstep_.enabled()) NODELET_INFO("%s", lockstep_.describe().c_str());
   worker_ = std::thread(&DatasetPlayerNodelet::run, this);
 }
@@ -214,7 +216,8 @@ void DatasetPlayerNodelet::play() {
       if (stamp_mode_ == "now" || toRosTime(o.stamp, odom_stamp)) publishOdometry(o, odom_stamp);
     }
     if (item.error.empty() && stamp_mode_ != "now" && !toRosTime(item.stamp, stamp))
-      item.error = "stamp " + std::to_string(item.stamp) + " s (dataset stamp plus offset and loops) is outside "
+      item.error = "stamp " + std::to_string(item.stamp) +
+                   " s (dataset stamp plus offset and loops) is outside "
                    "what ros::Time holds";
     if (!item.error.empty()) {
       ++failures;

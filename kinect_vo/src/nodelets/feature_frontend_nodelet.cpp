@@ -151,10 +151,10 @@ void FeatureFrontendNodelet::onInit() {
     states_.emplace_back(new WorkerState);
     states_.back()->frontend.reset(new FeatureFrontend(config_));
   }
-  workers_.start(static_cast<std::size_t>(worker_count_),
-                 {[this](std::size_t w) { warmUp(w); },
-                  [this](std::size_t w, Input& input) { return process(w, input); },
-                  [this](Output& out) { publish(out); }});
+  workers_.start(
+      static_cast<std::size_t>(worker_count_),
+      {[this](std::size_t w) { warmUp(w); }, [this](std::size_t w, Input& input) { return process(w, input); },
+       [this](Output& out) { publish(out); }});
 
   if (debug_addresses_) address_pub_ = nh.advertise<kinect_vo_msgs::MessageAddress>("vo/debug/published_address", 10);
   {
@@ -167,18 +167,20 @@ void FeatureFrontendNodelet::onInit() {
   }
   input_watchdog_ = nh.createWallTimer(ros::WallDuration(5.0), &FeatureFrontendNodelet::checkInput, this);
 
-  NODELET_INFO("subscribes (while an output has subscribers) %s + %s (ApproximateTime, queue %d) "
-               "and %s; publishes %s, %s, %s; image_transport %s; frame_id %s; %d worker threads",
-               input.rgbTopic().c_str(), input.depthTopic().c_str(), queue_size, input.infoTopic().c_str(),
-               frame_pub_.getTopic().c_str(), cloud_pub_.getTopic().c_str(), image_pub_.getTopic().c_str(), transport.c_str(),
-               frame_id_.empty() ? "(from the colour image)" : frame_id_.c_str(), worker_count_);
-  NODELET_INFO("front-end configuration '%s': mask %.2f..%.2f m erode %d px, CLAHE %s clip %.1f, %s max %d features "
-               "FAST %d, undistort keypoints %s%s",
-               config_.name.c_str(), config_.mask.min_depth, config_.mask.max_depth, config_.mask.erode_radius,
-               claheModeName(config_.contrast.mode), config_.contrast.clip_limit,
-               toString(config_.features.detector).c_str(), config_.features.max_features,
-               config_.features.orb_fast_threshold, config_.features.undistort_keypoints ? "yes" : "no",
-               debug_addresses_ ? "; debug: publishing message addresses" : "");
+  NODELET_INFO(
+      "subscribes (while an output has subscribers) %s + %s (ApproximateTime, queue %d) "
+      "and %s; publishes %s, %s, %s; image_transport %s; frame_id %s; %d worker threads",
+      input.rgbTopic().c_str(), input.depthTopic().c_str(), queue_size, input.infoTopic().c_str(),
+      frame_pub_.getTopic().c_str(), cloud_pub_.getTopic().c_str(), image_pub_.getTopic().c_str(), transport.c_str(),
+      frame_id_.empty() ? "(from the colour image)" : frame_id_.c_str(), worker_count_);
+  NODELET_INFO(
+      "front-end configuration '%s': mask %.2f..%.2f m erode %d px, CLAHE %s clip %.1f, %s max %d features "
+      "FAST %d, undistort keypoints %s%s",
+      config_.name.c_str(), config_.mask.min_depth, config_.mask.max_depth, config_.mask.erode_radius,
+      claheModeName(config_.contrast.mode), config_.contrast.clip_limit, toString(config_.features.detector).c_str(),
+      config_.features.max_features, config_.features.orb_fast_threshold,
+      config_.features.undistort_keypoints ? "yes" : "no",
+      debug_addresses_ ? "; debug: publishing message addresses" : "");
 }
 
 void FeatureFrontendNodelet::connectCallback() {
@@ -189,7 +191,8 @@ void FeatureFrontendNodelet::connectCallback() {
                                            image_pub_.getNumSubscribers() > 0);
   if (wanted == input_->subscribed()) return;
   input_->setWanted(wanted);
-  NODELET_DEBUG(wanted ? "subscribed to the camera topics" : "no subscribers left: unsubscribed from the camera topics");
+  NODELET_DEBUG(wanted ? "subscribed to the camera topics"
+                       : "no subscribers left: unsubscribed from the camera topics");
 }
 
 void FeatureFrontendNodelet::offer(Input&& input) {
@@ -269,8 +272,9 @@ void FeatureFrontendNodelet::extract(WorkerState& worker, const Input& input, Ou
     // For people: features with depth in green; only while someone looks.
     out.image = boost::make_shared<sensor_msgs::Image>();
     out.image->header = header;
-    if (!convert::featuresImageToMsg(frame.bgr, problem.empty() ? features.features.keypoints
-                                                                : std::vector<cv::KeyPoint>(), *out.image).empty())
+    if (!convert::featuresImageToMsg(
+             frame.bgr, problem.empty() ? features.features.keypoints : std::vector<cv::KeyPoint>(), *out.image)
+             .empty())
       out.image.reset();
   }
   frame.bgr.release();  // may alias the message's buffer, which must not outlive the input

@@ -6,8 +6,8 @@
 //
 // Poses: fixed_T_camera = anchor * world_T_camera (tracker.h). A clean start anchors at the URDF's
 // base_footprint -> camera transform from TF (the mount), so the base starts at the fixed frame's origin. Without
-// that transform after mount_timeout the tracker's fallback mount is used (planarMountFromParams of the planar/ parameters:
-// a level camera at planar/camera_height), the same one kinect_vo_offline uses without --urdf.
+// that transform after mount_timeout the tracker's fallback mount is used (planarMountFromParams of the planar/
+// parameters: a level camera at planar/camera_height), the same one kinect_vo_offline uses without --urdf.
 
 #include "pose_estimator_nodelet.h"
 
@@ -18,7 +18,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <tf2_eigen/tf2_eigen.h>
 
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 
 namespace kinect_vo {
 
@@ -75,9 +75,12 @@ void PoseEstimatorNodelet::onInit() {
   const std::string error = readVoConfig(pnh, config_);
   if (!error.empty()) NODELET_ERROR("%s: using the default configuration", error.c_str());
   tracker_.reset(new Tracker(config_, run, [this](Tracker::Severity severity, const std::string& text) {
-    if (severity == Tracker::Severity::kInfo) NODELET_INFO("%s", text.c_str());
-    else if (severity == Tracker::Severity::kWarning) NODELET_WARN("%s", text.c_str());
-    else NODELET_ERROR("%s", text.c_str());
+    if (severity == Tracker::Severity::kInfo)
+      NODELET_INFO("%s", text.c_str());
+    else if (severity == Tracker::Severity::kWarning)
+      NODELET_WARN("%s", text.c_str());
+    else
+      NODELET_ERROR("%s", text.c_str());
   }));
 
   tf_buffer_.reset(new tf2_ros::Buffer);
@@ -98,9 +101,11 @@ void PoseEstimatorNodelet::onInit() {
   diagnostics_.add("pose estimator", [this](diagnostic_updater::DiagnosticStatusWrapper& s) {
     // The diagnostics timer shares this nodelet's callback queue, so the status is never half-written here.
     const kinect_vo_msgs::VoStatus status = last_status_;
-    const bool bad = status.state == kinect_vo_msgs::VoStatus::LOST || status.state == kinect_vo_msgs::VoStatus::REJECTED;
+    const bool bad =
+        status.state == kinect_vo_msgs::VoStatus::LOST || status.state == kinect_vo_msgs::VoStatus::REJECTED;
     s.summary(bad ? diagnostic_msgs::DiagnosticStatus::WARN : diagnostic_msgs::DiagnosticStatus::OK,
-              status.state_name.empty() ? "no frame yet" : status.state_name + (status.reason.empty() ? "" : ": " + status.reason));
+              status.state_name.empty() ? "no frame yet"
+                                        : status.state_name + (status.reason.empty() ? "" : ": " + status.reason));
     s.add("segment", status.segment);
     s.add("frames processed", status.frames_processed);
     s.add("frames dropped", status.dropped_frames);
@@ -111,7 +116,8 @@ void PoseEstimatorNodelet::onInit() {
   PoseEstimatorConfig initial = PoseEstimatorConfig::__getDefault__();
   toReconfigure(config_, initial);  // the start values are the parameters', not the .cfg's defaults
   reconfigure_server_->updateConfig(initial);
-  reconfigure_server_->setCallback(boost::bind(&PoseEstimatorNodelet::reconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+  reconfigure_server_->setCallback(
+      boost::bind(&PoseEstimatorNodelet::reconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
 
   // Queue 1: a frame that arrives while the previous one is processed replaces the waiting one (a gap in
   // frame_index, counted as dropped).
@@ -119,32 +125,32 @@ void PoseEstimatorNodelet::onInit() {
   mount_wait_start_ = last_frame_wall_ = ros::WallTime::now();
   input_watchdog_ = nh.createWallTimer(ros::WallDuration(5.0), &PoseEstimatorNodelet::checkInput, this);
 
-  NODELET_INFO("subscribes %s; publishes %s, %s, %s, %s, %s%s; services %s, %s, %s",
-               frame_sub_.getTopic().c_str(), odom_pub_.getTopic().c_str(), path_pub_.getTopic().c_str(),
-               status_pub_.getTopic().c_str(), landmarks_pub_.getTopic().c_str(), camera_pose_pub_.getTopic().c_str(),
+  NODELET_INFO("subscribes %s; publishes %s, %s, %s, %s, %s%s; services %s, %s, %s", frame_sub_.getTopic().c_str(),
+               odom_pub_.getTopic().c_str(), path_pub_.getTopic().c_str(), status_pub_.getTopic().c_str(),
+               landmarks_pub_.getTopic().c_str(), camera_pose_pub_.getTopic().c_str(),
                debug_addresses_ ? (", " + address_pub_.getTopic()).c_str() : "", reset_srv_.getService().c_str(),
                save_trajectory_srv_.getService().c_str(), save_landmarks_srv_.getService().c_str());
-  NODELET_INFO("saves only inside output_directory %s; keeps at most %d trajectory poses",
-               output_directory_.c_str(), tracker_->params().trajectory_max_poses);
-  NODELET_INFO("TF: %s %s -> %s (camera mount from %s -> <camera frame>, %.1f s timeout); fixed frame %s; "
-               "covariance tracked %g m^2 / %g rad^2, lost %g; landmarks %.1f Hz (%s PCD), path %.1f Hz max %d poses%s%s",
-               publish_tf_ ? "publishes" : "does not publish",
-               publish_map_to_odom_ ? map_frame_.c_str() : odom_frame_.c_str(),
-               publish_map_to_odom_ ? odom_frame_.c_str() : base_frame_.c_str(), base_frame_.c_str(), mount_timeout_,
-               fixed_frame_.c_str(), run.position_variance, run.orientation_variance, run.lost_variance,
-               landmarks_rate, pcd_binary_ ? "binary" : "ascii", path_rate, path_max_poses_,
-               run.landmark_map_file.empty() ? "" : "; landmark map ", run.landmark_map_file.c_str());
-  NODELET_INFO("estimator configuration '%s': Hamming <= %d bits, RANSAC base %d, %.3f m, %d..%d iterations, "
-               ">= %d inliers, local model %d poses stride %d, static gate %s %.4f m %.2f deg",
-               config_.name.c_str(), config_.effectiveMaxDistance(), config_.ransac.base_size,
-               config_.ransac.inlier_threshold, config_.ransac.min_iterations, config_.ransac.max_iterations,
-               config_.ransac.min_inliers, config_.local_model.frames, config_.local_model.stride,
-               config_.gate.enabled ? "on" : "off", config_.gate.translation, config_.gate.rotation_deg);
+  NODELET_INFO("saves only inside output_directory %s; keeps at most %d trajectory poses", output_directory_.c_str(),
+               tracker_->params().trajectory_max_poses);
+  NODELET_INFO(
+      "TF: %s %s -> %s (camera mount from %s -> <camera frame>, %.1f s timeout); fixed frame %s; "
+      "covariance tracked %g m^2 / %g rad^2, lost %g; landmarks %.1f Hz (%s PCD), path %.1f Hz max %d poses%s%s",
+      publish_tf_ ? "publishes" : "does not publish", publish_map_to_odom_ ? map_frame_.c_str() : odom_frame_.c_str(),
+      publish_map_to_odom_ ? odom_frame_.c_str() : base_frame_.c_str(), base_frame_.c_str(), mount_timeout_,
+      fixed_frame_.c_str(), run.position_variance, run.orientation_variance, run.lost_variance, landmarks_rate,
+      pcd_binary_ ? "binary" : "ascii", path_rate, path_max_poses_,
+      run.landmark_map_file.empty() ? "" : "; landmark map ", run.landmark_map_file.c_str());
+  NODELET_INFO(
+      "estimator configuration '%s': Hamming <= %d bits, RANSAC base %d, %.3f m, %d..%d iterations, "
+      ">= %d inliers, local model %d poses stride %d, static gate %s %.4f m %.2f deg",
+      config_.name.c_str(), config_.effectiveMaxDistance(), config_.ransac.base_size, config_.ransac.inlier_threshold,
+      config_.ransac.min_iterations, config_.ransac.max_iterations, config_.ransac.min_inliers,
+      config_.local_model.frames, config_.local_model.stride, config_.gate.enabled ? "on" : "off",
+      config_.gate.translation, config_.gate.rotation_deg);
   NODELET_INFO("planar mode %s; base motion prior %s", config_.planar.enabled ? "on" : "off",
                base_motion_prior_ && publish_map_to_odom_ ? "on (odom -> base_frame from the base)"
                                                           : "off (needs publish_map_to_odom)");
 }
-
 
 void PoseEstimatorNodelet::frameCallback(const kinect_vo_msgs::FeatureFrameConstPtr& msg) {
   // The callback thread is the manager's: nothing may escape it.
@@ -266,7 +272,8 @@ void PoseEstimatorNodelet::publish(const kinect_vo_msgs::FeatureFrame& msg, cons
     path_.push_back(base_pose);
     while (static_cast<int>(path_.size()) > std::max(1, path_max_poses_)) path_.pop_front();
   }
-  if (path_pub_.getNumSubscribers() > 0 && (last_path_pub_.isZero() || (stamp - last_path_pub_).toSec() >= path_period_)) {
+  if (path_pub_.getNumSubscribers() > 0 &&
+      (last_path_pub_.isZero() || (stamp - last_path_pub_).toSec() >= path_period_)) {
     const nav_msgs::PathPtr path = boost::make_shared<nav_msgs::Path>();
     path->header.stamp = stamp;
     path->header.frame_id = fixed_frame_;

@@ -57,12 +57,12 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   // Parameters (fixed after onInit).
   std::string odom_frame_ = "odom", map_frame_ = "map", base_frame_ = "base_footprint", fixed_frame_;
   bool publish_tf_ = true, publish_map_to_odom_ = false;
-  double mount_timeout_ = 5.0;            // [s] wall
-  double odom_wait_ = 0.1;                // [s] wall
-  double landmarks_period_ = 1.0;         // [s]
-  double path_period_ = 0.5;              // [s]
-  int path_max_poses_ = 10000;            // [-]
-  std::string output_directory_;          // save_trajectory / save_landmarks write only inside it
+  double mount_timeout_ = 5.0;     // [s] wall
+  double odom_wait_ = 0.1;         // [s] wall
+  double landmarks_period_ = 1.0;  // [s]
+  double path_period_ = 0.5;       // [s]
+  int path_max_poses_ = 10000;     // [-]
+  std::string output_directory_;   // save_trajectory / save_landmarks write only inside it
   bool pcd_binary_ = true;
   bool debug_addresses_ = false;
   bool base_motion_prior_ = true;
@@ -87,8 +87,8 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   bool have_last_ = false;
   ros::Time last_landmarks_pub_, last_path_pub_;
   uint32_t last_index_ = 0;
-  uint32_t gaps_ = 0;               // frames missing between the front-end and us [-]
-  uint32_t upstream_dropped_ = 0;   // the front-end's own count [-]
+  uint32_t gaps_ = 0;              // frames missing between the front-end and us [-]
+  uint32_t upstream_dropped_ = 0;  // the front-end's own count [-]
   kinect_vo_msgs::VoStatus last_status_;
   ros::WallTime last_frame_wall_;
 };

@@ -5,7 +5,7 @@
 
 #include <tf2_eigen/tf2_eigen.h>
 
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 
 #include "kinect_vo/landmark_io.h"
 #include "kinect_vo/vo_schema.h"
@@ -13,7 +13,7 @@
 namespace kinect_vo {
 
 std::string PoseEstimatorNodelet::lookUp(const std::string& target, const std::string& source, const ros::Time& when,
-                                          Eigen::Isometry3d& out, bool& refused) const {
+                                         Eigen::Isometry3d& out, bool& refused) const {
   refused = false;
   try {
     const std::string invalid = convert::fromMsg(tf_buffer_->lookupTransform(target, source, when).transform, out);
@@ -46,8 +46,8 @@ bool PoseEstimatorNodelet::resolveMount(const std::string& camera_frame, std::st
   if (error.empty()) {
     tracker_->setMount(mount, camera_frame);
     const Eigen::Vector3d t = mount.translation();
-    NODELET_INFO("camera mount %s -> %s: (%.4f, %.4f, %.4f) m", base_frame_.c_str(), camera_frame.c_str(), t.x(),
-                 t.y(), t.z());
+    NODELET_INFO("camera mount %s -> %s: (%.4f, %.4f, %.4f) m", base_frame_.c_str(), camera_frame.c_str(), t.x(), t.y(),
+                 t.z());
     return true;
   }
   if (refused) {
@@ -62,10 +62,10 @@ bool PoseEstimatorNodelet::resolveMount(const std::string& camera_frame, std::st
                           base_frame_.c_str(), camera_frame.c_str());
     return false;
   }
-  NODELET_WARN("no transform %s -> %s after %.1f s: using a level camera %.3f m above %s (planar/camera_height, "
-               "planar/camera_pitch_deg), as kinect_vo_offline does without a URDF",
-               base_frame_.c_str(), camera_frame.c_str(), mount_timeout_, config_.planar.camera_height,
-               base_frame_.c_str());
+  NODELET_WARN(
+      "no transform %s -> %s after %.1f s: using a level camera %.3f m above %s (planar/camera_height, "
+      "planar/camera_pitch_deg), as kinect_vo_offline does without a URDF",
+      base_frame_.c_str(), camera_frame.c_str(), mount_timeout_, config_.planar.camera_height, base_frame_.c_str());
   tracker_->setMount(planarMountFromParams(config_.planar), camera_frame);
   return true;
 }
@@ -80,12 +80,12 @@ void PoseEstimatorNodelet::publishMapToOdom(const ros::Time& stamp, const Eigen:
   const bool at_stamp = tf_buffer_->canTransform(odom_frame_, base_frame_, stamp);
   Eigen::Isometry3d odom_base;
   bool refused = false;
-  const std::string error =
-      lookUp(odom_frame_, base_frame_, at_stamp ? stamp : ros::Time(0), odom_base, refused);
+  const std::string error = lookUp(odom_frame_, base_frame_, at_stamp ? stamp : ros::Time(0), odom_base, refused);
   if (!error.empty()) {
-    NODELET_WARN_THROTTLE(5.0, refused ? "%s -> %s refused (%s): map -> odom not published"
-                                       : "no %s -> %s (%s): map -> odom not published",
-                          odom_frame_.c_str(), base_frame_.c_str(), error.c_str());
+    NODELET_WARN_THROTTLE(
+        5.0,
+        refused ? "%s -> %s refused (%s): map -> odom not published" : "no %s -> %s (%s): map -> odom not published",
+        odom_frame_.c_str(), base_frame_.c_str(), error.c_str());
     return;
   }
   if (!at_stamp)
@@ -118,17 +118,20 @@ bool PoseEstimatorNodelet::saveTrajectoryService(kinect_vo_msgs::SaveFile::Reque
   std::string path;
   std::string error = outputPath(req.path, path);
   if (error.empty()) try {
-    // Frame ids come from outside (any peer can publish feature frames): formatTumTrajectory keeps control
-    // characters out of the file, where a newline would start a line of the sender's choosing.
-    error = octomap_sink::writeFileAtomically(path, tracker_->trajectoryText());
-  } catch (...) {
-    error = describeCurrentException();  // e.g. out of memory: the service answers, the manager lives
-  }
+      // Frame ids come from outside (any peer can publish feature frames): formatTumTrajectory keeps control
+      // characters out of the file, where a newline would start a line of the sender's choosing.
+      error = octomap_sink::writeFileAtomically(path, tracker_->trajectoryText());
+    } catch (...) {
+      error = describeCurrentException();  // e.g. out of memory: the service answers, the manager lives
+    }
   res.success = error.empty();
-  res.message = res.success ? "wrote " + std::to_string(tracker_->trajectory().size()) + " poses to " + path
-                            : "save_trajectory refused '" + octomap_sink::withoutControlCharacters(req.path) + "': " + error;
-  if (!res.success) NODELET_WARN("%s", res.message.c_str());
-  else NODELET_INFO("save_trajectory: %s", res.message.c_str());
+  res.message = res.success
+                    ? "wrote " + std::to_string(tracker_->trajectory().size()) + " poses to " + path
+                    : "save_trajectory refused '" + octomap_sink::withoutControlCharacters(req.path) + "': " + error;
+  if (!res.success)
+    NODELET_WARN("%s", res.message.c_str());
+  else
+    NODELET_INFO("save_trajectory: %s", res.message.c_str());
   return true;
 }
 
@@ -141,17 +144,19 @@ bool PoseEstimatorNodelet::saveLandmarksService(kinect_vo_msgs::SaveFile::Reques
   if (error.empty()) error = outputPath(descriptorPathFor(path), descriptor_path);
   SavedLandmarks saved;
   if (error.empty()) try {
-    collectLandmarks(tracker_->map(), tracker_->anchor(), saved);
-    error = saveLandmarks(path, saved, pcd_binary_);
-  } catch (...) {
-    error = describeCurrentException();
-  }
+      collectLandmarks(tracker_->map(), tracker_->anchor(), saved);
+      error = saveLandmarks(path, saved, pcd_binary_);
+    } catch (...) {
+      error = describeCurrentException();
+    }
   res.success = error.empty();
-  res.message = res.success ? "wrote " + std::to_string(saved.size()) + " landmarks to " + path + " and " +
-                                  descriptor_path
-                            : "save_landmarks refused '" + octomap_sink::withoutControlCharacters(req.path) + "': " + error;
-  if (!res.success) NODELET_WARN("%s", res.message.c_str());
-  else NODELET_INFO("save_landmarks: %s", res.message.c_str());
+  res.message = res.success
+                    ? "wrote " + std::to_string(saved.size()) + " landmarks to " + path + " and " + descriptor_path
+                    : "save_landmarks refused '" + octomap_sink::withoutControlCharacters(req.path) + "': " + error;
+  if (!res.success)
+    NODELET_WARN("%s", res.message.c_str());
+  else
+    NODELET_INFO("save_landmarks: %s", res.message.c_str());
   return true;
 }
 

@@ -72,11 +72,12 @@ class DatasetRecorder {
     sync_->registerCallback(&DatasetRecorder::onFrames, this);
     info_sub_ = nh_.subscribe("camera/rgb/camera_info", 1, &DatasetRecorder::onCameraInfo, this);
     odom_sub_ = nh_.subscribe("odom", 100, &DatasetRecorder::onOdometry, this);
-    ROS_INFO("dataset_recorder: writing '%s' to %s from %s + %s (intrinsics %s, base pose %s); max_frames %d, "
-             "stride %d, sync %.3f s, odometry %.3f s%s",
-             name_.c_str(), output_dir_.c_str(), rgb_sub_.getTopic().c_str(), depth_sub_.getTopic().c_str(),
-             info_sub_.getTopic().c_str(), odom_sub_.getTopic().c_str(), max_frames_, frame_stride_, sync_tolerance_,
-             odom_tolerance_, require_odometry_ ? " (required)" : "");
+    ROS_INFO(
+        "dataset_recorder: writing '%s' to %s from %s + %s (intrinsics %s, base pose %s); max_frames %d, "
+        "stride %d, sync %.3f s, odometry %.3f s%s",
+        name_.c_str(), output_dir_.c_str(), rgb_sub_.getTopic().c_str(), depth_sub_.getTopic().c_str(),
+        info_sub_.getTopic().c_str(), odom_sub_.getTopic().c_str(), max_frames_, frame_stride_, sync_tolerance_,
+        odom_tolerance_, require_odometry_ ? " (required)" : "");
     start_check_ = nh_.createWallTimer(ros::WallDuration(5.0), &DatasetRecorder::checkInputs, this, true);
   }
 
@@ -131,7 +132,7 @@ class DatasetRecorder {
     o.stamp = odom->header.stamp.toSec();
     o.x = pose.translation().x();
     o.y = pose.translation().y();
-    o.theta = std::atan2(pose.linear()(1, 0), pose.linear()(0, 0));  // heading of the base's x axis
+    o.theta = std::atan2(pose.linear()(1, 0), pose.linear()(0, 0));                 // heading of the base's x axis
     if (!odometry_.empty() && o.stamp < odometry_.back().stamp) odometry_.clear();  // time went back (bag restart)
     odometry_.push_back(o);
     while (odometry_.size() > 2 && odometry_.back().stamp - odometry_.front().stamp > 10.0) odometry_.pop_front();

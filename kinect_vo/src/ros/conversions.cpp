@@ -35,13 +35,14 @@ constexpr double kMaxTranslation = 1e6;
 // Checks that the message's buffer holds what its header promises, so wrapping it cannot read out of bounds.
 // All arithmetic in 64 bits: width, height and step are 32-bit fields from the wire.
 std::string checkLayout(const sensor_msgs::Image& msg, int bytes_per_pixel, int bytes_per_channel) {
-  if (msg.width == 0 || msg.height == 0) return "image is empty (" + std::to_string(msg.width) + "x" +
-                                                 std::to_string(msg.height) + ")";
+  if (msg.width == 0 || msg.height == 0)
+    return "image is empty (" + std::to_string(msg.width) + "x" + std::to_string(msg.height) + ")";
   if (msg.width > kMaxImageSide || msg.height > kMaxImageSide)
     return "image size " + std::to_string(msg.width) + "x" + std::to_string(msg.height) + " exceeds " +
            std::to_string(kMaxImageSide) + " px per side";
   const uint64_t row = static_cast<uint64_t>(msg.width) * static_cast<uint64_t>(bytes_per_pixel);
-  if (msg.step < row) return "step " + std::to_string(msg.step) + " is shorter than a row of " + std::to_string(row) + " bytes";
+  if (msg.step < row)
+    return "step " + std::to_string(msg.step) + " is shorter than a row of " + std::to_string(row) + " bytes";
   // OpenCV needs a step in whole channel elements (it throws otherwise); padded rows of 8-bit colour are fine.
   if (msg.step % bytes_per_channel != 0)
     return "step " + std::to_string(msg.step) + " is not a multiple of the " + std::to_string(bytes_per_channel) +
@@ -65,8 +66,8 @@ std::string checkDecodedSize(const cv::Mat& image) {
 
 cv::Mat wrap(const sensor_msgs::Image& msg, int type) {
   // The core only reads its inputs, so wrapping the const buffer is safe.
-  return cv::Mat(static_cast<int>(msg.height), static_cast<int>(msg.width), type,
-                 const_cast<uint8_t*>(msg.data.data()), msg.step);
+  return cv::Mat(static_cast<int>(msg.height), static_cast<int>(msg.width), type, const_cast<uint8_t*>(msg.data.data()),
+                 msg.step);
 }
 
 bool isPng(const uint8_t* p, std::size_t n) {
@@ -151,7 +152,8 @@ void allocateImage(int width, int height, int bytes_per_pixel, const std::string
 // The rows of a CV_32FC1 depth image in metres, refused with the reason when it is not one.
 std::string checkMetres(const cv::Mat& depth_m) {
   if (depth_m.empty()) return "depth image is empty";
-  if (depth_m.type() != CV_32FC1) return "depth image is not CV_32FC1 metres (type " + std::to_string(depth_m.type()) + ")";
+  if (depth_m.type() != CV_32FC1)
+    return "depth image is not CV_32FC1 metres (type " + std::to_string(depth_m.type()) + ")";
   if (static_cast<uint64_t>(depth_m.cols) > kMaxImageSide || static_cast<uint64_t>(depth_m.rows) > kMaxImageSide)
     return "depth image size " + std::to_string(depth_m.cols) + "x" + std::to_string(depth_m.rows) + " exceeds " +
            std::to_string(kMaxImageSide) + " px per side";
@@ -226,20 +228,28 @@ std::string bgrToImage(const cv::Mat& bgr, const std::string& encoding, sensor_m
     return "colour encoding '" + encoding + "' cannot be written (bgr8 or rgb8)";
   allocateImage(bgr.cols, bgr.rows, 3, encoding, out);
   cv::Mat view(bgr.rows, bgr.cols, CV_8UC3, out.data.data(), out.step);
-  if (encoding == enc::RGB8) cv::cvtColor(bgr, view, cv::COLOR_BGR2RGB);
-  else bgr.copyTo(view);
+  if (encoding == enc::RGB8)
+    cv::cvtColor(bgr, view, cv::COLOR_BGR2RGB);
+  else
+    bgr.copyTo(view);
   return {};
 }
 
 std::string colourToBgr(const sensor_msgs::Image& msg, cv::Mat& bgr) {
   const std::string& e = msg.encoding;
   int channels = 0, code = -1;
-  if (e == enc::BGR8) channels = 3;
-  else if (e == enc::RGB8) channels = 3, code = cv::COLOR_RGB2BGR;
-  else if (e == enc::MONO8) channels = 1, code = cv::COLOR_GRAY2BGR;
-  else if (e == enc::BGRA8) channels = 4, code = cv::COLOR_BGRA2BGR;
-  else if (e == enc::RGBA8) channels = 4, code = cv::COLOR_RGBA2BGR;
-  else return "colour encoding '" + e + "' is not supported (bgr8, rgb8, mono8, bgra8, rgba8)";
+  if (e == enc::BGR8)
+    channels = 3;
+  else if (e == enc::RGB8)
+    channels = 3, code = cv::COLOR_RGB2BGR;
+  else if (e == enc::MONO8)
+    channels = 1, code = cv::COLOR_GRAY2BGR;
+  else if (e == enc::BGRA8)
+    channels = 4, code = cv::COLOR_BGRA2BGR;
+  else if (e == enc::RGBA8)
+    channels = 4, code = cv::COLOR_RGBA2BGR;
+  else
+    return "colour encoding '" + e + "' is not supported (bgr8, rgb8, mono8, bgra8, rgba8)";
   const std::string layout = checkLayout(msg, channels, 1);
   if (!layout.empty()) return "colour image: " + layout;
   const cv::Mat view = wrap(msg, CV_8UC(channels));
@@ -258,9 +268,12 @@ std::string depthToMetres(const sensor_msgs::Image& msg, cv::Mat& depth_m) {
   DepthEncoding encoding;
   encoding.depth_scale = 1000.0;  // REP-118: integer depth is millimetres
   int type = -1;
-  if (e == enc::TYPE_16UC1 || e == enc::MONO16) type = CV_16UC1;
-  else if (e == enc::TYPE_32FC1) type = CV_32FC1;
-  else return "depth encoding '" + e + "' is not supported (16UC1 [mm], mono16 [mm], 32FC1 [m])";
+  if (e == enc::TYPE_16UC1 || e == enc::MONO16)
+    type = CV_16UC1;
+  else if (e == enc::TYPE_32FC1)
+    type = CV_32FC1;
+  else
+    return "depth encoding '" + e + "' is not supported (16UC1 [mm], mono16 [mm], 32FC1 [m])";
   const std::string layout = checkLayout(msg, type == CV_16UC1 ? 2 : 4, type == CV_16UC1 ? 2 : 4);
   if (!layout.empty()) return "depth image: " + layout;
   cv::Mat raw = wrap(msg, type);
@@ -313,11 +326,10 @@ std::string compressedDepthToMetres(const sensor_msgs::CompressedImage& msg, cv:
 
 std::string cameraInfoToModel(const sensor_msgs::CameraInfo& info, CameraModel& camera) {
   if (info.width == 0 || info.height == 0 || info.width > kMaxImageSide || info.height > kMaxImageSide)
-    return "camera_info size " + std::to_string(info.width) + "x" + std::to_string(info.height) +
-           " is outside 1.." + std::to_string(kMaxImageSide) + " px per side";
+    return "camera_info size " + std::to_string(info.width) + "x" + std::to_string(info.height) + " is outside 1.." +
+           std::to_string(kMaxImageSide) + " px per side";
   // K is row-major [fx s cx; 0 fy cy; 0 0 1]: a last row other than (0 0 1) is not a pinhole camera matrix.
-  if (info.K[6] != 0.0 || info.K[7] != 0.0 || info.K[8] != 1.0)
-    return "camera_info K's last row is not (0 0 1)";
+  if (info.K[6] != 0.0 || info.K[7] != 0.0 || info.K[8] != 1.0) return "camera_info K's last row is not (0 0 1)";
   CameraModel c;
   c.width = static_cast<int>(info.width);
   c.height = static_cast<int>(info.height);
@@ -387,8 +399,8 @@ std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out) 
   // A front-end keeps a few thousand features of at most 64-byte descriptors; far more is not a frame.
   constexpr std::size_t kMaxFeatures = 1000000;
   constexpr uint32_t kMaxDescriptorBytes = 1024;
-  if (n > kMaxFeatures) return "feature frame has " + std::to_string(n) + " keypoints (more than " +
-                               std::to_string(kMaxFeatures) + ")";
+  if (n > kMaxFeatures)
+    return "feature frame has " + std::to_string(n) + " keypoints (more than " + std::to_string(kMaxFeatures) + ")";
   if (in.descriptor_cols > kMaxDescriptorBytes)
     return "feature frame descriptors are " + std::to_string(in.descriptor_cols) + " bytes wide (more than " +
            std::to_string(kMaxDescriptorBytes) + ")";
@@ -426,8 +438,9 @@ std::string fromMsg(const kinect_vo_msgs::FeatureFrame& in, FrameFeatures& out) 
     if (!std::isfinite(k.x) || !std::isfinite(k.y) || !std::isfinite(k.size) || !std::isfinite(k.angle) ||
         !std::isfinite(k.response))
       return "feature frame keypoint " + std::to_string(i) + " is not finite";
-    if (k.octave < 0 || k.octave > 31) return "feature frame keypoint " + std::to_string(i) + " has octave " +
-                                                  std::to_string(k.octave) + " (outside 0..31)";
+    if (k.octave < 0 || k.octave > 31)
+      return "feature frame keypoint " + std::to_string(i) + " has octave " + std::to_string(k.octave) +
+             " (outside 0..31)";
     f.keypoints[i] = cv::KeyPoint(k.x, k.y, k.size, k.angle, k.response, k.octave);
     const geometry_msgs::Point32& p = in.points[i];
     f.points[i] = Eigen::Vector3f(p.x, p.y, p.z);
@@ -507,7 +520,7 @@ void landmarksToMsg(const LandmarkMap& map, const Eigen::Isometry3d& fixed_T_wor
   sensor_msgs::PointCloud2Iterator<float> x(out, "x"), y(out, "y"), z(out, "z"), observations(out, "observations");
   std::size_t written = 0;
   for (const Landmark& l : map.landmarks()) {
-    if (!l.alive()) continue;  // culled slots are not counted in landmarkCount()
+    if (!l.alive()) continue;           // culled slots are not counted in landmarkCount()
     if (written++ == out.width) break;  // never beyond the count the cloud was sized for
     const Eigen::Vector3f q = r * l.position + t;
     *x = q.x();
@@ -520,11 +533,16 @@ void landmarksToMsg(const LandmarkMap& map, const Eigen::Isometry3d& fixed_T_wor
 
 uint8_t stateToMsg(TrackingState state) {
   switch (state) {
-    case TrackingState::kTracking: return kinect_vo_msgs::VoStatus::TRACKING;
-    case TrackingState::kStatic: return kinect_vo_msgs::VoStatus::STATIC;
-    case TrackingState::kLost: return kinect_vo_msgs::VoStatus::LOST;
-    case TrackingState::kRecovered: return kinect_vo_msgs::VoStatus::RECOVERED;
-    case TrackingState::kRejected: return kinect_vo_msgs::VoStatus::REJECTED;
+    case TrackingState::kTracking:
+      return kinect_vo_msgs::VoStatus::TRACKING;
+    case TrackingState::kStatic:
+      return kinect_vo_msgs::VoStatus::STATIC;
+    case TrackingState::kLost:
+      return kinect_vo_msgs::VoStatus::LOST;
+    case TrackingState::kRecovered:
+      return kinect_vo_msgs::VoStatus::RECOVERED;
+    case TrackingState::kRejected:
+      return kinect_vo_msgs::VoStatus::REJECTED;
   }
   return kinect_vo_msgs::VoStatus::LOST;
 }
@@ -577,8 +595,8 @@ std::string toIsometry(double x, double y, double z, double qx, double qy, doubl
 
 std::string fromMsg(const geometry_msgs::Pose& in, Eigen::Isometry3d& out) {
   Eigen::Isometry3d result;
-  const std::string error = toIsometry(in.position.x, in.position.y, in.position.z, in.orientation.x,
-                                       in.orientation.y, in.orientation.z, in.orientation.w, result);
+  const std::string error = toIsometry(in.position.x, in.position.y, in.position.z, in.orientation.x, in.orientation.y,
+                                       in.orientation.z, in.orientation.w, result);
   if (!error.empty()) return "pose: " + error;
   out = result;
   return {};
@@ -611,11 +629,16 @@ bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out) {
 std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t height, const std::string& encoding,
                           sensor_msgs::Image& out) {
   int bytes_per_pixel = 0;
-  if (encoding == enc::RGB8 || encoding == enc::BGR8) bytes_per_pixel = 3;
-  else if (encoding == enc::MONO8) bytes_per_pixel = 1;
-  else if (encoding == enc::TYPE_16UC1 || encoding == enc::MONO16) bytes_per_pixel = 2;
-  else if (encoding == enc::TYPE_32FC1) bytes_per_pixel = 4;
-  else return "encoding '" + encoding + "' is not supported (rgb8, bgr8, mono8, 16UC1, mono16, 32FC1)";
+  if (encoding == enc::RGB8 || encoding == enc::BGR8)
+    bytes_per_pixel = 3;
+  else if (encoding == enc::MONO8)
+    bytes_per_pixel = 1;
+  else if (encoding == enc::TYPE_16UC1 || encoding == enc::MONO16)
+    bytes_per_pixel = 2;
+  else if (encoding == enc::TYPE_32FC1)
+    bytes_per_pixel = 4;
+  else
+    return "encoding '" + encoding + "' is not supported (rgb8, bgr8, mono8, 16UC1, mono16, 32FC1)";
   if (width == 0 || height == 0 || width > kMaxImageSide || height > kMaxImageSide)
     return "image size " + std::to_string(width) + "x" + std::to_string(height) + " is empty or exceeds " +
            std::to_string(kMaxImageSide) + " px per side";

@@ -47,11 +47,13 @@ bool LockstepLink::start(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::s
   // Listening from the start: /tf_static is latched, and a listener added later in this process may never see
   // what the process received before.
   if (!mount_frame_.empty()) tf_listener_.reset(new tf2_ros::TransformListener(tf_buffer_, nh));
-  status_sub_ = nh.subscribe<kinect_vo_msgs::VoStatus>("vo/status", 10, [this](const kinect_vo_msgs::VoStatusConstPtr& s) {
-    const bool tracked = s->state == kinect_vo_msgs::VoStatus::TRACKING || s->state == kinect_vo_msgs::VoStatus::STATIC ||
-                         s->state == kinect_vo_msgs::VoStatus::RECOVERED;
-    gate_.statusArrived(static_cast<int64_t>(s->header.stamp.toNSec()), tracked);
-  });
+  status_sub_ =
+      nh.subscribe<kinect_vo_msgs::VoStatus>("vo/status", 10, [this](const kinect_vo_msgs::VoStatusConstPtr& s) {
+        const bool tracked = s->state == kinect_vo_msgs::VoStatus::TRACKING ||
+                             s->state == kinect_vo_msgs::VoStatus::STATIC ||
+                             s->state == kinect_vo_msgs::VoStatus::RECOVERED;
+        gate_.statusArrived(static_cast<int64_t>(s->header.stamp.toNSec()), tracked);
+      });
   if (!map_topic_.empty())
     map_sub_ = nh.subscribe<std_msgs::Header>(map_topic_, 10, [this](const std_msgs::HeaderConstPtr& h) {
       gate_.mapTook(static_cast<int64_t>(h->stamp.toNSec()));
@@ -94,7 +96,8 @@ bool LockstepLink::waitForGraph(const std::string& camera_frame, const std::atom
     ros::WallDuration(0.05).sleep();
   }
   if (!missing.empty() && !stop && ros::ok())
-    ROS_WARN("%s: lock-step: still no %s after %.0f s: starting anyway", name_.c_str(), missing.c_str(), startup_timeout_);
+    ROS_WARN("%s: lock-step: still no %s after %.0f s: starting anyway", name_.c_str(), missing.c_str(),
+             startup_timeout_);
   tf_listener_.reset();
   // Without anyone acknowledging frames, a map cannot be waited for.
   const bool map_acknowledges = map_sub_ && map_sub_.getNumPublishers() > 0;
@@ -110,13 +113,13 @@ void LockstepLink::waitThrough(int index, const ros::Time& stamp) {
   if (outcome != LockstepGate::Outcome::kNoStatus && outcome != LockstepGate::Outcome::kNoMap) return;
   const bool status = outcome == LockstepGate::Outcome::kNoStatus;
   ++(status ? no_status_ : no_map_);
-  ROS_WARN_THROTTLE(5.0, "%s: lock-step: frame %d (%.6f s) got no %s in %.1f s: publishing the next one",
-                    name_.c_str(), index, stamp.toSec(), status ? "status" : "map acknowledgement", timeout_);
+  ROS_WARN_THROTTLE(5.0, "%s: lock-step: frame %d (%.6f s) got no %s in %.1f s: publishing the next one", name_.c_str(),
+                    index, stamp.toSec(), status ? "status" : "map acknowledgement", timeout_);
 }
 
 std::string LockstepLink::summary() const {
-  return "lock-step: " + std::to_string(no_status_) + " frames timed out without a status, " +
-         std::to_string(no_map_) + " without the map's acknowledgement";
+  return "lock-step: " + std::to_string(no_status_) + " frames timed out without a status, " + std::to_string(no_map_) +
+         " without the map's acknowledgement";
 }
 
 }  // namespace kinect_vo

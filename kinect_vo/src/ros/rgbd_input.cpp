@@ -46,11 +46,11 @@ void RgbdInput::setWanted(bool wanted) {
       rgb_sub_.subscribe(nh_, rgb_topic_, queue_size_, hints);
       depth_sub_.subscribe(nh_, depth_topic_, queue_size_, hints);
     }
-    info_sub_ = nh_.subscribe<sensor_msgs::CameraInfo>(info_topic_, 1,
-                                                       [this](const sensor_msgs::CameraInfoConstPtr& info) {
-                                                         std::lock_guard<std::mutex> lock(info_mutex_);
-                                                         info_ = info;
-                                                       });
+    info_sub_ =
+        nh_.subscribe<sensor_msgs::CameraInfo>(info_topic_, 1, [this](const sensor_msgs::CameraInfoConstPtr& info) {
+          std::lock_guard<std::mutex> lock(info_mutex_);
+          info_ = info;
+        });
     last_input_wall_ = ros::WallTime::now().toSec();
   } else {
     rgb_sub_.unsubscribe();

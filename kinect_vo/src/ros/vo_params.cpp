@@ -14,11 +14,20 @@ namespace {
 // A parameter's value as a schema value; false for arrays, structs and the other XmlRpc types.
 bool toVoValue(XmlRpc::XmlRpcValue& value, VoValue& out) {
   switch (value.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean: out = static_cast<bool>(value); return true;
-    case XmlRpc::XmlRpcValue::TypeInt: out = static_cast<std::int64_t>(static_cast<int>(value)); return true;
-    case XmlRpc::XmlRpcValue::TypeDouble: out = static_cast<double>(value); return true;
-    case XmlRpc::XmlRpcValue::TypeString: out = static_cast<std::string>(value); return true;
-    default: return false;
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      out = static_cast<bool>(value);
+      return true;
+    case XmlRpc::XmlRpcValue::TypeInt:
+      out = static_cast<std::int64_t>(static_cast<int>(value));
+      return true;
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      out = static_cast<double>(value);
+      return true;
+    case XmlRpc::XmlRpcValue::TypeString:
+      out = static_cast<std::string>(value);
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -111,7 +120,8 @@ std::string applyReconfigure(const dynamic_reconfigure::Config& values, VoConfig
 
 void toReconfigure(const VoConfig& config, dynamic_reconfigure::Config& values) {
   for (auto& p : values.bools)
-    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kBool) p.value = std::get<bool>(key->get(config));
+    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kBool)
+      p.value = std::get<bool>(key->get(config));
   for (auto& p : values.ints) {
     const VoKey* key = findLiveVoKey(p.name);
     if (!key) continue;
@@ -124,9 +134,11 @@ void toReconfigure(const VoConfig& config, dynamic_reconfigure::Config& values) 
     }
   }
   for (auto& p : values.doubles)
-    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kReal) p.value = std::get<double>(key->get(config));
+    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kReal)
+      p.value = std::get<double>(key->get(config));
   for (auto& p : values.strs)
-    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kChoice) p.value = std::get<std::string>(key->get(config));
+    if (const VoKey* key = findLiveVoKey(p.name); key && key->type == VoType::kChoice)
+      p.value = std::get<std::string>(key->get(config));
 }
 
 }  // namespace kinect_vo

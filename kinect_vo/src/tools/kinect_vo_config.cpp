@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 
 #include "kinect_vo/vo_config.h"
 #include "kinect_vo/vo_schema.h"
@@ -32,8 +32,10 @@ bool readText(const std::string& path, std::string& text) {
 bool writeText(const std::string& path, const std::string& text) {
   // The project's one writer: a temporary file beside the target, flushed and renamed over it.
   const std::string error = octomap_sink::writeFileAtomically(path, text);
-  if (!error.empty()) std::cerr << "kinect_vo_config: cannot write " << path << ": " << error << "\n";
-  else std::cout << "wrote " << path << "\n";
+  if (!error.empty())
+    std::cerr << "kinect_vo_config: cannot write " << path << ": " << error << "\n";
+  else
+    std::cout << "wrote " << path << "\n";
   return error.empty();
 }
 

@@ -133,8 +133,8 @@ void timeDatabase(const std::vector<kinect_vo::BowVector>& pool, const std::vect
     }
   }
   std::cout << "| " << label << " | " << size << " | " << std::fixed << std::setprecision(3) << percentile(ms, 0.5)
-            << " | " << percentile(ms, 0.95) << " | " << percentile(ms, 1.0) << " | " << percentile(cpu_ms, 0.5) << " | "
-            << percentile(cpu_ms, 0.95) << " | " << percentile(cpu_ms, 1.0) << " |\n";
+            << " | " << percentile(ms, 0.95) << " | " << percentile(ms, 1.0) << " | " << percentile(cpu_ms, 0.5)
+            << " | " << percentile(cpu_ms, 0.95) << " | " << percentile(cpu_ms, 1.0) << " |\n";
   if (returned == 0) std::cout << "(no query returned a candidate)\n";
 }
 
@@ -171,7 +171,8 @@ int main(int argc, char** argv) {
       sizes.clear();
       std::stringstream s(argv[++i]);
       std::string item;
-      while (std::getline(s, item, ',')) sizes.push_back(static_cast<std::size_t>(std::max(1L, std::atol(item.c_str()))));
+      while (std::getline(s, item, ','))
+        sizes.push_back(static_cast<std::size_t>(std::max(1L, std::atol(item.c_str()))));
     } else {
       std::cerr << "kinect_vo_loop_index_bench: unknown option or missing value: " << a << "\n" << kUsage;
       return 2;
@@ -202,8 +203,10 @@ int main(int argc, char** argv) {
     problem = dataset.open(dataset_dir);
     GroundTruth gt;
     if (problem.empty()) {
-      if (dataset.info().groundtruth.empty()) problem = dataset_dir + ": dataset.yaml names no ground truth";
-      else problem = readGroundTruth(dataset_dir + "/" + dataset.info().groundtruth, gt);
+      if (dataset.info().groundtruth.empty())
+        problem = dataset_dir + ": dataset.yaml names no ground truth";
+      else
+        problem = readGroundTruth(dataset_dir + "/" + dataset.info().groundtruth, gt);
     }
     if (!problem.empty()) {
       std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
@@ -245,9 +248,9 @@ int main(int argc, char** argv) {
       }
       if (!positives[q].empty()) ++with_positive;
     }
-    std::cout << "dataset " << dataset_dir << ": " << keyframes.size() << " keyframes (every " << every
-              << " frames), " << with_positive << " with a ground-truth revisit (> " << min_gap << " s apart, <= "
-              << max_distance << " m, <= " << max_angle_deg << " deg)\n";
+    std::cout << "dataset " << dataset_dir << ": " << keyframes.size() << " keyframes (every " << every << " frames), "
+              << with_positive << " with a ground-truth revisit (> " << min_gap << " s apart, <= " << max_distance
+              << " m, <= " << max_angle_deg << " deg)\n";
     std::cout << "BoW transform per keyframe: median " << std::fixed << std::setprecision(3)
               << percentile(transform_ms, 0.5) << " ms, max " << percentile(transform_ms, 1.0) << " ms\n\n";
 
@@ -267,19 +270,21 @@ int main(int argc, char** argv) {
       for (double threshold : thresholds) {
         p.min_normalised_score = threshold;
         kinect_vo::LoopIndex index;
-        std::size_t answered = 0, top1_correct = 0, returned = 0, returned_correct = 0, top3_hit = 0, false_no_revisit = 0;
+        std::size_t answered = 0, top1_correct = 0, returned = 0, returned_correct = 0, top3_hit = 0,
+                    false_no_revisit = 0;
         for (std::size_t q = 0; q < keyframes.size(); ++q) {
           const Clock::time_point t0 = Clock::now();
           const auto candidates = index.query(keyframes[q].bow, keyframes[q].stamp, p);
-          if (threshold == 0.0) query_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          if (threshold == 0.0)
+            query_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
           index.add(static_cast<std::int64_t>(q), keyframes[q].stamp, keyframes[q].bow);
           if (candidates.empty()) continue;
           ++answered;
           if (threshold == 0.0 && grouping == 0 && positives[q].count(id_of.at(candidates[0].stamp)) == 0) {
             // How far off a wrong best candidate is: a near miss of the 0.5 m / 30 deg criterion, or another place.
             const Eigen::Isometry3d rel = keyframes[id_of.at(candidates[0].stamp)].pose.inverse() * keyframes[q].pose;
-            wrong_top1 << " " << std::setprecision(2) << rel.translation().norm() << " m/"
-                       << std::setprecision(0) << Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI << " deg";
+            wrong_top1 << " " << std::setprecision(2) << rel.translation().norm() << " m/" << std::setprecision(0)
+                       << Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI << " deg";
           }
           bool any = false;
           for (std::size_t c = 0; c < candidates.size(); ++c) {
@@ -294,14 +299,20 @@ int main(int argc, char** argv) {
           }
           if (any) ++top3_hit;
         }
-        const auto ratio = [](std::size_t a, std::size_t b) { return b == 0 ? std::string("-") : std::to_string(100.0 * a / b).substr(0, 5) + " %"; };
-        std::cout << "| " << std::setprecision(1) << threshold << " | " << answered << " | " << ratio(top1_correct, answered)
-                  << " | " << ratio(top1_correct, with_positive) << " | " << ratio(returned_correct, returned) << " | "
-                  << ratio(top3_hit, with_positive) << " | " << false_no_revisit << " |\n";
+        const auto ratio = [](std::size_t a, std::size_t b) {
+          return b == 0 ? std::string("-") : std::to_string(100.0 * a / b).substr(0, 5) + " %";
+        };
+        std::cout << "| " << std::setprecision(1) << threshold << " | " << answered << " | "
+                  << ratio(top1_correct, answered) << " | " << ratio(top1_correct, with_positive) << " | "
+                  << ratio(returned_correct, returned) << " | " << ratio(top3_hit, with_positive) << " | "
+                  << false_no_revisit << " |\n";
       }
-      if (grouping == 0) std::cout << "\nwrong best candidates at threshold 0 (distance/angle to the query):" << wrong_top1.str() << "\n";
-      std::cout << "\nquery per keyframe (database of up to " << keyframes.size() << "): median " << std::setprecision(3)
-                << percentile(query_ms, 0.5) << " ms, max " << percentile(query_ms, 1.0) << " ms\n\n";
+      if (grouping == 0)
+        std::cout << "\nwrong best candidates at threshold 0 (distance/angle to the query):" << wrong_top1.str()
+                  << "\n";
+      std::cout << "\nquery per keyframe (database of up to " << keyframes.size() << "): median "
+                << std::setprecision(3) << percentile(query_ms, 0.5) << " ms, max " << percentile(query_ms, 1.0)
+                << " ms\n\n";
     }
   }
 
@@ -323,7 +334,8 @@ int main(int argc, char** argv) {
   kinect_vo::LoopQueryParams timing = params;
   timing.min_age_s = 0.0;
   timing.min_predecessor_score = 0.0;
-  std::cout << "| database | keyframes | query median [ms] | p95 [ms] | max [ms] | CPU median [ms] | CPU p95 [ms] | CPU max [ms] |\n"
+  std::cout << "| database | keyframes | query median [ms] | p95 [ms] | max [ms] | CPU median [ms] | CPU p95 [ms] | "
+               "CPU max [ms] |\n"
                "|---|---|---|---|---|---|---|---|\n";
   for (std::size_t size : sizes) {
     if (!real.empty()) timeDatabase(real, real, size, timing, "real keyframes repeated");

@@ -102,7 +102,8 @@ int main(int argc, char** argv) {
   params.restart_when_stamps_go_back = false;  // the dataset's order is the truth (see TrackerParams)
   // The record keeps every frame of the run (the graph's cap guards a node that runs for days).
   const std::size_t frames = dataset.size() * static_cast<std::size_t>(opt.loops);
-  params.trajectory_max_poses = static_cast<int>(std::min<std::size_t>(std::max<std::size_t>(frames, 1000000), 1u << 30));
+  params.trajectory_max_poses =
+      static_cast<int>(std::min<std::size_t>(std::max<std::size_t>(frames, 1000000), 1u << 30));
   const bool quiet = opt.quiet;
   Tracker tracker(config, params, [quiet](Tracker::Severity severity, const std::string& text) {
     if (severity != Tracker::Severity::kInfo || !quiet) std::cerr << "kinect_vo_offline: " << text << "\n";

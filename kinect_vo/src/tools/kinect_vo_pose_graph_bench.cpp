@@ -49,8 +49,9 @@ int main(int argc, char** argv) {
   kinect_vo::Information6 information = kinect_vo::Information6::Zero();
   information.diagonal() << 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t),
       1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r);
-  std::printf("| keyframes | edges | loops | RMS error before [m] | after [m] | wrong loops rejected | CPU [ms] | "
-              "wall [ms] |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| keyframes | edges | loops | RMS error before [m] | after [m] | wrong loops rejected | CPU [ms] | "
+      "wall [ms] |\n|---|---|---|---|---|---|---|---|\n");
   for (int n : sizes) {
     const int per_lap = std::min(per_lap_max, n / 3);
     if (per_lap < 20) continue;

@@ -57,14 +57,25 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
     try {
-      if (a == "--dataset" && has_value) dataset_dir = argv[++i];
-      else if (a == "--out" && has_value) out = argv[++i];
-      else if (a == "--frames" && has_value) max_frames = std::stol(argv[++i]);
-      else if (a == "--threads" && has_value) threads = std::stoi(argv[++i]);
-      else if (a == "--registration" && has_value) registration = argv[++i];
-      else if (a == "--method" && has_value) method = argv[++i];
-      else if (a == "-h" || a == "--help") { std::cout << kUsage; return 0; }
-      else { std::cerr << "kinect_vo_rgbd_odometry_bench: bad argument " << a << "\n" << kUsage; return 2; }
+      if (a == "--dataset" && has_value)
+        dataset_dir = argv[++i];
+      else if (a == "--out" && has_value)
+        out = argv[++i];
+      else if (a == "--frames" && has_value)
+        max_frames = std::stol(argv[++i]);
+      else if (a == "--threads" && has_value)
+        threads = std::stoi(argv[++i]);
+      else if (a == "--registration" && has_value)
+        registration = argv[++i];
+      else if (a == "--method" && has_value)
+        method = argv[++i];
+      else if (a == "-h" || a == "--help") {
+        std::cout << kUsage;
+        return 0;
+      } else {
+        std::cerr << "kinect_vo_rgbd_odometry_bench: bad argument " << a << "\n" << kUsage;
+        return 2;
+      }
     } catch (const std::exception&) {
       std::cerr << "kinect_vo_rgbd_odometry_bench: " << a << " needs a number\n";
       return 2;
@@ -82,8 +93,8 @@ int main(int argc, char** argv) {
   }
 
   kinect_vo::TumDataset dataset;
-  std::string error = dataset.open(dataset_dir, registration == "off" ? kinect_vo::RegistrationMode::kOff
-                                                                      : kinect_vo::RegistrationMode::kAuto);
+  std::string error = dataset.open(
+      dataset_dir, registration == "off" ? kinect_vo::RegistrationMode::kOff : kinect_vo::RegistrationMode::kAuto);
   if (!error.empty()) {
     std::cerr << "kinect_vo_rgbd_odometry_bench: " << error << "\n";
     return 2;
@@ -105,8 +116,8 @@ int main(int argc, char** argv) {
     depth[i] = frame.depth;
     stamps[i] = frame.stamp;
     if (camera_matrix.empty())
-      camera_matrix = (cv::Mat_<float>(3, 3) << frame.camera.fx, 0, frame.camera.cx, 0, frame.camera.fy,
-                       frame.camera.cy, 0, 0, 1);
+      camera_matrix =
+          (cv::Mat_<float>(3, 3) << frame.camera.fx, 0, frame.camera.cx, 0, frame.camera.fy, frame.camera.cy, 0, 0, 1);
   }
   if (camera_matrix.empty()) {
     std::cerr << "kinect_vo_rgbd_odometry_bench: no readable frame\n";
@@ -118,8 +129,10 @@ int main(int argc, char** argv) {
   const bool icp = method == "rgbd_icp";
   const std::string method_name = icp ? "RgbdICPOdometry" : "RgbdOdometry";
   cv::Ptr<cv::rgbd::Odometry> odometry;
-  if (icp) odometry = cv::rgbd::RgbdICPOdometry::create(camera_matrix);
-  else odometry = cv::rgbd::RgbdOdometry::create(camera_matrix);
+  if (icp)
+    odometry = cv::rgbd::RgbdICPOdometry::create(camera_matrix);
+  else
+    odometry = cv::rgbd::RgbdOdometry::create(camera_matrix);
   std::ofstream trajectory(out + "/trajectory.txt");
   trajectory << "# OpenCV " << method_name << " on " << dataset.info().name << ": t tx ty tz qx qy qz qw\n"
              << std::fixed;
@@ -137,16 +150,18 @@ int main(int argc, char** argv) {
       const bool ok = odometry->compute(current, previous, previous_T_current);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
       cpu_ms.push_back(processCpuMs() - cpu_start);
-      if (ok) world_T_camera = world_T_camera * previous_T_current;
-      else ++failures;  // the pose is held
+      if (ok)
+        world_T_camera = world_T_camera * previous_T_current;
+      else
+        ++failures;  // the pose is held
     } else {
       odometry->prepareFrameCache(current, cv::rgbd::OdometryFrame::CACHE_ALL);
     }
     Eigen::Matrix4d t;
     cv::cv2eigen(world_T_camera, t);
     const Eigen::Quaterniond q(t.block<3, 3>(0, 0));
-    trajectory << std::setprecision(6) << stamps[i] << std::setprecision(7) << " " << t(0, 3) << " " << t(1, 3)
-               << " " << t(2, 3) << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
+    trajectory << std::setprecision(6) << stamps[i] << std::setprecision(7) << " " << t(0, 3) << " " << t(1, 3) << " "
+               << t(2, 3) << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
     previous = current;
   }
   double total_ms = 0.0;
@@ -155,12 +170,13 @@ int main(int argc, char** argv) {
   summary << std::fixed << std::setprecision(3) << "{\n  \"method\": \"OpenCV " << method_name << " " << CV_VERSION
           << "\",\n  \"dataset\": \"" << dataset.info().name << "\",\n  \"frames\": " << ms.size()
           << ",\n  \"unreadable\": " << unreadable << ",\n  \"failures\": " << failures
-          << ",\n  \"threads\": " << cv::getNumThreads() << ",\n  \"fps\": "
-          << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0) << ",\n  \"ms_median\": " << percentile(ms, 50)
-          << ",\n  \"ms_p95\": " << percentile(ms, 95) << ",\n  \"cpu_ms_median\": " << percentile(cpu_ms, 50)
-          << ",\n  \"cpu_ms_p95\": " << percentile(cpu_ms, 95) << "\n}\n";
+          << ",\n  \"threads\": " << cv::getNumThreads()
+          << ",\n  \"fps\": " << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0)
+          << ",\n  \"ms_median\": " << percentile(ms, 50) << ",\n  \"ms_p95\": " << percentile(ms, 95)
+          << ",\n  \"cpu_ms_median\": " << percentile(cpu_ms, 50) << ",\n  \"cpu_ms_p95\": " << percentile(cpu_ms, 95)
+          << "\n}\n";
   std::cout << "kinect_vo_rgbd_odometry_bench: " << method_name << ", " << ms.size() << " frames, " << failures
-            << " failed, " << std::fixed << std::setprecision(1)
-            << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0) << " fps\n";
+            << " failed, " << std::fixed << std::setprecision(1) << (total_ms > 0 ? ms.size() * 1000.0 / total_ms : 0.0)
+            << " fps\n";
   return 0;
 }

@@ -92,8 +92,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (config.features.detector != kinect_vo::DetectorType::kOrb) {
-    std::cerr << "kinect_vo_train_vocabulary: the vocabulary is for ORB descriptors; preset '" << preset
-              << "' uses " << kinect_vo::toString(config.features.detector) << "\n";
+    std::cerr << "kinect_vo_train_vocabulary: the vocabulary is for ORB descriptors; preset '" << preset << "' uses "
+              << kinect_vo::toString(config.features.detector) << "\n";
     return 2;
   }
 

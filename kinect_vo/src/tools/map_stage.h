@@ -11,7 +11,7 @@
 
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/occupancy_map.h>
 
 #include "kinect_vo/tracking_types.h"
 

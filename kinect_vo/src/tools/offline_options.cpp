@@ -51,23 +51,31 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
     };
     std::string v;
     try {
-      if (a == "--dataset") { if (!value(o.dataset)) return false; }
-      else if (a == "--out") { if (!value(o.out)) return false; }
-      else if (a == "--config") { if (!value(o.config)) return false; }
-      else if (a == "--preset") { if (!value(o.preset)) return false; }
-      else if (a == "--urdf") { if (!value(o.urdf)) return false; }
-      else if (a == "--base-frame") { if (!value(o.base_frame)) return false; }
-      else if (a == "--camera-frame") { if (!value(o.camera_frame)) return false; }
-      else if (a == "--seed") { if (!value(v)) return false; o.seed = std::stol(v); }
-      else if (a == "--frames") {
+      if (a == "--dataset") {
+        if (!value(o.dataset)) return false;
+      } else if (a == "--out") {
+        if (!value(o.out)) return false;
+      } else if (a == "--config") {
+        if (!value(o.config)) return false;
+      } else if (a == "--preset") {
+        if (!value(o.preset)) return false;
+      } else if (a == "--urdf") {
+        if (!value(o.urdf)) return false;
+      } else if (a == "--base-frame") {
+        if (!value(o.base_frame)) return false;
+      } else if (a == "--camera-frame") {
+        if (!value(o.camera_frame)) return false;
+      } else if (a == "--seed") {
+        if (!value(v)) return false;
+        o.seed = std::stol(v);
+      } else if (a == "--frames") {
         if (!value(v)) return false;
         o.max_frames = std::stol(v);
         if (o.max_frames < 1) {
           error = "--frames takes a count >= 1";
           return false;
         }
-      }
-      else if (a == "--inject-failure") {
+      } else if (a == "--inject-failure") {
         if (!value(v)) return false;
         const std::size_t colon = v.find(':');
         o.inject_stage = v.substr(0, colon);
@@ -76,53 +84,58 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
           return false;
         }
         o.inject_frame = std::stol(v.substr(colon + 1));
-      }
-      else if (a == "--threads") { if (!value(v)) return false; o.threads = std::stoi(v); }
-      else if (a == "--loops") {
+      } else if (a == "--threads") {
+        if (!value(v)) return false;
+        o.threads = std::stoi(v);
+      } else if (a == "--loops") {
         if (!value(v)) return false;
         o.loops = std::stoi(v);
         if (o.loops < 1 || o.loops > 100000) {
           error = "--loops takes a count 1 .. 100000";
           return false;
         }
-      }
-      else if (a == "--realtime") {
+      } else if (a == "--realtime") {
         if (!value(v)) return false;
         o.realtime_hz = std::stod(v);
         if (!(o.realtime_hz > 0.0 && o.realtime_hz <= 1000.0)) {
           error = "--realtime takes a rate in Hz (0 < rate <= 1000)";
           return false;
         }
-      }
-      else if (a == "--registration") {
+      } else if (a == "--registration") {
         if (!value(o.registration)) return false;
         if (o.registration != "auto" && o.registration != "off") {
           error = "--registration takes auto or off";
           return false;
         }
-      }
-      else if (a == "--map-resolution") {
+      } else if (a == "--map-resolution") {
         if (!value(v)) return false;
         o.map_resolution = std::stod(v);
         if (!(o.map_resolution >= 0.01 && o.map_resolution <= 10.0)) {
           error = "--map-resolution takes a voxel edge in metres (0.01 .. 10)";
           return false;
         }
-      }
-      else if (a == "--rss-every") {
+      } else if (a == "--rss-every") {
         if (!value(v)) return false;
         o.rss_every = std::stol(v);
         if (o.rss_every < 1) {
           error = "--rss-every takes a count >= 1";
           return false;
         }
+      } else if (a == "--no-map")
+        o.map = false;
+      else if (a == "--sequential")
+        o.sequential = true;
+      else if (a == "--preload")
+        o.preload = true;
+      else if (a == "--quiet")
+        o.quiet = true;
+      else if (a == "-h" || a == "--help") {
+        error = "help";
+        return false;
+      } else {
+        error = "unknown option " + a;
+        return false;
       }
-      else if (a == "--no-map") o.map = false;
-      else if (a == "--sequential") o.sequential = true;
-      else if (a == "--preload") o.preload = true;
-      else if (a == "--quiet") o.quiet = true;
-      else if (a == "-h" || a == "--help") { error = "help"; return false; }
-      else { error = "unknown option " + a; return false; }
     } catch (const std::exception&) {
       error = a + " needs a number, got '" + v + "'";
       return false;

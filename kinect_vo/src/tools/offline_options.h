@@ -22,9 +22,9 @@ struct Options {
   long rss_every = 100;
   bool preload = false;
   bool quiet = false;
-  std::string urdf;                         // URDF file for the camera mount; empty: planarMountFromParams
+  std::string urdf;  // URDF file for the camera mount; empty: planarMountFromParams
   std::string base_frame = "base_footprint";
-  std::string camera_frame;                 // empty: the URDF's *rgb_optical_frame link
+  std::string camera_frame;  // empty: the URDF's *rgb_optical_frame link
   std::string inject_stage;  // "motion" or "map": that stage throws at frame inject_frame (tests only)
   long inject_frame = -1;
 };

@@ -10,7 +10,7 @@
 #include <iostream>
 #include <sstream>
 
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 
 #include "percentile.h"
 
@@ -28,10 +28,14 @@ double peakRssMb() {
 std::string jsonEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += c;
-    else if (c == '\n') out += "\\n";
-    else if (static_cast<unsigned char>(c) < 0x20) out += ' ';
-    else out += c;
+    if (c == '"' || c == '\\')
+      out += '\\', out += c;
+    else if (c == '\n')
+      out += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20)
+      out += ' ';
+    else
+      out += c;
   }
   return out;
 }
@@ -82,8 +86,13 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
       // After a stage failed, frames without a result were never processed, not dropped for being late.
       const bool stopped = !was_skipped && !run.error.empty();
       (was_skipped ? skipped : stopped ? not_processed : dropped) += 1;
-      frames_csv << (was_skipped ? "SKIPPED," : stopped ? "STOPPED," : "DROPPED,")
-                 << csvField(was_skipped ? rec.error : stopped ? run.error : "a stage was busy") << ",0,0,0,0,0,0,0";
+      frames_csv << (was_skipped ? "SKIPPED,"
+                     : stopped   ? "STOPPED,"
+                                 : "DROPPED,")
+                 << csvField(was_skipped ? rec.error
+                             : stopped   ? run.error
+                                         : "a stage was busy")
+                 << ",0,0,0,0,0,0,0";
       for (int s = 0; s < kStageCount; ++s) frames_csv << ",0";
       frames_csv << ",0," << std::setprecision(3) << run.load_ms[i] << ",0,0,0,0,0\n";
       continue;
@@ -99,9 +108,9 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
     if ((r.state == TrackingState::kLost || r.state == TrackingState::kRejected) && !opt.quiet)
       std::cerr << "kinect_vo_offline: frame " << i << " " << toString(r.state) << ": " << r.reason << "\n";
 
-    frames_csv << toString(r.state) << "," << csvField(r.reason) << "," << r.features << ","
-               << r.model_size << "," << r.matches << "," << r.inliers << "," << r.iterations << ","
-               << (r.clahe_applied ? 1 : 0) << "," << std::setprecision(4) << r.mask_fraction << std::setprecision(3);
+    frames_csv << toString(r.state) << "," << csvField(r.reason) << "," << r.features << "," << r.model_size << ","
+               << r.matches << "," << r.inliers << "," << r.iterations << "," << (r.clahe_applied ? 1 : 0) << ","
+               << std::setprecision(4) << r.mask_fraction << std::setprecision(3);
     for (int s = 0; s < kStageCount; ++s) frames_csv << "," << r.stage_ms[s];
     frames_csv << "," << frame_vo_ms << "," << run.load_ms[i] << "," << rec.latency_ms << "," << rec.map_ms << ","
                << rec.cpu_frontend_ms << "," << rec.cpu_estimator_ms << "," << rec.cpu_map_ms << "\n";
@@ -115,8 +124,8 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
   // The dataset's name comes from its dataset.yaml: formatTumTrajectory keeps control characters out.
   comment << "kinect_vo " << config.name << " on " << dataset.info().name
           << ": t tx ty tz qx qy qz qw (camera optical frame " << names.camera_frame << " in the fixed frame "
-          << names.fixed_frame << "; " << names.base_frame << " starts at its origin, mount from "
-          << names.mount_source << ")";
+          << names.fixed_frame << "; " << names.base_frame << " starts at its origin, mount from " << names.mount_source
+          << ")";
   if (run.trajectory_dropped > 0) comment << " (the oldest " << run.trajectory_dropped << " poses dropped)";
   std::ofstream(opt.out + "/trajectory.txt") << formatTumTrajectory(comment.str(), run.trajectory);
   written = static_cast<int>(run.trajectory.size());
@@ -141,7 +150,8 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
   const std::vector<double>& insert_ms = map_stage ? map_stage->insertMs() : no_inserts;
   std::ofstream summary(opt.out + "/summary.json");
   summary << std::fixed << std::setprecision(3);
-  summary << "{\n  \"dataset\": \"" << jsonEscape(octomap_sink::withoutControlCharacters(dataset.info().name)) << "\",\n"
+  summary << "{\n  \"dataset\": \"" << jsonEscape(octomap_sink::withoutControlCharacters(dataset.info().name))
+          << "\",\n"
           << "  \"error\": \"" << jsonEscape(run.error) << "\",\n"
           << "  \"config\": \"" << jsonEscape(config.name) << "\",\n"
           << "  \"ransac_seed\": " << config.ransac.seed << ",\n"
@@ -149,8 +159,8 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
           << "  \"depth_to_rgb\": {\"applied\": " << (dataset.registersDepth() ? "true" : "false")
           << ", \"scale\": " << std::setprecision(4) << dataset.registration().scale
           << ", \"shift_u\": " << dataset.registration().shift_u << ", \"shift_v\": " << dataset.registration().shift_v
-          << "},\n" << std::setprecision(3)
-          << "  \"preload\": " << (opt.preload ? "true" : "false") << ",\n"
+          << "},\n"
+          << std::setprecision(3) << "  \"preload\": " << (opt.preload ? "true" : "false") << ",\n"
           << "  \"mode\": \"" << (opt.sequential ? "sequential" : "staged") << "\",\n"
           << "  \"frames_in\": " << total << ",\n"
           << "  \"frames_processed\": " << processed << ",\n"
@@ -180,8 +190,8 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
           << "  \"map_memory_mb\": " << (map_stage ? map_stage->map().memoryUsage() / (1024.0 * 1024.0) : 0.0) << ",\n"
           << "  \"map_file\": \"" << (map_stage && map_error.empty() ? "map.bt" : "") << "\",\n"
           << "  \"fps\": " << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << ",\n"
-          << "  \"fps_with_decoding\": "
-          << (opt.preload ? 0.0 : (run.wall_s > 0 ? processed / run.wall_s : 0.0)) << ",\n"
+          << "  \"fps_with_decoding\": " << (opt.preload ? 0.0 : (run.wall_s > 0 ? processed / run.wall_s : 0.0))
+          << ",\n"
           << "  \"wall_s\": " << run.wall_s << ",\n"
           << "  \"vo_ms_median\": " << percentile(vo_ms, 50) << ",\n"
           << "  \"vo_ms_p95\": " << percentile(vo_ms, 95) << ",\n"
@@ -197,8 +207,7 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
   summary << "},\n  \"stage_ms_p95\": {";
   for (int s = 0; s < kStageCount; ++s)
     summary << (s ? ", " : "") << "\"" << stageName(s) << "\": " << percentile(stage_ms[s], 95);
-  summary << "},\n  \"rss_mb_end\": " << run.rss.back().rss_mb << ",\n  \"peak_rss_mb\": " << peakRssMb()
-          << "\n}\n";
+  summary << "},\n  \"rss_mb_end\": " << run.rss.back().rss_mb << ",\n  \"peak_rss_mb\": " << peakRssMb() << "\n}\n";
   summary.close();
   std::ofstream(opt.out + "/config_effective.yaml") << toYaml(config);
 

@@ -129,8 +129,10 @@ RunOutcome run(const Options& opt, const TumDataset& dataset, Tracker tracker, M
       const std::size_t source = i % per_loop;
       if (opt.preload) {
         error = preload_errors[source];
-        if (opt.loops > 1) frame = preloaded[source];  // shares the pixels; nothing downstream writes them
-        else frame = std::move(preloaded[source]);     // free the preloaded copy as we go
+        if (opt.loops > 1)
+          frame = preloaded[source];  // shares the pixels; nothing downstream writes them
+        else
+          frame = std::move(preloaded[source]);  // free the preloaded copy as we go
       } else {
         error = dataset.load(source, frame);
         out.load_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - load_start).count();
@@ -195,8 +197,8 @@ RunOutcome run(const Options& opt, const TumDataset& dataset, Tracker tracker, M
     ++next;
   }
   out.trajectory_dropped = used.trajectoryDropped();
-  out.rss.push_back({static_cast<std::int64_t>(total) - 1, out.wall_s, currentRssMb(), out.landmarks,
-                     out.map_poses, true});
+  out.rss.push_back(
+      {static_cast<std::int64_t>(total) - 1, out.wall_s, currentRssMb(), out.landmarks, out.map_poses, true});
   return out;
 }
 

@@ -38,11 +38,11 @@ struct RunOutcome {
   std::vector<FrameRecord> records;  // one per input frame (loops included)
   std::vector<double> load_ms;       // decoding time per input frame [ms]
   std::vector<RssSample> rss;
-  std::string error;                 // empty, or "stopped: <why>" when a stage failed
+  std::string error;  // empty, or "stopped: <why>" when a stage failed
   double wall_s = 0.0;
-  PipelineCounts counts;             // zero in sequential mode
+  PipelineCounts counts;  // zero in sequential mode
   std::size_t landmarks = 0, map_poses = 0;
-  std::vector<TumPose> trajectory;   // the tracker's record (fixed_T_camera)
+  std::vector<TumPose> trajectory;  // the tracker's record (fixed_T_camera)
   std::uint64_t trajectory_dropped = 0;
 };
 

@@ -29,8 +29,8 @@ Eigen::Isometry3d perturbation(std::mt19937& rng, double sigma_t, double sigma_r
 
 Information6 information(double sigma_t, double sigma_r) {
   Information6 info = Information6::Zero();
-  info.diagonal() << 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t),
-      1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r);
+  info.diagonal() << 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_r * sigma_r),
+      1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r);
   return info;
 }
 
@@ -246,8 +246,9 @@ TEST(PoseGraph, G2oTextRoundTrips) {
 
 TEST(PoseGraph, MalformedG2oIsRefusedWithTheLine) {
   PoseGraph graph;
-  EXPECT_EQ(PoseGraph::fromG2o("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nVERTEX_SE3:QUAT 5 0 0 0 0 0 0 1\n", graph).substr(0, 7),
-            "line 2:");
+  EXPECT_EQ(
+      PoseGraph::fromG2o("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nVERTEX_SE3:QUAT 5 0 0 0 0 0 0 1\n", graph).substr(0, 7),
+      "line 2:");
   EXPECT_EQ(graph.nodeCount(), 0u);
   EXPECT_NE(PoseGraph::fromG2o("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 3\n", graph), "");
   EXPECT_NE(PoseGraph::fromG2o("VERTEX_SE3:QUAT 0 nan 0 0 0 0 0 1\n", graph), "");

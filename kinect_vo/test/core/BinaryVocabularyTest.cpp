@@ -193,7 +193,8 @@ TEST(BinaryVocabulary, RefusesCorruptFilesWithAReason) {
   const auto refused = [](const std::string& bytes, const std::string& reason_part) {
     BinaryVocabulary v;
     const std::string problem = v.parse(bytes);
-    EXPECT_NE(problem.find(reason_part), std::string::npos) << "got '" << problem << "', wanted '" << reason_part << "'";
+    EXPECT_NE(problem.find(reason_part), std::string::npos)
+        << "got '" << problem << "', wanted '" << reason_part << "'";
     EXPECT_TRUE(v.empty()) << "a refused file must leave the vocabulary as it was";
   };
   refused("", "truncated");

@@ -55,12 +55,12 @@ TEST(DatasetPlayback, PlaysInOrderWithOdometryAndReasons) {
   EXPECT_DOUBLE_EQ(item.stamp, 10.0);
   ASSERT_EQ(item.odometry.size(), 1u);  // 9.95 is due before the first frame
   ASSERT_TRUE(playback.next(item));
-  EXPECT_NE(item.error, "");             // missing colour: reported, playback goes on
+  EXPECT_NE(item.error, "");  // missing colour: reported, playback goes on
   EXPECT_DOUBLE_EQ(item.stamp, 10.1);
-  EXPECT_EQ(item.odometry.size(), 1u);   // 10.05: base poses go out even when the frame cannot
+  EXPECT_EQ(item.odometry.size(), 1u);  // 10.05: base poses go out even when the frame cannot
   ASSERT_TRUE(playback.next(item));
   EXPECT_EQ(item.error, "");
-  EXPECT_EQ(item.odometry.size(), 1u);   // 10.15; 10.25 comes after the last frame and is never due
+  EXPECT_EQ(item.odometry.size(), 1u);  // 10.15; 10.25 comes after the last frame and is never due
   EXPECT_FALSE(playback.next(item));
   EXPECT_EQ(playback.passes(), 1);
 }

@@ -18,8 +18,9 @@ RegistrationSample makeSample(const DepthToColourMapping& truth, int seed) {
     const float z = static_cast<float>(rng.uniform(0.8, 2.5));
     depth(cv::Rect(x, y, w, h)).setTo(z);
     auto to_colour = [&](double u, double v) {
-      return cv::Point(static_cast<int>(std::lround(truth.centre_u + (u - truth.centre_u) / truth.scale + truth.shift_u)),
-                       static_cast<int>(std::lround(truth.centre_v + (v - truth.centre_v) / truth.scale + truth.shift_v)));
+      return cv::Point(
+          static_cast<int>(std::lround(truth.centre_u + (u - truth.centre_u) / truth.scale + truth.shift_u)),
+          static_cast<int>(std::lround(truth.centre_v + (v - truth.centre_v) / truth.scale + truth.shift_v)));
     };
     cv::rectangle(colour, to_colour(x, y), to_colour(x + w - 1, y + h - 1), cv::Scalar::all(20 + 30 * k), cv::FILLED);
   }
@@ -58,8 +59,8 @@ TEST(DepthRegistration, AlreadyRegisteredDataIsNotMoved) {
 }
 
 TEST(DepthRegistration, FlatDepthHasNoEdgesToUse) {
-  std::vector<RegistrationSample> samples{{cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(50)),
-                                           cv::Mat(480, 640, CV_32FC1, cv::Scalar(2.0))}};
+  std::vector<RegistrationSample> samples{
+      {cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(50)), cv::Mat(480, 640, CV_32FC1, cv::Scalar(2.0))}};
   RegistrationEstimate estimate;
   EXPECT_NE(estimateDepthToColour(samples, 320, 240, estimate).find("too few"), std::string::npos);
 }

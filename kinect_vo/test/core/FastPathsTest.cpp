@@ -87,7 +87,8 @@ GuidedCase denseCase(int descriptor_bytes, int seed) {
     cv::Mat row = c.query.row(q);
     c.train.row(p * 3).copyTo(row);
     for (int flip = 0; flip < rng.uniform(0, 12); ++flip) row.at<uchar>(0, rng.uniform(0, descriptor_bytes)) ^= 1;
-    c.query_pixels.push_back(c.projected[p * 3] + Eigen::Vector2f(rng.uniform(-25.0f, 25.0f), rng.uniform(-25.0f, 25.0f)));
+    c.query_pixels.push_back(c.projected[p * 3] +
+                             Eigen::Vector2f(rng.uniform(-25.0f, 25.0f), rng.uniform(-25.0f, 25.0f)));
   }
   return c;
 }

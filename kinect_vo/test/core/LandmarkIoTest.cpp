@@ -50,8 +50,8 @@ std::string saveIdOf(const std::string& pcd) {
 
 // A binary PCD header of our layout with the given POINTS line and `body` after it; no save id.
 std::string pcdWith(const std::string& points_line, const std::string& body, const std::string& extra = "") {
-  return "VERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n" + extra +
-         points_line + "\nDATA binary\n" + body;
+  return "VERSION 0.7\nFIELDS x y z observations\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n" + extra + points_line +
+         "\nDATA binary\n" + body;
 }
 
 }  // namespace
@@ -103,8 +103,9 @@ TEST(LandmarkIo, RejectsTruncatedAndMismatchedFiles) {
   ASSERT_EQ(saveLandmarks(path, threeLandmarks()), "");
   const std::string id = saveIdOf(readAll(path));
   ASSERT_EQ(id.size(), 16u);
-  ASSERT_EQ(writeFileAtomically(descriptorPathFor(path), "KINECT_VO_DESCRIPTORS 2 2 32 " + id + "\n" +
-                                                              std::string(64, 'd')), "");
+  ASSERT_EQ(
+      writeFileAtomically(descriptorPathFor(path), "KINECT_VO_DESCRIPTORS 2 2 32 " + id + "\n" + std::string(64, 'd')),
+      "");
   EXPECT_NE(loadLandmarks(path, out).find("2 descriptors for 3"), std::string::npos);
   EXPECT_NE(loadLandmarks(dir + "/nothing.pcd", out), "");
 }
@@ -153,7 +154,8 @@ TEST(LandmarkIo, AbsurdCountsAreRefusedBeforeAnythingIsAllocated) {
   why = parseLandmarks(pcdWith("POINTS 0", "", "WIDTH 4294967296\nHEIGHT 4294967296\n"), desc, "x.pcd", out);
   EXPECT_NE(why.find("WIDTH x HEIGHT"), std::string::npos) << why;
   // Field sizes that would make a row wrap, or are not a C type.
-  EXPECT_NE(parseLandmarks("FIELDS x y z\nSIZE 4 4 4294967300\nTYPE F F F\nPOINTS 0\nDATA binary\n", desc, "x", out), "");
+  EXPECT_NE(parseLandmarks("FIELDS x y z\nSIZE 4 4 4294967300\nTYPE F F F\nPOINTS 0\nDATA binary\n", desc, "x", out),
+            "");
   EXPECT_NE(parseLandmarks("FIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nPOINTS 0\nDATA binary\n", desc, "x", out), "");
   // The descriptor file's counts too.
   const std::string one_point = pcdWith("POINTS 1", std::string(16, '\0'));
@@ -239,7 +241,8 @@ TEST(LandmarkIo, PcdFilesInterchangeWithPcl) {
 
     const std::string theirs = dir + (binary ? "/theirs_binary.pcd" : "/theirs_ascii.pcd");
     ASSERT_EQ(binary ? pcl::io::savePCDFileBinary(theirs, cloud) : pcl::io::savePCDFileASCII(theirs, cloud), 0);
-    ASSERT_EQ(writeFileAtomically(descriptorPathFor(theirs), "KINECT_VO_DESCRIPTORS 1 3 32\n" + std::string(96, 'd')), "");
+    ASSERT_EQ(writeFileAtomically(descriptorPathFor(theirs), "KINECT_VO_DESCRIPTORS 1 3 32\n" + std::string(96, 'd')),
+              "");
     SavedLandmarks loaded;
     ASSERT_EQ(loadLandmarks(theirs, loaded), "");
     ASSERT_EQ(loaded.size(), 3u);

@@ -60,12 +60,14 @@ TEST(LoopIndex, RanksTheRevisitedPlaceFirst) {
     const BowVector q = walk.view(p);
     const std::vector<LoopCandidate> c = index.query(q, 40.0, params);
     ASSERT_FALSE(c.empty()) << "place " << p;
-    EXPECT_TRUE(c[0].keyframe_id == 2 * p || c[0].keyframe_id == 2 * p + 1) << "place " << p << ": " << c[0].keyframe_id;
+    EXPECT_TRUE(c[0].keyframe_id == 2 * p || c[0].keyframe_id == 2 * p + 1)
+        << "place " << p << ": " << c[0].keyframe_id;
     ASSERT_EQ(c.size(), 3u);
     EXPECT_GE(c[0].score, c[1].score);
     EXPECT_GE(c[1].score, c[2].score);
     // Both keyframes of the place rank above every other place.
-    EXPECT_TRUE(c[1].keyframe_id == 2 * p || c[1].keyframe_id == 2 * p + 1) << "place " << p << ": " << c[1].keyframe_id;
+    EXPECT_TRUE(c[1].keyframe_id == 2 * p || c[1].keyframe_id == 2 * p + 1)
+        << "place " << p << ": " << c[1].keyframe_id;
     // The normalisation: the score against the predecessor (keyframe 39, place 19) is the denominator.
     const double predecessor = index.predecessorScore(q, 40.0);
     EXPECT_GT(predecessor, 0.0);

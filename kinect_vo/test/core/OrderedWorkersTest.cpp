@@ -72,7 +72,7 @@ TEST(HandoverSlot, TakeCountsTheItemsTakenBeforeIt) {
   EXPECT_EQ(v, 10);
   EXPECT_EQ(sequence, 0u);
   slot.putReplace(11);
-  slot.putReplace(12);  // 11 is dropped, never taken: it gets no number
+  slot.putReplace(12);        // 11 is dropped, never taken: it gets no number
   ASSERT_TRUE(slot.take(v));  // the plain take counts too
   EXPECT_EQ(v, 12);
   slot.putReplace(13);
@@ -102,7 +102,7 @@ TEST(OrderedWorkers, DeliversInInputOrderWhenLaterInputsFinishFirst) {
     EXPECT_FALSE(workers.offer(int(i)));
     ASSERT_TRUE(started.waitFor(static_cast<std::size_t>(i) + 1));  // taken before the next is offered
   }
-  ASSERT_TRUE(finished.waitFor(2));  // 1 and 2 are done while 0 still works...
+  ASSERT_TRUE(finished.waitFor(2));         // 1 and 2 are done while 0 still works...
   EXPECT_TRUE(delivered.values().empty());  // ...and wait for it
   release_first.open();
   ASSERT_TRUE(delivered.waitFor(3));

@@ -51,7 +51,7 @@ TEST(Planar, LevelMountLooksForwardAlongTheBase) {
   const Eigen::Isometry3d mount = planarMountFromParams(params);
   const Eigen::Vector3d forward = mount.linear() * Eigen::Vector3d::UnitZ();  // optical axis in the base frame
   EXPECT_GT(forward.x(), 0.98);
-  EXPECT_NEAR(forward.z(), -std::sin(10.0 * M_PI / 180.0), 1e-9);  // tilted down
+  EXPECT_NEAR(forward.z(), -std::sin(10.0 * M_PI / 180.0), 1e-9);            // tilted down
   EXPECT_NEAR((mount.linear() * Eigen::Vector3d::UnitX()).y(), -1.0, 1e-9);  // image right = base's right
   EXPECT_NEAR(mount.translation().z(), 0.4, 1e-12);
 }

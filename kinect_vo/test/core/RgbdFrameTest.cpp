@@ -124,7 +124,7 @@ TEST(CameraModel, UndistortInvertsTheForwardModel) {
   cam.cx = 318.6;
   cam.cy = 255.3;
   cam.distortion = {0.262383, -0.953104, -0.005358, 0.002628, 1.163314};  // TUM fr1
-  const double x = 0.3, y = -0.2;  // ideal normalised coordinates
+  const double x = 0.3, y = -0.2;                                         // ideal normalised coordinates
   const double r2 = x * x + y * y;
   const auto& d = cam.distortion;
   const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;

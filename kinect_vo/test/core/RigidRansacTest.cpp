@@ -124,6 +124,6 @@ TEST(RigidRansac, EarlyStopUsesRunningMeanAfterMinIterations) {
   RigidRansac ransac;
   const auto result = ransac.estimate(src, dst);
   ASSERT_TRUE(result.valid);
-  EXPECT_GE(result.iterations, 60);  // never before min_iterations
+  EXPECT_GE(result.iterations, 60);    // never before min_iterations
   EXPECT_LT(result.iterations, 1000);  // a hypothesis beats the running mean long before the cap
 }

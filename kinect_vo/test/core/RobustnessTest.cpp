@@ -41,26 +41,35 @@ std::vector<Corruption> corruptions() {
   return {
       {"zero depth", [](RgbdFrame& f) { f.depth.setTo(0.0f); }, false},
       {"depth out of range", [](RgbdFrame& f) { f.depth.setTo(12.0f); }, false},
-      {"few depth rows", [](RgbdFrame& f) {
+      {"few depth rows",
+       [](RgbdFrame& f) {
          cv::Mat keep = f.depth.rowRange(238, 242).clone();
          f.depth.setTo(0.0f);
          keep.copyTo(f.depth.rowRange(238, 242));
-       }, true},
-      {"NaN and Inf depth", [nan, inf](RgbdFrame& f) {
+       },
+       true},
+      {"NaN and Inf depth",
+       [nan, inf](RgbdFrame& f) {
          // Through the 32FC1 conversion, as a driver's message would arrive.
          cv::Mat raw = f.depth.clone();
          for (int r = 0; r < raw.rows; ++r)
            for (int c = 0; c < raw.cols; ++c)
              if ((r * 7 + c * 13) % 5 == 0) raw.at<float>(r, c) = (c % 2) ? nan : inf;
          ASSERT_EQ(convertDepthToMetres(raw, DepthEncoding(), f.depth), "");
-       }, true},
+       },
+       true},
       {"black colour", [](RgbdFrame& f) { f.bgr.setTo(cv::Scalar::all(0)); }, false},
       {"saturated colour", [](RgbdFrame& f) { f.bgr.setTo(cv::Scalar::all(255)); }, false},
       {"strong blur", [](RgbdFrame& f) { cv::blur(f.bgr, f.bgr, cv::Size(41, 1)); }, true},
       {"size mismatch", [](RgbdFrame& f) { cv::resize(f.depth, f.depth, cv::Size(320, 240)); }, false},
       {"intrinsics zero", [](RgbdFrame& f) { f.camera.fx = f.camera.fy = 0.0; }, false},
       {"NaN stamp", [nan](RgbdFrame& f) { f.stamp = nan; }, false},
-      {"empty images", [](RgbdFrame& f) { f.bgr.release(); f.depth.release(); }, false},
+      {"empty images",
+       [](RgbdFrame& f) {
+         f.bgr.release();
+         f.depth.release();
+       },
+       false},
   };
 }
 

@@ -59,8 +59,9 @@ TEST(SafeInput, AssociationImagePathsAreRelativeWithoutDotDot) {
   EXPECT_FALSE(isSafeRelativePath(""));
   EXPECT_FALSE(isSafeRelativePath("rgb/a\x01.png"));
 
-  std::istringstream in("1.0 ../outside.png 1.0 depth/1.png\n2.0 rgb/2.png 2.0 /abs/2.png\n3.0 rgb/3.png 3.0 depth/3.png\n"
-                        "4.0 rgb/4.png 4.0 depth/4.png extra\n");
+  std::istringstream in(
+      "1.0 ../outside.png 1.0 depth/1.png\n2.0 rgb/2.png 2.0 /abs/2.png\n3.0 rgb/3.png 3.0 depth/3.png\n"
+      "4.0 rgb/4.png 4.0 depth/4.png extra\n");
   std::vector<DatasetEntry> entries;
   std::string problem;
   EXPECT_EQ(parseAssociations(in, entries, problem), 3);
@@ -93,10 +94,20 @@ TEST(SafeInput, DatasetYamlRefusesAbsurdValues) {
   ASSERT_EQ(parseDatasetInfo(kGoodYaml, "dataset.yaml", info), "");
   const std::string good = kGoodYaml;
   const char* const bad[] = {
-      "fx: 0\n",           "fx: .nan\n",         "fx: 1e12\n",       "width: 100000\n",  "width: -3\n",
-      "cx: 1e9\n",         "depth_scale: 0\n",   "depth_scale: .inf\n", "depth_invalid: [70000]\n",
-      "depth_invalid: -1\n", "distortion: [.nan]\n", "groundtruth: ../../etc/passwd\n",
-      "depth_to_rgb: {scale: 1.0, shift_u: .nan}\n", "width: 99999999999999999999\n",
+      "fx: 0\n",
+      "fx: .nan\n",
+      "fx: 1e12\n",
+      "width: 100000\n",
+      "width: -3\n",
+      "cx: 1e9\n",
+      "depth_scale: 0\n",
+      "depth_scale: .inf\n",
+      "depth_invalid: [70000]\n",
+      "depth_invalid: -1\n",
+      "distortion: [.nan]\n",
+      "groundtruth: ../../etc/passwd\n",
+      "depth_to_rgb: {scale: 1.0, shift_u: .nan}\n",
+      "width: 99999999999999999999\n",
   };
   for (const char* line : bad) {
     // A later key overrides nothing in YAML (duplicates are an error or the first wins): replace instead.
@@ -237,7 +248,7 @@ TEST(SafeInput, CulledPosesFreeTheirObservations) {
     map.cullStale(5);
   }
   EXPECT_EQ(map.poseCount(), 40u);
-  EXPECT_FALSE(map.poses()[0].landmark_ids.empty());  // a keyframe keeps what it saw
+  EXPECT_FALSE(map.poses()[0].landmark_ids.empty());                                    // a keyframe keeps what it saw
   for (int p = 1; p <= 34; ++p) EXPECT_TRUE(map.poses()[p].landmark_ids.empty()) << p;  // older than 5 poses
   for (int p = 35; p < 40; ++p) EXPECT_FALSE(map.poses()[p].landmark_ids.empty()) << p;
   LocalModel model;

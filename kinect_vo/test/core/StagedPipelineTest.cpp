@@ -68,12 +68,10 @@ TEST(StagedPipeline, WithoutDropsGivesExactlyTheSequentialResult) {
 TEST(StagedPipeline, ABusyStageDropsInsteadOfQueueing) {
   const std::vector<RgbdFrame> input = kinect_vo::testing::slowMotionFrames(12);
   std::int64_t mapped = 0;
-  StagedPipeline pipeline(
-      VoConfig::defaults(), /*drop_when_busy=*/true, nullptr,
-      [&](const PipelineItem&) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(150));  // a map stage far slower than input
-        ++mapped;
-      });
+  StagedPipeline pipeline(VoConfig::defaults(), /*drop_when_busy=*/true, nullptr, [&](const PipelineItem&) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));  // a map stage far slower than input
+    ++mapped;
+  });
   for (std::size_t i = 0; i < input.size(); ++i) {
     RgbdFrame copy = input[i];
     pipeline.submit(static_cast<std::int64_t>(i), std::move(copy));

@@ -317,7 +317,8 @@ TEST(Tracker, ANonFinitePoseIsNeverRecordedNorDifferentiated) {
   EXPECT_FALSE(t.has_twist);
   for (double v : t.twist_variance) EXPECT_DOUBLE_EQ(v, TrackerParams().lost_variance);
   EXPECT_EQ(tracker.trajectory().size(), 1u);
-  for (const TumPose& p : tracker.trajectory()) EXPECT_TRUE(p.position.allFinite() && p.orientation.coeffs().allFinite());
+  for (const TumPose& p : tracker.trajectory())
+    EXPECT_TRUE(p.position.allFinite() && p.orientation.coeffs().allFinite());
 
   tracker.setMount(someMount(), "camera");
   const TrackedFrame fixed = tracker.track(feed(frames[2]));

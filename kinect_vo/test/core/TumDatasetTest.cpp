@@ -29,8 +29,10 @@ void write(const std::string& path, const std::string& text) { std::ofstream(pat
 std::string makeDataset(const TempDir& dir, const std::string& invalid) {
   const std::string d = dir.path();
   std::system(("mkdir -p '" + d + "/rgb' '" + d + "/depth'").c_str());
-  write(d + "/dataset.yaml", "name: tiny\nwidth: 64\nheight: 48\nfx: 50.0\nfy: 50.0\ncx: 32\ncy: 24\n"
-                             "distortion: [0.1, 0, 0, 0, 0]\ndepth_scale: 5000.0\ndepth_invalid: " + invalid + "\n");
+  write(d + "/dataset.yaml",
+        "name: tiny\nwidth: 64\nheight: 48\nfx: 50.0\nfy: 50.0\ncx: 32\ncy: 24\n"
+        "distortion: [0.1, 0, 0, 0, 0]\ndepth_scale: 5000.0\ndepth_invalid: " +
+            invalid + "\n");
   cv::Mat rgb(48, 64, CV_8UC3, cv::Scalar(10, 20, 30));
   cv::Mat depth(48, 64, CV_16UC1, cv::Scalar(10000));
   depth.at<uint16_t>(0, 0) = 65535;

@@ -96,8 +96,8 @@ TEST(TumDatasetWriter, WritesFramesIndexesOdometryAndYaml) {
   depth_mm.at<uint16_t>(0, 0) = 0;
   cv::Mat depth_m(6, 8, CV_32FC1, cv::Scalar(1.5f));
   depth_m.at<float>(1, 1) = std::nanf("");
-  depth_m.at<float>(2, 2) = 70.0f;      // beyond 16-bit millimetres
-  depth_m.at<float>(3, 4) = 65.535f;    // the largest, a hair above 65535 mm as a float
+  depth_m.at<float>(2, 2) = 70.0f;    // beyond 16-bit millimetres
+  depth_m.at<float>(3, 4) = 65.535f;  // the largest, a hair above 65535 mm as a float
   ASSERT_TRUE(writer.addFrame(100.000001, bgr, 100.010002, depth_mm, base(1.25, -0.5, 0.3), error)) << error;
   ASSERT_TRUE(writer.addFrame(100.033, bgr, 100.040, depth_m, base(1.3, -0.5, 0.31), error)) << error;
   EXPECT_EQ(writer.frames(), 2);

@@ -36,8 +36,12 @@ class UrdfFile {
 
 std::string robot(const std::string& joint_type, const std::string& origin) {
   return "<robot name=\"r\"><link name=\"base_footprint\"/><link name=\"cam_rgb_optical_frame\"/>"
-         "<joint name=\"j\" type=\"" + joint_type + "\"><parent link=\"base_footprint\"/>"
-         "<child link=\"cam_rgb_optical_frame\"/>" + origin + "<axis xyz=\"0 0 1\"/>"
+         "<joint name=\"j\" type=\"" +
+         joint_type +
+         "\"><parent link=\"base_footprint\"/>"
+         "<child link=\"cam_rgb_optical_frame\"/>" +
+         origin +
+         "<axis xyz=\"0 0 1\"/>"
          "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>";
 }
 
@@ -89,10 +93,11 @@ TEST(UrdfMount, BrokenFilesAreRefusedWithAReason) {
             std::string::npos);
   EXPECT_TRUE(camera.empty());
   EXPECT_TRUE(mount.isApprox(untouched));
-  UrdfFile two("<robot name=\"r\"><link name=\"base_footprint\"/><link name=\"a_rgb_optical_frame\"/>"
-               "<link name=\"b_rgb_optical_frame\"/><joint name=\"ja\" type=\"fixed\"><parent link=\"base_footprint\"/>"
-               "<child link=\"a_rgb_optical_frame\"/></joint><joint name=\"jb\" type=\"fixed\">"
-               "<parent link=\"base_footprint\"/><child link=\"b_rgb_optical_frame\"/></joint></robot>");
+  UrdfFile two(
+      "<robot name=\"r\"><link name=\"base_footprint\"/><link name=\"a_rgb_optical_frame\"/>"
+      "<link name=\"b_rgb_optical_frame\"/><joint name=\"ja\" type=\"fixed\"><parent link=\"base_footprint\"/>"
+      "<child link=\"a_rgb_optical_frame\"/></joint><joint name=\"jb\" type=\"fixed\">"
+      "<parent link=\"base_footprint\"/><child link=\"b_rgb_optical_frame\"/></joint></robot>");
   EXPECT_NE(cameraMountFromUrdf(two.path(), "base_footprint", camera, mount).find("has 2 links"), std::string::npos);
   // A well-formed fixed joint works, and names the camera it chose.
   ASSERT_EQ(cameraMountFromUrdf(fixed.path(), "base_footprint", camera, mount), "");

@@ -54,9 +54,9 @@ TEST(VoConfig, YamlOverridesABase) {
 TEST(VoConfig, TyposAndBadValuesAreErrors) {
   VoConfig c = VoConfig::defaults();
   const VoConfig before = c;
-  for (const char* text : {"ransac: {inlier_treshold: 0.05}\n", "ransca: {}\n", "base: nosuch\n",
-                           "ransac: {base_size: 2}\n", "contrast: {clahe: sometimes}\n", "mask: 3\n",
-                           "ransac: {max_iterations: many}\n"}) {
+  for (const char* text :
+       {"ransac: {inlier_treshold: 0.05}\n", "ransca: {}\n", "base: nosuch\n", "ransac: {base_size: 2}\n",
+        "contrast: {clahe: sometimes}\n", "mask: 3\n", "ransac: {max_iterations: many}\n"}) {
     const std::string path = writeTemp(text);
     EXPECT_NE(loadVoConfig(path, c), "") << text;
     EXPECT_EQ(c.ransac.inlier_threshold, before.ransac.inlier_threshold);  // config untouched on error

@@ -39,7 +39,9 @@ bool perturb(const VoKey& key, VoConfig& config) {
   const VoValue was = key.get(config);
   std::vector<VoValue> candidates;
   switch (key.type) {
-    case VoType::kBool: candidates = {VoValue(!std::get<bool>(was))}; break;
+    case VoType::kBool:
+      candidates = {VoValue(!std::get<bool>(was))};
+      break;
     case VoType::kInt: {
       const std::int64_t v = std::get<std::int64_t>(was);
       candidates = {VoValue(v + 1), VoValue(v - 1), VoValue(v + 7)};

@@ -18,8 +18,7 @@ constexpr double kPeriod = 1.0 / 30.0;  // [s]
 
 // Feeds `frames` of each stream at 30 Hz, colour at k/30 + colour_phase, depth at k/30 + depth_phase [s],
 // in arrival order; returns the pairs as (depth id, colour id).
-std::vector<std::pair<int, int>> run(FramePairer<int>& pairer, int frames, double colour_phase,
-                                     double depth_phase) {
+std::vector<std::pair<int, int>> run(FramePairer<int>& pairer, int frames, double colour_phase, double depth_phase) {
   struct Arrival {
     StreamKind kind;
     int id;

@@ -79,9 +79,10 @@ class Device : public ::testing::Test {
 TEST_F(Device, StreamsPairsOnlyWhileWanted) {
   ::setenv("KINECT_STANDIN_DATASET", "synthetic", 1);
   start();
-  ASSERT_TRUE(waitUntil([&] { return device->status().state == "connected, idle (no subscriber)" ||
-                                     device->status().state == "connected"; }))
-      << device->status().state << ": " << device->status().problem;
+  ASSERT_TRUE(waitUntil([&] {
+    return device->status().state == "connected, idle (no subscriber)" || device->status().state == "connected";
+  })) << device->status().state
+      << ": " << device->status().problem;
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(pairCount(), 0u);  // nobody wants them: the streams do not run
 

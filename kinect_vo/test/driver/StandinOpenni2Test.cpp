@@ -22,9 +22,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-const char* const kStandinVars[] = {"KINECT_STANDIN_DATASET", "KINECT_STANDIN_LOOP", "KINECT_STANDIN_UNPLUG_FILE",
-                                    "KINECT_STANDIN_UNPLUG_AT", "KINECT_STANDIN_UNPLUG_FOR",
-                                    "KINECT_STANDIN_CORRUPT_EVERY", "KINECT_STANDIN_DEPTH_DELAY_MS"};
+const char* const kStandinVars[] = {"KINECT_STANDIN_DATASET",       "KINECT_STANDIN_LOOP",
+                                    "KINECT_STANDIN_UNPLUG_FILE",   "KINECT_STANDIN_UNPLUG_AT",
+                                    "KINECT_STANDIN_UNPLUG_FOR",    "KINECT_STANDIN_CORRUPT_EVERY",
+                                    "KINECT_STANDIN_DEPTH_DELAY_MS"};
 
 // OpenNI2 initialised with the stand-in's settings (it reads them when it loads the plugin), shut down after.
 class OpenNI2 : public ::testing::Test {
@@ -70,8 +71,8 @@ bool findMode(const openni::SensorInfo* info, openni::PixelFormat format) {
   if (!info) return false;
   const auto& modes = info->getSupportedVideoModes();
   for (int i = 0; i < modes.getSize(); ++i)
-    if (modes[i].getPixelFormat() == format && modes[i].getResolutionX() == 640 &&
-        modes[i].getResolutionY() == 480 && modes[i].getFps() == 30)
+    if (modes[i].getPixelFormat() == format && modes[i].getResolutionX() == 640 && modes[i].getResolutionY() == 480 &&
+        modes[i].getFps() == 30)
       return true;
   return false;
 }
@@ -280,7 +281,7 @@ TEST_F(OpenNI2, ServesATumDirectoryInMillimetres) {
     }
   ASSERT_GT(valid, 640 * 480 / 4);
   const double mean = sum / valid;
-  EXPECT_GT(mean, 300.0);   // an office scene, in millimetres (TUM's 5000 per metre would read 5x larger)
+  EXPECT_GT(mean, 300.0);  // an office scene, in millimetres (TUM's 5000 per metre would read 5x larger)
   EXPECT_LT(mean, 6000.0);
   depth.destroy();
   colour.destroy();

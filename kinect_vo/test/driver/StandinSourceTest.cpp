@@ -108,8 +108,8 @@ TEST(FrameSource, TumDirectoryBecomesRgbAndMillimetres) {
   auto f = source.get(1, true);
   ASSERT_TRUE(f);
   EXPECT_EQ(f->rgb.at<cv::Vec3b>(5, 5), cv::Vec3b(0, 0, 255));  // blue, in R G B order
-  EXPECT_EQ(f->depth_mm.at<uint16_t>(5, 5), 1000);               // 5000 / 5000 m = 1000 mm
-  EXPECT_EQ(f->depth_mm.at<uint16_t>(10, 20), 0);                // invalid stays 0
+  EXPECT_EQ(f->depth_mm.at<uint16_t>(5, 5), 1000);              // 5000 / 5000 m = 1000 mm
+  EXPECT_EQ(f->depth_mm.at<uint16_t>(10, 20), 0);               // invalid stays 0
 }
 
 TEST(FrameSource, RefusesWhatIsNotAKinect) {

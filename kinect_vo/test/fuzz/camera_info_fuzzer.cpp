@@ -13,12 +13,12 @@
 namespace {
 
 // A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
-#define check(condition)                                                     \
-  do {                                                                       \
-    if (!(condition)) {                                                      \
+#define check(condition)                                                                \
+  do {                                                                                  \
+    if (!(condition)) {                                                                 \
       std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
-      std::abort();                                                          \
-    }                                                                        \
+      std::abort();                                                                     \
+    }                                                                                   \
   } while (false)
 
 const char* const kModels[] = {"plumb_bob", "rational_polynomial", "equidistant", ""};

@@ -18,12 +18,12 @@
 namespace {
 
 // A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
-#define check(condition)                                                     \
-  do {                                                                       \
-    if (!(condition)) {                                                      \
+#define check(condition)                                                                \
+  do {                                                                                  \
+    if (!(condition)) {                                                                 \
       std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
-      std::abort();                                                          \
-    }                                                                        \
+      std::abort();                                                                     \
+    }                                                                                   \
   } while (false)
 
 const char* const kEncodings[] = {"bgr8", "rgb8", "mono8", "bgra8", "rgba8", "16UC1", "mono16", "32FC1", "yuv422", ""};
@@ -52,8 +52,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     msg.data = in.rest();
     cv::Mat out;
     const bool depth = msg.encoding == "16UC1" || msg.encoding == "mono16" || msg.encoding == "32FC1";
-    const std::string error = depth ? kinect_vo::convert::depthToMetres(msg, out)
-                                    : kinect_vo::convert::colourToBgr(msg, out);
+    const std::string error =
+        depth ? kinect_vo::convert::depthToMetres(msg, out) : kinect_vo::convert::colourToBgr(msg, out);
     if (error.empty()) {
       check(out.rows == static_cast<int>(msg.height) && out.cols == static_cast<int>(msg.width));
       if (depth) {

@@ -15,12 +15,12 @@
 namespace {
 
 // A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
-#define check(condition)                                                     \
-  do {                                                                       \
-    if (!(condition)) {                                                      \
+#define check(condition)                                                                \
+  do {                                                                                  \
+    if (!(condition)) {                                                                 \
       std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
-      std::abort();                                                          \
-    }                                                                        \
+      std::abort();                                                                     \
+    }                                                                                   \
   } while (false)
 
 void checkIsometry(const Eigen::Isometry3d& t) {
@@ -56,10 +56,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   Eigen::Isometry3d camera = sentinel, mount = sentinel;
   const bool pose_ok = kinect_vo::convert::fromMsg(pose, camera).empty();
   const bool mount_ok = kinect_vo::convert::fromMsg(mount_msg, mount).empty();
-  if (pose_ok) checkIsometry(camera);
-  else check(camera.isApprox(sentinel));
-  if (mount_ok) checkIsometry(mount);
-  else check(mount.isApprox(sentinel));
+  if (pose_ok)
+    checkIsometry(camera);
+  else
+    check(camera.isApprox(sentinel));
+  if (mount_ok)
+    checkIsometry(mount);
+  else
+    check(mount.isApprox(sentinel));
   if (pose_ok && mount_ok) {
     // What the estimator nodelet computes from a mount: base poses and the camera motion through the mount.
     check((camera * mount.inverse()).matrix().allFinite());

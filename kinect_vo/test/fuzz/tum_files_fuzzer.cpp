@@ -16,12 +16,12 @@
 namespace {
 
 // A violated invariant is a finding: say which one, then abort so libFuzzer keeps the input.
-#define check(condition)                                                     \
-  do {                                                                       \
-    if (!(condition)) {                                                      \
+#define check(condition)                                                                \
+  do {                                                                                  \
+    if (!(condition)) {                                                                 \
       std::fprintf(stderr, "invariant violated: %s (line %d)\n", #condition, __LINE__); \
-      std::abort();                                                          \
-    }                                                                        \
+      std::abort();                                                                     \
+    }                                                                                   \
   } while (false)
 
 bool stampOk(double t) { return std::isfinite(t) && t >= 0.0 && t <= kinect_vo::kMaxDatasetStamp; }
@@ -47,9 +47,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       check(back.camera.cx == info.camera.cx && back.camera.cy == info.camera.cy);
       check(back.camera.distortion == info.camera.distortion);
       check(back.depth.depth_scale == info.depth.depth_scale && back.depth.invalid_values == info.depth.invalid_values);
-      check(back.depth_registered_to_rgb == info.depth_registered_to_rgb && back.has_depth_to_rgb == info.has_depth_to_rgb);
+      check(back.depth_registered_to_rgb == info.depth_registered_to_rgb &&
+            back.has_depth_to_rgb == info.has_depth_to_rgb);
       if (info.has_depth_to_rgb)
-        check(back.depth_to_rgb.scale == info.depth_to_rgb.scale && back.depth_to_rgb.shift_u == info.depth_to_rgb.shift_u &&
+        check(back.depth_to_rgb.scale == info.depth_to_rgb.scale &&
+              back.depth_to_rgb.shift_u == info.depth_to_rgb.shift_u &&
               back.depth_to_rgb.shift_v == info.depth_to_rgb.shift_v);
     }
   } else if (which == 1) {

@@ -63,15 +63,22 @@ void expectMatchesSchema(unsigned stage, std::set<std::string>& seen) {
     ASSERT_NE(key, nullptr) << "no schema key has live name " << d->name;
     EXPECT_TRUE(key->stages & stage) << key->path() << " is not read by this nodelet";
     switch (key->type) {
-      case VoType::kBool: EXPECT_EQ(d->type, "bool"); break;
-      case VoType::kInt: EXPECT_EQ(d->type, "int"); break;
-      case VoType::kReal: EXPECT_EQ(d->type, "double"); break;
+      case VoType::kBool:
+        EXPECT_EQ(d->type, "bool");
+        break;
+      case VoType::kInt:
+        EXPECT_EQ(d->type, "int");
+        break;
+      case VoType::kReal:
+        EXPECT_EQ(d->type, "double");
+        break;
       case VoType::kChoice:
         if (d->type == "int") {
           // An int_t enum whose constants are the choices in order.
           for (std::size_t i = 0; i < key->choices.size(); ++i)
-            EXPECT_NE(d->edit_method.find("'name': '" + key->choices[i] + "', 'type': 'int', 'value': " + std::to_string(i)),
-                      std::string::npos)
+            EXPECT_NE(
+                d->edit_method.find("'name': '" + key->choices[i] + "', 'type': 'int', 'value': " + std::to_string(i)),
+                std::string::npos)
                 << key->choices[i];
         } else {
           EXPECT_EQ(d->type, "str");
@@ -191,8 +198,10 @@ TEST(VoParams, ParametersOverrideTheNamedConfiguration) {
 TEST(VoParams, ClaheAcceptsNamesAndBooleans) {
   // rosparam reads a bare on/off as a boolean (YAML 1.1): both spellings mean the same as in a YAML file.
   const std::vector<std::pair<XmlRpc::XmlRpcValue, ClaheMode>> cases = {
-      {XmlRpc::XmlRpcValue(true), ClaheMode::kOn},  {XmlRpc::XmlRpcValue(false), ClaheMode::kOff},
-      {XmlRpc::XmlRpcValue("on"), ClaheMode::kOn},  {XmlRpc::XmlRpcValue("off"), ClaheMode::kOff},
+      {XmlRpc::XmlRpcValue(true), ClaheMode::kOn},
+      {XmlRpc::XmlRpcValue(false), ClaheMode::kOff},
+      {XmlRpc::XmlRpcValue("on"), ClaheMode::kOn},
+      {XmlRpc::XmlRpcValue("off"), ClaheMode::kOff},
       {XmlRpc::XmlRpcValue("auto"), ClaheMode::kAuto}};
   for (const auto& c : cases) {
     Parameters params;
@@ -205,12 +214,12 @@ TEST(VoParams, ClaheAcceptsNamesAndBooleans) {
 
 TEST(VoParams, BadParametersAreErrors) {
   const std::vector<std::pair<std::string, XmlRpc::XmlRpcValue>> bad = {
-      {"ransac/min_iteration", XmlRpc::XmlRpcValue(3)},         // typo
-      {"gate/enabled", XmlRpc::XmlRpcValue("yes")},             // wrong type
-      {"features/max_features", XmlRpc::XmlRpcValue(0)},        // out of range
-      {"features/max_features", XmlRpc::XmlRpcValue(300.0)},    // a real for an integer
-      {"contrast/clahe", XmlRpc::XmlRpcValue("sometimes")},     // no such mode
-      {"ransac", XmlRpc::XmlRpcValue(5)},                       // a section is a namespace
+      {"ransac/min_iteration", XmlRpc::XmlRpcValue(3)},       // typo
+      {"gate/enabled", XmlRpc::XmlRpcValue("yes")},           // wrong type
+      {"features/max_features", XmlRpc::XmlRpcValue(0)},      // out of range
+      {"features/max_features", XmlRpc::XmlRpcValue(300.0)},  // a real for an integer
+      {"contrast/clahe", XmlRpc::XmlRpcValue("sometimes")},   // no such mode
+      {"ransac", XmlRpc::XmlRpcValue(5)},                     // a section is a namespace
       {"config", XmlRpc::XmlRpcValue("nosuch")}};
   for (const auto& b : bad) {
     SCOPED_TRACE(b.first);

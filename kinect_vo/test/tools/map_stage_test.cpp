@@ -74,8 +74,9 @@ class TempDir {
 TEST(MapStage, InsertsAtThePoseAsTheMapServerRebuildsItFromTheMessage) {
   // A rotation whose quaternion does not round-trip bit for bit: the map stage must insert at the rebuilt pose.
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()) *
-                   Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+  pose.linear() =
+      (Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()) * Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitZ()))
+          .toRotationMatrix();
   pose.translation() = Eigen::Vector3d(0.123456789, -2.5, 0.75);
   MapStage stage(tenCentimetres());
   const cv::Mat cloud = wallCloud(2.0f);
@@ -148,7 +149,9 @@ TEST(MapStage, StagedPipelineWithTheMapEqualsTheSequentialPath) {
           std::lock_guard<std::mutex> lock(m);
           got.push_back(item.tracked.fixed_T_camera);
         },
-        [&](const PipelineItem& item) { staged_map.add(item.result, item.tracked.fixed_T_camera, item.features.cloud); });
+        [&](const PipelineItem& item) {
+          staged_map.add(item.result, item.tracked.fixed_T_camera, item.features.cloud);
+        });
     for (std::size_t i = 0; i < input.size(); ++i) {
       RgbdFrame copy = input[i];
       pipeline.submit(static_cast<std::int64_t>(i), std::move(copy));

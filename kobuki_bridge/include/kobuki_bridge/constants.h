@@ -4,8 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace kobuki_bridge
-{
+namespace kobuki_bridge {
 /// Distance between the wheel contact points [m].
 constexpr double kWheelBase = 0.230;
 /// Wheel radius [m].
@@ -27,8 +26,7 @@ constexpr int kBaudRate = 115200;
 /// The only firmware major version this bridge speaks [-].
 constexpr uint8_t kSupportedFirmwareMajor = 1;
 
-namespace protocol
-{
+namespace protocol {
 constexpr uint8_t kHeader0 = 0xAA;
 constexpr uint8_t kHeader1 = 0x55;
 /// Header (2) + length (1) bytes in front of the payload [bytes].

@@ -16,16 +16,14 @@
 #include "kobuki_bridge/packet.h"
 #include "kobuki_bridge/safety.h"
 
-namespace kobuki_bridge
-{
-struct DriverConfig
-{
+namespace kobuki_bridge {
+struct DriverConfig {
   OdometryConfig odometry;  ///< heading_source selects what odometry() reports
   MotionConfig motion;
-  double cmd_vel_timeout = 0.6;                         ///< stop without a command for this long [s]
-  double max_linear_speed = kMaxLinearSpeed;            ///< cmd_vel clamp, also the limit of each wheel [m/s]
-  double max_angular_speed = 1.9;                       ///< cmd_vel clamp, below the gyro's 110 deg/s [rad/s]
-  double version_request_period = 0.5;                  ///< re-ask for versions this often [s]
+  double cmd_vel_timeout = 0.6;               ///< stop without a command for this long [s]
+  double max_linear_speed = kMaxLinearSpeed;  ///< cmd_vel clamp, also the limit of each wheel [m/s]
+  double max_angular_speed = 1.9;             ///< cmd_vel clamp, below the gyro's 110 deg/s [rad/s]
+  double version_request_period = 0.5;        ///< re-ask for versions this often [s]
   /// Without a fresh basic-sensors sub-payload (one whose firmware timestamp moved) for this long, the
   /// hazard flags and odometry are stale: the base is stopped and a motion command aborts [s].
   double sensor_timeout = 0.2;
@@ -38,32 +36,28 @@ constexpr double kMaxCommandTimeout = 5.0;
 /// parameter ("cmd_vel/max_linear_speed must be ..."). Negative, zero and non-finite limits are problems.
 std::string validate(const DriverConfig& config);
 
-enum class FirmwareState
-{
+enum class FirmwareState {
   Unknown,   ///< not yet reported: the base is held still
   Accepted,  ///< major version 1
   Refused,   ///< another major version: the base is held still and odometry is not trusted
 };
 
-enum class CommandSource
-{
-  None,        ///< nothing asked for motion (or the watchdog stopped it)
-  Velocity,    ///< cmd_vel
-  Motion,      ///< a motion command
-  Blocked,     ///< motion was asked for but refused (hazard, firmware)
+enum class CommandSource {
+  None,      ///< nothing asked for motion (or the watchdog stopped it)
+  Velocity,  ///< cmd_vel
+  Motion,    ///< a motion command
+  Blocked,   ///< motion was asked for but refused (hazard, firmware)
 };
 
 /// How a motion command ended, reported once.
-struct MotionOutcome
-{
+struct MotionOutcome {
   bool succeeded = false;
   std::string message;
   double progress = 0.0;  ///< signed distance [m] or angle [rad] done
 };
 
-class KobukiDriver
-{
-public:
+class KobukiDriver {
+ public:
   /// An invalid configuration (see validate()) is kept for the record but the driver then refuses to
   /// drive: every command packet is a stop, cmd_vel and motion goals are refused with configError().
   /// Odometry then uses the Kobuki's geometry if the configured one is invalid (so it is never NaN).
@@ -135,7 +129,7 @@ public:
   uint64_t watchdogTrips() const { return watchdog_trips_; }
   const DriverConfig& config() const { return config_; }
 
-private:
+ private:
   std::string motionRefusal(bool backwards_straight) const;
   MotionOutcome outcome(const MotionOutput& out) const;
 
@@ -150,8 +144,8 @@ private:
   std::optional<protocol::BasicSensors> sensors_;
   Hazards hazards_;
   std::optional<uint16_t> last_sensor_timestamp_;  ///< firmware clock of the last basic sensors [ms]
-  std::optional<double> last_fresh_sensors_;      ///< host time of the last one whose timestamp moved [s]
-  std::optional<double> last_sensors_;            ///< host time of the last one, moved or not [s]
+  std::optional<double> last_fresh_sensors_;       ///< host time of the last one whose timestamp moved [s]
+  std::optional<double> last_sensors_;             ///< host time of the last one, moved or not [s]
   bool have_gyro_ = false;
   double gyro_rate_ = 0.0;
 

@@ -8,66 +8,59 @@
 
 #include "kobuki_bridge/odometry.h"
 
-namespace kobuki_bridge
-{
-struct MotionConfig
-{
-  double max_linear_speed = 0.4;             ///< [m/s]
-  double max_angular_speed = 0.5 * M_PI;     ///< [rad/s]
-  double linear_acceleration = 0.5;          ///< start ramp [m/s^2]
-  double angular_acceleration = 2.0;         ///< start ramp [rad/s^2]
-  double linear_gain = 1.5;                  ///< P gain on the remaining distance [1/s]
-  double angular_gain = 2.0;                 ///< P gain on the remaining angle [1/s]
-  double heading_gain = 3.0;                 ///< P gain holding the start heading when straight [1/s]
-  double max_heading_correction = 0.3;       ///< [rad/s]
-  double min_linear_speed = 0.02;            ///< floor of the P output so the goal is reached [m/s]
-  double min_angular_speed = 0.1;            ///< [rad/s]
-  double distance_tolerance = 0.003;         ///< done when this close [m]
-  double angle_tolerance = 0.0035;           ///< done when this close (0.2 deg) [rad]
-  double timeout_factor = 3.0;               ///< abort after factor * nominal duration + margin [-]
-  double timeout_margin = 5.0;               ///< [s]
-  double max_distance = 5.0;                 ///< longer straight goals are refused [m]
-  double max_angle = 4.0 * M_PI;             ///< larger rotation goals are refused [rad]
+namespace kobuki_bridge {
+struct MotionConfig {
+  double max_linear_speed = 0.4;          ///< [m/s]
+  double max_angular_speed = 0.5 * M_PI;  ///< [rad/s]
+  double linear_acceleration = 0.5;       ///< start ramp [m/s^2]
+  double angular_acceleration = 2.0;      ///< start ramp [rad/s^2]
+  double linear_gain = 1.5;               ///< P gain on the remaining distance [1/s]
+  double angular_gain = 2.0;              ///< P gain on the remaining angle [1/s]
+  double heading_gain = 3.0;              ///< P gain holding the start heading when straight [1/s]
+  double max_heading_correction = 0.3;    ///< [rad/s]
+  double min_linear_speed = 0.02;         ///< floor of the P output so the goal is reached [m/s]
+  double min_angular_speed = 0.1;         ///< [rad/s]
+  double distance_tolerance = 0.003;      ///< done when this close [m]
+  double angle_tolerance = 0.0035;        ///< done when this close (0.2 deg) [rad]
+  double timeout_factor = 3.0;            ///< abort after factor * nominal duration + margin [-]
+  double timeout_margin = 5.0;            ///< [s]
+  double max_distance = 5.0;              ///< longer straight goals are refused [m]
+  double max_angle = 4.0 * M_PI;          ///< larger rotation goals are refused [rad]
   /// A running goal aborts once the base has travelled (straight: from the start point, in any
   /// direction) this much farther than the goal asked for: odometry, slip or a stuck command is wrong.
-  double max_overshoot_distance = 0.1;       ///< [m]
-  double max_overshoot_angle = 0.35;         ///< [rad]
+  double max_overshoot_distance = 0.1;  ///< [m]
+  double max_overshoot_angle = 0.35;    ///< [rad]
   /// Used to keep every wheel within max_linear_speed when the heading correction turns the base [m].
   double wheel_base = kWheelBase;
 };
 
-enum class MotionType
-{
+enum class MotionType {
   None,
   Straight,
   Rotate,
 };
 
-enum class RotationDirection
-{
+enum class RotationDirection {
   CounterClockwise,  ///< positive yaw (REP-103)
   Clockwise,
 };
 
-enum class MotionState
-{
+enum class MotionState {
   Idle,
   Running,
   Succeeded,
   Aborted,  ///< timed out or cancelled; see MotionController::message()
 };
 
-struct MotionOutput
-{
-  Twist2D command;           ///< velocity to send [m/s, rad/s]
+struct MotionOutput {
+  Twist2D command;  ///< velocity to send [m/s, rad/s]
   MotionState state = MotionState::Idle;
-  double remaining = 0.0;    ///< signed distance [m] or angle [rad] still to go
-  double progress = 0.0;     ///< signed distance [m] or angle [rad] done so far
+  double remaining = 0.0;  ///< signed distance [m] or angle [rad] still to go
+  double progress = 0.0;   ///< signed distance [m] or angle [rad] done so far
 };
 
-class MotionController
-{
-public:
+class MotionController {
+ public:
   explicit MotionController(const MotionConfig& config = MotionConfig());
 
   /// Validates a config; returns an empty string or what is wrong.
@@ -94,7 +87,7 @@ public:
   double target() const { return target_; }
   const MotionConfig& config() const { return config_; }
 
-private:
+ private:
   MotionOutput output(const Twist2D& command) const;
 
   MotionConfig config_;

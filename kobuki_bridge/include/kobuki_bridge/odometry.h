@@ -5,19 +5,16 @@
 
 #include "kobuki_bridge/constants.h"
 
-namespace kobuki_bridge
-{
+namespace kobuki_bridge {
 /// Planar pose: position [m], heading [rad] in (-pi, pi].
-struct Pose2D
-{
+struct Pose2D {
   double x = 0.0;
   double y = 0.0;
   double theta = 0.0;
 };
 
 /// Planar body velocity: forward [m/s], counter-clockwise [rad/s].
-struct Twist2D
-{
+struct Twist2D {
   double linear = 0.0;
   double angular = 0.0;
 };
@@ -27,21 +24,18 @@ double normalizeAngle(double angle);
 
 /// Signed difference now - before of two wrapping u16 counters (encoder ticks [ticks] or
 /// firmware timestamps [ms]); correct while the true difference is within +-32767.
-inline int16_t wrappedDelta(uint16_t now, uint16_t before)
-{
+inline int16_t wrappedDelta(uint16_t now, uint16_t before) {
   return static_cast<int16_t>(static_cast<uint16_t>(now - before));
 }
 
-enum class HeadingSource
-{
+enum class HeadingSource {
   Gyro,     ///< heading = inertial angle minus its first reading (far better on the real base)
   Encoder,  ///< heading from the wheel tick difference
 };
 
-struct OdometryConfig
-{
-  double wheel_base = kWheelBase;                            ///< [m]
-  double wheel_radius = kWheelRadius;                        ///< [m]
+struct OdometryConfig {
+  double wheel_base = kWheelBase;                                ///< [m]
+  double wheel_radius = kWheelRadius;                            ///< [m]
   double ticks_per_wheel_revolution = kTicksPerWheelRevolution;  ///< [ticks]
   HeadingSource heading_source = HeadingSource::Gyro;
   /// A sample implying a faster wheel is rejected as corrupt [m/s].
@@ -55,8 +49,7 @@ struct OdometryConfig
 };
 
 /// One feedback sample: basic sensors plus, when the packet had it, the inertial sub-payload.
-struct OdometrySample
-{
+struct OdometrySample {
   uint16_t timestamp = 0;      ///< firmware clock [ms]
   uint16_t left_encoder = 0;   ///< [ticks]
   uint16_t right_encoder = 0;  ///< [ticks]
@@ -66,11 +59,9 @@ struct OdometrySample
 };
 
 /// Integrates samples into a pose. Not thread-safe; copyable.
-class DiffDriveOdometry
-{
-public:
-  enum class Result
-  {
+class DiffDriveOdometry {
+ public:
+  enum class Result {
     Referenced,  ///< sample taken as the new reference, no motion integrated
     Updated,     ///< motion integrated
     Rejected,    ///< implausible sample ignored (reference unchanged)
@@ -98,7 +89,7 @@ public:
   const OdometryConfig& config() const { return config_; }
   double metresPerTick() const;
 
-private:
+ private:
   OdometryConfig config_;
   bool referenced_ = false;
   OdometrySample last_;

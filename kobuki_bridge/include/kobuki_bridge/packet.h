@@ -10,10 +10,8 @@
 
 #include "kobuki_bridge/payloads.h"
 
-namespace kobuki_bridge
-{
-namespace protocol
-{
+namespace kobuki_bridge {
+namespace protocol {
 /// XOR of the length byte and every payload byte.
 uint8_t checksum(const uint8_t* payload, std::size_t size);
 
@@ -29,8 +27,7 @@ bool forEachSubPayload(const uint8_t* payload, std::size_t size,
                        const std::function<void(uint8_t id, const uint8_t* data, std::size_t length)>& visit);
 
 /// Everything one feedback packet carried. A sub-payload that is absent stays empty.
-struct Feedback
-{
+struct Feedback {
   std::optional<BasicSensors> basic_sensors;
   std::optional<DockingIr> docking_ir;
   std::optional<Inertial> inertial;
@@ -54,8 +51,7 @@ struct Feedback
 bool parseFeedback(const uint8_t* payload, std::size_t size, Feedback& out);
 
 /// Everything one command packet carried.
-struct Commands
-{
+struct Commands {
   std::optional<BaseControl> base_control;
   std::optional<Sound> sound;
   std::optional<SoundSequence> sound_sequence;

@@ -5,28 +5,23 @@
 #include <cstdint>
 #include <vector>
 
-namespace kobuki_bridge
-{
-namespace protocol
-{
+namespace kobuki_bridge {
+namespace protocol {
 /// A state machine over a buffered byte stream: SeekingHeader -> ReadingLength ->
 /// ReadingPayload (payload + checksum). A candidate is accepted only with a matching checksum
 /// and (optionally) a well-formed sub-payload chain. A rejected candidate discards only its two
 /// header bytes and the scan resumes right after them, so a real packet hidden inside the bytes
 /// of a false or truncated one is still found, and a valid packet never consumes bytes beyond its
 /// own end.
-class PacketFinder
-{
-public:
-  enum class State
-  {
+class PacketFinder {
+ public:
+  enum class State {
     SeekingHeader,   ///< looking for 0xAA 0x55
     ReadingLength,   ///< have the header, waiting for the length byte
     ReadingPayload,  ///< have header and length, waiting for payload and checksum
   };
 
-  struct Statistics
-  {
+  struct Statistics {
     uint64_t packets = 0;            ///< valid packets returned
     uint64_t checksum_errors = 0;    ///< candidates with a wrong checksum
     uint64_t malformed_packets = 0;  ///< right checksum, broken sub-payload chain or length < 2
@@ -55,7 +50,7 @@ public:
   /// Drops every buffered byte (after a reconnect); statistics are kept.
   void reset();
 
-private:
+ private:
   void discard(std::size_t count, bool count_as_garbage);
 
   bool require_well_formed_;

@@ -6,10 +6,8 @@
 #include "kobuki_bridge/odometry.h"
 #include "kobuki_bridge/payloads.h"
 
-namespace kobuki_bridge
-{
-struct Hazards
-{
+namespace kobuki_bridge {
+struct Hazards {
   bool bumper = false;      ///< any bumper pressed
   bool cliff = false;       ///< any cliff sensor sees no floor
   bool wheel_drop = false;  ///< a wheel is lifted
@@ -18,8 +16,7 @@ struct Hazards
   bool any() const { return bumper || cliff || wheel_drop; }
   /// "bumper, cliff" etc.; empty when clear.
   std::string describe() const;
-  bool operator==(const Hazards& o) const
-  {
+  bool operator==(const Hazards& o) const {
     return bumper == o.bumper && cliff == o.cliff && wheel_drop == o.wheel_drop;
   }
 };

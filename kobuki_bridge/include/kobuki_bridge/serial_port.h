@@ -5,13 +5,10 @@
 #include <cstdint>
 #include <string>
 
-namespace kobuki_bridge
-{
-class SerialPort
-{
-public:
-  enum class ReadStatus
-  {
+namespace kobuki_bridge {
+class SerialPort {
+ public:
+  enum class ReadStatus {
     Data,          ///< at least one byte received
     Timeout,       ///< nothing within the timeout
     Disconnected,  ///< hang-up or I/O error: close and reopen
@@ -32,8 +29,7 @@ public:
 
   /// Waits up to timeout_ms [ms] and reads at most capacity bytes into buffer; received is
   /// set to the count. error describes a Disconnected result.
-  ReadStatus read(uint8_t* buffer, std::size_t capacity, std::size_t& received, int timeout_ms,
-                  std::string& error);
+  ReadStatus read(uint8_t* buffer, std::size_t capacity, std::size_t& received, int timeout_ms, std::string& error);
 
   /// Writes all size bytes within timeout_ms [ms]; false (with error) on failure or timeout.
   bool write(const uint8_t* data, std::size_t size, int timeout_ms, std::string& error);
@@ -41,7 +37,7 @@ public:
   /// Opened device path as given to open().
   const std::string& device() const { return device_; }
 
-private:
+ private:
   int fd_ = -1;
   std::string device_;
 };

@@ -8,10 +8,8 @@
 #include <cstdint>
 #include <vector>
 
-namespace kobuki_bridge
-{
-namespace stop_on_signal
-{
+namespace kobuki_bridge {
+namespace stop_on_signal {
 /// Installs the SIGTERM handler once per process; `stop` is the packet it writes (at most 16 bytes kept), twice,
 /// 5 ms apart (a command the I/O thread was already writing cannot be the last). Then the handler restores the
 /// previous disposition and raises the signal again.

@@ -5,11 +5,9 @@
 #include "kobuki_bridge/odometry.h"
 #include "kobuki_bridge/payloads.h"
 
-namespace kobuki_bridge
-{
+namespace kobuki_bridge {
 /// Ground speed of each wheel [m/s].
-struct WheelSpeeds
-{
+struct WheelSpeeds {
   double left = 0.0;
   double right = 0.0;
 };

@@ -2,42 +2,34 @@
 
 #include <cmath>
 
-namespace kobuki_bridge
-{
-double normalizeAngle(double angle)
-{
-  if (!std::isfinite(angle))
-    return 0.0;
+namespace kobuki_bridge {
+double normalizeAngle(double angle) {
+  if (!std::isfinite(angle)) return 0.0;
   angle = std::remainder(angle, 2.0 * M_PI);  // [-pi, pi]
   return angle <= -M_PI ? angle + 2.0 * M_PI : angle;
 }
 
 DiffDriveOdometry::DiffDriveOdometry(const OdometryConfig& config) : config_(config) {}
 
-double DiffDriveOdometry::metresPerTick() const
-{
+double DiffDriveOdometry::metresPerTick() const {
   return 2.0 * M_PI * config_.wheel_radius / config_.ticks_per_wheel_revolution;
 }
 
-void DiffDriveOdometry::resynchronise()
-{
+void DiffDriveOdometry::resynchronise() {
   referenced_ = false;
   consecutive_rejections_ = 0;
   twist_ = Twist2D();
 }
 
-void DiffDriveOdometry::reset(const Pose2D& pose)
-{
+void DiffDriveOdometry::reset(const Pose2D& pose) {
   pose_ = pose;
   pose_.theta = normalizeAngle(pose.theta);
   heading_ = pose_.theta;
   resynchronise();
 }
 
-DiffDriveOdometry::Result DiffDriveOdometry::update(const OdometrySample& sample)
-{
-  if (!referenced_)
-  {
+DiffDriveOdometry::Result DiffDriveOdometry::update(const OdometrySample& sample) {
+  if (!referenced_) {
     last_ = sample;
     referenced_ = true;
     consecutive_rejections_ = 0;
@@ -50,11 +42,10 @@ DiffDriveOdometry::Result DiffDriveOdometry::update(const OdometrySample& sample
   const double d_left = wrappedDelta(sample.left_encoder, last_.left_encoder) * metres_per_tick;
   const double d_right = wrappedDelta(sample.right_encoder, last_.right_encoder) * metres_per_tick;
   const bool use_gyro = config_.heading_source == HeadingSource::Gyro && sample.has_gyro && last_.has_gyro;
-  const double d_theta = use_gyro ? normalizeAngle(sample.gyro_angle - last_.gyro_angle)
-                                  : (d_right - d_left) / config_.wheel_base;
+  const double d_theta =
+      use_gyro ? normalizeAngle(sample.gyro_angle - last_.gyro_angle) : (d_right - d_left) / config_.wheel_base;
 
-  if (dt > config_.max_sample_gap)
-  {
+  if (dt > config_.max_sample_gap) {
     // Too long without data (link loss or a rebooted base): the counters cannot be trusted.
     last_ = sample;
     consecutive_rejections_ = 0;
@@ -68,11 +59,9 @@ DiffDriveOdometry::Result DiffDriveOdometry::update(const OdometrySample& sample
                          std::fabs(d_left) <= config_.max_plausible_wheel_speed * limit_dt &&
                          std::fabs(d_right) <= config_.max_plausible_wheel_speed * limit_dt &&
                          std::fabs(d_theta) <= config_.max_plausible_angular_speed * limit_dt;
-  if (!plausible)
-  {
+  if (!plausible) {
     ++rejected_total_;
-    if (++consecutive_rejections_ > config_.max_consecutive_rejections)
-    {
+    if (++consecutive_rejections_ > config_.max_consecutive_rejections) {
       // The reference itself was probably the bad one: start over from this sample.
       last_ = sample;
       consecutive_rejections_ = 0;
@@ -91,8 +80,7 @@ DiffDriveOdometry::Result DiffDriveOdometry::update(const OdometrySample& sample
   pose_.theta = normalizeAngle(heading_);
   elapsed_ += dt;
   travelled_ += std::fabs(ds);
-  if (dt > 0.0)
-  {
+  if (dt > 0.0) {
     twist_.linear = ds / dt;
     twist_.angular = use_gyro ? sample.gyro_rate : d_theta / dt;
   }

@@ -7,24 +7,19 @@
 
 #include <unistd.h>
 
-namespace kobuki_bridge
-{
-namespace stop_on_signal
-{
-namespace
-{
+namespace kobuki_bridge {
+namespace stop_on_signal {
+namespace {
 std::atomic<int> g_stop_fd{-1};
 std::atomic<bool> g_terminating{false};
 uint8_t g_stop_packet[16];
 std::size_t g_stop_packet_size = 0;
 struct sigaction g_previous_sigterm;
 
-void writeStopAndTerminate(int signal)
-{
+void writeStopAndTerminate(int signal) {
   g_terminating = true;
   const int fd = g_stop_fd.load();
-  if (fd >= 0 && g_stop_packet_size > 0)
-  {
+  if (fd >= 0 && g_stop_packet_size > 0) {
     const ssize_t written = ::write(fd, g_stop_packet, g_stop_packet_size);
     (void)written;  // nothing more can be done from here
     // The I/O thread may have checked terminating() just before the flag was set and be writing a command it
@@ -41,11 +36,9 @@ void writeStopAndTerminate(int signal)
 }
 }  // namespace
 
-void install(const std::vector<uint8_t>& stop)
-{
+void install(const std::vector<uint8_t>& stop) {
   static bool installed = false;
-  if (installed)
-    return;
+  if (installed) return;
   installed = true;
   g_stop_packet_size = std::min(stop.size(), sizeof(g_stop_packet));
   std::copy(stop.begin(), stop.begin() + g_stop_packet_size, g_stop_packet);

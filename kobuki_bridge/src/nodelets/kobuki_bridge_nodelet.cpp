@@ -28,19 +28,18 @@
 #include "kobuki_bridge/packet_finder.h"
 #include "kobuki_bridge/serial_port.h"
 
-namespace kobuki_bridge
-{
-namespace
-{
-double steadySeconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+namespace kobuki_bridge {
+namespace {
+double steadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 }  // namespace
 
-class KobukiBridgeNodelet : public nodelet::Nodelet
-{
-public:
+class KobukiBridgeNodelet : public nodelet::Nodelet {
+ public:
   ~KobukiBridgeNodelet() override;
 
-private:
+ private:
   using Server = MotionGoals::Server;
   using GoalHandle = MotionGoals::GoalHandle;
   using SteadyClock = std::chrono::steady_clock;
@@ -87,44 +86,39 @@ private:
   ros::Timer diagnostics_timer_;
 };
 
-KobukiBridgeNodelet::~KobukiBridgeNodelet()
-{
+KobukiBridgeNodelet::~KobukiBridgeNodelet() {
   stopping_ = true;
   wake_.notify_all();
-  if (io_thread_.joinable())
-    io_thread_.join();
+  if (io_thread_.joinable()) io_thread_.join();
   // Leave the base standing still.
-  if (serial_.isOpen())
-  {
+  if (serial_.isOpen()) {
     writeStop("at shutdown");
     closePort();
   }
 }
 
-void KobukiBridgeNodelet::writeStop(const char* when)
-{
+void KobukiBridgeNodelet::writeStop(const char* when) {
   const std::vector<uint8_t> stop = KobukiDriver::stopPacket();
   std::string error;
   if (!serial_.write(stop.data(), stop.size(), 50, error))
     NODELET_WARN("could not send the stop command %s: %s", when, error.c_str());
 }
 
-void KobukiBridgeNodelet::closePort()
-{
+void KobukiBridgeNodelet::closePort() {
   stop_on_signal::disarm();
   serial_.close();
 }
 
-void KobukiBridgeNodelet::onInit()
-{
+void KobukiBridgeNodelet::onInit() {
   std::vector<std::string> warnings;
   std::string limit_problems;
   settings_ = loadBridgeSettings(getPrivateNodeHandle(), warnings, limit_problems);
-  for (const std::string& warning : warnings)
-    NODELET_WARN("%s", warning.c_str());
+  for (const std::string& warning : warnings) NODELET_WARN("%s", warning.c_str());
   if (!limit_problems.empty())
-    NODELET_ERROR("parameters refused, the base will be held still until they are fixed and the bridge restarted: "
-                  "%s", limit_problems.c_str());
+    NODELET_ERROR(
+        "parameters refused, the base will be held still until they are fixed and the bridge restarted: "
+        "%s",
+        limit_problems.c_str());
   driver_ = std::make_unique<KobukiDriver>(settings_.driver);
   ros::NodeHandle& nh = getNodeHandle();
 
@@ -133,8 +127,7 @@ void KobukiBridgeNodelet::onInit()
 
   action_server_ = std::make_unique<Server>(
       nh, "motion", [this](GoalHandle goal) { goals_.onGoal(goal, *driver_, mutex_); },
-      [this](GoalHandle goal) { goals_.onCancel(goal, *driver_, mutex_); },
-      false);
+      [this](GoalHandle goal) { goals_.onCancel(goal, *driver_, mutex_); }, false);
   action_server_->start();
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, getPrivateNodeHandle(), getName());
@@ -161,38 +154,33 @@ void KobukiBridgeNodelet::onInit()
   io_thread_ = std::thread(&KobukiBridgeNodelet::ioLoop, this);
 }
 
-void KobukiBridgeNodelet::addDiagnostic(const std::string& name, std::function<void(diagnostics::Status&)> check)
-{
+void KobukiBridgeNodelet::addDiagnostic(const std::string& name, std::function<void(diagnostics::Status&)> check) {
   updater_->add(name, [this, check](diagnostics::Status& s) {
     std::lock_guard<std::mutex> lock(mutex_);
     check(s);
   });
 }
 
-bool KobukiBridgeNodelet::waitFor(double seconds)
-{
+bool KobukiBridgeNodelet::waitFor(double seconds) {
   std::unique_lock<std::mutex> lock(wake_mutex_);
   wake_.wait_for(lock, std::chrono::duration<double>(seconds), [this] { return stopping_.load(); });
   return !stopping_;
 }
 
-void KobukiBridgeNodelet::ioLoop()
-{
+void KobukiBridgeNodelet::ioLoop() {
   std::vector<uint8_t> payload;
   uint8_t buffer[256];
   SteadyClock::time_point opened_at;
-  while (!stopping_)
-  {
-    if (!serial_.isOpen())
-    {
+  while (!stopping_) {
+    if (!serial_.isOpen()) {
       std::string error;
-      if (!serial_.open(settings_.port, kBaudRate, error))
-      {
+      if (!serial_.open(settings_.port, kBaudRate, error)) {
         {
           std::lock_guard<std::mutex> lock(mutex_);
           link_.error = error;
         }
-        NODELET_WARN_THROTTLE(5.0, "Kobuki not available: %s; retrying every %.1f s", error.c_str(), settings_.retry_period);
+        NODELET_WARN_THROTTLE(5.0, "Kobuki not available: %s; retrying every %.1f s", error.c_str(),
+                              settings_.retry_period);
         waitFor(settings_.retry_period);
         continue;
       }
@@ -215,19 +203,15 @@ void KobukiBridgeNodelet::ioLoop()
     std::size_t received = 0;
     std::string error;
     const SerialPort::ReadStatus status = serial_.read(buffer, sizeof(buffer), received, 20, error);
-    if (status == SerialPort::ReadStatus::Disconnected)
-    {
+    if (status == SerialPort::ReadStatus::Disconnected) {
       handleDisconnect(error);
       continue;
     }
-    if (status == SerialPort::ReadStatus::Data)
-    {
+    if (status == SerialPort::ReadStatus::Data) {
       finder_.push(buffer, received);
-      while (serial_.isOpen() && finder_.next(payload))
-        handlePayload(payload);
+      while (serial_.isOpen() && finder_.next(payload)) handlePayload(payload);
     }
-    if (!serial_.isOpen())
-      continue;
+    if (!serial_.isOpen()) continue;
     std::optional<SteadyClock::time_point> last_valid;
     std::optional<MotionOutcome> stale_outcome;
     std::optional<GoalHandle> stale_goal;
@@ -245,14 +229,11 @@ void KobukiBridgeNodelet::ioLoop()
       if (driver_->sensorsStale(now) && (sent.linear != 0.0 || sent.angular != 0.0))
         stale_stop = driver_->commandPacket(now);  // a stop: stale data holds the base
     }
-    if (stale_outcome)
-      MotionGoals::finish(stale_goal, *stale_outcome);
-    if (!stale_stop.empty())
-    {
+    if (stale_outcome) MotionGoals::finish(stale_goal, *stale_outcome);
+    if (!stale_stop.empty()) {
       NODELET_WARN_THROTTLE(2.0, "no fresh sensor data for %.2f s: stopping the base", settings_.driver.sensor_timeout);
       std::string error;
-      if (!serial_.write(stale_stop.data(), stale_stop.size(), 20, error))
-      {
+      if (!serial_.write(stale_stop.data(), stale_stop.size(), 20, error)) {
         handleDisconnect("write failed: " + error);
         continue;
       }
@@ -264,8 +245,7 @@ void KobukiBridgeNodelet::ioLoop()
   }
 }
 
-void KobukiBridgeNodelet::handleDisconnect(const std::string& reason)
-{
+void KobukiBridgeNodelet::handleDisconnect(const std::string& reason) {
   // The link may be half dead (no valid packets in, or a failed write): try a stop before letting go,
   // because the firmware keeps driving at the last command it understood.
   writeStop("before closing the port");
@@ -282,15 +262,12 @@ void KobukiBridgeNodelet::handleDisconnect(const std::string& reason)
     goal = goals_.endLocked(outcome, link_.last_motion_result);
   }
   NODELET_WARN("lost the Kobuki on %s (%s); reconnecting", settings_.port.c_str(), reason.c_str());
-  if (outcome)
-    MotionGoals::finish(goal, *outcome);
+  if (outcome) MotionGoals::finish(goal, *outcome);
 }
 
-void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
-{
+void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload) {
   protocol::Feedback feedback;
-  if (!protocol::parseFeedback(payload.data(), payload.size(), feedback))
-  {
+  if (!protocol::parseFeedback(payload.data(), payload.size(), feedback)) {
     std::lock_guard<std::mutex> lock(mutex_);
     ++link_.bad_payloads;
     NODELET_WARN_THROTTLE(5.0, "dropped a feedback packet whose sub-payloads do not add up (%lu so far)",
@@ -321,11 +298,11 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
     link_.last_valid_packet = SteadyClock::now();
     outcome = driver_->handleFeedback(feedback, now);
     goal = outcome ? goals_.endLocked(outcome, link_.last_motion_result) : goals_.runningLocked(*driver_);
-    if (goal && !outcome)
-      remaining = driver_->motionRemaining();
+    if (goal && !outcome) remaining = driver_->motionRemaining();
     command = driver_->commandPacket(now);
-    estimates = {driver_->odometry().pose(), driver_->encoderOdometry().pose(), driver_->odometry().twist(),
-                 driver_->encoderOdometry().twist(), driver_->gyroHeading(), driver_->gyroRate()};
+    estimates = {driver_->odometry().pose(),  driver_->encoderOdometry().pose(),
+                 driver_->odometry().twist(), driver_->encoderOdometry().twist(),
+                 driver_->gyroHeading(),      driver_->gyroRate()};
     hazards = driver_->hazards();
     previous_hazards = last_hazards_;
     last_hazards_ = hazards;
@@ -333,58 +310,51 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
     last_watchdog_trips_ = driver_->watchdogTrips();
     firmware = driver_->firmwareState();
     firmware_text = driver_->firmwareVersion() ? driver_->firmwareVersion()->toString() : "?";
-    if (firmware != FirmwareState::Unknown && !versions_logged_)
-    {
+    if (firmware != FirmwareState::Unknown && !versions_logged_) {
       versions_logged_ = log_versions = true;
       hardware = driver_->hardwareVersion() ? driver_->hardwareVersion()->toString() : "?";
       uid = driver_->uniqueId() ? driver_->uniqueId()->toString() : "?";
     }
-    if (feedback.basic_sensors)
-    {
+    if (feedback.basic_sensors) {
       link_.battery_voltage = feedback.basic_sensors->battery * protocol::kBatteryVoltageUnit;
       link_.charger = feedback.basic_sensors->charger;
     }
   }
 
   std::string error;
-  if (stop_on_signal::terminating())
-    command = KobukiDriver::stopPacket();
-  if (!serial_.write(command.data(), command.size(), 20, error))
-  {
+  if (stop_on_signal::terminating()) command = KobukiDriver::stopPacket();
+  if (!serial_.write(command.data(), command.size(), 20, error)) {
     handleDisconnect("write failed: " + error);
     return;
   }
 
-  if (log_versions)
-  {
+  if (log_versions) {
     if (firmware == FirmwareState::Accepted)
       NODELET_INFO("Kobuki hardware %s, firmware %s, id %s", hardware.c_str(), firmware_text.c_str(), uid.c_str());
     else
-      NODELET_ERROR("Kobuki firmware %s is not supported: this bridge speaks firmware major version 1 (e.g. 1.1.4, "
-                    "1.2.0). The base will not be driven and its odometry is not published. (hardware %s, id %s)",
-                    firmware_text.c_str(), hardware.c_str(), uid.c_str());
+      NODELET_ERROR(
+          "Kobuki firmware %s is not supported: this bridge speaks firmware major version 1 (e.g. 1.1.4, "
+          "1.2.0). The base will not be driven and its odometry is not published. (hardware %s, id %s)",
+          firmware_text.c_str(), hardware.c_str(), uid.c_str());
   }
   if (firmware == FirmwareState::Unknown &&
       std::chrono::duration<double>(SteadyClock::now() - link_.connected_at).count() > 2.0)
-    NODELET_WARN_THROTTLE(5.0, "the base streams feedback but has not reported its firmware version; it is held "
-                               "still until it does");
-  if (firmware == FirmwareState::Refused)
-  {
+    NODELET_WARN_THROTTLE(5.0,
+                          "the base streams feedback but has not reported its firmware version; it is held "
+                          "still until it does");
+  if (firmware == FirmwareState::Refused) {
     NODELET_ERROR_THROTTLE(10.0, "Kobuki firmware %s refused (major version must be 1); not driving",
                            firmware_text.c_str());
-    if (outcome)
-      MotionGoals::finish(goal, *outcome);
+    if (outcome) MotionGoals::finish(goal, *outcome);
     return;
   }
-  if (!(hazards == previous_hazards))
-  {
+  if (!(hazards == previous_hazards)) {
     if (hazards.any())
       NODELET_WARN("stopping the base: %s; motion into it is refused until it clears", hazards.describe().c_str());
     else
       NODELET_INFO("hazard cleared; motion allowed again");
   }
-  if (watchdog_tripped)
-    NODELET_WARN("no cmd_vel for %.2f s: stopping the base", settings_.driver.cmd_vel_timeout);
+  if (watchdog_tripped) NODELET_WARN("no cmd_vel for %.2f s: stopping the base", settings_.driver.cmd_vel_timeout);
 
   state_publisher_->publish(feedback, estimates, stamp);
 
@@ -394,16 +364,14 @@ void KobukiBridgeNodelet::handlePayload(const std::vector<uint8_t>& payload)
     MotionGoals::publishRemaining(*goal, *remaining);
 }
 
-void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& msg)
-{
+void KobukiBridgeNodelet::cmdVelCallback(const geometry_msgs::Twist::ConstPtr& msg) {
   std::string reason;
   bool accepted;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     accepted = driver_->setVelocity(convert::fromTwist(*msg), steadySeconds(), &reason);
   }
-  if (!accepted)
-    NODELET_WARN_THROTTLE(2.0, "cmd_vel ignored: %s", reason.c_str());
+  if (!accepted) NODELET_WARN_THROTTLE(2.0, "cmd_vel ignored: %s", reason.c_str());
 }
 
 }  // namespace kobuki_bridge

@@ -1,14 +1,13 @@
 #include "kobuki_bridge/ros/bridge_diagnostics.h"
 
-namespace kobuki_bridge
-{
-namespace diagnostics
-{
-void link(const LinkState& link, const KobukiDriver& driver, const std::string& port, double link_timeout, Status& stat)
-{
-  const double age = link.last_valid_packet
-                         ? std::chrono::duration<double>(std::chrono::steady_clock::now() - *link.last_valid_packet).count()
-                         : -1.0;
+namespace kobuki_bridge {
+namespace diagnostics {
+void link(const LinkState& link, const KobukiDriver& driver, const std::string& port, double link_timeout,
+          Status& stat) {
+  const double age =
+      link.last_valid_packet
+          ? std::chrono::duration<double>(std::chrono::steady_clock::now() - *link.last_valid_packet).count()
+          : -1.0;
   if (!link.port_open)
     stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "not connected: %s", link.error.c_str());
   else if (age < 0.0 || age > link_timeout)
@@ -26,10 +25,8 @@ void link(const LinkState& link, const KobukiDriver& driver, const std::string& 
   stat.add("Rejected odometry samples", driver.odometry().rejectedSamples());
 }
 
-void battery(const LinkState& link, const convert::BatteryThresholds& thresholds, Status& stat)
-{
-  if (link.battery_voltage < 0.0)
-  {
+void battery(const LinkState& link, const convert::BatteryThresholds& thresholds, Status& stat) {
+  if (link.battery_voltage < 0.0) {
     stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no data");
     return;
   }
@@ -43,8 +40,7 @@ void battery(const LinkState& link, const convert::BatteryThresholds& thresholds
   stat.add("Charger state", static_cast<int>(link.charger));
 }
 
-void watchdog(const KobukiDriver& driver, double cmd_vel_timeout, double now, Status& stat)
-{
+void watchdog(const KobukiDriver& driver, double cmd_vel_timeout, double now, Status& stat) {
   if (driver.motionRunning())
     stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "motion command running");
   else if (driver.watchdogTripped(now))
@@ -58,26 +54,27 @@ void watchdog(const KobukiDriver& driver, double cmd_vel_timeout, double now, St
   stat.add("Trips", driver.watchdogTrips());
 }
 
-void firmware(const KobukiDriver& driver, Status& stat)
-{
+void firmware(const KobukiDriver& driver, Status& stat) {
   const std::string fw = driver.firmwareVersion() ? driver.firmwareVersion()->toString() : "unknown";
   const std::string hw = driver.hardwareVersion() ? driver.hardwareVersion()->toString() : "unknown";
-  switch (driver.firmwareState())
-  {
-    case FirmwareState::Accepted: stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "firmware %s", fw.c_str()); break;
+  switch (driver.firmwareState()) {
+    case FirmwareState::Accepted:
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "firmware %s", fw.c_str());
+      break;
     case FirmwareState::Refused:
       stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "unsupported firmware %s (major version must be 1)",
                     fw.c_str());
       break;
-    case FirmwareState::Unknown: stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "firmware version not reported yet"); break;
+    case FirmwareState::Unknown:
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "firmware version not reported yet");
+      break;
   }
   stat.add("Firmware", fw);
   stat.add("Hardware", hw);
   stat.add("Unique id", driver.uniqueId() ? driver.uniqueId()->toString() : std::string("unknown"));
 }
 
-void safety(const KobukiDriver& driver, Status& stat)
-{
+void safety(const KobukiDriver& driver, Status& stat) {
   const Hazards& h = driver.hazards();
   if (h.any())
     stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "base held: %s", h.describe().c_str());
@@ -88,8 +85,7 @@ void safety(const KobukiDriver& driver, Status& stat)
   stat.add("Wheel drop", h.wheel_drop);
 }
 
-void motion(const LinkState& link, const KobukiDriver& driver, Status& stat)
-{
+void motion(const LinkState& link, const KobukiDriver& driver, Status& stat) {
   if (driver.motionRunning())
     stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "running, %.3f to go", driver.motionRemaining());
   else
@@ -98,8 +94,7 @@ void motion(const LinkState& link, const KobukiDriver& driver, Status& stat)
   stat.add("Block reason", driver.blockReason());
 }
 
-void parameters(const KobukiDriver& driver, Status& stat)
-{
+void parameters(const KobukiDriver& driver, Status& stat) {
   if (driver.configError().empty())
     stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "limits valid");
   else

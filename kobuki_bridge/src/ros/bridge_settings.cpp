@@ -3,12 +3,9 @@
 #include <cstdarg>
 #include <cstdio>
 
-namespace kobuki_bridge
-{
-namespace
-{
-__attribute__((format(printf, 2, 3))) void warn(std::vector<std::string>& warnings, const char* format, ...)
-{
+namespace kobuki_bridge {
+namespace {
+__attribute__((format(printf, 2, 3))) void warn(std::vector<std::string>& warnings, const char* format, ...) {
   char line[512];
   va_list args;
   va_start(args, format);
@@ -19,25 +16,20 @@ __attribute__((format(printf, 2, 3))) void warn(std::vector<std::string>& warnin
 }  // namespace
 
 BridgeSettings loadBridgeSettings(const ros::NodeHandle& pnh, std::vector<std::string>& warnings,
-                                  std::string& limit_problems)
-{
+                                  std::string& limit_problems) {
   BridgeSettings s;
   pnh.param("port", s.port, std::string("/dev/kobuki"));
   const std::pair<const char*, std::string*> frames[] = {
       {"odom_frame", &s.odom_frame}, {"base_frame", &s.base_frame}, {"imu_frame", &s.imu_frame}};
   const char* const defaults[] = {"odom", "base_footprint", "base_link"};
-  for (std::size_t i = 0; i < 3; ++i)
-  {
+  for (std::size_t i = 0; i < 3; ++i) {
     const auto& [name, frame] = frames[i];
     pnh.param(name, *frame, std::string(defaults[i]));
     const std::string normalised = convert::normaliseFrameId(*frame);
-    if (normalised.empty())
-    {
+    if (normalised.empty()) {
       warn(warnings, "%s '%s' names no frame; using %s", name, frame->c_str(), defaults[i]);
       *frame = defaults[i];
-    }
-    else if (normalised != *frame)
-    {
+    } else if (normalised != *frame) {
       warn(warnings, "%s '%s' starts with '/'; using '%s' (tf2 frame ids are relative)", name, frame->c_str(),
            normalised.c_str());
       *frame = normalised;
@@ -51,8 +43,7 @@ BridgeSettings loadBridgeSettings(const ros::NodeHandle& pnh, std::vector<std::s
   pnh.param("odometry/heading_source", heading, std::string("gyro"));
   if (heading == "encoder")
     odo.heading_source = HeadingSource::Encoder;
-  else
-  {
+  else {
     if (heading != "gyro")
       warn(warnings, "odometry/heading_source '%s' is neither 'gyro' nor 'encoder'; using gyro", heading.c_str());
     odo.heading_source = HeadingSource::Gyro;
@@ -106,38 +97,36 @@ BridgeSettings loadBridgeSettings(const ros::NodeHandle& pnh, std::vector<std::s
   limit_problems = validate(s.driver);
   if (m.max_angular_speed > kMaxReliableAngularSpeed)
     warn(warnings, "motion/max_angular_speed %.2f rad/s exceeds what the gyro measures reliably (%.2f rad/s)",
-                 m.max_angular_speed, kMaxReliableAngularSpeed);
+         m.max_angular_speed, kMaxReliableAngularSpeed);
   if (s.driver.max_angular_speed > kMaxReliableAngularSpeed)
     warn(warnings, "cmd_vel/max_angular_speed %.2f rad/s exceeds what the gyro measures reliably (%.2f rad/s)",
-                 s.driver.max_angular_speed, kMaxReliableAngularSpeed);
-  if (!(s.link_timeout > 0.0) || !(s.reconnect_timeout > s.link_timeout) || !(s.retry_period > 0.0))
-  {
-    warn(warnings, "link/timeout (%.2f s) must be > 0 and < link/reconnect_timeout (%.2f s), retry_period (%.2f s) > 0; "
-                 "using 0.1, 1.0, 0.5 s",
-                 s.link_timeout, s.reconnect_timeout, s.retry_period);
+         s.driver.max_angular_speed, kMaxReliableAngularSpeed);
+  if (!(s.link_timeout > 0.0) || !(s.reconnect_timeout > s.link_timeout) || !(s.retry_period > 0.0)) {
+    warn(warnings,
+         "link/timeout (%.2f s) must be > 0 and < link/reconnect_timeout (%.2f s), retry_period (%.2f s) > 0; "
+         "using 0.1, 1.0, 0.5 s",
+         s.link_timeout, s.reconnect_timeout, s.retry_period);
     s.link_timeout = 0.1;
     s.reconnect_timeout = 1.0;
     s.retry_period = 0.5;
   }
-  if (!(s.battery.full > s.battery.low && s.battery.low > s.battery.dangerous))
-  {
+  if (!(s.battery.full > s.battery.low && s.battery.low > s.battery.dangerous)) {
     warn(warnings, "battery voltages must satisfy full > low > dangerous; using 16.5, 14.0, 13.2 V");
     s.battery = convert::BatteryThresholds();
   }
   return s;
 }
 
-std::string describe(const BridgeSettings& s)
-{
+std::string describe(const BridgeSettings& s) {
   const MotionConfig& m = s.driver.motion;
   char line[512];
-  std::snprintf(line, sizeof(line), "heading from %s; cmd_vel timeout %.2f s, limits %.2f m/s %.2f rad/s; motion limits "
-               "%.2f m/s %.2f rad/s, ramps %.2f m/s^2 %.2f rad/s^2; link alive %.2f s, reconnect after %.2f s, "
-               "retry every %.2f s",
-               s.driver.odometry.heading_source == HeadingSource::Gyro ? "gyro" : "encoders",
-               s.driver.cmd_vel_timeout, s.driver.max_linear_speed, s.driver.max_angular_speed,
-               m.max_linear_speed, m.max_angular_speed, m.linear_acceleration, m.angular_acceleration, s.link_timeout,
-               s.reconnect_timeout, s.retry_period);
+  std::snprintf(line, sizeof(line),
+                "heading from %s; cmd_vel timeout %.2f s, limits %.2f m/s %.2f rad/s; motion limits "
+                "%.2f m/s %.2f rad/s, ramps %.2f m/s^2 %.2f rad/s^2; link alive %.2f s, reconnect after %.2f s, "
+                "retry every %.2f s",
+                s.driver.odometry.heading_source == HeadingSource::Gyro ? "gyro" : "encoders", s.driver.cmd_vel_timeout,
+                s.driver.max_linear_speed, s.driver.max_angular_speed, m.max_linear_speed, m.max_angular_speed,
+                m.linear_acceleration, m.angular_acceleration, s.link_timeout, s.reconnect_timeout, s.retry_period);
   return line;
 }
 }  // namespace kobuki_bridge

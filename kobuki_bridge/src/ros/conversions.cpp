@@ -8,18 +8,14 @@
 
 #include "kobuki_bridge/constants.h"
 
-namespace kobuki_bridge
-{
-namespace convert
-{
-std::string normaliseFrameId(const std::string& frame_id)
-{
+namespace kobuki_bridge {
+namespace convert {
+std::string normaliseFrameId(const std::string& frame_id) {
   const std::size_t first = frame_id.find_first_not_of('/');
   return first == std::string::npos ? std::string() : frame_id.substr(first);
 }
 
-geometry_msgs::Quaternion yawToQuaternion(double yaw)
-{
+geometry_msgs::Quaternion yawToQuaternion(double yaw) {
   tf2::Quaternion q;
   q.setRPY(0.0, 0.0, yaw);
   geometry_msgs::Quaternion out;
@@ -30,19 +26,16 @@ geometry_msgs::Quaternion yawToQuaternion(double yaw)
   return out;
 }
 
-double quaternionToYaw(const geometry_msgs::Quaternion& q)
-{
+double quaternionToYaw(const geometry_msgs::Quaternion& q) {
   tf2::Quaternion tq(q.x, q.y, q.z, q.w);
-  if (tq.length2() < 1e-12)
-    return 0.0;
+  if (tq.length2() < 1e-12) return 0.0;
   tq.normalize();
   double roll, pitch, yaw;
   tf2::Matrix3x3(tq).getRPY(roll, pitch, yaw);
   return yaw;
 }
 
-Twist2D fromTwist(const geometry_msgs::Twist& twist)
-{
+Twist2D fromTwist(const geometry_msgs::Twist& twist) {
   Twist2D t;
   t.linear = twist.linear.x;
   t.angular = twist.angular.z;
@@ -50,9 +43,7 @@ Twist2D fromTwist(const geometry_msgs::Twist& twist)
 }
 
 nav_msgs::OdometryPtr toOdometry(const Pose2D& pose, const Twist2D& twist, const ros::Time& stamp,
-                                 const std::string& odom_frame, const std::string& base_frame,
-                                 const Covariances& c)
-{
+                                 const std::string& odom_frame, const std::string& base_frame, const Covariances& c) {
   nav_msgs::OdometryPtr odom(new nav_msgs::Odometry);
   odom->header.stamp = stamp;
   odom->header.frame_id = odom_frame;
@@ -64,9 +55,9 @@ nav_msgs::OdometryPtr toOdometry(const Pose2D& pose, const Twist2D& twist, const
   odom->twist.twist.angular.z = twist.angular;
   // 6x6 row-major (x, y, z, roll, pitch, yaw)
   const double pose_diag[6] = {c.pose_xy, c.pose_xy, c.unobserved, c.unobserved, c.unobserved, c.pose_yaw};
-  const double twist_diag[6] = {c.twist_linear, c.twist_linear, c.unobserved, c.unobserved, c.unobserved, c.twist_angular};
-  for (int i = 0; i < 6; ++i)
-  {
+  const double twist_diag[6] = {c.twist_linear, c.twist_linear, c.unobserved,
+                                c.unobserved,   c.unobserved,   c.twist_angular};
+  for (int i = 0; i < 6; ++i) {
     odom->pose.covariance[static_cast<std::size_t>(i * 7)] = pose_diag[i];
     odom->twist.covariance[static_cast<std::size_t>(i * 7)] = twist_diag[i];
   }
@@ -74,8 +65,7 @@ nav_msgs::OdometryPtr toOdometry(const Pose2D& pose, const Twist2D& twist, const
 }
 
 geometry_msgs::TransformStamped toTransform(const Pose2D& pose, const ros::Time& stamp, const std::string& odom_frame,
-                                            const std::string& base_frame)
-{
+                                            const std::string& base_frame) {
   geometry_msgs::TransformStamped t;
   t.header.stamp = stamp;
   t.header.frame_id = odom_frame;
@@ -87,8 +77,7 @@ geometry_msgs::TransformStamped toTransform(const Pose2D& pose, const ros::Time&
 }
 
 sensor_msgs::ImuPtr toImu(double heading, double yaw_rate, const protocol::RawGyro* raw, const ros::Time& stamp,
-                          const std::string& frame, const Covariances& c)
-{
+                          const std::string& frame, const Covariances& c) {
   sensor_msgs::ImuPtr imu(new sensor_msgs::Imu);
   imu->header.stamp = stamp;
   imu->header.frame_id = frame;
@@ -96,8 +85,7 @@ sensor_msgs::ImuPtr toImu(double heading, double yaw_rate, const protocol::RawGy
   imu->orientation_covariance = {c.unobserved, 0, 0, 0, c.unobserved, 0, 0, 0, c.pose_yaw};
   imu->angular_velocity.z = yaw_rate;
   double xy_variance = c.unobserved;
-  if (raw && !raw->samples.empty())
-  {
+  if (raw && !raw->samples.empty()) {
     const auto rate = protocol::RawGyro::toRobotAxes(raw->samples.back());
     imu->angular_velocity.x = rate.x;
     imu->angular_velocity.y = rate.y;
@@ -109,15 +97,13 @@ sensor_msgs::ImuPtr toImu(double heading, double yaw_rate, const protocol::RawGy
 }
 
 sensor_msgs::ImuPtr toRawImu(const protocol::RawGyro& raw, const ros::Time& stamp, const std::string& frame,
-                             double rate_variance)
-{
+                             double rate_variance) {
   sensor_msgs::ImuPtr imu(new sensor_msgs::Imu);
   imu->header.stamp = stamp;
   imu->header.frame_id = frame;
   imu->orientation.w = 1.0;
   imu->orientation_covariance[0] = -1.0;
-  if (!raw.samples.empty())
-  {
+  if (!raw.samples.empty()) {
     const auto rate = protocol::RawGyro::toRobotAxes(raw.samples.back());
     imu->angular_velocity.x = rate.x;
     imu->angular_velocity.y = rate.y;
@@ -129,8 +115,7 @@ sensor_msgs::ImuPtr toRawImu(const protocol::RawGyro& raw, const ros::Time& stam
 }
 
 SensorStatePtr toSensorState(const protocol::BasicSensors& s, const protocol::CliffAdc* cliff,
-                             const protocol::MotorCurrent* current, const ros::Time& stamp)
-{
+                             const protocol::MotorCurrent* current, const ros::Time& stamp) {
   SensorStatePtr msg(new SensorState);
   msg->header.stamp = stamp;
   msg->time_stamp = s.timestamp;
@@ -145,16 +130,13 @@ SensorStatePtr toSensorState(const protocol::BasicSensors& s, const protocol::Cl
   msg->charger = s.charger;
   msg->battery_voltage = static_cast<float>(s.battery * protocol::kBatteryVoltageUnit);
   msg->over_current = s.overcurrent;
-  if (cliff)
-    msg->cliff_adc = {cliff->right, cliff->central, cliff->left};
-  if (current)
-    msg->motor_current = {current->left, current->right};
+  if (cliff) msg->cliff_adc = {cliff->right, cliff->central, cliff->left};
+  if (current) msg->motor_current = {current->left, current->right};
   return msg;
 }
 
 sensor_msgs::BatteryStatePtr toBatteryState(double voltage, uint8_t charger, const BatteryThresholds& t,
-                                            const ros::Time& stamp)
-{
+                                            const ros::Time& stamp) {
   sensor_msgs::BatteryStatePtr b(new sensor_msgs::BatteryState);
   b->header.stamp = stamp;
   b->voltage = static_cast<float>(voltage);
@@ -164,8 +146,7 @@ sensor_msgs::BatteryStatePtr toBatteryState(double voltage, uint8_t charger, con
   b->design_capacity = std::nanf("");
   const double span = t.full - t.dangerous;
   b->percentage = static_cast<float>(span > 0.0 ? std::clamp((voltage - t.dangerous) / span, 0.0, 1.0) : 0.0);
-  switch (charger)
-  {
+  switch (charger) {
     case SensorState::CHARGER_DISCHARGING:
       b->power_supply_status = sensor_msgs::BatteryState::POWER_SUPPLY_STATUS_DISCHARGING;
       break;

@@ -37,31 +37,24 @@
 #include "kobuki_bridge/Unplug.h"
 #include "kobuki_bridge/sim/simulated_base.h"
 
-namespace kobuki_bridge
-{
-namespace sim
-{
+namespace kobuki_bridge {
+namespace sim {
 /// Master side of a pseudo-terminal whose slave is reachable through a symlink.
-class PseudoTerminal
-{
-public:
+class PseudoTerminal {
+ public:
   ~PseudoTerminal() { close(); }
 
   /// Creates the pty, puts its slave in raw mode and points link at it.
-  bool open(const std::string& link, std::string& error)
-  {
+  bool open(const std::string& link, std::string& error) {
     close();
     const int master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-    if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0)
-    {
+    if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0) {
       error = std::string("cannot create a pseudo-terminal: ") + std::strerror(errno);
-      if (master >= 0)
-        ::close(master);
+      if (master >= 0) ::close(master);
       return false;
     }
     const char* name = ptsname(master);
-    if (!name)
-    {
+    if (!name) {
       error = "ptsname failed";
       ::close(master);
       return false;
@@ -69,11 +62,9 @@ public:
     slave_ = name;
     // Raw mode before anyone connects: a cooked slave would echo our feedback back to us.
     const int slave = ::open(slave_.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
-    if (slave >= 0)
-    {
+    if (slave >= 0) {
       termios tio{};
-      if (tcgetattr(slave, &tio) == 0)
-      {
+      if (tcgetattr(slave, &tio) == 0) {
         cfmakeraw(&tio);
         cfsetispeed(&tio, B115200);
         cfsetospeed(&tio, B115200);
@@ -81,8 +72,7 @@ public:
       }
       ::close(slave);
     }
-    if (!replaceLink(link, error))
-    {
+    if (!replaceLink(link, error)) {
       ::close(master);
       return false;
     }
@@ -92,15 +82,12 @@ public:
   }
 
   /// Closes the master (the slave side sees a hang-up) and removes the symlink.
-  void close()
-  {
-    if (master_ >= 0)
-    {
+  void close() {
+    if (master_ >= 0) {
       ::close(master_);
       master_ = -1;
     }
-    if (!link_.empty())
-    {
+    if (!link_.empty()) {
       removeLink(link_);
       link_.clear();
     }
@@ -111,26 +98,20 @@ public:
   const std::string& slave() const { return slave_; }
 
   /// Removes path only if it is a symlink (never a real file or device).
-  static bool removeLink(const std::string& path)
-  {
-    struct stat st{};
-    if (lstat(path.c_str(), &st) != 0)
-      return true;
-    if (!S_ISLNK(st.st_mode))
-      return false;
+  static bool removeLink(const std::string& path) {
+    struct stat st {};
+    if (lstat(path.c_str(), &st) != 0) return true;
+    if (!S_ISLNK(st.st_mode)) return false;
     return unlink(path.c_str()) == 0;
   }
 
-private:
-  bool replaceLink(const std::string& link, std::string& error)
-  {
-    if (!removeLink(link))
-    {
+ private:
+  bool replaceLink(const std::string& link, std::string& error) {
+    if (!removeLink(link)) {
       error = link + " exists and is not a symlink; refusing to replace it";
       return false;
     }
-    if (symlink(slave_.c_str(), link.c_str()) != 0)
-    {
+    if (symlink(slave_.c_str(), link.c_str()) != 0) {
       error = "cannot create symlink " + link + ": " + std::strerror(errno);
       return false;
     }
@@ -142,11 +123,9 @@ private:
   std::string link_;
 };
 
-class KobukiSimNode
-{
-public:
-  KobukiSimNode() : pnh_("~")
-  {
+class KobukiSimNode {
+ public:
+  KobukiSimNode() : pnh_("~") {
     SimConfig c;
     pnh_.param("device", device_, std::string("/tmp/kobuki_sim"));
     pnh_.param("rate", rate_, 50.0);
@@ -176,8 +155,7 @@ public:
     pnh_.param("hardware_version", hardware, std::string("1.0.4"));
     parseVersion(firmware, c.firmware_version);
     parseVersion(hardware, c.hardware_version);
-    if (!(rate_ > 0.0) || !(time_scale_ > 0.0))
-    {
+    if (!(rate_ > 0.0) || !(time_scale_ > 0.0)) {
       ROS_WARN("kobuki_sim: rate and time_scale must be > 0; using 50 Hz, 1x");
       rate_ = 50.0;
       time_scale_ = 1.0;
@@ -186,16 +164,12 @@ public:
     std::string script_origin_topic;
     pnh_.param("script", script_file_, std::string(""));
     pnh_.param("script_origin_topic", script_origin_topic, std::string("sim/script_origin"));
-    if (!script_file_.empty())
-    {
+    if (!script_file_.empty()) {
       std::string error;
-      if (!loadScript(script_file_, error))
-      {
+      if (!loadScript(script_file_, error)) {
         ROS_ERROR("kobuki_sim: script %s: %s; following the commands instead", script_file_.c_str(), error.c_str());
         script_.clear();
-      }
-      else
-      {
+      } else {
         if (time_scale_ != 1.0)
           ROS_WARN("kobuki_sim: a script runs on ROS time; time_scale %.2f is ignored for its motion", time_scale_);
         script_origin_sub_ = nh_.subscribe(script_origin_topic, 1, &KobukiSimNode::onScriptOrigin, this);
@@ -206,8 +180,7 @@ public:
 
     true_pose_pub_ = nh_.advertise<nav_msgs::Odometry>("sim/true_pose", 10);
     connected_pub_ = nh_.advertise<std_msgs::Bool>("sim/connected", 1, true);
-    if (publish_clock_)
-      clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+    if (publish_clock_) clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
     unplug_srv_ = nh_.advertiseService("sim/unplug", &KobukiSimNode::onUnplug, this);
     hazards_srv_ = nh_.advertiseService("sim/set_hazards", &KobukiSimNode::onSetHazards, this);
     // A mute base still reads and obeys commands but streams no feedback (a stuck firmware, a broken
@@ -216,54 +189,47 @@ public:
       if (mute_.exchange(msg->data) != msg->data)
         ROS_INFO("kobuki_sim: feedback %s", msg->data ? "muted (commands still obeyed)" : "streaming again");
     });
-    ROS_INFO("kobuki_sim: device %s, %.0f Hz, time x%.1f%s, firmware %s, slip %.4f/%.4f, gyro bias %.2e rad/s, "
-             "faults corrupt %.2f truncate %.2f garbage %.2f, unplug every %.1f s",
-             device_.c_str(), rate_, time_scale_, publish_clock_ ? " (publishing /clock)" : "",
-             c.firmware_version.toString().c_str(), c.wheel_slip, c.rotation_slip, c.gyro_bias,
-             c.corrupt_probability, c.truncate_probability, c.garbage_probability, unplug_period_);
+    ROS_INFO(
+        "kobuki_sim: device %s, %.0f Hz, time x%.1f%s, firmware %s, slip %.4f/%.4f, gyro bias %.2e rad/s, "
+        "faults corrupt %.2f truncate %.2f garbage %.2f, unplug every %.1f s",
+        device_.c_str(), rate_, time_scale_, publish_clock_ ? " (publishing /clock)" : "",
+        c.firmware_version.toString().c_str(), c.wheel_slip, c.rotation_slip, c.gyro_bias, c.corrupt_probability,
+        c.truncate_probability, c.garbage_probability, unplug_period_);
   }
 
   ~KobukiSimNode() { pty_.close(); }
 
-  void run()
-  {
+  void run() {
     const double dt = 1.0 / rate_;  // simulated step [s]
     const auto wall_period = std::chrono::duration<double>(dt / time_scale_);
     start_ = ros::WallTime::now();
     plug();
     auto next = std::chrono::steady_clock::now();
-    while (ros::ok())
-    {
+    while (ros::ok()) {
       next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(wall_period);
       const auto now = std::chrono::steady_clock::now();
-      if (next < now - 5 * wall_period)
-        next = now;  // fell far behind (machine busy): do not burst
+      if (next < now - 5 * wall_period) next = now;  // fell far behind (machine busy): do not burst
       std::this_thread::sleep_until(next);
       step(dt);
     }
   }
 
-private:
-  static void parseVersion(const std::string& text, protocol::Version& v)
-  {
+ private:
+  static void parseVersion(const std::string& text, protocol::Version& v) {
     unsigned major = 0, minor = 0, patch = 0;
-    if (std::sscanf(text.c_str(), "%u.%u.%u", &major, &minor, &patch) == 3)
-    {
+    if (std::sscanf(text.c_str(), "%u.%u.%u", &major, &minor, &patch) == 3) {
       v.major = static_cast<uint8_t>(major);
       v.minor = static_cast<uint8_t>(minor);
       v.patch = static_cast<uint8_t>(patch);
-    }
-    else
+    } else
       ROS_WARN("kobuki_sim: version '%s' is not major.minor.patch; keeping %s", text.c_str(), v.toString().c_str());
   }
 
   ros::Time simNow() const { return ros::Time(start_.toSec() + base_->time()); }
 
-  void plug()
-  {
+  void plug() {
     std::string error;
-    if (!pty_.open(device_, error))
-    {
+    if (!pty_.open(device_, error)) {
       ROS_ERROR_THROTTLE(5.0, "kobuki_sim: %s", error.c_str());
       return;
     }
@@ -273,8 +239,7 @@ private:
     connected_pub_.publish(msg);
   }
 
-  void unplug()
-  {
+  void unplug() {
     pty_.close();
     ROS_INFO("kobuki_sim: unplugged %s", device_.c_str());
     std_msgs::Bool msg;
@@ -282,14 +247,11 @@ private:
     connected_pub_.publish(msg);
   }
 
-  void step(double dt)
-  {
+  void step(double dt) {
     std::lock_guard<std::mutex> lock(mutex_);
     const double t = base_->time();
-    if (unplug_period_ > 0.0 && t >= next_auto_unplug_)
-    {
-      if (next_auto_unplug_ > 0.0)
-        unplug_until_ = t + unplug_duration_;
+    if (unplug_period_ > 0.0 && t >= next_auto_unplug_) {
+      if (next_auto_unplug_ > 0.0) unplug_until_ = t + unplug_duration_;
       next_auto_unplug_ = t + unplug_period_;
     }
     if (pty_.isOpen() && t < unplug_until_)
@@ -297,28 +259,23 @@ private:
     else if (!pty_.isOpen() && t >= unplug_until_)
       plug();
 
-    if (pty_.isOpen())
-    {
+    if (pty_.isOpen()) {
       uint8_t buffer[512];
-      for (;;)
-      {
+      for (;;) {
         const ssize_t n = ::read(pty_.fd(), buffer, sizeof(buffer));
-        if (n <= 0)
-          break;  // EAGAIN, or EIO while no one has the slave open
+        if (n <= 0) break;  // EAGAIN, or EIO while no one has the slave open
         base_->receive(buffer, static_cast<std::size_t>(n));
       }
     }
     const std::vector<uint8_t> packet = script_.empty() ? base_->step(dt) : base_->stepTo(scriptPose(), dt);
-    if (pty_.isOpen() && !mute_)
-    {
+    if (pty_.isOpen() && !mute_) {
       const ssize_t n = ::write(pty_.fd(), packet.data(), packet.size());
       if (n < static_cast<ssize_t>(packet.size()))
         ++dropped_writes_;  // nobody reads and the pty buffer is full: the bytes are lost
     }
 
     const ros::Time stamp = simNow();
-    if (publish_clock_)
-    {
+    if (publish_clock_) {
       rosgraph_msgs::Clock clock;
       clock.clock = stamp;
       clock_pub_.publish(clock);
@@ -341,46 +298,38 @@ private:
     true_pose_pub_.publish(odom);
   }
 
-  struct ScriptPose
-  {
+  struct ScriptPose {
     double t, x, y, theta;
   };
 
-  bool loadScript(const std::string& path, std::string& error)
-  {
+  bool loadScript(const std::string& path, std::string& error) {
     std::ifstream in(path);
-    if (!in)
-    {
+    if (!in) {
       error = "cannot open";
       return false;
     }
     std::string line;
     int number = 0;
-    while (std::getline(in, line))
-    {
+    while (std::getline(in, line)) {
       ++number;
-      if (line.empty() || line[0] == '#')
-        continue;
+      if (line.empty() || line[0] == '#') continue;
       std::istringstream fields(line);
       ScriptPose p{};
       if (!(fields >> p.t >> p.x >> p.y >> p.theta) || !std::isfinite(p.t) || !std::isfinite(p.x) ||
-          !std::isfinite(p.y) || !std::isfinite(p.theta) || (!script_.empty() && p.t <= script_.back().t))
-      {
+          !std::isfinite(p.y) || !std::isfinite(p.theta) || (!script_.empty() && p.t <= script_.back().t)) {
         error = "line " + std::to_string(number) + " is not \"t x y theta\" with t increasing";
         return false;
       }
       script_.push_back(p);
     }
-    if (script_.empty())
-    {
+    if (script_.empty()) {
       error = "no poses";
       return false;
     }
     return true;
   }
 
-  void onScriptOrigin(const std_msgs::Time& msg)
-  {
+  void onScriptOrigin(const std_msgs::Time& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!script_started_ || msg.data.toSec() != script_origin_)
       ROS_INFO("kobuki_sim: script time 0 at %.3f", msg.data.toSec());
@@ -389,14 +338,12 @@ private:
   }
 
   /// The script's pose now (linear interpolation; the first pose before the origin is known, the last after the end).
-  Pose2D scriptPose() const
-  {
+  Pose2D scriptPose() const {
     const double t = script_started_ ? ros::Time::now().toSec() - script_origin_ : script_.front().t;
     auto after = std::lower_bound(script_.begin(), script_.end(), t,
                                   [](const ScriptPose& p, double time) { return p.t < time; });
     ScriptPose p = after == script_.end() ? script_.back() : *after;
-    if (after != script_.begin() && after != script_.end())
-    {
+    if (after != script_.begin() && after != script_.end()) {
       const ScriptPose& a = *(after - 1);
       const double w = (t - a.t) / (p.t - a.t);
       p.x = a.x + w * (p.x - a.x);
@@ -410,11 +357,9 @@ private:
     return pose;
   }
 
-  bool onUnplug(Unplug::Request& req, Unplug::Response& res)
-  {
+  bool onUnplug(Unplug::Request& req, Unplug::Response& res) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!(req.duration >= 0.0))
-    {
+    if (!(req.duration >= 0.0)) {
       res.success = false;
       res.message = "duration must be >= 0";
       return true;
@@ -425,8 +370,7 @@ private:
     return true;
   }
 
-  bool onSetHazards(SetHazards::Request& req, SetHazards::Response& res)
-  {
+  bool onSetHazards(SetHazards::Request& req, SetHazards::Response& res) {
     std::lock_guard<std::mutex> lock(mutex_);
     base_->setHazards(req.bumper, req.cliff, req.wheel_drop);
     res.success = true;
@@ -452,13 +396,12 @@ private:
   ros::Subscriber mute_sub_;
   std::atomic<bool> mute_{false};  ///< sim/mute: no feedback written
   bool script_started_ = false;
-  double script_origin_ = 0.0;      ///< [s] ROS time of script time 0
+  double script_origin_ = 0.0;  ///< [s] ROS time of script time 0
 };
 }  // namespace sim
 }  // namespace kobuki_bridge
 
-int main(int argc, char** argv)
-{
+int main(int argc, char** argv) {
   ros::init(argc, argv, "kobuki_sim");
   kobuki_bridge::sim::KobukiSimNode node;
   ros::AsyncSpinner spinner(1);

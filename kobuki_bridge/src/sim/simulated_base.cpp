@@ -4,24 +4,17 @@
 #include <cmath>
 #include <limits>
 
-namespace kobuki_bridge
-{
-namespace sim
-{
-namespace
-{
-int16_t saturate16(double value)
-{
+namespace kobuki_bridge {
+namespace sim {
+namespace {
+int16_t saturate16(double value) {
   const double r = std::round(value);
-  if (r > std::numeric_limits<int16_t>::max())
-    return std::numeric_limits<int16_t>::max();
-  if (r < std::numeric_limits<int16_t>::min())
-    return std::numeric_limits<int16_t>::min();
+  if (r > std::numeric_limits<int16_t>::max()) return std::numeric_limits<int16_t>::max();
+  if (r < std::numeric_limits<int16_t>::min()) return std::numeric_limits<int16_t>::min();
   return static_cast<int16_t>(r);
 }
 
-uint16_t wrap16(double value)
-{
+uint16_t wrap16(double value) {
   const double m = std::fmod(std::floor(value), 65536.0);
   return static_cast<uint16_t>(m < 0.0 ? m + 65536.0 : m);
 }
@@ -29,51 +22,39 @@ uint16_t wrap16(double value)
 double clampAbs(double value, double limit) { return std::max(-limit, std::min(limit, value)); }
 }  // namespace
 
-SimulatedBase::SimulatedBase(const SimConfig& config)
-  : config_(config), rng_(config.seed), command_finder_(true)
-{
+SimulatedBase::SimulatedBase(const SimConfig& config) : config_(config), rng_(config.seed), command_finder_(true) {
   timestamp_ms_ = config_.initial_timestamp;
   left_ticks_ = config_.initial_left_encoder;
   right_ticks_ = config_.initial_right_encoder;
   gyro_angle_ = config_.initial_gyro_angle;
 }
 
-void SimulatedBase::receive(const uint8_t* data, std::size_t size)
-{
+void SimulatedBase::receive(const uint8_t* data, std::size_t size) {
   command_finder_.push(data, size);
   std::vector<uint8_t> payload;
-  while (command_finder_.next(payload))
-  {
+  while (command_finder_.next(payload)) {
     protocol::Commands commands;
-    if (protocol::parseCommands(payload.data(), payload.size(), commands))
-      applyCommands(commands);
+    if (protocol::parseCommands(payload.data(), payload.size(), commands)) applyCommands(commands);
   }
   const auto& finder_stats = command_finder_.statistics();
   stats_.bad_command_packets = finder_stats.checksum_errors + finder_stats.malformed_packets;
 }
 
-void SimulatedBase::applyCommands(const protocol::Commands& commands)
-{
+void SimulatedBase::applyCommands(const protocol::Commands& commands) {
   ++stats_.commands_received;
-  if (commands.base_control)
-    command_ = *commands.base_control;
-  if (commands.request_extra)
-    pending_extra_ |= commands.request_extra->flags;
-  if (commands.set_controller_gains)
-    gains_ = *commands.set_controller_gains;
-  if (commands.get_controller_gains)
-    pending_gains_ = true;
+  if (commands.base_control) command_ = *commands.base_control;
+  if (commands.request_extra) pending_extra_ |= commands.request_extra->flags;
+  if (commands.set_controller_gains) gains_ = *commands.set_controller_gains;
+  if (commands.get_controller_gains) pending_gains_ = true;
 }
 
-void SimulatedBase::setHazards(uint8_t bumper, uint8_t cliff, uint8_t wheel_drop)
-{
+void SimulatedBase::setHazards(uint8_t bumper, uint8_t cliff, uint8_t wheel_drop) {
   bumper_ = bumper;
   cliff_ = cliff;
   wheel_drop_ = wheel_drop;
 }
 
-std::vector<uint8_t> SimulatedBase::step(double dt)
-{
+std::vector<uint8_t> SimulatedBase::step(double dt) {
   std::normal_distribution<double> unit(0.0, 1.0);
 
   // Motors track the commanded wheel speeds with a first-order lag.
@@ -96,8 +77,7 @@ std::vector<uint8_t> SimulatedBase::step(double dt)
   return finishStep(dt, unit);
 }
 
-std::vector<uint8_t> SimulatedBase::stepTo(const Pose2D& target, double dt)
-{
+std::vector<uint8_t> SimulatedBase::stepTo(const Pose2D& target, double dt) {
   std::normal_distribution<double> unit(0.0, 1.0);
   const double d_theta = normalizeAngle(target.theta - pose_.theta);
   const double mid = pose_.theta + d_theta / 2.0;
@@ -114,15 +94,13 @@ std::vector<uint8_t> SimulatedBase::stepTo(const Pose2D& target, double dt)
   return finishStep(dt, unit);
 }
 
-void SimulatedBase::countTicks(double d_left_wheel, double d_right_wheel)
-{
+void SimulatedBase::countTicks(double d_left_wheel, double d_right_wheel) {
   const double ticks_per_metre = config_.ticks_per_wheel_revolution / (2.0 * M_PI * config_.wheel_radius);
   left_ticks_ += d_left_wheel * ticks_per_metre;
   right_ticks_ += d_right_wheel * ticks_per_metre;
 }
 
-void SimulatedBase::moveOnGround(double ds, double d_theta, double dt)
-{
+void SimulatedBase::moveOnGround(double ds, double d_theta, double dt) {
   const double mid = pose_.theta + d_theta / 2.0;
   pose_.x += ds * std::cos(mid);
   pose_.y += ds * std::sin(mid);
@@ -131,30 +109,28 @@ void SimulatedBase::moveOnGround(double ds, double d_theta, double dt)
   twist_.angular = dt > 0.0 ? d_theta / dt : 0.0;
 }
 
-std::vector<uint8_t> SimulatedBase::finishStep(double dt, std::normal_distribution<double>& unit)
-{
+std::vector<uint8_t> SimulatedBase::finishStep(double dt, std::normal_distribution<double>& unit) {
   // The firmware integrates a biased, noisy gyro rate into its heading.
-  const double measured_rate = twist_.angular * (1.0 + config_.gyro_scale_error) + config_.gyro_bias +
-                               config_.gyro_noise * unit(rng_);
+  const double measured_rate =
+      twist_.angular * (1.0 + config_.gyro_scale_error) + config_.gyro_bias + config_.gyro_noise * unit(rng_);
   gyro_angle_ = normalizeAngle(gyro_angle_ + measured_rate * dt);
   time_ += dt;
   timestamp_ms_ += dt * 1000.0;
 
   std::vector<uint8_t> payload;
   buildFeedback(measured_rate).serialise(payload);
-  if (config_.shuffle_subpayloads || config_.unknown_subpayload)
-  {
+  if (config_.shuffle_subpayloads || config_.unknown_subpayload) {
     // Split into sub-payloads, optionally add an unknown one, optionally shuffle.
     std::vector<std::vector<uint8_t>> parts;
-    protocol::forEachSubPayload(payload.data(), payload.size(), [&parts](uint8_t id, const uint8_t* data, std::size_t n) {
-      std::vector<uint8_t> part{id, static_cast<uint8_t>(n)};
-      part.insert(part.end(), data, data + n);
-      parts.push_back(std::move(part));
-    });
+    protocol::forEachSubPayload(payload.data(), payload.size(),
+                                [&parts](uint8_t id, const uint8_t* data, std::size_t n) {
+                                  std::vector<uint8_t> part{id, static_cast<uint8_t>(n)};
+                                  part.insert(part.end(), data, data + n);
+                                  parts.push_back(std::move(part));
+                                });
     if (config_.unknown_subpayload)
       parts.push_back({0x63, 4, 0xAA, 0x55, 0x01, 0x0F});  // id 99 holding header-like bytes
-    if (config_.shuffle_subpayloads)
-      std::shuffle(parts.begin(), parts.end(), rng_);
+    if (config_.shuffle_subpayloads) std::shuffle(parts.begin(), parts.end(), rng_);
     payload.clear();
     for (const auto& part : parts)
       if (payload.size() + part.size() <= protocol::kMaxPayloadSize)
@@ -164,8 +140,7 @@ std::vector<uint8_t> SimulatedBase::finishStep(double dt, std::normal_distributi
   return injectFaults(protocol::buildPacket(payload));
 }
 
-protocol::Feedback SimulatedBase::buildFeedback(double measured_rate)
-{
+protocol::Feedback SimulatedBase::buildFeedback(double measured_rate) {
   std::normal_distribution<double> unit(0.0, 1.0);
   protocol::Feedback f;
   protocol::BasicSensors basic;
@@ -193,12 +168,10 @@ protocol::Feedback SimulatedBase::buildFeedback(double measured_rate)
                                            static_cast<uint8_t>(std::fabs(wheel_speed_.right) * 20.0)};
   f.general_purpose_input = protocol::GeneralPurposeInput{};
 
-  if (config_.raw_gyro_samples > 0)
-  {
+  if (config_.raw_gyro_samples > 0) {
     protocol::RawGyro raw;
     raw.frame_id = raw_frame_id_++;
-    for (int i = 0; i < config_.raw_gyro_samples; ++i)
-    {
+    for (int i = 0; i < config_.raw_gyro_samples; ++i) {
       // Robot axes to chip axes: robot x = -raw y, robot y = raw x.
       const double robot_x = config_.gyro_noise * unit(rng_);
       const double robot_y = config_.gyro_noise * unit(rng_);
@@ -212,27 +185,23 @@ protocol::Feedback SimulatedBase::buildFeedback(double measured_rate)
     f.raw_gyro = raw;
   }
 
-  if (pending_extra_ & protocol::RequestExtra::kHardwareVersion)
-  {
+  if (pending_extra_ & protocol::RequestExtra::kHardwareVersion) {
     protocol::HardwareVersion hw;
     static_cast<protocol::Version&>(hw) = config_.hardware_version;
     f.hardware_version = hw;
   }
-  if (pending_extra_ & protocol::RequestExtra::kFirmwareVersion)
-  {
+  if (pending_extra_ & protocol::RequestExtra::kFirmwareVersion) {
     protocol::FirmwareVersion fw;
     static_cast<protocol::Version&>(fw) = config_.firmware_version;
     f.firmware_version = fw;
   }
-  if (pending_extra_ & protocol::RequestExtra::kUniqueId)
-  {
+  if (pending_extra_ & protocol::RequestExtra::kUniqueId) {
     protocol::UniqueId uid;
     uid.words = {config_.unique_id[0], config_.unique_id[1], config_.unique_id[2]};
     f.unique_id = uid;
   }
   pending_extra_ = 0;
-  if (pending_gains_)
-  {
+  if (pending_gains_) {
     protocol::ControllerInfo info;
     static_cast<protocol::Gains&>(info) = gains_;
     f.controller_info = info;
@@ -241,27 +210,23 @@ protocol::Feedback SimulatedBase::buildFeedback(double measured_rate)
   return f;
 }
 
-std::vector<uint8_t> SimulatedBase::injectFaults(std::vector<uint8_t> packet)
-{
+std::vector<uint8_t> SimulatedBase::injectFaults(std::vector<uint8_t> packet) {
   std::uniform_real_distribution<double> chance(0.0, 1.0);
   std::uniform_int_distribution<int> byte(0, 255);
   std::vector<uint8_t> out;
-  if (config_.garbage_probability > 0.0 && chance(rng_) < config_.garbage_probability)
-  {
+  if (config_.garbage_probability > 0.0 && chance(rng_) < config_.garbage_probability) {
     ++stats_.garbage_bursts;
     const int n = 1 + byte(rng_) % 16;
     for (int i = 0; i < n; ++i)
       out.push_back(static_cast<uint8_t>(chance(rng_) < 0.25 ? protocol::kHeader0 : byte(rng_)));
   }
-  if (config_.corrupt_probability > 0.0 && chance(rng_) < config_.corrupt_probability)
-  {
+  if (config_.corrupt_probability > 0.0 && chance(rng_) < config_.corrupt_probability) {
     ++stats_.packets_corrupted;
     const int flips = 1 + byte(rng_) % 3;
     for (int i = 0; i < flips; ++i)
       packet[static_cast<std::size_t>(byte(rng_)) % packet.size()] ^= static_cast<uint8_t>(1 + byte(rng_) % 255);
   }
-  if (config_.truncate_probability > 0.0 && chance(rng_) < config_.truncate_probability)
-  {
+  if (config_.truncate_probability > 0.0 && chance(rng_) < config_.truncate_probability) {
     ++stats_.packets_truncated;
     packet.resize(1 + static_cast<std::size_t>(byte(rng_)) % (packet.size() - 1));
   }

@@ -7,12 +7,10 @@
 
 using namespace kobuki_bridge;
 
-namespace
-{
+namespace {
 constexpr double kTicksPerMetre = kTicksPerWheelRevolution / (2.0 * M_PI * kWheelRadius);  // 11724.4
 
-OdometrySample sample(uint16_t t, uint16_t left, uint16_t right)
-{
+OdometrySample sample(uint16_t t, uint16_t left, uint16_t right) {
   OdometrySample s;
   s.timestamp = t;
   s.left_encoder = left;
@@ -20,8 +18,7 @@ OdometrySample sample(uint16_t t, uint16_t left, uint16_t right)
   return s;
 }
 
-OdometrySample gyroSample(uint16_t t, uint16_t left, uint16_t right, double angle_deg, double rate_deg = 0.0)
-{
+OdometrySample gyroSample(uint16_t t, uint16_t left, uint16_t right, double angle_deg, double rate_deg = 0.0) {
   OdometrySample s = sample(t, left, right);
   s.has_gyro = true;
   s.gyro_angle = angle_deg * M_PI / 180.0;
@@ -31,10 +28,8 @@ OdometrySample gyroSample(uint16_t t, uint16_t left, uint16_t right, double angl
 
 // Drives both wheels by per_step ticks for steps samples of 20 ms.
 void drive(DiffDriveOdometry& odo, uint16_t& t, uint16_t& left, uint16_t& right, int left_step, int right_step,
-           int steps)
-{
-  for (int i = 0; i < steps; ++i)
-  {
+           int steps) {
+  for (int i = 0; i < steps; ++i) {
     t = static_cast<uint16_t>(t + 20);
     left = static_cast<uint16_t>(left + left_step);
     right = static_cast<uint16_t>(right + right_step);
@@ -43,24 +38,21 @@ void drive(DiffDriveOdometry& odo, uint16_t& t, uint16_t& left, uint16_t& right,
 }
 }  // namespace
 
-TEST(DiffDriveOdometryTest, ConstantsGiveTheReferenceTickScale)
-{
+TEST(DiffDriveOdometryTest, ConstantsGiveTheReferenceTickScale) {
   DiffDriveOdometry odo;
   EXPECT_NEAR(1.0 / odo.metresPerTick(), 11724.4, 0.1);
   // rad per tick; the reference rounds the gear ratio slightly differently (2e-5 relative)
   EXPECT_NEAR(odo.metresPerTick() / kWheelRadius, 0.002436917, 5e-8);
 }
 
-TEST(DiffDriveOdometryTest, WrappedDeltaHandlesBothDirections)
-{
+TEST(DiffDriveOdometryTest, WrappedDeltaHandlesBothDirections) {
   EXPECT_EQ(wrappedDelta(5, 65530), 11);
   EXPECT_EQ(wrappedDelta(65530, 5), -11);
   EXPECT_EQ(wrappedDelta(100, 100), 0);
   EXPECT_EQ(wrappedDelta(32767, 0), 32767);
 }
 
-TEST(DiffDriveOdometryTest, FirstSampleOnlyReferences)
-{
+TEST(DiffDriveOdometryTest, FirstSampleOnlyReferences) {
   DiffDriveOdometry odo;
   EXPECT_EQ(odo.update(sample(1000, 40000, 123)), DiffDriveOdometry::Result::Referenced);
   EXPECT_EQ(odo.pose().x, 0.0);
@@ -68,8 +60,7 @@ TEST(DiffDriveOdometryTest, FirstSampleOnlyReferences)
   EXPECT_EQ(odo.pose().x, 0.0);
 }
 
-TEST(DiffDriveOdometryTest, StraightOneMetreAcrossTickAndTimestampWrap)
-{
+TEST(DiffDriveOdometryTest, StraightOneMetreAcrossTickAndTimestampWrap) {
   OdometryConfig config;
   config.heading_source = HeadingSource::Encoder;
   DiffDriveOdometry odo(config);
@@ -83,11 +74,10 @@ TEST(DiffDriveOdometryTest, StraightOneMetreAcrossTickAndTimestampWrap)
   EXPECT_NEAR(odo.pose().y, 0.0, 1e-9);
   EXPECT_NEAR(odo.pose().theta, 0.0, 1e-9);
   EXPECT_NEAR(odo.elapsed(), 101 * 0.020, 1e-9);  // timestamps wrapped at 65536 ms
-  EXPECT_LT(left, 60000);                          // the counters did wrap
+  EXPECT_LT(left, 60000);                         // the counters did wrap
 }
 
-TEST(DiffDriveOdometryTest, BackwardsAcrossZero)
-{
+TEST(DiffDriveOdometryTest, BackwardsAcrossZero) {
   DiffDriveOdometry odo;
   uint16_t t = 0, left = 50, right = 50;
   odo.update(sample(t, left, right));
@@ -96,8 +86,7 @@ TEST(DiffDriveOdometryTest, BackwardsAcrossZero)
   EXPECT_NEAR(odo.twist().linear, -100.0 / kTicksPerMetre / 0.02, 1e-9);
 }
 
-TEST(DiffDriveOdometryTest, EncoderHeadingFromTickDifference)
-{
+TEST(DiffDriveOdometryTest, EncoderHeadingFromTickDifference) {
   OdometryConfig config;
   config.heading_source = HeadingSource::Encoder;
   DiffDriveOdometry odo(config);
@@ -115,8 +104,7 @@ TEST(DiffDriveOdometryTest, EncoderHeadingFromTickDifference)
   EXPECT_NEAR(odo.twist().angular, 2.0 * per_step / kTicksPerMetre / kWheelBase / 0.02, 1e-9);
 }
 
-TEST(DiffDriveOdometryTest, GyroHeadingIsAngleMinusFirstReadingAcrossTheWrap)
-{
+TEST(DiffDriveOdometryTest, GyroHeadingIsAngleMinusFirstReadingAcrossTheWrap) {
   DiffDriveOdometry odo;  // gyro is the default
   EXPECT_EQ(odo.config().heading_source, HeadingSource::Gyro);
   odo.update(gyroSample(0, 0, 0, 170.0));
@@ -128,8 +116,7 @@ TEST(DiffDriveOdometryTest, GyroHeadingIsAngleMinusFirstReadingAcrossTheWrap)
   EXPECT_NEAR(odo.twist().angular, 100.0 * M_PI / 180.0, 1e-9);  // twist from the gyro rate
 }
 
-TEST(DiffDriveOdometryTest, EncoderHeadingIsSelectableAndIgnoresTheGyro)
-{
+TEST(DiffDriveOdometryTest, EncoderHeadingIsSelectableAndIgnoresTheGyro) {
   OdometryConfig config;
   config.heading_source = HeadingSource::Encoder;
   DiffDriveOdometry odo(config);
@@ -138,18 +125,15 @@ TEST(DiffDriveOdometryTest, EncoderHeadingIsSelectableAndIgnoresTheGyro)
   EXPECT_EQ(odo.pose().theta, 0.0);
 }
 
-TEST(DiffDriveOdometryTest, GyroHeadingMakesASquareFromStraightEncoderRuns)
-{
+TEST(DiffDriveOdometryTest, GyroHeadingMakesASquareFromStraightEncoderRuns) {
   DiffDriveOdometry odo;
   uint16_t t = 0;
   uint16_t ticks = 0;
   double angle = 30.0;  // arbitrary first reading
   odo.update(gyroSample(t, ticks, ticks, angle));
   const int per_step = 117;  // ~0.5 m/s
-  for (int side = 0; side < 4; ++side)
-  {
-    for (int i = 0; i < 100; ++i)
-    {
+  for (int side = 0; side < 4; ++side) {
+    for (int i = 0; i < 100; ++i) {
       t = static_cast<uint16_t>(t + 20);
       ticks = static_cast<uint16_t>(ticks + per_step);
       ASSERT_EQ(odo.update(gyroSample(t, ticks, ticks, angle)), DiffDriveOdometry::Result::Updated);
@@ -158,8 +142,7 @@ TEST(DiffDriveOdometryTest, GyroHeadingMakesASquareFromStraightEncoderRuns)
     {
       t = static_cast<uint16_t>(t + 20);
       angle += 4.5;
-      if (angle > 180.0)
-        angle -= 360.0;
+      if (angle > 180.0) angle -= 360.0;
       ASSERT_EQ(odo.update(gyroSample(t, ticks, ticks, angle)), DiffDriveOdometry::Result::Updated);
     }
   }
@@ -169,8 +152,7 @@ TEST(DiffDriveOdometryTest, GyroHeadingMakesASquareFromStraightEncoderRuns)
   EXPECT_NEAR(odo.travelled(), 4.0 * 100 * per_step / kTicksPerMetre, 1e-9);
 }
 
-TEST(DiffDriveOdometryTest, ImplausibleJumpIsRejectedAndReferenceKept)
-{
+TEST(DiffDriveOdometryTest, ImplausibleJumpIsRejectedAndReferenceKept) {
   DiffDriveOdometry odo;
   odo.update(sample(0, 1000, 1000));
   odo.update(sample(20, 1010, 1010));
@@ -184,8 +166,7 @@ TEST(DiffDriveOdometryTest, ImplausibleJumpIsRejectedAndReferenceKept)
   EXPECT_EQ(odo.rejectedSamples(), 1u);
 }
 
-TEST(DiffDriveOdometryTest, TimestampGoingBackwardsIsRejected)
-{
+TEST(DiffDriveOdometryTest, TimestampGoingBackwardsIsRejected) {
   DiffDriveOdometry odo;
   odo.update(sample(1000, 0, 0));
   EXPECT_EQ(odo.update(sample(980, 1, 1)), DiffDriveOdometry::Result::Rejected);
@@ -194,15 +175,13 @@ TEST(DiffDriveOdometryTest, TimestampGoingBackwardsIsRejected)
   EXPECT_EQ(odo.update(sample(1000, 0, 0)), DiffDriveOdometry::Result::Updated);
 }
 
-TEST(DiffDriveOdometryTest, RepeatedRejectionsReReference)
-{
+TEST(DiffDriveOdometryTest, RepeatedRejectionsReReference) {
   DiffDriveOdometry odo;
   odo.update(sample(0, 0, 0));
   // The counters jumped for real (e.g. the base rebooted): after max_consecutive_rejections the
   // new counters become the reference instead of freezing odometry forever.
   uint16_t t = 0;
-  for (int i = 0; i < odo.config().max_consecutive_rejections; ++i)
-  {
+  for (int i = 0; i < odo.config().max_consecutive_rejections; ++i) {
     t = static_cast<uint16_t>(t + 20);
     EXPECT_EQ(odo.update(sample(t, 30000, 30000)), DiffDriveOdometry::Result::Rejected);
   }
@@ -213,16 +192,14 @@ TEST(DiffDriveOdometryTest, RepeatedRejectionsReReference)
   EXPECT_NEAR(odo.pose().x, 10.0 / kTicksPerMetre, 1e-12);
 }
 
-TEST(DiffDriveOdometryTest, LongGapReReferences)
-{
+TEST(DiffDriveOdometryTest, LongGapReReferences) {
   DiffDriveOdometry odo;
   odo.update(sample(0, 0, 0));
   EXPECT_EQ(odo.update(sample(5000, 9000, 9000)), DiffDriveOdometry::Result::Referenced);
   EXPECT_EQ(odo.pose().x, 0.0);
 }
 
-TEST(DiffDriveOdometryTest, ResynchroniseKeepsPoseWhenCountersRestart)
-{
+TEST(DiffDriveOdometryTest, ResynchroniseKeepsPoseWhenCountersRestart) {
   DiffDriveOdometry odo;
   odo.update(gyroSample(100, 500, 500, 10.0));
   odo.update(gyroSample(120, 600, 600, 10.0));
@@ -235,8 +212,7 @@ TEST(DiffDriveOdometryTest, ResynchroniseKeepsPoseWhenCountersRestart)
   EXPECT_NEAR(odo.pose().theta, before.theta, 1e-12);
 }
 
-TEST(DiffDriveOdometryTest, ResetSetsPose)
-{
+TEST(DiffDriveOdometryTest, ResetSetsPose) {
   DiffDriveOdometry odo;
   Pose2D p;
   p.x = 1.0;
@@ -249,8 +225,7 @@ TEST(DiffDriveOdometryTest, ResetSetsPose)
   EXPECT_NEAR(odo.pose().x, 1.0 - 10.0 / kTicksPerMetre, 1e-9);
 }
 
-TEST(DiffDriveOdometryTest, NormalizeAngleRange)
-{
+TEST(DiffDriveOdometryTest, NormalizeAngleRange) {
   EXPECT_NEAR(normalizeAngle(3.0 * M_PI), M_PI, 1e-12);
   EXPECT_NEAR(normalizeAngle(-M_PI), M_PI, 1e-12);
   EXPECT_NEAR(normalizeAngle(-0.5), -0.5, 1e-12);

@@ -11,10 +11,8 @@
 using namespace kobuki_bridge;
 using namespace kobuki_bridge::protocol;
 
-namespace
-{
-Feedback basic(uint16_t t, uint16_t left = 0, uint16_t right = 0)
-{
+namespace {
+Feedback basic(uint16_t t, uint16_t left = 0, uint16_t right = 0) {
   Feedback f;
   f.basic_sensors = BasicSensors();
   f.basic_sensors->timestamp = t;
@@ -24,8 +22,7 @@ Feedback basic(uint16_t t, uint16_t left = 0, uint16_t right = 0)
   return f;
 }
 
-Feedback withFirmware(Feedback f, uint8_t major, uint8_t minor = 2, uint8_t patch = 0)
-{
+Feedback withFirmware(Feedback f, uint8_t major, uint8_t minor = 2, uint8_t patch = 0) {
   FirmwareVersion fw;
   fw.major = major;
   fw.minor = minor;
@@ -38,8 +35,7 @@ Feedback withFirmware(Feedback f, uint8_t major, uint8_t minor = 2, uint8_t patc
   return f;
 }
 
-Commands decode(const std::vector<uint8_t>& packet)
-{
+Commands decode(const std::vector<uint8_t>& packet) {
   PacketFinder finder;
   finder.push(packet.data(), packet.size());
   std::vector<uint8_t> payload;
@@ -49,8 +45,7 @@ Commands decode(const std::vector<uint8_t>& packet)
   return c;
 }
 
-Twist2D twist(double v, double w)
-{
+Twist2D twist(double v, double w) {
   Twist2D t;
   t.linear = v;
   t.angular = w;
@@ -58,8 +53,7 @@ Twist2D twist(double v, double w)
 }
 
 // A driver that has seen a supported firmware.
-KobukiDriver ready(const DriverConfig& config = DriverConfig())
-{
+KobukiDriver ready(const DriverConfig& config = DriverConfig()) {
   KobukiDriver driver(config);
   driver.connected(0.0);
   driver.handleFeedback(withFirmware(basic(0), 1), 0.0);
@@ -67,29 +61,29 @@ KobukiDriver ready(const DriverConfig& config = DriverConfig())
 }
 
 // Firmware clock [ms] in step with host time now [s].
-uint16_t firmwareMs(double now) { return static_cast<uint16_t>(static_cast<int64_t>(std::llround(now * 1000.0)) & 0xFFFF); }
+uint16_t firmwareMs(double now) {
+  return static_cast<uint16_t>(static_cast<int64_t>(std::llround(now * 1000.0)) & 0xFFFF);
+}
 
 // A fresh (hazard-free, standing) feedback packet at now [s], then the command the driver answers with.
-Commands commandAt(KobukiDriver& driver, double now)
-{
+Commands commandAt(KobukiDriver& driver, double now) {
   driver.handleFeedback(basic(firmwareMs(now)), now);
   return decode(driver.commandPacket(now));
 }
 
-double fastestWheel(const Commands& c)
-{
+double fastestWheel(const Commands& c) {
   const WheelSpeeds w = baseControlToWheelSpeeds(*c.base_control);
   return std::max(std::fabs(w.left), std::fabs(w.right));
 }
 }  // namespace
 
-TEST(KobukiDriverTest, AsksForVersionsUntilAnsweredThenStops)
-{
+TEST(KobukiDriverTest, AsksForVersionsUntilAnsweredThenStops) {
   KobukiDriver driver;
   driver.connected(0.0);
   Commands c = decode(driver.commandPacket(0.0));
   ASSERT_TRUE(c.request_extra);
-  EXPECT_EQ(c.request_extra->flags, RequestExtra::kHardwareVersion | RequestExtra::kFirmwareVersion | RequestExtra::kUniqueId);
+  EXPECT_EQ(c.request_extra->flags,
+            RequestExtra::kHardwareVersion | RequestExtra::kFirmwareVersion | RequestExtra::kUniqueId);
   ASSERT_TRUE(c.base_control);
   EXPECT_EQ(c.base_control->speed, 0);
   EXPECT_FALSE(decode(driver.commandPacket(0.1)).request_extra);  // not before the period
@@ -104,8 +98,7 @@ TEST(KobukiDriverTest, AsksForVersionsUntilAnsweredThenStops)
   EXPECT_TRUE(decode(driver.commandPacket(3.0)).request_extra);
 }
 
-TEST(KobukiDriverTest, HoldsTheBaseUntilTheFirmwareIsKnown)
-{
+TEST(KobukiDriverTest, HoldsTheBaseUntilTheFirmwareIsKnown) {
   KobukiDriver driver;
   driver.connected(0.0);
   driver.handleFeedback(basic(0), 0.0);
@@ -117,8 +110,7 @@ TEST(KobukiDriverTest, HoldsTheBaseUntilTheFirmwareIsKnown)
   EXPECT_NE(error.find("firmware"), std::string::npos);
 }
 
-TEST(KobukiDriverTest, RefusesFirmwareWhoseMajorIsNotOne)
-{
+TEST(KobukiDriverTest, RefusesFirmwareWhoseMajorIsNotOne) {
   KobukiDriver driver;
   driver.connected(0.0);
   driver.handleFeedback(withFirmware(basic(0), 2, 0, 0), 0.0);
@@ -133,8 +125,7 @@ TEST(KobukiDriverTest, RefusesFirmwareWhoseMajorIsNotOne)
   EXPECT_EQ(driver.odometry().pose().x, 0.0);
 }
 
-TEST(KobukiDriverTest, VelocityIsSentAndClamped)
-{
+TEST(KobukiDriverTest, VelocityIsSentAndClamped) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.1, 0.0), 1.0);
   Commands c = commandAt(driver, 1.0);
@@ -145,8 +136,7 @@ TEST(KobukiDriverTest, VelocityIsSentAndClamped)
   EXPECT_EQ(commandAt(driver, 1.1).base_control->speed, 700);  // 0.7 m/s hardware limit
 }
 
-TEST(KobukiDriverTest, WatchdogStopsTheBaseAfterSilence)
-{
+TEST(KobukiDriverTest, WatchdogStopsTheBaseAfterSilence) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.2, 0.0), 10.0);
   EXPECT_EQ(commandAt(driver, 10.5).base_control->speed, 200);
@@ -160,8 +150,7 @@ TEST(KobukiDriverTest, WatchdogStopsTheBaseAfterSilence)
   EXPECT_EQ(commandAt(driver, 11.2).base_control->speed, 200);
 }
 
-TEST(KobukiDriverTest, NonFiniteVelocityStops)
-{
+TEST(KobukiDriverTest, NonFiniteVelocityStops) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.2, 0.0), 0.0);
   std::string reason;
@@ -169,8 +158,7 @@ TEST(KobukiDriverTest, NonFiniteVelocityStops)
   EXPECT_EQ(decode(driver.commandPacket(0.1)).base_control->speed, 0);
 }
 
-TEST(KobukiDriverTest, BumperStopsForwardMotionUntilReleased)
-{
+TEST(KobukiDriverTest, BumperStopsForwardMotionUntilReleased) {
   KobukiDriver driver = ready();
   Feedback bumped = basic(20);
   bumped.basic_sensors->bumper = BasicSensors::kBumperCentre;
@@ -189,8 +177,7 @@ TEST(KobukiDriverTest, BumperStopsForwardMotionUntilReleased)
   EXPECT_EQ(decode(driver.commandPacket(0.04)).base_control->speed, 200);
 }
 
-TEST(KobukiDriverTest, LiftedWheelStopsEverything)
-{
+TEST(KobukiDriverTest, LiftedWheelStopsEverything) {
   KobukiDriver driver = ready();
   Feedback lifted = basic(20);
   lifted.basic_sensors->wheel_drop = BasicSensors::kWheelDropLeft;
@@ -201,24 +188,21 @@ TEST(KobukiDriverTest, LiftedWheelStopsEverything)
   EXPECT_FALSE(driver.startStraight(-0.2, error));
 }
 
-TEST(KobukiDriverTest, MotionCommandDrivesAndReportsSuccess)
-{
+TEST(KobukiDriverTest, MotionCommandDrivesAndReportsSuccess) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startStraight(0.01, error)) << error;  // 1 cm = 117 ticks
   EXPECT_TRUE(driver.motionRunning());
   std::string reason;
   EXPECT_FALSE(driver.setVelocity(twist(0.3, 0.0), 0.0, &reason));  // cmd_vel ignored meanwhile
-  EXPECT_FALSE(driver.startStraight(1.0, error));                  // one at a time
+  EXPECT_FALSE(driver.startStraight(1.0, error));                   // one at a time
   std::optional<MotionOutcome> done;
   uint16_t t = 0, ticks = 0;
-  for (int i = 0; i < 100 && !done; ++i)
-  {
+  for (int i = 0; i < 100 && !done; ++i) {
     t = static_cast<uint16_t>(t + 20);
     ticks = static_cast<uint16_t>(ticks + 4);  // what a base at ~0.02 m/s would count
     done = driver.handleFeedback(basic(t, ticks, ticks), t / 1000.0);
-    if (!done)
-    {
+    if (!done) {
       const Commands c = decode(driver.commandPacket(t / 1000.0));
       EXPECT_GT(c.base_control->speed, 0);
       EXPECT_EQ(driver.lastCommandSource(), CommandSource::Motion);
@@ -230,8 +214,7 @@ TEST(KobukiDriverTest, MotionCommandDrivesAndReportsSuccess)
   EXPECT_EQ(decode(driver.commandPacket(10.0)).base_control->speed, 0);
 }
 
-TEST(KobukiDriverTest, BumperAbortsARunningMotion)
-{
+TEST(KobukiDriverTest, BumperAbortsARunningMotion) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startRotate(M_PI, RotationDirection::CounterClockwise, error));
@@ -245,8 +228,7 @@ TEST(KobukiDriverTest, BumperAbortsARunningMotion)
   EXPECT_EQ(decode(driver.commandPacket(0.02)).base_control->speed, 0);
 }
 
-TEST(KobukiDriverTest, LinkLossAbortsARunningMotion)
-{
+TEST(KobukiDriverTest, LinkLossAbortsARunningMotion) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startStraight(1.0, error));
@@ -257,8 +239,7 @@ TEST(KobukiDriverTest, LinkLossAbortsARunningMotion)
   EXPECT_FALSE(driver.cancelMotion("again"));  // nothing left to cancel
 }
 
-TEST(KobukiDriverTest, ReconnectKeepsOdometryContinuous)
-{
+TEST(KobukiDriverTest, ReconnectKeepsOdometryContinuous) {
   KobukiDriver driver = ready();
   driver.handleFeedback(basic(20, 100, 100), 0.02);  // 0.43 m/s
   const double x = driver.odometry().pose().x;
@@ -269,8 +250,7 @@ TEST(KobukiDriverTest, ReconnectKeepsOdometryContinuous)
   EXPECT_NEAR(driver.odometry().pose().x, x + 10.0 * driver.odometry().metresPerTick(), 1e-12);
 }
 
-TEST(KobukiDriverTest, EncoderAndGyroOdometryRunSideBySide)
-{
+TEST(KobukiDriverTest, EncoderAndGyroOdometryRunSideBySide) {
   DriverConfig config;
   config.odometry.heading_source = HeadingSource::Encoder;
   KobukiDriver driver(config);
@@ -288,8 +268,7 @@ TEST(KobukiDriverTest, EncoderAndGyroOdometryRunSideBySide)
 
 // Issue 12: a command at t = 1000 s followed by a clock at 900 s (a step back, a restarted simulation,
 // a looping bag) used to keep sending 300 mm/s: 900 - 1000 is never more than the timeout.
-TEST(KobukiDriverTest, WatchdogFiresWhenTheClockGoesBackwards)
-{
+TEST(KobukiDriverTest, WatchdogFiresWhenTheClockGoesBackwards) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.3, 0.0), 1000.0);
   EXPECT_EQ(commandAt(driver, 1000.0).base_control->speed, 300);
@@ -301,8 +280,7 @@ TEST(KobukiDriverTest, WatchdogFiresWhenTheClockGoesBackwards)
   EXPECT_EQ(commandAt(driver, 900.2).base_control->speed, 300);
 }
 
-TEST(KobukiDriverTest, SensorTimestampsFromTheFutureAreNotFresh)
-{
+TEST(KobukiDriverTest, SensorTimestampsFromTheFutureAreNotFresh) {
   KobukiDriver driver = ready();
   driver.handleFeedback(basic(100), 5.0);
   EXPECT_FALSE(driver.sensorsStale(5.1));
@@ -312,8 +290,7 @@ TEST(KobukiDriverTest, SensorTimestampsFromTheFutureAreNotFresh)
 
 // Issue 12: valid packets without the basic-sensors sub-payload kept a 400 mm/s motion running forever
 // with stale hazard flags.
-TEST(KobukiDriverTest, MotionAbortsWhenBasicSensorsStopComing)
-{
+TEST(KobukiDriverTest, MotionAbortsWhenBasicSensorsStopComing) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startStraight(2.0, error)) << error;
@@ -321,8 +298,7 @@ TEST(KobukiDriverTest, MotionAbortsWhenBasicSensorsStopComing)
   double now = 0.0;
   Feedback inertial_only;
   inertial_only.inertial = Inertial();
-  while (!done && now < 1.0)
-  {
+  while (!done && now < 1.0) {
     now += 0.02;
     done = driver.handleFeedback(inertial_only, now);
   }
@@ -337,15 +313,13 @@ TEST(KobukiDriverTest, MotionAbortsWhenBasicSensorsStopComing)
   EXPECT_EQ(driver.blockReason(), "sensor data stale");
 }
 
-TEST(KobukiDriverTest, MotionAbortsOnAFrozenFirmwareClock)
-{
+TEST(KobukiDriverTest, MotionAbortsOnAFrozenFirmwareClock) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startRotate(M_PI, RotationDirection::Clockwise, error)) << error;
   std::optional<MotionOutcome> done;
   double now = 0.0;
-  while (!done && now < 1.0)
-  {
+  while (!done && now < 1.0) {
     now += 0.02;
     done = driver.handleFeedback(basic(0), now);  // the same firmware timestamp every time
   }
@@ -354,8 +328,7 @@ TEST(KobukiDriverTest, MotionAbortsOnAFrozenFirmwareClock)
   EXPECT_LT(now, 0.25);
 }
 
-TEST(KobukiDriverTest, MotionAbortsWhenNoPacketArrivesAtAll)
-{
+TEST(KobukiDriverTest, MotionAbortsWhenNoPacketArrivesAtAll) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startStraight(1.0, error)) << error;
@@ -366,8 +339,7 @@ TEST(KobukiDriverTest, MotionAbortsWhenNoPacketArrivesAtAll)
   EXPECT_EQ(decode(driver.commandPacket(0.21)).base_control->speed, 0);
 }
 
-TEST(KobukiDriverTest, MotionIsRefusedWithoutSensorDataOnThisLink)
-{
+TEST(KobukiDriverTest, MotionIsRefusedWithoutSensorDataOnThisLink) {
   KobukiDriver driver = ready();
   driver.connected(1.0);
   driver.handleFeedback(withFirmware(Feedback(), 1), 1.0);  // versions, but no basic sensors yet
@@ -376,8 +348,7 @@ TEST(KobukiDriverTest, MotionIsRefusedWithoutSensorDataOnThisLink)
   EXPECT_NE(error.find("sensor"), std::string::npos) << error;
 }
 
-TEST(KobukiDriverTest, MotionAbortsWhenItTravelsFarBeyondTheGoal)
-{
+TEST(KobukiDriverTest, MotionAbortsWhenItTravelsFarBeyondTheGoal) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startStraight(0.1, error)) << error;
@@ -387,8 +358,7 @@ TEST(KobukiDriverTest, MotionAbortsWhenItTravelsFarBeyondTheGoal)
   std::optional<MotionOutcome> done;
   double now = 0.0;
   uint16_t left = 0;
-  for (int i = 0; i < 10 && !done; ++i)
-  {
+  for (int i = 0; i < 10 && !done; ++i) {
     now += 0.1;
     left = static_cast<uint16_t>(left + ticks);
     done = driver.handleFeedback(basic(firmwareMs(now), left, left), now);
@@ -398,8 +368,7 @@ TEST(KobukiDriverTest, MotionAbortsWhenItTravelsFarBeyondTheGoal)
   EXPECT_NE(done->message.find("travelled"), std::string::npos) << done->message;
 }
 
-TEST(KobukiDriverTest, GoalsBeyondTheConfiguredDistanceOrAngleAreRefused)
-{
+TEST(KobukiDriverTest, GoalsBeyondTheConfiguredDistanceOrAngleAreRefused) {
   DriverConfig config;
   config.motion.max_distance = 2.0;
   config.motion.max_angle = M_PI;
@@ -413,12 +382,10 @@ TEST(KobukiDriverTest, GoalsBeyondTheConfiguredDistanceOrAngleAreRefused)
 }
 
 // Issue 12: cmd_vel/max_linear_speed: -0.5 turned every command, zero included, into +500 mm/s.
-TEST(KobukiDriverTest, InvalidLimitsAreRefusedAndTheBaseIsHeldStill)
-{
+TEST(KobukiDriverTest, InvalidLimitsAreRefusedAndTheBaseIsHeldStill) {
   const double nan = std::nan("");
   const double inf = std::numeric_limits<double>::infinity();
-  for (double bad : {-0.5, 0.0, nan, inf, 0.8})
-  {
+  for (double bad : {-0.5, 0.0, nan, inf, 0.8}) {
     DriverConfig config;
     config.max_linear_speed = bad;
     const std::string problems = validate(config);
@@ -433,29 +400,26 @@ TEST(KobukiDriverTest, InvalidLimitsAreRefusedAndTheBaseIsHeldStill)
     EXPECT_FALSE(driver.startStraight(0.5, error));
     EXPECT_FALSE(std::isnan(driver.odometry().pose().x));
   }
-  struct Case
-  {
+  struct Case {
     const char* name;
     void (*set)(DriverConfig&, double);
   };
   const Case cases[] = {
-    {"cmd_vel/max_angular_speed", [](DriverConfig& c, double v) { c.max_angular_speed = v; }},
-    {"cmd_vel/timeout", [](DriverConfig& c, double v) { c.cmd_vel_timeout = v; }},
-    {"sensor_timeout", [](DriverConfig& c, double v) { c.sensor_timeout = v; }},
-    {"motion/max_linear_speed", [](DriverConfig& c, double v) { c.motion.max_linear_speed = v; }},
-    {"motion/max_angular_speed", [](DriverConfig& c, double v) { c.motion.max_angular_speed = v; }},
-    {"motion/linear_acceleration", [](DriverConfig& c, double v) { c.motion.linear_acceleration = v; }},
-    {"motion/max_distance", [](DriverConfig& c, double v) { c.motion.max_distance = v; }},
-    {"motion/max_angle", [](DriverConfig& c, double v) { c.motion.max_angle = v; }},
-    {"motion/max_overshoot_distance", [](DriverConfig& c, double v) { c.motion.max_overshoot_distance = v; }},
-    {"motion/timeout_factor", [](DriverConfig& c, double v) { c.motion.timeout_factor = v; }},
-    {"robot/wheel_base", [](DriverConfig& c, double v) { c.odometry.wheel_base = v; }},
-    {"robot/wheel_radius", [](DriverConfig& c, double v) { c.odometry.wheel_radius = v; }},
+      {"cmd_vel/max_angular_speed", [](DriverConfig& c, double v) { c.max_angular_speed = v; }},
+      {"cmd_vel/timeout", [](DriverConfig& c, double v) { c.cmd_vel_timeout = v; }},
+      {"sensor_timeout", [](DriverConfig& c, double v) { c.sensor_timeout = v; }},
+      {"motion/max_linear_speed", [](DriverConfig& c, double v) { c.motion.max_linear_speed = v; }},
+      {"motion/max_angular_speed", [](DriverConfig& c, double v) { c.motion.max_angular_speed = v; }},
+      {"motion/linear_acceleration", [](DriverConfig& c, double v) { c.motion.linear_acceleration = v; }},
+      {"motion/max_distance", [](DriverConfig& c, double v) { c.motion.max_distance = v; }},
+      {"motion/max_angle", [](DriverConfig& c, double v) { c.motion.max_angle = v; }},
+      {"motion/max_overshoot_distance", [](DriverConfig& c, double v) { c.motion.max_overshoot_distance = v; }},
+      {"motion/timeout_factor", [](DriverConfig& c, double v) { c.motion.timeout_factor = v; }},
+      {"robot/wheel_base", [](DriverConfig& c, double v) { c.odometry.wheel_base = v; }},
+      {"robot/wheel_radius", [](DriverConfig& c, double v) { c.odometry.wheel_radius = v; }},
   };
-  for (const Case& c : cases)
-  {
-    for (double bad : {-1.0, 0.0, nan, inf})
-    {
+  for (const Case& c : cases) {
+    for (double bad : {-1.0, 0.0, nan, inf}) {
       DriverConfig config;
       c.set(config, bad);
       EXPECT_NE(validate(config).find(c.name), std::string::npos) << c.name << " = " << bad << ": " << validate(config);
@@ -471,8 +435,7 @@ TEST(KobukiDriverTest, InvalidLimitsAreRefusedAndTheBaseIsHeldStill)
   EXPECT_TRUE(validate(DriverConfig()).empty()) << validate(DriverConfig());
 }
 
-TEST(KobukiDriverTest, CmdVelNeverDrivesAWheelBeyondTheLimit)
-{
+TEST(KobukiDriverTest, CmdVelNeverDrivesAWheelBeyondTheLimit) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.7, 1.9), 0.0);  // 0.7 + 1.9 * 0.115 = 0.92 m/s on the outer wheel
   const Commands c = commandAt(driver, 0.01);
@@ -482,16 +445,14 @@ TEST(KobukiDriverTest, CmdVelNeverDrivesAWheelBeyondTheLimit)
   EXPECT_NEAR(c.base_control->radius, 1000.0 * 0.7 / 1.9, 1.0);
 }
 
-TEST(KobukiDriverTest, StopPacketIsTheDocumentedStop)
-{
+TEST(KobukiDriverTest, StopPacketIsTheDocumentedStop) {
   const std::vector<uint8_t> expected = {0xAA, 0x55, 0x06, 0x01, 0x04, 0x00, 0x00, 0x00, 0x00, 0x03};
   EXPECT_EQ(KobukiDriver::stopPacket(), expected);
 }
 
 // Found by kobuki_driver_fuzzer: after disconnected() (and before connected()) the driver still counted
 // the old link's sensor data as fresh, so a command packet asked for then could drive on it.
-TEST(KobukiDriverTest, NothingDrivesOnTheDataOfALostLink)
-{
+TEST(KobukiDriverTest, NothingDrivesOnTheDataOfALostLink) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.2, 0.0), 0.05);
   EXPECT_EQ(commandAt(driver, 0.05).base_control->speed, 200);
@@ -504,8 +465,7 @@ TEST(KobukiDriverTest, NothingDrivesOnTheDataOfALostLink)
 // step. With motion/min_linear_speed 0, the first step after the start asks for no forward speed (the
 // ramp starts at zero), so a lifted wheel reported then left the goal running (held still, to resume
 // when the wheel came down).
-TEST(KobukiDriverTest, ALiftedWheelAbortsAMotionWhateverItAsksForAtThatMoment)
-{
+TEST(KobukiDriverTest, ALiftedWheelAbortsAMotionWhateverItAsksForAtThatMoment) {
   DriverConfig config;
   config.motion.min_linear_speed = 0.0;
   KobukiDriver driver = ready(config);
@@ -520,8 +480,7 @@ TEST(KobukiDriverTest, ALiftedWheelAbortsAMotionWhateverItAsksForAtThatMoment)
   EXPECT_FALSE(driver.motionRunning());
 }
 
-TEST(KobukiDriverTest, ABumperLetsABackwardsMotionBackAway)
-{
+TEST(KobukiDriverTest, ABumperLetsABackwardsMotionBackAway) {
   KobukiDriver driver = ready();
   std::string error;
   ASSERT_TRUE(driver.startStraight(-0.3, error)) << error;
@@ -537,8 +496,7 @@ TEST(KobukiDriverTest, ABumperLetsABackwardsMotionBackAway)
 // Found by kobuki_driver_fuzzer: freshness was judged against the last packet whose firmware clock moved
 // only. Fresh data at 5.0 s, a frozen-clock packet at 10.0 s, then the host clock back at 5.1 s: the data
 // counted as 0.1 s old and the base drove. A clock behind any packet's arrival went backwards: stale.
-TEST(KobukiDriverTest, AClockBehindTheLastPacketIsNeverFresh)
-{
+TEST(KobukiDriverTest, AClockBehindTheLastPacketIsNeverFresh) {
   KobukiDriver driver = ready();
   driver.setVelocity(twist(0.2, 0.0), 5.0);
   driver.handleFeedback(basic(100), 5.0);

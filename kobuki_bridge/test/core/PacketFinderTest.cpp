@@ -8,10 +8,8 @@
 
 using namespace kobuki_bridge::protocol;
 
-namespace
-{
-std::vector<uint8_t> feedbackPacket(uint16_t timestamp)
-{
+namespace {
+std::vector<uint8_t> feedbackPacket(uint16_t timestamp) {
   Feedback f;
   f.basic_sensors = BasicSensors();
   f.basic_sensors->timestamp = timestamp;
@@ -23,17 +21,14 @@ std::vector<uint8_t> feedbackPacket(uint16_t timestamp)
   return buildPacket(payload);
 }
 
-std::vector<std::vector<uint8_t>> drain(PacketFinder& finder)
-{
+std::vector<std::vector<uint8_t>> drain(PacketFinder& finder) {
   std::vector<std::vector<uint8_t>> payloads;
   std::vector<uint8_t> payload;
-  while (finder.next(payload))
-    payloads.push_back(payload);
+  while (finder.next(payload)) payloads.push_back(payload);
   return payloads;
 }
 
-uint16_t timestampOf(const std::vector<uint8_t>& payload)
-{
+uint16_t timestampOf(const std::vector<uint8_t>& payload) {
   Feedback f;
   EXPECT_TRUE(parseFeedback(payload.data(), payload.size(), f));
   return f.basic_sensors ? f.basic_sensors->timestamp : 0xFFFF;
@@ -42,8 +37,7 @@ uint16_t timestampOf(const std::vector<uint8_t>& payload)
 void push(PacketFinder& finder, const std::vector<uint8_t>& bytes) { finder.push(bytes.data(), bytes.size()); }
 }  // namespace
 
-TEST(PacketFinderTest, FindsOnePacketAndReturnsItsPayload)
-{
+TEST(PacketFinderTest, FindsOnePacketAndReturnsItsPayload) {
   PacketFinder finder;
   const auto packet = feedbackPacket(42);
   push(finder, packet);
@@ -55,22 +49,18 @@ TEST(PacketFinderTest, FindsOnePacketAndReturnsItsPayload)
   EXPECT_EQ(finder.statistics().discarded_bytes, 0u);
 }
 
-TEST(PacketFinderTest, ByteByByteFeedWalksTheStatesAndCountsMissingBytes)
-{
+TEST(PacketFinderTest, ByteByByteFeedWalksTheStatesAndCountsMissingBytes) {
   PacketFinder finder;
   const auto packet = feedbackPacket(7);
   std::vector<uint8_t> payload;
   EXPECT_EQ(finder.state(), PacketFinder::State::SeekingHeader);
-  for (std::size_t i = 0; i + 1 < packet.size(); ++i)
-  {
+  for (std::size_t i = 0; i + 1 < packet.size(); ++i) {
     finder.push(&packet[i], 1);
     EXPECT_FALSE(finder.next(payload)) << "byte " << i;
-    if (i == 1)
-    {
+    if (i == 1) {
       EXPECT_EQ(finder.state(), PacketFinder::State::ReadingLength);
     }
-    if (i >= 2)
-    {
+    if (i >= 2) {
       EXPECT_EQ(finder.state(), PacketFinder::State::ReadingPayload);
       EXPECT_EQ(finder.bytesNeeded(), packet.size() - i - 1);
     }
@@ -80,8 +70,7 @@ TEST(PacketFinderTest, ByteByByteFeedWalksTheStatesAndCountsMissingBytes)
   EXPECT_EQ(timestampOf(payload), 7);
 }
 
-TEST(PacketFinderTest, NeverConsumesBytesOfTheNextPacket)
-{
+TEST(PacketFinderTest, NeverConsumesBytesOfTheNextPacket) {
   PacketFinder finder;
   auto stream = feedbackPacket(1);
   const auto second = feedbackPacket(2);
@@ -96,8 +85,7 @@ TEST(PacketFinderTest, NeverConsumesBytesOfTheNextPacket)
   EXPECT_EQ(timestampOf(payload), 2);
 }
 
-TEST(PacketFinderTest, BadChecksumCostsOnlyThatPacket)
-{
+TEST(PacketFinderTest, BadChecksumCostsOnlyThatPacket) {
   PacketFinder finder;
   auto bad = feedbackPacket(10);
   bad[8] ^= 0x40;  // flip a payload bit
@@ -113,8 +101,7 @@ TEST(PacketFinderTest, BadChecksumCostsOnlyThatPacket)
   EXPECT_EQ(finder.statistics().checksum_errors, 1u);
 }
 
-TEST(PacketFinderTest, TruncatedPacketDoesNotSwallowTheNextOne)
-{
+TEST(PacketFinderTest, TruncatedPacketDoesNotSwallowTheNextOne) {
   // A packet cut short: its length byte makes the finder wait for bytes that belong to the next
   // packet; the checksum fails and the rescan after the false header finds the next packet.
   PacketFinder finder;
@@ -131,8 +118,7 @@ TEST(PacketFinderTest, TruncatedPacketDoesNotSwallowTheNextOne)
   EXPECT_EQ(timestampOf(found[1]), 22);
 }
 
-TEST(PacketFinderTest, TruncatedPacketAtTheEndOfAChunkWaitsThenResyncs)
-{
+TEST(PacketFinderTest, TruncatedPacketAtTheEndOfAChunkWaitsThenResyncs) {
   PacketFinder finder;
   const auto cut = feedbackPacket(30);
   push(finder, std::vector<uint8_t>(cut.begin(), cut.begin() + 12));
@@ -144,22 +130,19 @@ TEST(PacketFinderTest, TruncatedPacketAtTheEndOfAChunkWaitsThenResyncs)
   const auto more = feedbackPacket(32);
   rest.insert(rest.end(), more.begin(), more.end());
   std::vector<uint16_t> stamps;
-  for (std::size_t i = 0; i < rest.size(); i += 3)
-  {
+  for (std::size_t i = 0; i < rest.size(); i += 3) {
     finder.push(rest.data() + i, std::min<std::size_t>(3, rest.size() - i));
-    while (finder.next(payload))
-      stamps.push_back(timestampOf(payload));
+    while (finder.next(payload)) stamps.push_back(timestampOf(payload));
   }
   EXPECT_EQ(stamps, (std::vector<uint16_t>{31, 32}));
 }
 
-TEST(PacketFinderTest, GarbageAndFalseHeadersAreSkipped)
-{
+TEST(PacketFinderTest, GarbageAndFalseHeadersAreSkipped) {
   PacketFinder finder;
   std::vector<uint8_t> stream{0x00, 0xAA, 0xAA, 0x55, 0xFF, 0x13, 0x55, 0xAA};  // false header claims 255 bytes
   const auto p1 = feedbackPacket(40);
   stream.insert(stream.end(), p1.begin(), p1.end());
-  stream.insert(stream.end(), {0xAA, 0x55, 0x00, 0x00});  // empty packet: not a real one
+  stream.insert(stream.end(), {0xAA, 0x55, 0x00, 0x00});        // empty packet: not a real one
   stream.insert(stream.end(), {0xAA, 0x55, 0x01, 0x07, 0x06});  // one-byte payload: no sub-payload fits
   const auto p2 = feedbackPacket(41);
   stream.insert(stream.end(), p2.begin(), p2.end());
@@ -173,8 +156,7 @@ TEST(PacketFinderTest, GarbageAndFalseHeadersAreSkipped)
   EXPECT_GE(finder.statistics().checksum_errors + finder.statistics().malformed_packets, 3u);
 }
 
-TEST(PacketFinderTest, ChecksumCollisionWithBrokenChainIsRejected)
-{
+TEST(PacketFinderTest, ChecksumCollisionWithBrokenChainIsRejected) {
   // Correct checksum, but the sub-payload lengths do not add up: a corruption the XOR misses.
   std::vector<uint8_t> payload{0x01, 0x05, 1, 2, 3};  // claims 5 data bytes, has 3
   PacketFinder strict;
@@ -188,8 +170,7 @@ TEST(PacketFinderTest, ChecksumCollisionWithBrokenChainIsRejected)
   EXPECT_TRUE(lenient.next(out));
 }
 
-TEST(PacketFinderTest, HeaderBytesInsideAPayloadDoNotConfuseIt)
-{
+TEST(PacketFinderTest, HeaderBytesInsideAPayloadDoNotConfuseIt) {
   std::vector<uint8_t> payload{200, 4, 0xAA, 0x55, 0x02, 0x00};
   BasicSensors b;
   b.timestamp = 0x55AA;
@@ -203,8 +184,7 @@ TEST(PacketFinderTest, HeaderBytesInsideAPayloadDoNotConfuseIt)
   EXPECT_EQ(timestampOf(found[1]), 50);
 }
 
-TEST(PacketFinderTest, ResetDropsPartialData)
-{
+TEST(PacketFinderTest, ResetDropsPartialData) {
   PacketFinder finder;
   const auto p = feedbackPacket(60);
   push(finder, std::vector<uint8_t>(p.begin(), p.begin() + 6));
@@ -216,16 +196,14 @@ TEST(PacketFinderTest, ResetDropsPartialData)
   EXPECT_EQ(timestampOf(found[0]), 61);
 }
 
-TEST(PacketFinderTest, RandomlyCorruptedStreamLosesOnlyDamagedPackets)
-{
+TEST(PacketFinderTest, RandomlyCorruptedStreamLosesOnlyDamagedPackets) {
   std::mt19937 rng(12345);
   std::uniform_int_distribution<int> byte(0, 255);
   std::uniform_real_distribution<double> chance(0.0, 1.0);
   std::vector<uint8_t> stream;
   std::vector<uint16_t> intact;
   const int kPackets = 5000;
-  for (int i = 0; i < kPackets; ++i)
-  {
+  for (int i = 0; i < kPackets; ++i) {
     auto packet = feedbackPacket(static_cast<uint16_t>(i));
     const double roll = chance(rng);
     if (roll < 0.1)
@@ -242,11 +220,9 @@ TEST(PacketFinderTest, RandomlyCorruptedStreamLosesOnlyDamagedPackets)
   PacketFinder finder;
   std::vector<uint16_t> found;
   std::vector<uint8_t> payload;
-  for (std::size_t i = 0; i < stream.size(); i += 64)
-  {
+  for (std::size_t i = 0; i < stream.size(); i += 64) {
     finder.push(stream.data() + i, std::min<std::size_t>(64, stream.size() - i));
-    while (finder.next(payload))
-    {
+    while (finder.next(payload)) {
       Feedback f;
       if (parseFeedback(payload.data(), payload.size(), f) && f.basic_sensors)
         found.push_back(f.basic_sensors->timestamp);
@@ -254,12 +230,9 @@ TEST(PacketFinderTest, RandomlyCorruptedStreamLosesOnlyDamagedPackets)
   }
   std::size_t recovered = 0;
   std::size_t j = 0;
-  for (uint16_t t : intact)
-  {
-    while (j < found.size() && found[j] < t)
-      ++j;
-    if (j < found.size() && found[j] == t)
-      ++recovered;
+  for (uint16_t t : intact) {
+    while (j < found.size() && found[j] < t) ++j;
+    if (j < found.size() && found[j] == t) ++recovered;
   }
   // Only a checksum collision of a damaged packet (about 1 in 256, most then caught by the chain
   // check) could cost an intact neighbour.

@@ -9,49 +9,41 @@
 using namespace kobuki_bridge;
 using namespace kobuki_bridge::protocol;
 
-namespace
-{
-std::vector<uint8_t> commandPacket(const BaseControl& command)
-{
+namespace {
+std::vector<uint8_t> commandPacket(const BaseControl& command) {
   std::vector<uint8_t> payload;
   command.serialise(payload);
   return buildPacket(payload);
 }
 }  // namespace
 
-TEST(PacketTest, ForwardHundredMillimetresPerSecondIsByteExact)
-{
+TEST(PacketTest, ForwardHundredMillimetresPerSecondIsByteExact) {
   const std::vector<uint8_t> expected{0xAA, 0x55, 0x06, 0x01, 0x04, 0x64, 0x00, 0x00, 0x00, 0x67};
   EXPECT_EQ(commandPacket(velocityToBaseControl(0.1, 0.0)), expected);
 }
 
-TEST(PacketTest, StopIsByteExact)
-{
+TEST(PacketTest, StopIsByteExact) {
   const std::vector<uint8_t> expected{0xAA, 0x55, 0x06, 0x01, 0x04, 0x00, 0x00, 0x00, 0x00, 0x03};
   EXPECT_EQ(commandPacket(velocityToBaseControl(0.0, 0.0)), expected);
 }
 
-TEST(PacketTest, RotateCounterClockwiseHalfRadianPerSecondIsByteExact)
-{
+TEST(PacketTest, RotateCounterClockwiseHalfRadianPerSecondIsByteExact) {
   const std::vector<uint8_t> expected{0xAA, 0x55, 0x06, 0x01, 0x04, 0x39, 0x00, 0x01, 0x00, 0x3B};
   EXPECT_EQ(commandPacket(velocityToBaseControl(0.0, 0.5)), expected);
 }
 
-TEST(PacketTest, ChecksumIsXorOfLengthAndPayload)
-{
+TEST(PacketTest, ChecksumIsXorOfLengthAndPayload) {
   const std::vector<uint8_t> payload{0x01, 0x04, 0x39, 0x00, 0x01, 0x00};
   EXPECT_EQ(checksum(payload.data(), payload.size()), 0x3B);
   EXPECT_EQ(checksum(nullptr, 0), 0x00);
 }
 
-TEST(PacketTest, BuildPacketRejectsOversizedPayload)
-{
+TEST(PacketTest, BuildPacketRejectsOversizedPayload) {
   EXPECT_THROW(buildPacket(std::vector<uint8_t>(256, 0)), std::length_error);
   EXPECT_NO_THROW(buildPacket(std::vector<uint8_t>(255, 0)));
 }
 
-TEST(PacketTest, BasicSensorsLayoutIsLittleEndianInDocumentedOrder)
-{
+TEST(PacketTest, BasicSensorsLayoutIsLittleEndianInDocumentedOrder) {
   BasicSensors b;
   b.timestamp = 0x1234;
   b.bumper = 0x02;
@@ -72,8 +64,7 @@ TEST(PacketTest, BasicSensorsLayoutIsLittleEndianInDocumentedOrder)
   EXPECT_EQ(bytes, expected);
 }
 
-TEST(PacketTest, InertialAngleIsSignedHundredthsOfDegree)
-{
+TEST(PacketTest, InertialAngleIsSignedHundredthsOfDegree) {
   // -90.00 deg = -9000 = 0xDCD8, rate 12.34 deg/s = 1234 = 0x04D2.
   const std::vector<uint8_t> data{0xD8, 0xDC, 0xD2, 0x04, 0, 0, 0};
   Inertial in;
@@ -83,8 +74,7 @@ TEST(PacketTest, InertialAngleIsSignedHundredthsOfDegree)
   EXPECT_FALSE(in.deserialise(data.data(), 6));
 }
 
-TEST(PacketTest, VersionsAreFourBytesPatchMinorMajorZero)
-{
+TEST(PacketTest, VersionsAreFourBytesPatchMinorMajorZero) {
   const std::vector<uint8_t> data{4, 1, 1, 0};
   FirmwareVersion fw;
   ASSERT_TRUE(fw.deserialise(data.data(), data.size()));
@@ -97,17 +87,16 @@ TEST(PacketTest, VersionsAreFourBytesPatchMinorMajorZero)
   EXPECT_EQ(bytes, (std::vector<uint8_t>{11, 4, 4, 1, 1, 0}));
 }
 
-TEST(PacketTest, RequestExtraFlagsSerialise)
-{
+TEST(PacketTest, RequestExtraFlagsSerialise) {
   RequestExtra r;
   r.flags = RequestExtra::kHardwareVersion | RequestExtra::kFirmwareVersion | RequestExtra::kUniqueId;
   std::vector<uint8_t> payload;
   r.serialise(payload);
-  EXPECT_EQ(buildPacket(payload), (std::vector<uint8_t>{0xAA, 0x55, 0x04, 0x09, 0x02, 0x0B, 0x00, 0x04 ^ 0x09 ^ 0x02 ^ 0x0B}));
+  EXPECT_EQ(buildPacket(payload),
+            (std::vector<uint8_t>{0xAA, 0x55, 0x04, 0x09, 0x02, 0x0B, 0x00, 0x04 ^ 0x09 ^ 0x02 ^ 0x0B}));
 }
 
-TEST(PacketTest, RawGyroCountMustMatchLength)
-{
+TEST(PacketTest, RawGyroCountMustMatchLength) {
   RawGyro g;
   g.frame_id = 9;
   g.samples = {{1, -2, 3}, {-4, 5, -6}};
@@ -128,8 +117,7 @@ TEST(PacketTest, RawGyroCountMustMatchLength)
   EXPECT_FALSE(back.deserialise(bytes.data() + 2, bytes[1]));
 }
 
-TEST(PacketTest, RawGyroChipAxesRotateIntoRobotAxes)
-{
+TEST(PacketTest, RawGyroChipAxesRotateIntoRobotAxes) {
   RawGyro::Sample s;
   s.x = 100;   // chip x = robot y
   s.y = -200;  // chip y = -robot x
@@ -141,8 +129,7 @@ TEST(PacketTest, RawGyroChipAxesRotateIntoRobotAxes)
   EXPECT_NEAR(r.z, 300 * unit, 1e-12);
 }
 
-TEST(PacketTest, EveryFeedbackSubPayloadRoundTrips)
-{
+TEST(PacketTest, EveryFeedbackSubPayloadRoundTrips) {
   Feedback f;
   f.basic_sensors = BasicSensors();
   f.basic_sensors->timestamp = 65000;
@@ -201,8 +188,7 @@ TEST(PacketTest, EveryFeedbackSubPayloadRoundTrips)
   EXPECT_EQ(again, payload);
 }
 
-TEST(PacketTest, EveryCommandSubPayloadRoundTrips)
-{
+TEST(PacketTest, EveryCommandSubPayloadRoundTrips) {
   Commands c;
   c.base_control = BaseControl{-300, -1000};
   c.sound = Sound{1000, 50};
@@ -232,8 +218,7 @@ TEST(PacketTest, EveryCommandSubPayloadRoundTrips)
   EXPECT_EQ(again, payload);
 }
 
-TEST(PacketTest, UnknownIdsAreSkippedByTheirLength)
-{
+TEST(PacketTest, UnknownIdsAreSkippedByTheirLength) {
   // unknown id 200 with 3 bytes (one of which looks like a known id), then a basic sensors block
   std::vector<uint8_t> payload{200, 3, 0x01, 0x0F, 0xAA};
   BasicSensors b;
@@ -247,8 +232,7 @@ TEST(PacketTest, UnknownIdsAreSkippedByTheirLength)
   EXPECT_EQ(f.unknown_ids, (std::vector<uint8_t>{200, 99}));
 }
 
-TEST(PacketTest, KnownIdWithWrongLengthIsSkippedAndReported)
-{
+TEST(PacketTest, KnownIdWithWrongLengthIsSkippedAndReported) {
   std::vector<uint8_t> payload{4, 2, 0x10, 0x00};  // inertial must be 7 bytes
   BasicSensors b;
   b.timestamp = 5;
@@ -260,8 +244,7 @@ TEST(PacketTest, KnownIdWithWrongLengthIsSkippedAndReported)
   EXPECT_EQ(f.malformed_ids, (std::vector<uint8_t>{4}));
 }
 
-TEST(PacketTest, BrokenChainParsesNothing)
-{
+TEST(PacketTest, BrokenChainParsesNothing) {
   std::vector<uint8_t> payload;
   BasicSensors().serialise(payload);
   payload.push_back(4);  // a header without its length byte

@@ -5,10 +5,8 @@
 
 using namespace kobuki_bridge;
 
-namespace
-{
-Twist2D twist(double v, double w)
-{
+namespace {
+Twist2D twist(double v, double w) {
   Twist2D t;
   t.linear = v;
   t.angular = w;
@@ -16,8 +14,7 @@ Twist2D twist(double v, double w)
 }
 }  // namespace
 
-TEST(SafetyTest, HazardsFromBasicSensorBits)
-{
+TEST(SafetyTest, HazardsFromBasicSensorBits) {
   protocol::BasicSensors s;
   EXPECT_FALSE(Hazards::fromBasicSensors(s).any());
   s.bumper = protocol::BasicSensors::kBumperLeft;
@@ -29,8 +26,7 @@ TEST(SafetyTest, HazardsFromBasicSensorBits)
   EXPECT_EQ(h.describe(), "bumper pressed, wheel lifted");
 }
 
-TEST(SafetyTest, ClearAllowsEverything)
-{
+TEST(SafetyTest, ClearAllowsEverything) {
   bool limited = true;
   const Twist2D out = filterVelocity(twist(0.3, -1.0), Hazards(), &limited);
   EXPECT_EQ(out.linear, 0.3);
@@ -38,10 +34,8 @@ TEST(SafetyTest, ClearAllowsEverything)
   EXPECT_FALSE(limited);
 }
 
-TEST(SafetyTest, BumperOrCliffAllowsOnlyStraightReverse)
-{
-  for (int which = 0; which < 2; ++which)
-  {
+TEST(SafetyTest, BumperOrCliffAllowsOnlyStraightReverse) {
+  for (int which = 0; which < 2; ++which) {
     Hazards h;
     (which == 0 ? h.bumper : h.cliff) = true;
     bool limited = false;
@@ -59,8 +53,7 @@ TEST(SafetyTest, BumperOrCliffAllowsOnlyStraightReverse)
   }
 }
 
-TEST(SafetyTest, LiftedWheelAllowsNothing)
-{
+TEST(SafetyTest, LiftedWheelAllowsNothing) {
   Hazards h;
   h.wheel_drop = true;
   bool limited = false;

@@ -11,28 +11,21 @@
 
 using kobuki_bridge::SerialPort;
 
-namespace
-{
-struct Pty
-{
+namespace {
+struct Pty {
   int master = -1;
   std::string slave;
-  Pty()
-  {
+  Pty() {
     master = posix_openpt(O_RDWR | O_NOCTTY);
-    if (master >= 0 && grantpt(master) == 0 && unlockpt(master) == 0)
-      slave = ptsname(master);
+    if (master >= 0 && grantpt(master) == 0 && unlockpt(master) == 0) slave = ptsname(master);
   }
-  ~Pty()
-  {
-    if (master >= 0)
-      close(master);
+  ~Pty() {
+    if (master >= 0) close(master);
   }
 };
 }  // namespace
 
-TEST(SerialPortTest, PassesEveryByteValueUnchangedBothWays)
-{
+TEST(SerialPortTest, PassesEveryByteValueUnchangedBothWays) {
   Pty pty;
   ASSERT_FALSE(pty.slave.empty());
   SerialPort port;
@@ -40,12 +33,10 @@ TEST(SerialPortTest, PassesEveryByteValueUnchangedBothWays)
   ASSERT_TRUE(port.open(pty.slave, 115200, error)) << error;
   // All 256 byte values, including 0x0D, 0x11, 0x13 and 0x03, which a cooked tty would alter.
   std::vector<uint8_t> all(256);
-  for (int i = 0; i < 256; ++i)
-    all[static_cast<std::size_t>(i)] = static_cast<uint8_t>(i);
+  for (int i = 0; i < 256; ++i) all[static_cast<std::size_t>(i)] = static_cast<uint8_t>(i);
   ASSERT_EQ(write(pty.master, all.data(), all.size()), 256);
   std::vector<uint8_t> got;
-  for (int tries = 0; tries < 50 && got.size() < 256; ++tries)
-  {
+  for (int tries = 0; tries < 50 && got.size() < 256; ++tries) {
     uint8_t buffer[512];
     std::size_t n = 0;
     const auto status = port.read(buffer, sizeof(buffer), n, 100, error);
@@ -56,22 +47,18 @@ TEST(SerialPortTest, PassesEveryByteValueUnchangedBothWays)
 
   ASSERT_TRUE(port.write(all.data(), all.size(), 500, error)) << error;
   std::vector<uint8_t> echoed;
-  for (int tries = 0; tries < 50 && echoed.size() < 256; ++tries)
-  {
+  for (int tries = 0; tries < 50 && echoed.size() < 256; ++tries) {
     pollfd pfd{pty.master, POLLIN, 0};
-    if (poll(&pfd, 1, 100) > 0)
-    {
+    if (poll(&pfd, 1, 100) > 0) {
       uint8_t buffer[512];
       const ssize_t n = read(pty.master, buffer, sizeof(buffer));
-      if (n > 0)
-        echoed.insert(echoed.end(), buffer, buffer + n);
+      if (n > 0) echoed.insert(echoed.end(), buffer, buffer + n);
     }
   }
   EXPECT_EQ(echoed, all);
 }
 
-TEST(SerialPortTest, TimeoutWhenNothingArrives)
-{
+TEST(SerialPortTest, TimeoutWhenNothingArrives) {
   Pty pty;
   SerialPort port;
   std::string error;
@@ -82,8 +69,7 @@ TEST(SerialPortTest, TimeoutWhenNothingArrives)
   EXPECT_EQ(n, 0u);
 }
 
-TEST(SerialPortTest, ClosingTheOtherEndIsADisconnect)
-{
+TEST(SerialPortTest, ClosingTheOtherEndIsADisconnect) {
   auto* pty = new Pty;
   SerialPort port;
   std::string error;
@@ -98,8 +84,7 @@ TEST(SerialPortTest, ClosingTheOtherEndIsADisconnect)
   EXPECT_FALSE(error.empty());
 }
 
-TEST(SerialPortTest, MissingDeviceGivesAClearError)
-{
+TEST(SerialPortTest, MissingDeviceGivesAClearError) {
   SerialPort port;
   std::string error;
   EXPECT_FALSE(port.open("kobuki_serial_port_test_no_such_device", 115200, error));
@@ -107,16 +92,14 @@ TEST(SerialPortTest, MissingDeviceGivesAClearError)
   EXPECT_FALSE(port.isOpen());
 }
 
-TEST(SerialPortTest, NonTerminalIsRefused)
-{
+TEST(SerialPortTest, NonTerminalIsRefused) {
   SerialPort port;
   std::string error;
   EXPECT_FALSE(port.open("/dev/null", 115200, error));
   EXPECT_NE(error.find("not a terminal"), std::string::npos);
 }
 
-TEST(SerialPortTest, UnsupportedBaudIsRefused)
-{
+TEST(SerialPortTest, UnsupportedBaudIsRefused) {
   Pty pty;
   SerialPort port;
   std::string error;
@@ -124,8 +107,7 @@ TEST(SerialPortTest, UnsupportedBaudIsRefused)
   EXPECT_NE(error.find("baud"), std::string::npos);
 }
 
-TEST(SerialPortTest, WriteOnClosedPortFails)
-{
+TEST(SerialPortTest, WriteOnClosedPortFails) {
   SerialPort port;
   std::string error;
   const uint8_t byte = 0;

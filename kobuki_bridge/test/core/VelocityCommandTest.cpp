@@ -8,8 +8,7 @@
 
 using namespace kobuki_bridge;
 
-TEST(VelocityCommandTest, StraightWhenOmegaIsZero)
-{
+TEST(VelocityCommandTest, StraightWhenOmegaIsZero) {
   const auto c = velocityToBaseControl(0.25, 0.0);
   EXPECT_EQ(c.speed, 250);
   EXPECT_EQ(c.radius, 0);
@@ -17,8 +16,7 @@ TEST(VelocityCommandTest, StraightWhenOmegaIsZero)
   EXPECT_EQ(back.speed, -290);
 }
 
-TEST(VelocityCommandTest, RotateInPlaceUsesRadiusOneAndHalfWheelBaseSpeed)
-{
+TEST(VelocityCommandTest, RotateInPlaceUsesRadiusOneAndHalfWheelBaseSpeed) {
   const auto ccw = velocityToBaseControl(0.0, 0.5);
   EXPECT_EQ(ccw.speed, 57);  // 0.230 * 0.5 / 2 = 57.5 mm/s, truncated
   EXPECT_EQ(ccw.radius, 1);
@@ -31,8 +29,7 @@ TEST(VelocityCommandTest, RotateInPlaceUsesRadiusOneAndHalfWheelBaseSpeed)
   EXPECT_EQ(tiny.speed, 115);
 }
 
-TEST(VelocityCommandTest, ArcSendsOuterWheelSpeedAndRadius)
-{
+TEST(VelocityCommandTest, ArcSendsOuterWheelSpeedAndRadius) {
   // v = 0.2 m/s, omega = 0.5 rad/s: radius 0.4 m, outer (right) wheel 0.5 * (0.4 + 0.115) = 0.2575
   const auto left_turn = velocityToBaseControl(0.2, 0.5);
   EXPECT_EQ(left_turn.radius, 400);
@@ -47,15 +44,13 @@ TEST(VelocityCommandTest, ArcSendsOuterWheelSpeedAndRadius)
   EXPECT_EQ(reverse.speed, -257);
 }
 
-TEST(VelocityCommandTest, HugeRadiusDrivesStraight)
-{
+TEST(VelocityCommandTest, HugeRadiusDrivesStraight) {
   const auto c = velocityToBaseControl(0.5, 0.00011);  // radius ~4.5 km
   EXPECT_EQ(c.radius, 0);
   EXPECT_EQ(c.speed, 500);
 }
 
-TEST(VelocityCommandTest, NonFiniteInputStops)
-{
+TEST(VelocityCommandTest, NonFiniteInputStops) {
   const auto c = velocityToBaseControl(std::numeric_limits<double>::quiet_NaN(), 0.3);
   EXPECT_EQ(c.speed, 0);
   EXPECT_EQ(c.radius, 0);
@@ -63,18 +58,15 @@ TEST(VelocityCommandTest, NonFiniteInputStops)
   EXPECT_EQ(d.speed, 0);
 }
 
-TEST(VelocityCommandTest, SpeedSaturatesAtInt16)
-{
+TEST(VelocityCommandTest, SpeedSaturatesAtInt16) {
   const auto c = velocityToBaseControl(100.0, 0.0);
   EXPECT_EQ(c.speed, 32767);
 }
 
-TEST(VelocityCommandTest, WheelSpeedsInvertTheCommand)
-{
+TEST(VelocityCommandTest, WheelSpeedsInvertTheCommand) {
   const double b = kWheelBase;
   for (double v : {-0.3, 0.0, 0.15, 0.4})
-    for (double w : {-1.2, -0.4, 0.0, 0.3, 1.5})
-    {
+    for (double w : {-1.2, -0.4, 0.0, 0.3, 1.5}) {
       const auto command = velocityToBaseControl(v, w);
       const auto wheels = baseControlToWheelSpeeds(command);
       const double v_back = (wheels.left + wheels.right) / 2.0;
@@ -85,8 +77,7 @@ TEST(VelocityCommandTest, WheelSpeedsInvertTheCommand)
     }
 }
 
-TEST(VelocityCommandTest, WheelLimitKeepsTheCurveAndStopsOnNonFinite)
-{
+TEST(VelocityCommandTest, WheelLimitKeepsTheCurveAndStopsOnNonFinite) {
   Twist2D fast;
   fast.linear = 0.6;
   fast.angular = 2.0;  // outer wheel 0.6 + 2.0 * 0.115 = 0.83 m/s

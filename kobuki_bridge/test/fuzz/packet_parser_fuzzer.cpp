@@ -13,16 +13,12 @@
 using namespace kobuki_bridge;
 using namespace kobuki_bridge::protocol;
 
-namespace
-{
-void require(bool condition)
-{
-  if (!condition)
-    std::abort();
+namespace {
+void require(bool condition) {
+  if (!condition) std::abort();
 }
 
-void checkPayload(const std::vector<uint8_t>& payload, DiffDriveOdometry& odometry)
-{
+void checkPayload(const std::vector<uint8_t>& payload, DiffDriveOdometry& odometry) {
   require(payload.size() >= 2 && payload.size() <= kMaxPayloadSize);
   require(isWellFormed(payload.data(), payload.size()));
 
@@ -31,16 +27,14 @@ void checkPayload(const std::vector<uint8_t>& payload, DiffDriveOdometry& odomet
   // Whatever parsed must serialise into a payload that parses to the same thing.
   std::vector<uint8_t> again;
   feedback.serialise(again);
-  if (again.size() <= kMaxPayloadSize)
-  {
+  if (again.size() <= kMaxPayloadSize) {
     Feedback back;
     require(parseFeedback(again.data(), again.size(), back));
     std::vector<uint8_t> twice;
     back.serialise(twice);
     require(twice == again);
     // A rebuilt packet must be found again, alone and whole.
-    if (again.size() >= 2)
-    {
+    if (again.size() >= 2) {
       PacketFinder finder;
       const std::vector<uint8_t> packet = buildPacket(again);
       finder.push(packet.data(), packet.size());
@@ -52,14 +46,12 @@ void checkPayload(const std::vector<uint8_t>& payload, DiffDriveOdometry& odomet
   Commands commands;
   require(parseCommands(payload.data(), payload.size(), commands));
 
-  if (feedback.basic_sensors)
-  {
+  if (feedback.basic_sensors) {
     OdometrySample sample;
     sample.timestamp = feedback.basic_sensors->timestamp;
     sample.left_encoder = feedback.basic_sensors->left_encoder;
     sample.right_encoder = feedback.basic_sensors->right_encoder;
-    if (feedback.inertial)
-    {
+    if (feedback.inertial) {
       sample.has_gyro = true;
       sample.gyro_angle = feedback.inertial->angle * kInertialAngleUnit;
       sample.gyro_rate = feedback.inertial->angle_rate * kInertialAngleUnit;
@@ -71,26 +63,21 @@ void checkPayload(const std::vector<uint8_t>& payload, DiffDriveOdometry& odomet
 }
 }  // namespace
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
-{
-  if (size == 0)
-    return 0;
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  if (size == 0) return 0;
   // The first byte picks the chunk size, so short reads split packets everywhere.
   const std::size_t chunk = 1 + data[0] % 64;
   PacketFinder finder(data[0] & 0x80);
   DiffDriveOdometry odometry;
   std::vector<uint8_t> payload;
   std::size_t returned_bytes = 0;
-  for (std::size_t pos = 1; pos < size; pos += chunk)
-  {
+  for (std::size_t pos = 1; pos < size; pos += chunk) {
     const std::size_t n = std::min(chunk, size - pos);
     finder.push(data + pos, n);
-    while (finder.next(payload))
-    {
+    while (finder.next(payload)) {
       returned_bytes += payload.size() + kPreambleSize + kChecksumSize;
       require(isWellFormed(payload.data(), payload.size()) || !(data[0] & 0x80));
-      if (isWellFormed(payload.data(), payload.size()))
-        checkPayload(payload, odometry);
+      if (isWellFormed(payload.data(), payload.size())) checkPayload(payload, odometry);
     }
     // Never more than one incomplete candidate is held: no unbounded buffering, no stall.
     require(finder.buffered() < kPreambleSize + kMaxPayloadSize + kChecksumSize);

@@ -8,8 +8,7 @@
 using namespace kobuki_bridge;
 using namespace kobuki_bridge::convert;
 
-TEST(ConversionsTest, OdometryCarriesPoseTwistFramesAndDiagonalCovariance)
-{
+TEST(ConversionsTest, OdometryCarriesPoseTwistFramesAndDiagonalCovariance) {
   Pose2D pose;
   pose.x = 1.5;
   pose.y = -0.5;
@@ -35,8 +34,7 @@ TEST(ConversionsTest, OdometryCarriesPoseTwistFramesAndDiagonalCovariance)
   EXPECT_GT(odom->pose.covariance[14], 1.0);  // z unobserved
 }
 
-TEST(ConversionsTest, TransformMatchesThePose)
-{
+TEST(ConversionsTest, TransformMatchesThePose) {
   Pose2D pose;
   pose.x = -2.0;
   pose.theta = -3.0;
@@ -47,25 +45,23 @@ TEST(ConversionsTest, TransformMatchesThePose)
   EXPECT_NEAR(quaternionToYaw(t.transform.rotation), -3.0, 1e-12);
 }
 
-TEST(ConversionsTest, ImuFollowsRep145)
-{
+TEST(ConversionsTest, ImuFollowsRep145) {
   protocol::RawGyro raw;
   raw.samples.push_back({100, -200, 300});
   const auto imu = toImu(0.7, 0.25, &raw, ros::Time(2.0), "base_link", Covariances());
   EXPECT_NEAR(quaternionToYaw(imu->orientation), 0.7, 1e-12);
   EXPECT_DOUBLE_EQ(imu->angular_velocity.z, 0.25);
   EXPECT_NEAR(imu->angular_velocity.x, 200 * 0.00875 * M_PI / 180.0, 1e-12);  // robot x = -raw y
-  EXPECT_DOUBLE_EQ(imu->linear_acceleration_covariance[0], -1.0);          // no accelerometer
-  EXPECT_GT(imu->orientation_covariance[0], 1.0);                          // roll unobserved
-  EXPECT_LT(imu->orientation_covariance[8], 1.0);                          // yaw observed
+  EXPECT_DOUBLE_EQ(imu->linear_acceleration_covariance[0], -1.0);             // no accelerometer
+  EXPECT_GT(imu->orientation_covariance[0], 1.0);                             // roll unobserved
+  EXPECT_LT(imu->orientation_covariance[8], 1.0);                             // yaw observed
 
   const auto data_raw = toRawImu(raw, ros::Time(2.0), "base_link", 1e-3);
   EXPECT_DOUBLE_EQ(data_raw->orientation_covariance[0], -1.0);
   EXPECT_NEAR(data_raw->angular_velocity.z, 300 * 0.00875 * M_PI / 180.0, 1e-12);
 }
 
-TEST(ConversionsTest, SensorStateAndBattery)
-{
+TEST(ConversionsTest, SensorStateAndBattery) {
   protocol::BasicSensors s;
   s.bumper = SensorState::BUMPER_LEFT;
   s.battery = 150;
@@ -85,8 +81,7 @@ TEST(ConversionsTest, SensorStateAndBattery)
             sensor_msgs::BatteryState::POWER_SUPPLY_HEALTH_DEAD);
 }
 
-TEST(ConversionsTest, TwistAndDegenerateQuaternion)
-{
+TEST(ConversionsTest, TwistAndDegenerateQuaternion) {
   geometry_msgs::Twist t;
   t.linear.x = 0.2;
   t.linear.y = 5.0;  // a diff drive cannot: ignored
@@ -99,8 +94,7 @@ TEST(ConversionsTest, TwistAndDegenerateQuaternion)
   EXPECT_EQ(quaternionToYaw(zero), 0.0);
 }
 
-TEST(ConversionsTest, FrameIdsLoseTheirLeadingSlashes)
-{
+TEST(ConversionsTest, FrameIdsLoseTheirLeadingSlashes) {
   EXPECT_EQ(normaliseFrameId("/odom"), "odom");
   EXPECT_EQ(normaliseFrameId("//robot/base_link"), "robot/base_link");
   EXPECT_EQ(normaliseFrameId("base_footprint"), "base_footprint");

@@ -8,10 +8,8 @@
 using namespace kobuki_bridge;
 using namespace kobuki_bridge::protocol;
 
-namespace
-{
-sim::SimConfig exactConfig()
-{
+namespace {
+sim::SimConfig exactConfig() {
   sim::SimConfig c;
   c.wheel_slip = c.rotation_slip = c.slip_noise = 0.0;
   c.gyro_bias = c.gyro_noise = 0.0;
@@ -19,8 +17,7 @@ sim::SimConfig exactConfig()
 }
 
 // Steps once and parses the single packet it must produce.
-Feedback stepAndParse(sim::SimulatedBase& base)
-{
+Feedback stepAndParse(sim::SimulatedBase& base) {
   const std::vector<uint8_t> bytes = base.step(0.02);
   PacketFinder finder;
   finder.push(bytes.data(), bytes.size());
@@ -32,8 +29,7 @@ Feedback stepAndParse(sim::SimulatedBase& base)
   return f;
 }
 
-void send(sim::SimulatedBase& base, const Commands& commands)
-{
+void send(sim::SimulatedBase& base, const Commands& commands) {
   std::vector<uint8_t> payload;
   commands.serialise(payload);
   const std::vector<uint8_t> packet = buildPacket(payload);
@@ -43,8 +39,7 @@ void send(sim::SimulatedBase& base, const Commands& commands)
 }
 }  // namespace
 
-TEST(SimulatedBaseTest, StreamsTheFeedbackSubPayloadsWithAWrappingClock)
-{
+TEST(SimulatedBaseTest, StreamsTheFeedbackSubPayloadsWithAWrappingClock) {
   sim::SimulatedBase base;
   const Feedback first = stepAndParse(base);
   ASSERT_TRUE(first.basic_sensors && first.inertial && first.raw_gyro && first.cliff_adc && first.motor_current &&
@@ -54,8 +49,7 @@ TEST(SimulatedBaseTest, StreamsTheFeedbackSubPayloadsWithAWrappingClock)
   EXPECT_EQ(first.basic_sensors->battery, 162);
   uint16_t last = first.basic_sensors->timestamp;
   bool wrapped = false;
-  for (int i = 0; i < 100; ++i)
-  {
+  for (int i = 0; i < 100; ++i) {
     const Feedback f = stepAndParse(base);
     EXPECT_EQ(static_cast<uint16_t>(f.basic_sensors->timestamp - last), 20);
     wrapped = wrapped || f.basic_sensors->timestamp < last;
@@ -64,11 +58,11 @@ TEST(SimulatedBaseTest, StreamsTheFeedbackSubPayloadsWithAWrappingClock)
   EXPECT_TRUE(wrapped);  // starts at 65000 ms
 }
 
-TEST(SimulatedBaseTest, AnswersVersionAndIdRequestsOnce)
-{
+TEST(SimulatedBaseTest, AnswersVersionAndIdRequestsOnce) {
   sim::SimulatedBase base;
   Commands c;
-  c.request_extra = RequestExtra{RequestExtra::kHardwareVersion | RequestExtra::kFirmwareVersion | RequestExtra::kUniqueId};
+  c.request_extra =
+      RequestExtra{RequestExtra::kHardwareVersion | RequestExtra::kFirmwareVersion | RequestExtra::kUniqueId};
   send(base, c);
   const Feedback f = stepAndParse(base);
   ASSERT_TRUE(f.hardware_version && f.firmware_version && f.unique_id);
@@ -86,8 +80,7 @@ TEST(SimulatedBaseTest, AnswersVersionAndIdRequestsOnce)
   EXPECT_FALSE(h.hardware_version);
 }
 
-TEST(SimulatedBaseTest, StoresAndReportsControllerGains)
-{
+TEST(SimulatedBaseTest, StoresAndReportsControllerGains) {
   sim::SimulatedBase base;
   Commands set;
   set.set_controller_gains = SetControllerGains();
@@ -103,16 +96,14 @@ TEST(SimulatedBaseTest, StoresAndReportsControllerGains)
   EXPECT_EQ(f.controller_info->d, 2000u);
 }
 
-TEST(SimulatedBaseTest, IntegratesCommandedWheelSpeedsIntoTicksAndPose)
-{
+TEST(SimulatedBaseTest, IntegratesCommandedWheelSpeedsIntoTicksAndPose) {
   sim::SimulatedBase base(exactConfig());
   const Feedback start = stepAndParse(base);
   Commands c;
   c.base_control = BaseControl{200, 0};
   send(base, c);
   Feedback f;
-  for (int i = 0; i < 100; ++i)
-    f = stepAndParse(base);
+  for (int i = 0; i < 100; ++i) f = stepAndParse(base);
   const int left = wrappedDelta(f.basic_sensors->left_encoder, start.basic_sensors->left_encoder);
   const int right = wrappedDelta(f.basic_sensors->right_encoder, start.basic_sensors->right_encoder);
   const double ticks_per_metre = kTicksPerWheelRevolution / (2.0 * M_PI * kWheelRadius);
@@ -126,8 +117,7 @@ TEST(SimulatedBaseTest, IntegratesCommandedWheelSpeedsIntoTicksAndPose)
   c.base_control = BaseControl{115, 1};
   send(base, c);
   const double angle_before = f.inertial->angle * kInertialAngleUnit;
-  for (int i = 0; i < 50; ++i)
-    f = stepAndParse(base);
+  for (int i = 0; i < 50; ++i) f = stepAndParse(base);
   EXPECT_NEAR(base.trueTwist().angular, 1.0, 0.01);
   const double turned = normalizeAngle(f.inertial->angle * kInertialAngleUnit - angle_before);
   EXPECT_NEAR(turned, 1.0 - 0.05, 0.03);
@@ -136,8 +126,7 @@ TEST(SimulatedBaseTest, IntegratesCommandedWheelSpeedsIntoTicksAndPose)
   EXPECT_NEAR(f.raw_gyro->samples[0].z * kRawGyroUnit, 1.0, 0.01);
 }
 
-TEST(SimulatedBaseTest, SlipMakesTheGroundMoveLessThanTheWheels)
-{
+TEST(SimulatedBaseTest, SlipMakesTheGroundMoveLessThanTheWheels) {
   sim::SimConfig config = exactConfig();
   config.wheel_slip = 0.05;
   sim::SimulatedBase base(config);
@@ -146,28 +135,24 @@ TEST(SimulatedBaseTest, SlipMakesTheGroundMoveLessThanTheWheels)
   c.base_control = BaseControl{300, 0};
   send(base, c);
   Feedback f;
-  for (int i = 0; i < 100; ++i)
-    f = stepAndParse(base);
+  for (int i = 0; i < 100; ++i) f = stepAndParse(base);
   const double ticks_per_metre = kTicksPerWheelRevolution / (2.0 * M_PI * kWheelRadius);
   const double wheel = wrappedDelta(f.basic_sensors->left_encoder, start.basic_sensors->left_encoder) / ticks_per_metre;
   EXPECT_NEAR(base.truePose().x, 0.95 * wheel, 0.002);
 }
 
-TEST(SimulatedBaseTest, GyroBiasTurnsTheReportedHeadingOfAStillBase)
-{
+TEST(SimulatedBaseTest, GyroBiasTurnsTheReportedHeadingOfAStillBase) {
   sim::SimConfig config = exactConfig();
   config.gyro_bias = 0.01;
   sim::SimulatedBase base(config);
   const Feedback start = stepAndParse(base);
   Feedback f;
-  for (int i = 0; i < 500; ++i)
-    f = stepAndParse(base);
+  for (int i = 0; i < 500; ++i) f = stepAndParse(base);
   EXPECT_NEAR(normalizeAngle((f.inertial->angle - start.inertial->angle) * kInertialAngleUnit), 0.01 * 10.0, 0.002);
   EXPECT_EQ(base.truePose().theta, 0.0);
 }
 
-TEST(SimulatedBaseTest, ReportsHazards)
-{
+TEST(SimulatedBaseTest, ReportsHazards) {
   sim::SimulatedBase base;
   base.setHazards(BasicSensors::kBumperCentre, BasicSensors::kCliffLeft, BasicSensors::kWheelDropRight);
   const Feedback f = stepAndParse(base);
@@ -177,22 +162,19 @@ TEST(SimulatedBaseTest, ReportsHazards)
   EXPECT_LT(f.cliff_adc->left, 1000);
 }
 
-TEST(SimulatedBaseTest, ShuffledAndUnknownSubPayloadsStillParse)
-{
+TEST(SimulatedBaseTest, ShuffledAndUnknownSubPayloadsStillParse) {
   sim::SimConfig config;
   config.shuffle_subpayloads = true;
   config.unknown_subpayload = true;
   sim::SimulatedBase base(config);
-  for (int i = 0; i < 20; ++i)
-  {
+  for (int i = 0; i < 20; ++i) {
     const Feedback f = stepAndParse(base);
     EXPECT_TRUE(f.basic_sensors && f.inertial);
     EXPECT_EQ(f.unknown_ids, std::vector<uint8_t>{99});
   }
 }
 
-TEST(SimulatedBaseTest, InjectsFaultsThatTheFinderSurvives)
-{
+TEST(SimulatedBaseTest, InjectsFaultsThatTheFinderSurvives) {
   sim::SimConfig config;
   config.corrupt_probability = 0.15;
   config.truncate_probability = 0.15;
@@ -203,15 +185,12 @@ TEST(SimulatedBaseTest, InjectsFaultsThatTheFinderSurvives)
   std::vector<uint8_t> payload;
   int parsed = 0;
   const int kPackets = 2000;
-  for (int i = 0; i < kPackets; ++i)
-  {
+  for (int i = 0; i < kPackets; ++i) {
     const std::vector<uint8_t> bytes = base.step(0.02);
     finder.push(bytes.data(), bytes.size());
-    while (finder.next(payload))
-    {
+    while (finder.next(payload)) {
       Feedback f;
-      if (parseFeedback(payload.data(), payload.size(), f) && f.basic_sensors)
-        ++parsed;
+      if (parseFeedback(payload.data(), payload.size(), f) && f.basic_sensors) ++parsed;
     }
   }
   const auto& s = base.statistics();
@@ -225,8 +204,7 @@ TEST(SimulatedBaseTest, InjectsFaultsThatTheFinderSurvives)
   EXPECT_LE(parsed, kPackets);
 }
 
-TEST(SimulatedBaseTest, GarbledCommandsAreIgnored)
-{
+TEST(SimulatedBaseTest, GarbledCommandsAreIgnored) {
   sim::SimulatedBase base;
   const std::vector<uint8_t> garbage{0xAA, 0x55, 0x06, 0x01, 0x04, 0x64, 0x00, 0x00, 0x00, 0x00};  // bad checksum
   base.receive(garbage.data(), garbage.size());
@@ -236,8 +214,7 @@ TEST(SimulatedBaseTest, GarbledCommandsAreIgnored)
 
 // The documented worst case: no firmware-side command timeout. The base keeps its last command for as
 // long as no other comes, so every stop the rostests see is the host's doing.
-TEST(SimulatedBaseTest, KeepsTheLastCommandWhenCommandsStop)
-{
+TEST(SimulatedBaseTest, KeepsTheLastCommandWhenCommandsStop) {
   sim::SimulatedBase base(exactConfig());
   Commands c;
   c.base_control = BaseControl();

@@ -12,21 +12,18 @@
 
 using namespace kobuki_bridge;
 
-namespace
-{
-struct SquareResult
-{
+namespace {
+struct SquareResult {
   bool all_succeeded = true;
-  double gyro_error = 0.0;     ///< [m]
-  double encoder_error = 0.0;  ///< [m]
+  double gyro_error = 0.0;          ///< [m]
+  double encoder_error = 0.0;       ///< [m]
   double gyro_heading_error = 0.0;  ///< [rad]
-  double duration = 0.0;       ///< simulated [s]
+  double duration = 0.0;            ///< simulated [s]
 };
 
 double distance(const Pose2D& a, const Pose2D& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
-SquareResult driveSquare(const sim::SimConfig& sim_config, double side = 3.0)
-{
+SquareResult driveSquare(const sim::SimConfig& sim_config, double side = 3.0) {
   sim::SimulatedBase base(sim_config);
   KobukiDriver driver;
   protocol::PacketFinder finder;
@@ -37,25 +34,20 @@ SquareResult driveSquare(const sim::SimConfig& sim_config, double side = 3.0)
   double t = 0.0;
   std::vector<uint8_t> payload;
   const double dt = 0.02;
-  while (leg < 8 && t < 200.0)
-  {
+  while (leg < 8 && t < 200.0) {
     const std::vector<uint8_t> bytes = base.step(dt);
     t += dt;
     finder.push(bytes.data(), bytes.size());
-    while (finder.next(payload))
-    {
+    while (finder.next(payload)) {
       protocol::Feedback feedback;
-      if (!protocol::parseFeedback(payload.data(), payload.size(), feedback))
-        continue;
+      if (!protocol::parseFeedback(payload.data(), payload.size(), feedback)) continue;
       const auto done = driver.handleFeedback(feedback, t);
-      if (done)
-      {
+      if (done) {
         result.all_succeeded = result.all_succeeded && done->succeeded;
         ++leg;
         leg_started = false;
       }
-      if (!leg_started && leg < 8 && driver.firmwareState() == FirmwareState::Accepted)
-      {
+      if (!leg_started && leg < 8 && driver.firmwareState() == FirmwareState::Accepted) {
         std::string error;
         leg_started = leg % 2 == 0 ? driver.startStraight(side, error)
                                    : driver.startRotate(M_PI / 2.0, RotationDirection::CounterClockwise, error);
@@ -66,15 +58,12 @@ SquareResult driveSquare(const sim::SimConfig& sim_config, double side = 3.0)
     }
   }
   // let the base come to rest
-  for (int i = 0; i < 25; ++i)
-  {
+  for (int i = 0; i < 25; ++i) {
     const std::vector<uint8_t> bytes = base.step(dt);
     finder.push(bytes.data(), bytes.size());
-    while (finder.next(payload))
-    {
+    while (finder.next(payload)) {
       protocol::Feedback feedback;
-      if (protocol::parseFeedback(payload.data(), payload.size(), feedback))
-        driver.handleFeedback(feedback, t);
+      if (protocol::parseFeedback(payload.data(), payload.size(), feedback)) driver.handleFeedback(feedback, t);
     }
   }
   result.all_succeeded = result.all_succeeded && leg == 8;
@@ -86,12 +75,10 @@ SquareResult driveSquare(const sim::SimConfig& sim_config, double side = 3.0)
 }
 }  // namespace
 
-TEST(SquareCalibrationTest, DefaultsReproduceTheThesisEndErrors)
-{
+TEST(SquareCalibrationTest, DefaultsReproduceTheThesisEndErrors) {
   double gyro_sum = 0.0, encoder_sum = 0.0;
   const int kSeeds = 5;
-  for (int seed = 1; seed <= kSeeds; ++seed)
-  {
+  for (int seed = 1; seed <= kSeeds; ++seed) {
     sim::SimConfig config;
     config.seed = static_cast<uint32_t>(seed);
     const SquareResult r = driveSquare(config);
@@ -110,8 +97,7 @@ TEST(SquareCalibrationTest, DefaultsReproduceTheThesisEndErrors)
   EXPECT_NEAR(encoder_mean, 0.150, 0.030);
 }
 
-TEST(SquareCalibrationTest, WithoutErrorsBothOdometriesAreExact)
-{
+TEST(SquareCalibrationTest, WithoutErrorsBothOdometriesAreExact) {
   sim::SimConfig config;
   config.wheel_slip = config.rotation_slip = config.slip_noise = 0.0;
   config.gyro_bias = config.gyro_noise = 0.0;
@@ -122,8 +108,7 @@ TEST(SquareCalibrationTest, WithoutErrorsBothOdometriesAreExact)
   EXPECT_LT(r.encoder_error, 0.005);
 }
 
-TEST(SquareCalibrationTest, GyroBiasIsWhatHurtsGyroOdometry)
-{
+TEST(SquareCalibrationTest, GyroBiasIsWhatHurtsGyroOdometry) {
   sim::SimConfig config;
   config.gyro_bias *= 3.0;
   const SquareResult r = driveSquare(config);

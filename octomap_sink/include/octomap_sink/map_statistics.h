@@ -9,13 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "octomap_sink/OccupancyMap.h"
+#include "octomap_sink/occupancy_map.h"
 
-namespace octomap_sink
-{
-class MapStatistics
-{
-public:
+namespace octomap_sink {
+class MapStatistics {
+ public:
   /// Insertion times kept for the median [-].
   static constexpr std::size_t kTimingWindow = 100;
 
@@ -26,9 +24,8 @@ public:
   void setMapSize(const LeafCounts& counts, std::size_t memory_bytes);
 
   /// What happened since the previous call (for rates and the diagnostic's level).
-  struct Window
-  {
-    double insert_hz = 0.0;         ///< [Hz]
+  struct Window {
+    double insert_hz = 0.0;  ///< [Hz]
     std::uint64_t new_clouds = 0, new_inserted = 0, new_rejected = 0;
   };
   Window takeWindow(double now_s);
@@ -44,7 +41,7 @@ public:
   const LeafCounts& leafCounts() const { return leaf_counts_; }
   std::size_t memoryBytes() const { return memory_bytes_; }
 
-private:
+ private:
   std::vector<double> insert_ms_;  // ring of the last kTimingWindow insertion times [ms]
   std::size_t insert_ms_next_ = 0;
   std::uint64_t clouds_received_ = 0, frames_synced_ = 0, frames_inserted_ = 0;
@@ -60,12 +57,11 @@ private:
 /// Says whether a problem should be logged now: a repeat of the last one every 5 s, a new one at once but at
 /// most one a second, so a peer alternating bad frames cannot flood the log. On the steady clock: a bag that
 /// loops or a clock step must neither silence nor unthrottle it.
-class ProblemThrottle
-{
-public:
+class ProblemThrottle {
+ public:
   bool shouldReport(const std::string& problem, std::chrono::steady_clock::time_point now);
 
-private:
+ private:
   std::string last_problem_;
   std::chrono::steady_clock::time_point last_problem_time_{}, last_any_time_{};
   bool reported_any_ = false;

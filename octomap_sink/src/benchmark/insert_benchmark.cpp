@@ -19,7 +19,7 @@
 // the camera moves slowly (5 mm and 0.3 deg per frame). Each configuration starts from an empty
 // map. Wall time is what a frame costs; the thread's CPU time beside it shows how much of that
 // is other processes taking the core (machines are shared).
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/occupancy_map.h>
 #include <octomap_sink/ros/conversions.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -43,8 +43,7 @@
 #include <time.h>
 #include <vector>
 
-namespace
-{
+namespace {
 // TUM RGB-D freiburg1 depth camera (Kinect v1).
 constexpr double kFx = 517.3, kFy = 516.5, kCx = 318.6, kCy = 255.3;
 constexpr double kDepthScale = 5000.0;  // PNG units per metre
@@ -52,16 +51,13 @@ constexpr int kWidth = 640, kHeight = 480;
 
 using Cloud = std::vector<float>;  // x y z [m], optical frame
 
-Cloud cloudFromDepth(const cv::Mat& depth, int step)
-{
+Cloud cloudFromDepth(const cv::Mat& depth, int step) {
   Cloud cloud;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int v = 0; v < depth.rows; v += step)
-    for (int u = 0; u < depth.cols; u += step)
-    {
+    for (int u = 0; u < depth.cols; u += step) {
       const std::uint16_t raw = depth.at<std::uint16_t>(v, u);
-      if (raw == 0)
-      {
+      if (raw == 0) {
         cloud.insert(cloud.end(), {nan, nan, nan});  // as depth_image_proc marks no return
         continue;
       }
@@ -72,18 +68,16 @@ Cloud cloudFromDepth(const cv::Mat& depth, int step)
 }
 
 /// Depth of a camera in the middle of a 6 x 5 x 2.6 m room, 1.2 m above the floor.
-cv::Mat syntheticDepth()
-{
+cv::Mat syntheticDepth() {
   cv::Mat depth(kHeight, kWidth, CV_16UC1);
   for (int v = 0; v < kHeight; ++v)
-    for (int u = 0; u < kWidth; ++u)
-    {
+    for (int u = 0; u < kWidth; ++u) {
       const double dx = (u - kCx) / kFx, dy = (v - kCy) / kFy;  // ray per unit depth
-      double t = 4.0;                                            // far wall
-      if (dx > 1e-9) t = std::min(t, 2.5 / dx);                  // right wall
-      if (dx < -1e-9) t = std::min(t, -2.5 / dx);                // left wall
-      if (dy > 1e-9) t = std::min(t, 1.2 / dy);                  // floor
-      if (dy < -1e-9) t = std::min(t, -1.4 / dy);                // ceiling
+      double t = 4.0;                                           // far wall
+      if (dx > 1e-9) t = std::min(t, 2.5 / dx);                 // right wall
+      if (dx < -1e-9) t = std::min(t, -2.5 / dx);               // left wall
+      if (dy > 1e-9) t = std::min(t, 1.2 / dy);                 // floor
+      if (dy < -1e-9) t = std::min(t, -1.4 / dy);               // ceiling
       depth.at<std::uint16_t>(v, u) = std::uint16_t(std::min(65535.0, t * kDepthScale));
     }
   return depth;
@@ -92,18 +86,14 @@ cv::Mat syntheticDepth()
 /// TUM trajectory: time [s] -> world_T_camera.
 using Trajectory = std::map<double, Eigen::Isometry3d>;
 
-bool readTrajectory(const std::string& path, Trajectory& out)
-{
+bool readTrajectory(const std::string& path, Trajectory& out) {
   std::ifstream in(path);
   std::string line;
-  while (std::getline(in, line))
-  {
-    if (line.empty() || line[0] == '#')
-      continue;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
     std::istringstream fields(line);
     double t, x, y, z, qx, qy, qz, qw;
-    if (!(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw))
-      return false;
+    if (!(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) return false;
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
     pose.translation() = Eigen::Vector3d(x, y, z);
@@ -113,8 +103,7 @@ bool readTrajectory(const std::string& path, Trajectory& out)
 }
 
 /// Pose nearest to time t [s], if one is within 20 ms.
-const Eigen::Isometry3d* poseAt(const Trajectory& trajectory, double t)
-{
+const Eigen::Isometry3d* poseAt(const Trajectory& trajectory, double t) {
   auto after = trajectory.lower_bound(t);
   auto best = after;
   if (after == trajectory.end() || (after != trajectory.begin() && t - std::prev(after)->first < after->first - t))
@@ -123,15 +112,13 @@ const Eigen::Isometry3d* poseAt(const Trajectory& trajectory, double t)
 }
 
 /// Timestamp a TUM depth file is named after ("1305031229.528784.png") [s].
-double stampOf(const std::string& path)
-{
+double stampOf(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   return std::atof(path.c_str() + (slash == std::string::npos ? 0 : slash + 1));
 }
 
 /// The cloud as the VO publishes it: organised, x y z float32, point_step 12.
-sensor_msgs::PointCloud2 toMessage(const Cloud& cloud, int width)
-{
+sensor_msgs::PointCloud2 toMessage(const Cloud& cloud, int width) {
   sensor_msgs::PointCloud2 msg;
   msg.width = std::uint32_t(width);
   msg.height = std::uint32_t(cloud.size() / 3 / std::size_t(width));
@@ -145,8 +132,7 @@ sensor_msgs::PointCloud2 toMessage(const Cloud& cloud, int width)
 
 /// Sensor-frame points of one voxel each: pcl::VoxelGrid's centroids in the map frame, moved back.
 pcl::PointCloud<pcl::PointXYZ> voxelGridFiltered(const float* xyz, std::size_t count, std::size_t stride,
-                                                 const Eigen::Isometry3d& world_T_sensor, double resolution)
-{
+                                                 const Eigen::Isometry3d& world_T_sensor, double resolution) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr in(new pcl::PointCloud<pcl::PointXYZ>);
   in->resize(count);
   in->is_dense = false;
@@ -164,30 +150,25 @@ pcl::PointCloud<pcl::PointXYZ> voxelGridFiltered(const float* xyz, std::size_t c
 }
 
 /// FNV-1a of the map's full serialisation: equal maps, equal hashes (to compare configurations).
-std::uint64_t mapHash(const octomap_sink::OccupancyMap& map)
-{
+std::uint64_t mapHash(const octomap_sink::OccupancyMap& map) {
   std::uint64_t hash = 1469598103934665603ull;
-  for (const auto byte : map.toFullBytes())
-    hash = (hash ^ std::uint8_t(byte)) * 1099511628211ull;
+  for (const auto byte : map.toFullBytes()) hash = (hash ^ std::uint8_t(byte)) * 1099511628211ull;
   return hash;
 }
 
-double threadCpuMs()
-{
+double threadCpuMs() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
-double percentile(std::vector<double> values, double q)
-{
+double percentile(std::vector<double> values, double q) {
   std::sort(values.begin(), values.end());
   const std::size_t i = std::min(values.size() - 1, std::size_t(std::ceil(q * values.size())) - 1);
   return values[i];
 }
 
-void usage()
-{
+void usage() {
   std::fprintf(stderr,
                "usage: octomap_sink_benchmark [--iterations N] [--resolution R] [--pixel-step S]\n"
                "                              [--no-downsample] [--trajectory groundtruth.txt] [--per-frame]\n"
@@ -195,8 +176,7 @@ void usage()
 }
 }  // namespace
 
-int main(int argc, char** argv)
-{
+int main(int argc, char** argv) {
   int iterations = 200;
   double resolution = 0.10;
   int step = 1;
@@ -206,8 +186,7 @@ int main(int argc, char** argv)
   std::string input;  // empty: packed floats, no message
   std::string trajectory_file;
   std::vector<std::string> files;
-  for (int i = 1; i < argc; ++i)
-  {
+  for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const bool has_value = i + 1 < argc;
     if (arg == "--iterations" && has_value)
@@ -226,29 +205,24 @@ int main(int argc, char** argv)
       input = argv[++i];
     else if (arg == "--pcl-voxel-grid")
       pcl_voxel_grid = true;
-    else if (arg == "-h" || arg == "--help")
-    {
+    else if (arg == "-h" || arg == "--help") {
       usage();
       return 0;
-    }
-    else if (arg.rfind("--", 0) == 0)  // unknown option or one without its value
+    } else if (arg.rfind("--", 0) == 0)  // unknown option or one without its value
     {
       usage();
       return 2;
-    }
-    else
+    } else
       files.push_back(arg);
   }
   if (iterations < 1 || step < 1 || !(resolution > 0.0) ||
-      !(input.empty() || input == "view" || input == "iterator" || input == "pcl"))
-  {
+      !(input.empty() || input == "view" || input == "iterator" || input == "pcl")) {
     usage();
     return 2;
   }
 
   Trajectory trajectory;
-  if (!trajectory_file.empty() && !readTrajectory(trajectory_file, trajectory))
-  {
+  if (!trajectory_file.empty() && !readTrajectory(trajectory_file, trajectory)) {
     std::fprintf(stderr, "cannot read the TUM trajectory %s\n", trajectory_file.c_str());
     return 1;
   }
@@ -256,34 +230,29 @@ int main(int argc, char** argv)
   // pipeline would; 200 clouds held at once would be 0.7 GB and cold in the cache.
   std::vector<cv::Mat> depths;
   std::vector<Eigen::Isometry3d> poses;  // per depth image, with a trajectory
-  for (const std::string& file : files)
-  {
-    if (!trajectory.empty())
-    {
+  for (const std::string& file : files) {
+    if (!trajectory.empty()) {
       const Eigen::Isometry3d* pose = poseAt(trajectory, stampOf(file));
-      if (pose == nullptr)
-      {
+      if (pose == nullptr) {
         std::fprintf(stderr, "no pose within 20 ms of %s, skipped\n", file.c_str());
         continue;
       }
       poses.push_back(*pose);
     }
     const cv::Mat depth = cv::imread(file, cv::IMREAD_ANYDEPTH);
-    if (depth.empty() || depth.type() != CV_16UC1)
-    {
+    if (depth.empty() || depth.type() != CV_16UC1) {
       std::fprintf(stderr, "cannot read %s as a 16-bit depth PNG\n", file.c_str());
       return 1;
     }
     depths.push_back(depth);
   }
-  if (!files.empty() && depths.empty())
-    return 1;
-  if (depths.empty())
-    depths.push_back(syntheticDepth());
+  if (!files.empty() && depths.empty()) return 1;
+  if (depths.empty()) depths.push_back(syntheticDepth());
 
-  std::printf("%zu depth image(s), clouds of %zu points (%s, pixel step %d, %s), %d insertions each, resolution %.3f m\n",
-              depths.size(), cloudFromDepth(depths[0], step).size() / 3, files.empty() ? "synthetic room" : "depth PNG", step,
-              poses.empty() ? "slowly moving pose" : "trajectory poses", iterations, resolution);
+  std::printf(
+      "%zu depth image(s), clouds of %zu points (%s, pixel step %d, %s), %d insertions each, resolution %.3f m\n",
+      depths.size(), cloudFromDepth(depths[0], step).size() / 3, files.empty() ? "synthetic room" : "depth PNG", step,
+      poses.empty() ? "slowly moving pose" : "trajectory poses", iterations, resolution);
   std::printf("input %s, downsampling by %s\n", input.empty() ? "packed floats" : input.c_str(),
               pcl_voxel_grid ? "pcl::VoxelGrid" : (downsample ? "insertCloud" : "nothing"));
   std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s %8s %9s\n", "discretize", "downsample", "rays", "median", "p95",
@@ -292,8 +261,7 @@ int main(int argc, char** argv)
   std::printf("%-11s %-10s %7s %8s %8s %8s %8s %9s %8s %8s %9s\n", "", "", "[-]", "[ms]", "[ms]", "[ms]", "[ms]",
               "[leaves]", "[leaves]", "[MiB]", "[ms]");
 
-  for (bool discretize : {true, false})
-  {
+  for (bool discretize : {true, false}) {
     octomap_sink::MapParams params;
     params.resolution = resolution;
     params.discretize = discretize;
@@ -305,20 +273,19 @@ int main(int argc, char** argv)
     optical_to_body << 0, 0, 1, -1, 0, 0, 0, -1, 0;
     std::vector<double> ms, cpu_ms, input_ms;
     std::size_t rays = 0;
-    for (int i = 0; i < iterations; ++i)
-    {
+    for (int i = 0; i < iterations; ++i) {
       const std::size_t frame = std::size_t(i) % depths.size();
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       if (!poses.empty())
         pose = poses[frame];
-      else
-      {
-        pose.linear() = Eigen::AngleAxisd(i * 0.3 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                        optical_to_body;
+      else {
+        pose.linear() =
+            Eigen::AngleAxisd(i * 0.3 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix() * optical_to_body;
         pose.translation() = Eigen::Vector3d(0.005 * i, 0.0, 1.2);
       }
       const Cloud cloud = cloudFromDepth(depths[frame], step);
-      const sensor_msgs::PointCloud2 msg = input.empty() ? sensor_msgs::PointCloud2() : toMessage(cloud, (kWidth + step - 1) / step);
+      const sensor_msgs::PointCloud2 msg =
+          input.empty() ? sensor_msgs::PointCloud2() : toMessage(cloud, (kWidth + step - 1) / step);
       const double cpu_start = threadCpuMs();
       const auto start = std::chrono::steady_clock::now();
       // The points as insertCloud takes them: where from, how many, how many floats apart.
@@ -326,30 +293,23 @@ int main(int argc, char** argv)
       std::size_t count = cloud.size() / 3, stride = 3;
       Cloud copied;
       pcl::PointCloud<pcl::PointXYZ> converted;
-      if (input == "view")
-      {
+      if (input == "view") {
         octomap_sink::convert::CloudView view;
-        if (!octomap_sink::convert::viewXyz(msg, view).empty())
-          return 1;
+        if (!octomap_sink::convert::viewXyz(msg, view).empty()) return 1;
         xyz = view.xyz, count = view.count, stride = view.stride_floats;
-      }
-      else if (input == "iterator")
-      {
+      } else if (input == "iterator") {
         copied.resize(std::size_t(msg.width) * msg.height * 3);
         float* out = copied.data();
         for (sensor_msgs::PointCloud2ConstIterator<float> it(msg, "x"); it != it.end(); ++it, out += 3)
           out[0] = it[0], out[1] = it[1], out[2] = it[2];
         xyz = copied.data(), count = copied.size() / 3, stride = 3;
-      }
-      else if (input == "pcl")
-      {
+      } else if (input == "pcl") {
         pcl::fromROSMsg(msg, converted);
         xyz = converted.data()->data, count = converted.size(), stride = sizeof(pcl::PointXYZ) / sizeof(float);
       }
       const auto converted_at = std::chrono::steady_clock::now();
       pcl::PointCloud<pcl::PointXYZ> filtered;
-      if (pcl_voxel_grid)
-      {
+      if (pcl_voxel_grid) {
         filtered = voxelGridFiltered(xyz, count, stride, pose, resolution);
         xyz = filtered.data()->data, count = filtered.size(), stride = sizeof(pcl::PointXYZ) / sizeof(float);
       }

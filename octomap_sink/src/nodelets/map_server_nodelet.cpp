@@ -11,8 +11,8 @@
 // share it; writers (insertion, reset, new probabilities, loading) take it alone.
 
 #include <octomap_sink/MapServerConfig.h>
-#include <octomap_sink/OccupancyMap.h>
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/occupancy_map.h>
+#include <octomap_sink/safe_files.h>
 #include <octomap_sink/map_statistics.h>
 #include <octomap_sink/ros/conversions.h>
 #include <octomap_sink/ros/map_outputs.h>
@@ -55,12 +55,9 @@
 #include <thread>
 #include <vector>
 
-namespace octomap_sink
-{
-namespace
-{
-bool endsWith(const std::string& s, const std::string& suffix)
-{
+namespace octomap_sink {
+namespace {
+bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
@@ -80,25 +77,21 @@ constexpr std::size_t kMaxPendingFrames = 3;
 constexpr double kInputTimeout = 5.0;
 }  // namespace
 
-class MapServerNodelet : public nodelet::Nodelet
-{
-public:
+class MapServerNodelet : public nodelet::Nodelet {
+ public:
   ~MapServerNodelet() override;
 
-private:
-  using SyncPolicy =
-      message_filters::sync_policies::ExactTime<sensor_msgs::PointCloud2, geometry_msgs::PoseStamped>;
+ private:
+  using SyncPolicy = message_filters::sync_policies::ExactTime<sensor_msgs::PointCloud2, geometry_msgs::PoseStamped>;
 
-  struct Frame
-  {
+  struct Frame {
     sensor_msgs::PointCloud2ConstPtr cloud;
     geometry_msgs::PoseStampedConstPtr pose;
   };
 
   void onInit() override;
   void countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
-  void frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud,
-                     const geometry_msgs::PoseStampedConstPtr& pose);
+  void frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud, const geometry_msgs::PoseStampedConstPtr& pose);
   void workerLoop();
   void loadMapFile();
   void insertFrame(const Frame& frame);
@@ -110,8 +103,7 @@ private:
   std_msgs::Header mapHeader() const;  // caller holds map_mutex_
   bool saveMap(kinect_vo_msgs::SaveFile::Request& request, kinect_vo_msgs::SaveFile::Response& response);
   bool resetMap(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
-  bool getMap(kinect_vo_msgs::GetOctomap::Request& request,
-              kinect_vo_msgs::GetOctomap::Response& response);
+  bool getMap(kinect_vo_msgs::GetOctomap::Request& request, kinect_vo_msgs::GetOctomap::Response& response);
   std::string saveTo(const std::string& path) const;  // caller holds map_mutex_
   std::string resolveOutputPath(const std::string& requested, std::string& resolved) const;
   void setUpOutputDirectory();
@@ -119,7 +111,7 @@ private:
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   void checkInput(const ros::WallTimerEvent& event);
 
-  MapServerSettings settings_;  // parameters, fixed after onInit (the projected window is live, see below)
+  MapServerSettings settings_;            // parameters, fixed after onInit (the projected window is live, see below)
   std::string output_directory_problem_;  // why output_directory is unusable; empty when fine
   std::string cloud_topic_, pose_topic_;
 
@@ -167,8 +159,7 @@ private:
   std::unique_ptr<message_filters::Synchronizer<SyncPolicy>> sync_;
 };
 
-MapServerNodelet::~MapServerNodelet()
-{
+MapServerNodelet::~MapServerNodelet() {
   // Inputs first, so nothing new arrives while the worker stops.
   cloud_sub_.unsubscribe();
   pose_sub_.unsubscribe();
@@ -177,15 +168,12 @@ MapServerNodelet::~MapServerNodelet()
     stop_ = true;
   }
   wake_.notify_all();
-  if (worker_.joinable())
-    worker_.join();
+  if (worker_.joinable()) worker_.join();
 
-  if (!settings_.save_on_shutdown.empty() && map_)
-  {
+  if (!settings_.save_on_shutdown.empty() && map_) {
     std::string path;
     std::string why = resolveOutputPath(settings_.save_on_shutdown, path);
-    if (why.empty())
-    {
+    if (why.empty()) {
       std::shared_lock<std::shared_mutex> read(map_mutex_);
       why = saveTo(path);
     }
@@ -197,32 +185,27 @@ MapServerNodelet::~MapServerNodelet()
   }
 }
 
-void MapServerNodelet::onInit()
-{
+void MapServerNodelet::onInit() {
   ros::NodeHandle& nh = getNodeHandle();
   ros::NodeHandle& pnh = getPrivateNodeHandle();
   std::vector<std::string> warnings, errors;
   settings_ = loadMapServerSettings(pnh, warnings, errors);
-  for (const std::string& error : errors)
-    NODELET_ERROR("%s", error.c_str());
-  for (const std::string& warning : warnings)
-    NODELET_WARN("%s", warning.c_str());
+  for (const std::string& error : errors) NODELET_ERROR("%s", error.c_str());
+  for (const std::string& warning : warnings) NODELET_WARN("%s", warning.c_str());
   projected_min_z_ = settings_.projected_min_z;
   projected_max_z_ = settings_.projected_max_z;
   setUpOutputDirectory();
   map_ = std::make_unique<OccupancyMap>(settings_.map);
   stats_.takeWindow(ros::WallTime::now().toSec());  // the first diagnostics window starts now
 
-  reconfigure_server_ =
-      std::make_unique<dynamic_reconfigure::Server<MapServerConfig>>(reconfigure_mutex_, pnh);
+  reconfigure_server_ = std::make_unique<dynamic_reconfigure::Server<MapServerConfig>>(reconfigure_mutex_, pnh);
   MapServerConfig initial;
   initial.prob_hit = settings_.map.prob_hit;
   initial.prob_miss = settings_.map.prob_miss;
   initial.projected_min_z = projected_min_z_;
   initial.projected_max_z = projected_max_z_;
   reconfigure_server_->updateConfig(initial);
-  reconfigure_server_->setCallback(
-      [this](MapServerConfig& config, uint32_t level) { reconfigure(config, level); });
+  reconfigure_server_->setCallback([this](MapServerConfig& config, uint32_t level) { reconfigure(config, level); });
 
   outputs_ = std::make_unique<MapOutputs>(nh);
   if (settings_.debug_addresses)
@@ -237,9 +220,8 @@ void MapServerNodelet::onInit()
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
   updater_->setHardwareID("none");
   updater_->add("map", this, &MapServerNodelet::diagnose);
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
-    updater_->update();
-  });
+  diagnostics_timer_ =
+      nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
   input_timer_ = nh.createWallTimer(ros::WallDuration(kInputTimeout), &MapServerNodelet::checkInput, this);
 
   // The worker loads map_file, so a large file does not hold up onInit.
@@ -256,18 +238,17 @@ void MapServerNodelet::onInit()
                                                                       pose_sub_);
   sync_->registerCallback(boost::bind(&MapServerNodelet::frameCallback, this, ph::_1, ph::_2));
 
-  NODELET_INFO("subscribes %s + %s (ExactTime, queue %d); publishes (latched, every %.2f s while subscribed) "
-               "%s; services %s, %s, %s",
-               cloud_topic_.c_str(), pose_topic_.c_str(), settings_.queue_size, settings_.publish_period,
-               outputs_->topics().c_str(), save_srv_.getService().c_str(), reset_srv_.getService().c_str(),
-               get_srv_.getService().c_str());
+  NODELET_INFO(
+      "subscribes %s + %s (ExactTime, queue %d); publishes (latched, every %.2f s while subscribed) "
+      "%s; services %s, %s, %s",
+      cloud_topic_.c_str(), pose_topic_.c_str(), settings_.queue_size, settings_.publish_period,
+      outputs_->topics().c_str(), save_srv_.getService().c_str(), reset_srv_.getService().c_str(),
+      get_srv_.getService().c_str());
   NODELET_INFO("%s", describe(settings_).c_str());
 }
 
-void MapServerNodelet::countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud)
-{
-  if (settings_.debug_addresses)
-  {
+void MapServerNodelet::countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
+  if (settings_.debug_addresses) {
     // The same address as the publisher's message proves the cloud came without a copy.
     kinect_vo_msgs::MessageAddress address;
     address.header = cloud->header;
@@ -280,14 +261,12 @@ void MapServerNodelet::countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud)
 }
 
 void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud,
-                                     const geometry_msgs::PoseStampedConstPtr& pose)
-{
+                                     const geometry_msgs::PoseStampedConstPtr& pose) {
   bool dropped = false;
   ros::Time dropped_stamp;
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
-    if (pending_.size() >= kMaxPendingFrames)
-    {
+    if (pending_.size() >= kMaxPendingFrames) {
       dropped_stamp = pending_.front().cloud->header.stamp;
       pending_.pop_front();
       dropped = true;
@@ -295,22 +274,19 @@ void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& clo
     pending_.push_back({cloud, pose});
   }
   wake_.notify_one();
-  if (dropped)
-    acknowledge(dropped_stamp);
+  if (dropped) acknowledge(dropped_stamp);
   std::lock_guard<std::mutex> lock(stats_mutex_);
   stats_.frameSynced(dropped);
 }
 
-void MapServerNodelet::acknowledge(const ros::Time& stamp)
-{
+void MapServerNodelet::acknowledge(const ros::Time& stamp) {
   std_msgs::Header taken;
   taken.stamp = stamp;
   taken.frame_id = settings_.frame_id;
   taken_pub_.publish(taken);
 }
 
-void MapServerNodelet::requestPublish()
-{
+void MapServerNodelet::requestPublish() {
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     publish_requested_ = true;
@@ -318,16 +294,11 @@ void MapServerNodelet::requestPublish()
   wake_.notify_one();
 }
 
-void MapServerNodelet::workerLoop()
-{
-  if (!settings_.map_file.empty())
-  {
-    try
-    {
+void MapServerNodelet::workerLoop() {
+  if (!settings_.map_file.empty()) {
+    try {
       loadMapFile();
-    }
-    catch (const std::exception& e)
-    {
+    } catch (const std::exception& e) {
       NODELET_ERROR("cannot load map_file %s: %s; starting with an empty map", settings_.map_file.c_str(), e.what());
     }
   }
@@ -338,48 +309,34 @@ void MapServerNodelet::workerLoop()
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.publish_period));
   auto next_publish = Clock::now();
   std::unique_lock<std::mutex> lock(queue_mutex_);
-  while (!stop_)
-  {
+  while (!stop_) {
     wake_.wait_until(lock, next_publish, [this] { return stop_ || !pending_.empty() || publish_requested_; });
-    if (stop_)
-      break;
-    if (!pending_.empty())
-    {
+    if (stop_) break;
+    if (!pending_.empty()) {
       const Frame frame = std::move(pending_.front());
       pending_.pop_front();
       lock.unlock();
       // Whatever escapes one frame (OctoMap's bad_alloc, a check this code lacks) costs that frame,
       // never the worker: without it the manager and every nodelet in it would terminate.
-      try
-      {
+      try {
         insertFrame(frame);
-      }
-      catch (const std::exception& e)
-      {
+      } catch (const std::exception& e) {
         refuseFrame(frame.cloud->header.stamp, std::string("failed: ") + e.what());
-      }
-      catch (...)
-      {
+      } catch (...) {
         refuseFrame(frame.cloud->header.stamp, "failed: unknown exception");
       }
       acknowledge(frame.cloud->header.stamp);
       lock.lock();
     }
     const auto now = Clock::now();
-    if (publish_requested_ || now >= next_publish)
-    {
+    if (publish_requested_ || now >= next_publish) {
       publish_requested_ = false;
       lock.unlock();
-      try
-      {
+      try {
         publishOutdated();
-      }
-      catch (const std::exception& e)
-      {
+      } catch (const std::exception& e) {
         NODELET_ERROR_THROTTLE(5.0, "publishing the map failed: %s", e.what());
-      }
-      catch (...)
-      {
+      } catch (...) {
         NODELET_ERROR_THROTTLE(5.0, "publishing the map failed: unknown exception");
       }
       lock.lock();
@@ -388,12 +345,10 @@ void MapServerNodelet::workerLoop()
   }
 }
 
-void MapServerNodelet::loadMapFile()
-{
+void MapServerNodelet::loadMapFile() {
   std::unique_lock<std::shared_mutex> write(map_mutex_);
   const std::string why = map_->load(settings_.map_file);
-  if (!why.empty())
-  {
+  if (!why.empty()) {
     NODELET_ERROR("cannot load map_file: %s; starting with an empty map", why.c_str());
     return;
   }
@@ -406,8 +361,7 @@ void MapServerNodelet::loadMapFile()
                  map_->resolution(), settings_.map.resolution);
 }
 
-void MapServerNodelet::insertFrame(const Frame& frame)
-{
+void MapServerNodelet::insertFrame(const Frame& frame) {
   const sensor_msgs::PointCloud2& cloud = *frame.cloud;
   std::string problem;
   const std::string pose_frame = convert::normaliseFrameId(frame.pose->header.frame_id);
@@ -423,15 +377,12 @@ void MapServerNodelet::insertFrame(const Frame& frame)
               settings_.sensor_frame_id + "' (sensor_frame_id)";
   else
     problem = convert::toIsometry(frame.pose->pose, world_T_sensor);
-  if (problem.empty())
-  {
+  if (problem.empty()) {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     problem = map_->checkSensorPose(world_T_sensor);
   }
-  if (problem.empty())
-    problem = convert::viewXyz(cloud, view);
-  if (!problem.empty())
-  {
+  if (problem.empty()) problem = convert::viewXyz(cloud, view);
+  if (!problem.empty()) {
     refuseFrame(cloud.header.stamp, "skipped: " + problem);
     return;
   }
@@ -454,22 +405,18 @@ void MapServerNodelet::insertFrame(const Frame& frame)
   stats_.frameInserted(elapsed_ms);
 }
 
-void MapServerNodelet::refuseFrame(const ros::Time& stamp, const std::string& problem)
-{
+void MapServerNodelet::refuseFrame(const ros::Time& stamp, const std::string& problem) {
   warnAboutFrame(stamp, problem);
   std::lock_guard<std::mutex> lock(stats_mutex_);
   stats_.frameRejected();
 }
 
-void MapServerNodelet::warnAboutFrame(const ros::Time& stamp, const std::string& problem)
-{
-  if (!problem_throttle_.shouldReport(problem, std::chrono::steady_clock::now()))
-    return;
+void MapServerNodelet::warnAboutFrame(const ros::Time& stamp, const std::string& problem) {
+  if (!problem_throttle_.shouldReport(problem, std::chrono::steady_clock::now())) return;
   NODELET_WARN("frame of %.3f s %s", stamp.toSec(), problem.c_str());
 }
 
-std_msgs::Header MapServerNodelet::mapHeader() const
-{
+std_msgs::Header MapServerNodelet::mapHeader() const {
   std_msgs::Header header;
   header.frame_id = settings_.frame_id;
   // The map is current as of the last inserted cloud; that stamp also works when a bag is replayed.
@@ -477,15 +424,13 @@ std_msgs::Header MapServerNodelet::mapHeader() const
   return header;
 }
 
-void MapServerNodelet::publishOutdated()
-{
+void MapServerNodelet::publishOutdated() {
   MapOutputs::Built built;
   {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     const std::uint64_t revision = map_revision_;
     built = outputs_->build(*map_, revision, window_revision_, projected_min_z_, projected_max_z_, mapHeader());
-    if (counted_revision_ != revision)
-    {
+    if (counted_revision_ != revision) {
       const LeafCounts counts = map_->leafCounts();
       const std::size_t memory = map_->memoryUsage();
       counted_revision_ = revision;
@@ -498,46 +443,37 @@ void MapServerNodelet::publishOutdated()
   outputs_->publish(built);
 }
 
-std::string MapServerNodelet::saveTo(const std::string& path) const
-{
-  if (path.empty())
-    return "no path given";
-  if (endsWith(path, ".bt"))
-    return map_->saveBt(path);
-  if (endsWith(path, ".ot"))
-    return map_->saveOt(path);
+std::string MapServerNodelet::saveTo(const std::string& path) const {
+  if (path.empty()) return "no path given";
+  if (endsWith(path, ".bt")) return map_->saveBt(path);
+  if (endsWith(path, ".ot")) return map_->saveOt(path);
   return "unknown map file type (expected .bt or .ot): " + path;
 }
 
-void MapServerNodelet::setUpOutputDirectory()
-{
+void MapServerNodelet::setUpOutputDirectory() {
   std::error_code error;
   std::filesystem::create_directories(settings_.output_directory, error);
   if (error)
-    output_directory_problem_ = "cannot create the output directory " + settings_.output_directory + ": " + error.message();
+    output_directory_problem_ =
+        "cannot create the output directory " + settings_.output_directory + ": " + error.message();
   else if (!std::filesystem::is_directory(settings_.output_directory, error))
     output_directory_problem_ = "the output directory " + settings_.output_directory + " is not a directory";
   if (!output_directory_problem_.empty())
     NODELET_ERROR("%s: save_map and save_on_shutdown will refuse to save", output_directory_problem_.c_str());
 }
 
-std::string MapServerNodelet::resolveOutputPath(const std::string& requested, std::string& resolved) const
-{
-  if (!output_directory_problem_.empty())
-    return output_directory_problem_;
+std::string MapServerNodelet::resolveOutputPath(const std::string& requested, std::string& resolved) const {
+  if (!output_directory_problem_.empty()) return output_directory_problem_;
   return resolveInsideDirectory(settings_.output_directory, requested, resolved);
 }
 
-namespace
-{
+namespace {
 constexpr const char* kStillLoading = "the map is still being loaded from map_file: try again";
 }  // namespace
 
 bool MapServerNodelet::saveMap(kinect_vo_msgs::SaveFile::Request& request,
-                               kinect_vo_msgs::SaveFile::Response& response)
-{
-  if (!map_ready_)
-  {
+                               kinect_vo_msgs::SaveFile::Response& response) {
+  if (!map_ready_) {
     response.success = false;
     response.message = kStillLoading;
     return true;
@@ -546,31 +482,25 @@ bool MapServerNodelet::saveMap(kinect_vo_msgs::SaveFile::Request& request,
   // relative to it; "..", an absolute path elsewhere or a symlink that leads out are refused).
   std::string path;
   std::string why = resolveOutputPath(expandHome(request.path), path);
-  if (why.empty())
-  {
+  if (why.empty()) {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     why = saveTo(path);
   }
   response.success = why.empty();
-  if (response.success)
-  {
+  if (response.success) {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     const LeafCounts counts = map_->leafCounts();
     response.message = "saved " + path + " (" + std::to_string(counts.occupied) + " occupied leaves)";
     NODELET_INFO("%s", response.message.c_str());
-  }
-  else
-  {
+  } else {
     response.message = withoutControlCharacters(why);
     NODELET_WARN("save_map refused: %s", response.message.c_str());
   }
   return true;
 }
 
-bool MapServerNodelet::resetMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response)
-{
-  if (!map_ready_)
-  {
+bool MapServerNodelet::resetMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+  if (!map_ready_) {
     response.success = false;
     response.message = kStillLoading;
     return true;
@@ -591,17 +521,14 @@ bool MapServerNodelet::resetMap(std_srvs::Trigger::Request&, std_srvs::Trigger::
 }
 
 bool MapServerNodelet::getMap(kinect_vo_msgs::GetOctomap::Request& request,
-                              kinect_vo_msgs::GetOctomap::Response& response)
-{
+                              kinect_vo_msgs::GetOctomap::Response& response) {
   const unsigned depth = request.depth;
-  if (!map_ready_)
-  {
+  if (!map_ready_) {
     response.success = false;
     response.message = kStillLoading;
     return true;
   }
-  if (depth > OccupancyMap::kMaxDepth)
-  {
+  if (depth > OccupancyMap::kMaxDepth) {
     response.success = false;
     response.message = "depth must be 0 (full resolution) .. 16, got " + std::to_string(depth);
     return true;
@@ -614,39 +541,30 @@ bool MapServerNodelet::getMap(kinect_vo_msgs::GetOctomap::Request& request,
     response.map = std::move(*convert::toOctomapMsg(map_->coarserCopy(depth), true, header));
   response.success = true;
   const unsigned cut = depth == 0 ? OccupancyMap::kMaxDepth : depth;
-  response.message = "binary map, depth " + std::to_string(cut) + ", " +
-                     std::to_string(response.map.data.size()) + " bytes";
+  response.message =
+      "binary map, depth " + std::to_string(cut) + ", " + std::to_string(response.map.data.size()) + " bytes";
   return true;
 }
 
-void MapServerNodelet::reconfigure(MapServerConfig& config, uint32_t)
-{
+void MapServerNodelet::reconfigure(MapServerConfig& config, uint32_t) {
   {
     std::unique_lock<std::shared_mutex> write(map_mutex_);
     const MapParams& current = map_->params();
-    if (config.prob_hit != current.prob_hit || config.prob_miss != current.prob_miss)
-    {
+    if (config.prob_hit != current.prob_hit || config.prob_miss != current.prob_miss) {
       const std::string why = map_->setProbabilities(config.prob_hit, config.prob_miss);
-      if (why.empty())
-      {
+      if (why.empty()) {
         NODELET_INFO("prob_hit %.3f, prob_miss %.3f from now on", config.prob_hit, config.prob_miss);
-      }
-      else
-      {
-        NODELET_WARN("%s: keeping prob_hit %.3f, prob_miss %.3f", why.c_str(), current.prob_hit,
-                     current.prob_miss);
+      } else {
+        NODELET_WARN("%s: keeping prob_hit %.3f, prob_miss %.3f", why.c_str(), current.prob_hit, current.prob_miss);
         config.prob_hit = current.prob_hit;
         config.prob_miss = current.prob_miss;
       }
     }
   }
-  if (config.projected_min_z == projected_min_z_ && config.projected_max_z == projected_max_z_)
-    return;
-  if (!(config.projected_min_z <= config.projected_max_z))
-  {
-    NODELET_WARN("projected_min_z (%g m) is above projected_max_z (%g m): keeping %g..%g m",
-                 config.projected_min_z, config.projected_max_z, projected_min_z_.load(),
-                 projected_max_z_.load());
+  if (config.projected_min_z == projected_min_z_ && config.projected_max_z == projected_max_z_) return;
+  if (!(config.projected_min_z <= config.projected_max_z)) {
+    NODELET_WARN("projected_min_z (%g m) is above projected_max_z (%g m): keeping %g..%g m", config.projected_min_z,
+                 config.projected_max_z, projected_min_z_.load(), projected_max_z_.load());
     config.projected_min_z = projected_min_z_;
     config.projected_max_z = projected_max_z_;
     return;
@@ -658,8 +576,7 @@ void MapServerNodelet::reconfigure(MapServerConfig& config, uint32_t)
   requestPublish();
 }
 
-void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
-{
+void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
   std::lock_guard<std::mutex> lock(stats_mutex_);
   const MapStatistics::Window w = stats_.takeWindow(ros::WallTime::now().toSec());
   const std::uint64_t new_clouds = w.new_clouds, new_inserted = w.new_inserted, new_rejected = w.new_rejected;
@@ -689,8 +606,7 @@ void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& sta
   status.add("input", cloud_topic_ + " + " + pose_topic_);
 }
 
-void MapServerNodelet::checkInput(const ros::WallTimerEvent&)
-{
+void MapServerNodelet::checkInput(const ros::WallTimerEvent&) {
   std::uint64_t clouds = 0, synced = 0;
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);

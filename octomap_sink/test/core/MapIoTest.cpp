@@ -1,6 +1,6 @@
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/occupancy_map.h>
 
-#include "SyntheticScenes.h"
+#include "synthetic_scenes.h"
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
@@ -22,10 +22,8 @@ using octomap_sink::OccupancyMap;
 namespace fs = std::filesystem;
 namespace st = octomap_sink::test;
 
-namespace
-{
-OccupancyMap wallMap(const MapParams& params = MapParams())
-{
+namespace {
+OccupancyMap wallMap(const MapParams& params = MapParams()) {
   const Eigen::Isometry3d camera = st::opticalPose(Eigen::Vector3d::Zero());
   st::Cloud cloud;
   st::addWallX(cloud, camera, 2.05, -0.495, 0.495, -0.495, 0.495, 0.01);
@@ -35,42 +33,35 @@ OccupancyMap wallMap(const MapParams& params = MapParams())
   return map;
 }
 
-std::size_t occupiedLeaves(const octomap::OcTree& tree)
-{
+std::size_t occupiedLeaves(const octomap::OcTree& tree) {
   std::size_t n = 0;
-  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it)
-    n += tree.isNodeOccupied(*it) ? 1 : 0;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) n += tree.isNodeOccupied(*it) ? 1 : 0;
   return n;
 }
 
 /// A fresh directory under the system's temporary directory, removed at the end of the test.
-class MapIo : public ::testing::Test
-{
-protected:
-  void SetUp() override
-  {
+class MapIo : public ::testing::Test {
+ protected:
+  void SetUp() override {
     std::string pattern = (fs::temp_directory_path() / "octomap_sink_test_XXXXXX").string();
     ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
     dir_ = pattern;
   }
-  void TearDown() override
-  {
+  void TearDown() override {
     std::error_code ignored;
     fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ignored);
     for (const auto& entry : fs::recursive_directory_iterator(dir_, ignored))
       fs::permissions(entry.path(), fs::perms::owner_all, fs::perm_options::add, ignored);
     fs::remove_all(dir_, ignored);
   }
-  std::size_t filesIn(const fs::path& dir) const
-  {
+  std::size_t filesIn(const fs::path& dir) const {
     return std::size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
   }
   fs::path dir_;
 };
 }  // namespace
 
-TEST_F(MapIo, SavedBtReopensInOctomapWithTheSameOccupiedCount)
-{
+TEST_F(MapIo, SavedBtReopensInOctomapWithTheSameOccupiedCount) {
   const OccupancyMap map = wallMap();
   const std::string path = (dir_ / "map.bt").string();
   ASSERT_EQ(map.saveBt(path), "");
@@ -82,8 +73,7 @@ TEST_F(MapIo, SavedBtReopensInOctomapWithTheSameOccupiedCount)
   EXPECT_EQ(fs::status(path).permissions() & fs::perms::others_read, fs::perms::others_read);
 }
 
-TEST_F(MapIo, LoadBtAndOtRestoreTheMap)
-{
+TEST_F(MapIo, LoadBtAndOtRestoreTheMap) {
   const OccupancyMap map = wallMap();
   const std::string bt = (dir_ / "map.bt").string();
   const std::string ot = (dir_ / "map.ot").string();
@@ -102,8 +92,7 @@ TEST_F(MapIo, LoadBtAndOtRestoreTheMap)
   EXPECT_EQ(from_ot.toFullBytes(), map.toFullBytes());  // log-odds survive a .ot
 }
 
-TEST_F(MapIo, LoadTakesTheFileResolution)
-{
+TEST_F(MapIo, LoadTakesTheFileResolution) {
   MapParams fine;
   fine.resolution = 0.05;
   const std::string path = (dir_ / "fine.bt").string();
@@ -114,8 +103,7 @@ TEST_F(MapIo, LoadTakesTheFileResolution)
   EXPECT_DOUBLE_EQ(map.params().resolution, 0.05);
 }
 
-TEST_F(MapIo, SavingIntoAnUnwritableDirectoryFailsAndKeepsTheMap)
-{
+TEST_F(MapIo, SavingIntoAnUnwritableDirectoryFailsAndKeepsTheMap) {
   OccupancyMap map = wallMap();
   const auto before = map.leafCounts();
   const std::vector<std::int8_t> bytes_before = map.toFullBytes();
@@ -137,21 +125,16 @@ TEST_F(MapIo, SavingIntoAnUnwritableDirectoryFailsAndKeepsTheMap)
 /// Runs `check` as an unprivileged user and returns what it returned (a reason, empty when fine). As
 /// root (CI runs as root, and root writes into read-only directories) it forks, and the child drops
 /// to `nobody` before the check; otherwise the check runs in this process, already unprivileged.
-static std::string asUnprivilegedUser(const std::function<std::string()>& check)
-{
-  if (::geteuid() != 0)
-    return check();
+static std::string asUnprivilegedUser(const std::function<std::string()>& check) {
+  if (::geteuid() != 0) return check();
   const passwd* nobody = ::getpwnam("nobody");
   const uid_t uid = nobody != nullptr ? nobody->pw_uid : 65534;
   const gid_t gid = nobody != nullptr ? nobody->pw_gid : 65534;
   int result_pipe[2];
-  if (::pipe(result_pipe) != 0)
-    return "pipe failed";
+  if (::pipe(result_pipe) != 0) return "pipe failed";
   const pid_t child = ::fork();
-  if (child < 0)
-    return "fork failed";
-  if (child == 0)
-  {
+  if (child < 0) return "fork failed";
+  if (child == 0) {
     ::close(result_pipe[0]);
     std::string answer;
     if (::setgroups(0, nullptr) != 0 || ::setgid(gid) != 0 || ::setuid(uid) != 0 || ::geteuid() == 0)
@@ -165,23 +148,20 @@ static std::string asUnprivilegedUser(const std::function<std::string()>& check)
   ::close(result_pipe[1]);
   std::string answer;
   char buffer[512];
-  for (ssize_t n; (n = ::read(result_pipe[0], buffer, sizeof(buffer))) > 0;)
-    answer.append(buffer, std::size_t(n));
+  for (ssize_t n; (n = ::read(result_pipe[0], buffer, sizeof(buffer))) > 0;) answer.append(buffer, std::size_t(n));
   ::close(result_pipe[0]);
   int status = 0;
   ::waitpid(child, &status, 0);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    return "the unprivileged check did not finish";
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return "the unprivileged check did not finish";
   return answer;
 }
 
-TEST_F(MapIo, SavingIntoAReadOnlyDirectoryFails)
-{
+TEST_F(MapIo, SavingIntoAReadOnlyDirectoryFails) {
   const fs::path locked = dir_ / "locked";
   fs::create_directory(locked);
   // Everyone may enter the test directory, nobody may write into `locked`.
-  fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
-                            fs::perms::others_read | fs::perms::others_exec);
+  fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                            fs::perms::others_exec);
   fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
                               fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
   const OccupancyMap map = wallMap();
@@ -194,8 +174,7 @@ TEST_F(MapIo, SavingIntoAReadOnlyDirectoryFails)
   EXPECT_EQ(filesIn(locked), 0u);
 }
 
-TEST_F(MapIo, FailedRenameKeepsTheOldFileAndLeavesNoTemporary)
-{
+TEST_F(MapIo, FailedRenameKeepsTheOldFileAndLeavesNoTemporary) {
   // The target is a non-empty directory: refused (it is not a regular file), nothing written.
   const fs::path target = dir_ / "map.bt";
   fs::create_directory(target);
@@ -207,8 +186,7 @@ TEST_F(MapIo, FailedRenameKeepsTheOldFileAndLeavesNoTemporary)
   EXPECT_EQ(filesIn(dir_), 1u);
 }
 
-TEST_F(MapIo, SaveReplacesAnExistingFile)
-{
+TEST_F(MapIo, SaveReplacesAnExistingFile) {
   const std::string path = (dir_ / "map.bt").string();
   std::ofstream(path) << "old content";
   const OccupancyMap map = wallMap();
@@ -217,8 +195,7 @@ TEST_F(MapIo, SaveReplacesAnExistingFile)
   EXPECT_EQ(occupiedLeaves(reopened), map.leafCounts().occupied);
 }
 
-TEST_F(MapIo, LoadFailuresLeaveTheMapUnchanged)
-{
+TEST_F(MapIo, LoadFailuresLeaveTheMapUnchanged) {
   OccupancyMap map = wallMap();
   const std::vector<std::int8_t> before = map.toFullBytes();
   EXPECT_NE(map.load((dir_ / "missing.bt").string()), "");
@@ -229,8 +206,7 @@ TEST_F(MapIo, LoadFailuresLeaveTheMapUnchanged)
   EXPECT_NE(map.load((dir_ / "garbage.ot").string()), "");
 
   // A map file cut short, as a crash during a non-atomic copy leaves it.
-  for (const char* name : {"cut.bt", "cut.ot"})
-  {
+  for (const char* name : {"cut.bt", "cut.ot"}) {
     const fs::path path = dir_ / name;
     const std::string ext = path.extension().string();
     ASSERT_EQ(ext == ".bt" ? map.saveBt(path.string()) : map.saveOt(path.string()), "");
@@ -241,8 +217,7 @@ TEST_F(MapIo, LoadFailuresLeaveTheMapUnchanged)
   EXPECT_EQ(map.toFullBytes(), before);
 }
 
-TEST(MapBytes, BinaryRoundTrip)
-{
+TEST(MapBytes, BinaryRoundTrip) {
   const OccupancyMap map = wallMap();
   const std::vector<std::int8_t> bytes = map.toBinaryBytes();
   ASSERT_FALSE(bytes.empty());
@@ -263,8 +238,7 @@ TEST(MapBytes, BinaryRoundTrip)
   EXPECT_STREQ(OccupancyMap::kTreeId, plain.getTreeType().c_str());
 }
 
-TEST(MapBytes, FullRoundTripKeepsLogOdds)
-{
+TEST(MapBytes, FullRoundTripKeepsLogOdds) {
   const OccupancyMap map = wallMap();
   const std::vector<std::int8_t> bytes = map.toFullBytes();
   OccupancyMap copy;
@@ -276,8 +250,7 @@ TEST(MapBytes, FullRoundTripKeepsLogOdds)
   EXPECT_FLOAT_EQ(a->getLogOdds(), b->getLogOdds());
 }
 
-TEST(MapBytes, EmptyMapIsEmptyBytes)
-{
+TEST(MapBytes, EmptyMapIsEmptyBytes) {
   OccupancyMap empty;
   EXPECT_TRUE(empty.toBinaryBytes().empty());
   EXPECT_TRUE(empty.toFullBytes().empty());
@@ -286,8 +259,7 @@ TEST(MapBytes, EmptyMapIsEmptyBytes)
   EXPECT_EQ(map.leafCounts().occupied + map.leafCounts().free, 0u);
 }
 
-TEST(MapBytes, MalformedBytesAreRefusedAndTheMapKept)
-{
+TEST(MapBytes, MalformedBytesAreRefusedAndTheMapKept) {
   OccupancyMap map = wallMap();
   const std::vector<std::int8_t> before = map.toFullBytes();
   std::vector<std::int8_t> binary = map.toBinaryBytes();
@@ -310,30 +282,26 @@ TEST(MapBytes, MalformedBytesAreRefusedAndTheMapKept)
 
 /// Lowers the file size limit for the scope (a disk that fills up: writes past it fail with EFBIG, also for
 /// root, and SIGXFSZ is ignored so the write returns the error instead of killing the test).
-class FileSizeLimit
-{
-public:
-  explicit FileSizeLimit(rlim_t bytes)
-  {
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
     ::getrlimit(RLIMIT_FSIZE, &old_);
     old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
     rlimit small = old_;
     small.rlim_cur = bytes;
     ::setrlimit(RLIMIT_FSIZE, &small);
   }
-  ~FileSizeLimit()
-  {
+  ~FileSizeLimit() {
     ::setrlimit(RLIMIT_FSIZE, &old_);
     std::signal(SIGXFSZ, old_handler_);
   }
 
-private:
+ private:
   rlimit old_{};
   void (*old_handler_)(int) = nullptr;
 };
 
-TEST_F(MapIo, AFullDiskFailsTheSaveAndKeepsTheOldFileAndTheMap)
-{
+TEST_F(MapIo, AFullDiskFailsTheSaveAndKeepsTheOldFileAndTheMap) {
   const std::string path = (dir_ / "map.bt").string();
   std::ofstream(path) << "old content";
   OccupancyMap map = wallMap();
@@ -348,17 +316,15 @@ TEST_F(MapIo, AFullDiskFailsTheSaveAndKeepsTheOldFileAndTheMap)
   EXPECT_NE(why_ot, "");
   std::ifstream in(path);
   std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(content, "old content");     // the old file is untouched
-  EXPECT_EQ(filesIn(dir_), 1u);          // and no temporary file is left behind
+  EXPECT_EQ(content, "old content");  // the old file is untouched
+  EXPECT_EQ(filesIn(dir_), 1u);       // and no temporary file is left behind
   EXPECT_EQ(map.toFullBytes(), bytes_before);
-  EXPECT_EQ(map.saveBt(path), "");       // the map in memory still saves once there is room
+  EXPECT_EQ(map.saveBt(path), "");  // the map in memory still saves once there is room
 }
 
-TEST_F(MapIo, ADeviceIsNeverReplaced)
-{
-  struct stat st{};
-  if (::stat("/dev/full", &st) != 0 || !S_ISCHR(st.st_mode))
-    GTEST_SKIP() << "no /dev/full";
+TEST_F(MapIo, ADeviceIsNeverReplaced) {
+  struct stat st {};
+  if (::stat("/dev/full", &st) != 0 || !S_ISCHR(st.st_mode)) GTEST_SKIP() << "no /dev/full";
   const OccupancyMap map = wallMap();
   const std::string why = map.saveBt("/dev/full");
   EXPECT_NE(why.find("not a regular file"), std::string::npos) << why;

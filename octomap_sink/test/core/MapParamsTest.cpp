@@ -1,5 +1,5 @@
-#include <octomap_sink/MapParams.h>
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/map_params.h>
+#include <octomap_sink/occupancy_map.h>
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,7 @@
 
 using octomap_sink::MapParams;
 
-TEST(MapParams, DefaultsAreTheDocumentedOnes)
-{
+TEST(MapParams, DefaultsAreTheDocumentedOnes) {
   const MapParams p;
   EXPECT_DOUBLE_EQ(p.resolution, 0.10);
   EXPECT_DOUBLE_EQ(p.max_range, 5.0);
@@ -23,8 +22,7 @@ TEST(MapParams, DefaultsAreTheDocumentedOnes)
   EXPECT_EQ(p.validate(), "");
 }
 
-TEST(MapParams, ValidateNamesTheBadField)
-{
+TEST(MapParams, ValidateNamesTheBadField) {
   auto why = [](auto change) {
     MapParams p;
     change(p);
@@ -40,11 +38,14 @@ TEST(MapParams, ValidateNamesTheBadField)
   EXPECT_NE(why([](MapParams& p) { p.clamping_thres_min = 0.6; }).find("clamping_thres_min"), std::string::npos);
   EXPECT_NE(why([](MapParams& p) { p.clamping_thres_max = 1.0; }).find("clamping_thres_max"), std::string::npos);
   // No range limit is allowed and then min_range is not compared with it.
-  EXPECT_EQ(why([](MapParams& p) { p.max_range = -1.0; p.min_range = 6.0; }), "");
+  EXPECT_EQ(why([](MapParams& p) {
+              p.max_range = -1.0;
+              p.min_range = 6.0;
+            }),
+            "");
 }
 
-TEST(MapParams, MapRefusesInvalidParams)
-{
+TEST(MapParams, MapRefusesInvalidParams) {
   MapParams p;
   p.resolution = -0.1;
   EXPECT_THROW(octomap_sink::OccupancyMap map(p), std::invalid_argument);

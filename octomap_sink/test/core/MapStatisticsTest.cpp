@@ -2,17 +2,13 @@
 
 #include "octomap_sink/map_statistics.h"
 
-namespace octomap_sink
-{
-namespace
-{
-TEST(MapStatistics, CountsWindowsAndTheMedianOfTheLastInsertions)
-{
+namespace octomap_sink {
+namespace {
+TEST(MapStatistics, CountsWindowsAndTheMedianOfTheLastInsertions) {
   MapStatistics stats;
   EXPECT_EQ(stats.medianInsertMs(), 0.0);
   stats.takeWindow(10.0);  // opens the first window
-  for (int i = 0; i < 4; ++i)
-    stats.cloudReceived();
+  for (int i = 0; i < 4; ++i) stats.cloudReceived();
   stats.frameSynced(false);
   stats.frameSynced(true);
   stats.frameInserted(2.0);
@@ -29,8 +25,7 @@ TEST(MapStatistics, CountsWindowsAndTheMedianOfTheLastInsertions)
   EXPECT_EQ(stats.takeWindow(13.0).new_inserted, 0u);  // nothing new since
 
   // The ring keeps only the last kTimingWindow times.
-  for (std::size_t i = 0; i < MapStatistics::kTimingWindow; ++i)
-    stats.frameInserted(10.0);
+  for (std::size_t i = 0; i < MapStatistics::kTimingWindow; ++i) stats.frameInserted(10.0);
   EXPECT_DOUBLE_EQ(stats.medianInsertMs(), 10.0);
 
   std::uint64_t clouds = 0, synced = 0;
@@ -41,8 +36,7 @@ TEST(MapStatistics, CountsWindowsAndTheMedianOfTheLastInsertions)
   EXPECT_EQ(clouds, 0u);
 }
 
-TEST(ProblemThrottle, RepeatsEveryFiveSecondsAndNewProblemsAtMostOnceASecond)
-{
+TEST(ProblemThrottle, RepeatsEveryFiveSecondsAndNewProblemsAtMostOnceASecond) {
   ProblemThrottle throttle;
   const auto t0 = std::chrono::steady_clock::time_point() + std::chrono::hours(1);
   EXPECT_TRUE(throttle.shouldReport("a", t0));

@@ -1,5 +1,5 @@
 // The one atomic writer, the output-directory check and the control-character filter.
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 
 #include <gtest/gtest.h>
 
@@ -18,13 +18,10 @@ using octomap_sink::writeFileAtomically;
 using octomap_sink::writeFilesAtomically;
 namespace fs = std::filesystem;
 
-namespace
-{
-class SafeFiles : public ::testing::Test
-{
-protected:
-  void SetUp() override
-  {
+namespace {
+class SafeFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
     std::string pattern = (fs::temp_directory_path() / "safe_files_test_XXXXXX").string();
     ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
     dir_ = fs::canonical(pattern);
@@ -33,28 +30,23 @@ protected:
     fs::create_directory(outside_);
     fs::create_directory(inside_);
   }
-  void TearDown() override
-  {
+  void TearDown() override {
     std::error_code ignored;
     fs::remove_all(dir_, ignored);
   }
-  static std::string readAll(const fs::path& path)
-  {
+  static std::string readAll(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
-  static std::size_t filesIn(const fs::path& dir)
-  {
+  static std::size_t filesIn(const fs::path& dir) {
     return std::size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
   }
-  static mode_t modeOf(const fs::path& path)
-  {
-    struct stat st{};
+  static mode_t modeOf(const fs::path& path) {
+    struct stat st {};
     ::lstat(path.c_str(), &st);
     return st.st_mode & 07777;
   }
-  std::string resolve(const std::string& requested)
-  {
+  std::string resolve(const std::string& requested) {
     resolved_.clear();
     return resolveInsideDirectory(inside_.string(), requested, resolved_);
   }
@@ -63,8 +55,7 @@ protected:
 };
 }  // namespace
 
-TEST_F(SafeFiles, NewFilesAre0644WhateverTheUmaskAndOldFilesKeepTheirMode)
-{
+TEST_F(SafeFiles, NewFilesAre0644WhateverTheUmaskAndOldFilesKeepTheirMode) {
   const mode_t old_umask = ::umask(077);
   const fs::path fresh = inside_ / "fresh.txt";
   const std::string why = writeFileAtomically(fresh.string(), "new\n");
@@ -85,8 +76,7 @@ TEST_F(SafeFiles, NewFilesAre0644WhateverTheUmaskAndOldFilesKeepTheirMode)
   EXPECT_EQ(filesIn(inside_), 2u);  // no temporary file left
 }
 
-TEST_F(SafeFiles, ASymlinkTargetIsRefusedAndWhatItPointsToKept)
-{
+TEST_F(SafeFiles, ASymlinkTargetIsRefusedAndWhatItPointsToKept) {
   const fs::path victim = outside_ / "authorized_keys";
   std::ofstream(victim) << "ssh-ed25519 AAAA owner\n";
   const fs::path link = inside_ / "trajectory.txt";
@@ -103,8 +93,7 @@ TEST_F(SafeFiles, ASymlinkTargetIsRefusedAndWhatItPointsToKept)
   EXPECT_EQ(filesIn(inside_), 2u);
 }
 
-TEST_F(SafeFiles, NonRegularTargetsAreRefused)
-{
+TEST_F(SafeFiles, NonRegularTargetsAreRefused) {
   const fs::path fifo = inside_ / "pipe";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
   EXPECT_NE(writeFileAtomically(fifo.string(), "x").find("not a regular file"), std::string::npos);
@@ -112,9 +101,8 @@ TEST_F(SafeFiles, NonRegularTargetsAreRefused)
   fs::create_directory(inside_ / "sub");
   EXPECT_NE(writeFileAtomically((inside_ / "sub").string(), "x"), "");
   EXPECT_TRUE(fs::is_directory(inside_ / "sub"));
-  struct stat st{};
-  if (::stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode))
-  {
+  struct stat st {};
+  if (::stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode)) {
     EXPECT_NE(writeFileAtomically("/dev/null", "x"), "");
     ASSERT_EQ(::stat("/dev/null", &st), 0);
     EXPECT_TRUE(S_ISCHR(st.st_mode));
@@ -126,32 +114,26 @@ TEST_F(SafeFiles, NonRegularTargetsAreRefused)
   EXPECT_EQ(filesIn(inside_), 2u);
 }
 
-TEST_F(SafeFiles, ConcurrentWritersNeverMixOrShareATemporaryFile)
-{
+TEST_F(SafeFiles, ConcurrentWritersNeverMixOrShareATemporaryFile) {
   // Four threads replace one file 50 times each; every read sees one writer's whole content.
   const fs::path target = inside_ / "shared.txt";
   std::vector<std::thread> writers;
   std::vector<std::string> errors(4);
-  for (int w = 0; w < 4; ++w)
-  {
+  for (int w = 0; w < 4; ++w) {
     writers.emplace_back([&, w] {
       const std::string content(4096, char('a' + w));
-      for (int i = 0; i < 50 && errors[w].empty(); ++i)
-        errors[w] = writeFileAtomically(target.string(), content);
+      for (int i = 0; i < 50 && errors[w].empty(); ++i) errors[w] = writeFileAtomically(target.string(), content);
     });
   }
-  for (std::thread& t : writers)
-    t.join();
-  for (const std::string& e : errors)
-    EXPECT_EQ(e, "");
+  for (std::thread& t : writers) t.join();
+  for (const std::string& e : errors) EXPECT_EQ(e, "");
   const std::string last = readAll(target);
   ASSERT_EQ(last.size(), 4096u);
   EXPECT_EQ(last.find_first_not_of(last[0]), std::string::npos);
   EXPECT_EQ(filesIn(inside_), 1u);
 }
 
-TEST_F(SafeFiles, ASetOfFilesIsReplacedWholeOrNotAtAll)
-{
+TEST_F(SafeFiles, ASetOfFilesIsReplacedWholeOrNotAtAll) {
   const fs::path a = inside_ / "a.pcd", b = inside_ / "a.desc";
   ASSERT_EQ(writeFilesAtomically({{a.string(), "A1"}, {b.string(), "B1"}}), "");
   EXPECT_EQ(readAll(a), "A1");
@@ -163,8 +145,7 @@ TEST_F(SafeFiles, ASetOfFilesIsReplacedWholeOrNotAtAll)
   EXPECT_EQ(filesIn(inside_), 3u);
 }
 
-TEST_F(SafeFiles, PathsInsideTheOutputDirectoryAreAccepted)
-{
+TEST_F(SafeFiles, PathsInsideTheOutputDirectoryAreAccepted) {
   ASSERT_EQ(resolve("map.bt"), "");
   EXPECT_EQ(resolved_, (inside_ / "map.bt").string());
   fs::create_directory(inside_ / "run1");
@@ -172,14 +153,13 @@ TEST_F(SafeFiles, PathsInsideTheOutputDirectoryAreAccepted)
   EXPECT_EQ(resolved_, (inside_ / "run1" / "map.bt").string());
   ASSERT_EQ(resolve("run1/../map.bt"), "");  // '..' through an existing directory stays inside
   EXPECT_EQ(resolved_, (inside_ / "map.bt").string());
-  ASSERT_EQ(resolve((inside_ / "run1" / "x.ot").string()), "");  // absolute, inside
+  ASSERT_EQ(resolve((inside_ / "run1" / "x.ot").string()), "");        // absolute, inside
   fs::create_directory_symlink(inside_ / "run1", inside_ / "latest");  // a link that stays inside
   ASSERT_EQ(resolve("latest/map.bt"), "");
   EXPECT_EQ(resolved_, (inside_ / "run1" / "map.bt").string());
 }
 
-TEST_F(SafeFiles, PathsLeadingOutAreRefusedWithTheReason)
-{
+TEST_F(SafeFiles, PathsLeadingOutAreRefusedWithTheReason) {
   std::string why = resolve("../outside/x.bt");
   EXPECT_NE(why.find("resolves outside the output directory"), std::string::npos) << why;
   EXPECT_EQ(resolved_, "");
@@ -209,11 +189,10 @@ TEST_F(SafeFiles, PathsLeadingOutAreRefusedWithTheReason)
   EXPECT_EQ(resolved_, "");
 }
 
-TEST(ControlCharacters, AreRemovedAndOtherTextKept)
-{
+TEST(ControlCharacters, AreRemovedAndOtherTextKept) {
   EXPECT_EQ(withoutControlCharacters("odom\nssh-ed25519 AAAA attacker\n"), "odomssh-ed25519 AAAA attacker");
   EXPECT_EQ(withoutControlCharacters(std::string("a\0b\r\tc\x1b[2J\x7f", 11)), "abc[2J");
-  EXPECT_EQ(withoutControlCharacters("x\xc2\x85y"), "xy");                 // NEL
+  EXPECT_EQ(withoutControlCharacters("x\xc2\x85y"), "xy");                    // NEL
   EXPECT_EQ(withoutControlCharacters("x\xe2\x80\xa8y\xe2\x80\xa9z"), "xyz");  // line / paragraph separator
   EXPECT_EQ(withoutControlCharacters("caf\xc3\xa9 \xe2\x86\x92 camera_rgb_optical_frame"),
             "caf\xc3\xa9 \xe2\x86\x92 camera_rgb_optical_frame");

@@ -2,7 +2,7 @@
 // server does with them: convert::viewXyz, convert::toIsometry, OccupancyMap::checkSensorPose
 // and insertCloud. Invariants (abort on violation): an accepted view lies inside the message's data,
 // insertion only throws for what the checks refuse, its counts add up, and the map still serialises.
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/occupancy_map.h>
 #include <octomap_sink/ros/conversions.h>
 
 #include <cstdint>
@@ -10,22 +10,17 @@
 #include <cstring>
 #include <stdexcept>
 
-namespace
-{
-void require(bool condition)
-{
-  if (!condition)
-    std::abort();
+namespace {
+void require(bool condition) {
+  if (!condition) std::abort();
 }
 
 /// Reads little pieces off the front of the input; zeros once it runs out.
-class Reader
-{
-public:
+class Reader {
+ public:
   Reader(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size) {}
   template <typename T>
-  T take()
-  {
+  T take() {
     T value{};
     const std::size_t n = std::min<std::size_t>(sizeof(T), std::size_t(end_ - p_));
     std::memcpy(&value, p_, n);
@@ -35,7 +30,7 @@ public:
   const std::uint8_t* rest() const { return p_; }
   std::size_t left() const { return std::size_t(end_ - p_); }
 
-private:
+ private:
   const std::uint8_t* p_;
   const std::uint8_t* end_;
 };
@@ -43,14 +38,12 @@ private:
 
 // Input: flags (u8), then for x, y, z: offset (u32), datatype (u8), count (u8); width, height,
 // point_step, row_step (u32); the pose (7 doubles: x y z qx qy qz qw); the rest is the cloud's data.
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
-{
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace conv = octomap_sink::convert;
   Reader in(data, size);
   const auto flags = in.take<std::uint8_t>();
   sensor_msgs::PointCloud2 cloud;
-  for (const char* name : {"x", "y", "z"})
-  {
+  for (const char* name : {"x", "y", "z"}) {
     sensor_msgs::PointField field;
     field.name = name;
     field.offset = in.take<std::uint32_t>();
@@ -74,10 +67,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   cloud.data.assign(in.rest(), in.rest() + in.left());
 
   conv::CloudView view;
-  if (!conv::viewXyz(cloud, view).empty())
-    return 0;
-  if (view.count > 0)
-  {
+  if (!conv::viewXyz(cloud, view).empty()) return 0;
+  if (view.count > 0) {
     // Every float insertCloud reads lies inside the data.
     const auto* begin = reinterpret_cast<const std::uint8_t*>(view.xyz);
     require(begin >= cloud.data.data());
@@ -86,8 +77,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     require(view.stride_floats >= 3 && last_float_end <= cloud.data.size());
   }
   Eigen::Isometry3d world_T_sensor;
-  if (!conv::toIsometry(pose_msg, world_T_sensor).empty())
-    return 0;
+  if (!conv::toIsometry(pose_msg, world_T_sensor).empty()) return 0;
 
   octomap_sink::MapParams params;
   const double ranges[] = {5.0, 20.0, 0.0, -1.0};  // <= 0: no limit
@@ -98,12 +88,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   octomap_sink::OccupancyMap map(params);
   const bool pose_ok = map.checkSensorPose(world_T_sensor).empty();
   octomap_sink::InsertStats stats;
-  try
-  {
+  try {
     stats = map.insertCloud(view.xyz, view.count, view.stride_floats, world_T_sensor);
-  }
-  catch (const std::invalid_argument&)
-  {
+  } catch (const std::invalid_argument&) {
     require(!pose_ok && view.count > 0);  // only a refused pose may throw
     return 0;
   }

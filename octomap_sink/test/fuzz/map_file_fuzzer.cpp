@@ -3,7 +3,7 @@
 // payload through fromBinaryBytes / fromFullBytes with the resolution in the next 8 bytes); the rest
 // is the file or the payload. Invariants (abort on violation): a refused input leaves the map as it
 // was, and an accepted one gives a map whose payloads read back to the same tree.
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/occupancy_map.h>
 
 #include <cstdint>
 #include <cstdio>
@@ -13,18 +13,14 @@
 #include <unistd.h>
 #include <vector>
 
-namespace
-{
-void require(bool condition)
-{
-  if (!condition)
-    std::abort();
+namespace {
+void require(bool condition) {
+  if (!condition) std::abort();
 }
 
 std::string scratch_directory;
 
-void writeScratch(const std::string& path, const std::uint8_t* data, std::size_t size)
-{
+void writeScratch(const std::string& path, const std::uint8_t* data, std::size_t size) {
   FILE* f = std::fopen(path.c_str(), "wb");
   require(f != nullptr);
   require(std::fwrite(data, 1, size, f) == size);
@@ -32,8 +28,7 @@ void writeScratch(const std::string& path, const std::uint8_t* data, std::size_t
 }
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***)
-{
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
   const char* tmp = std::getenv("TMPDIR");
   std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/map_file_fuzzer_XXXXXX";
   require(::mkdtemp(pattern.data()) != nullptr);
@@ -41,10 +36,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***)
   return 0;
 }
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
-{
-  if (size < 9)
-    return 0;
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 9) return 0;
   const unsigned mode = data[0] & 3u;
   double resolution = 0.0;
   std::memcpy(&resolution, data + 1, sizeof(resolution));
@@ -54,19 +47,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   octomap_sink::OccupancyMap map;  // empty, 0.10 m
   const std::vector<std::int8_t> before = map.toFullBytes();
   std::string why;
-  if (mode <= 1)
-  {
+  if (mode <= 1) {
     const std::string path = scratch_directory + (mode == 0 ? "/input.bt" : "/input.ot");
     writeScratch(path, content, content_size);
     why = map.load(path);
-  }
-  else
-  {
+  } else {
     const std::vector<std::int8_t> bytes(content, content + content_size);
     why = mode == 2 ? map.fromBinaryBytes(bytes, resolution) : map.fromFullBytes(bytes, resolution);
   }
-  if (!why.empty())
-  {
+  if (!why.empty()) {
     require(map.toFullBytes() == before);
     require(map.resolution() == 0.10);
     return 0;
@@ -78,8 +67,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   require(binary_copy.fromBinaryBytes(map.toBinaryBytes(), map.resolution()).empty());
   require(full_copy.fromFullBytes(map.toFullBytes(), map.resolution()).empty());
   require(full_copy.toFullBytes() == map.toFullBytes());
-  require(binary_copy.leafCounts().occupied + binary_copy.leafCounts().free > 0 ||
-          counts.occupied + counts.free == 0);
+  require(binary_copy.leafCounts().occupied + binary_copy.leafCounts().free > 0 || counts.occupied + counts.free == 0);
   map.projectedMap(-1.0, 2.0);
   map.occupiedCellsByDepth(12);
   return 0;

@@ -1,6 +1,6 @@
 #include <octomap_sink/ros/conversions.h>
 
-#include "../core/SyntheticScenes.h"
+#include "../core/synthetic_scenes.h"
 
 #include <gtest/gtest.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
@@ -14,11 +14,9 @@ using octomap_sink::ProjectedGrid;
 namespace conv = octomap_sink::convert;
 namespace st = octomap_sink::test;
 
-namespace
-{
+namespace {
 sensor_msgs::PointField field(const std::string& name, std::uint32_t offset,
-                              std::uint8_t datatype = sensor_msgs::PointField::FLOAT32)
-{
+                              std::uint8_t datatype = sensor_msgs::PointField::FLOAT32) {
   sensor_msgs::PointField f;
   f.name = name;
   f.offset = offset;
@@ -29,8 +27,7 @@ sensor_msgs::PointField field(const std::string& name, std::uint32_t offset,
 
 // Organised cloud of width x height points with fields x y z and a padding float (point_step 16,
 // as PCL's PointXYZ has), filled from packed x y z floats.
-sensor_msgs::PointCloud2 makeCloud(const st::Cloud& xyz, std::uint32_t width, std::uint32_t height)
-{
+sensor_msgs::PointCloud2 makeCloud(const st::Cloud& xyz, std::uint32_t width, std::uint32_t height) {
   sensor_msgs::PointCloud2 cloud;
   cloud.header.frame_id = "camera_depth_optical_frame";
   cloud.width = width;
@@ -46,16 +43,14 @@ sensor_msgs::PointCloud2 makeCloud(const st::Cloud& xyz, std::uint32_t width, st
 }
 
 // The wall of the core tests: 100 x 100 points on x = 2.05 m seen from the origin.
-st::Cloud wall()
-{
+st::Cloud wall() {
   st::Cloud cloud;
   st::addWallX(cloud, st::opticalPose(Eigen::Vector3d::Zero()), 2.05, -0.495, 0.495, -0.495, 0.495, 0.01);
   return cloud;
 }
 }  // namespace
 
-TEST(Conversions, ViewPointsIntoTheMessageWithItsStride)
-{
+TEST(Conversions, ViewPointsIntoTheMessageWithItsStride) {
   const st::Cloud xyz = wall();
   const sensor_msgs::PointCloud2 cloud = makeCloud(xyz, 100, 100);
   conv::CloudView view;
@@ -73,8 +68,7 @@ TEST(Conversions, ViewPointsIntoTheMessageWithItsStride)
   EXPECT_EQ(from_view.leafCounts().occupied, 100u);
 }
 
-TEST(Conversions, ViewFollowsTheXOffset)
-{
+TEST(Conversions, ViewFollowsTheXOffset) {
   // x y z after a leading float (e.g. an intensity first).
   sensor_msgs::PointCloud2 cloud = makeCloud(st::Cloud{1.f, 2.f, 3.f}, 1, 1);
   cloud.fields = {field("intensity", 0), field("x", 4), field("y", 8), field("z", 12)};
@@ -83,8 +77,7 @@ TEST(Conversions, ViewFollowsTheXOffset)
   EXPECT_EQ(reinterpret_cast<const std::uint8_t*>(view.xyz), cloud.data.data() + 4);
 }
 
-TEST(Conversions, BadCloudsAreRefusedWithAReason)
-{
+TEST(Conversions, BadCloudsAreRefusedWithAReason) {
   const sensor_msgs::PointCloud2 good = makeCloud(wall(), 100, 100);
   conv::CloudView view;
 
@@ -141,8 +134,7 @@ TEST(Conversions, BadCloudsAreRefusedWithAReason)
 // Offsets and steps near 2^32: in 32-bit arithmetic x at 0xfffffffc makes y = x + 4 = 0 and
 // z = x + 8 = 4 look consecutive and point_step 16 look large enough, and the view started 4 GiB
 // past the data (what the map server did before). Checked in 64 bits, each is refused.
-TEST(Conversions, OffsetsThatWrapThirtyTwoBitArithmeticAreRefused)
-{
+TEST(Conversions, OffsetsThatWrapThirtyTwoBitArithmeticAreRefused) {
   const sensor_msgs::PointCloud2 good = makeCloud(wall(), 100, 100);
   auto refused = [&](const sensor_msgs::PointCloud2& cloud) {
     conv::CloudView v;
@@ -182,8 +174,7 @@ TEST(Conversions, OffsetsThatWrapThirtyTwoBitArithmeticAreRefused)
   EXPECT_EQ(empty.count, 0u);
 }
 
-TEST(Conversions, PoseIsNormalisedAndNonFinitePosesAreRefused)
-{
+TEST(Conversions, PoseIsNormalisedAndNonFinitePosesAreRefused) {
   geometry_msgs::Pose msg;
   msg.position.x = 1.0;
   msg.position.y = 2.0;
@@ -212,8 +203,7 @@ TEST(Conversions, PoseIsNormalisedAndNonFinitePosesAreRefused)
   EXPECT_TRUE(pose.isApprox(before));
 }
 
-TEST(Conversions, OctomapMessagesCarryTheMapAndReadBack)
-{
+TEST(Conversions, OctomapMessagesCarryTheMapAndReadBack) {
   OccupancyMap map;
   const st::Cloud xyz = wall();
   map.insertCloud(xyz.data(), st::pointCount(xyz), 3, st::opticalPose(Eigen::Vector3d::Zero()));
@@ -237,8 +227,7 @@ TEST(Conversions, OctomapMessagesCarryTheMapAndReadBack)
   EXPECT_EQ(full->data, map.toFullBytes());
 }
 
-TEST(Conversions, GridKeepsLayoutAndValues)
-{
+TEST(Conversions, GridKeepsLayoutAndValues) {
   ProjectedGrid grid;
   grid.resolution = 0.1;
   grid.origin_x = -1.0;
@@ -260,8 +249,7 @@ TEST(Conversions, GridKeepsLayoutAndValues)
   EXPECT_EQ(msg->data, (std::vector<std::int8_t>{-1, 0, 100, 100, 0, -1}));
 }
 
-TEST(Conversions, HeightColourRunsFromBlueToRed)
-{
+TEST(Conversions, HeightColourRunsFromBlueToRed) {
   const std_msgs::ColorRGBA low = conv::heightColour(0.0, 0.0, 2.0);
   const std_msgs::ColorRGBA mid = conv::heightColour(1.0, 0.0, 2.0);
   const std_msgs::ColorRGBA high = conv::heightColour(5.0, 0.0, 2.0);  // clamped
@@ -271,15 +259,13 @@ TEST(Conversions, HeightColourRunsFromBlueToRed)
   EXPECT_FLOAT_EQ(high.r, 1.0f);
   EXPECT_FLOAT_EQ(high.g, 0.0f);
   EXPECT_FLOAT_EQ(high.b, 0.0f);
-  for (const auto& c : {low, mid, high})
-    EXPECT_FLOAT_EQ(c.a, 1.0f);
+  for (const auto& c : {low, mid, high}) EXPECT_FLOAT_EQ(c.a, 1.0f);
   // A flat map (one height) gets one colour, not a division by zero.
   const std_msgs::ColorRGBA flat = conv::heightColour(1.0, 1.0, 1.0);
   EXPECT_TRUE(std::isfinite(flat.r) && std::isfinite(flat.g) && std::isfinite(flat.b));
 }
 
-TEST(Conversions, OneCubeListPerDepthAndDeletesForEmptyDepths)
-{
+TEST(Conversions, OneCubeListPerDepthAndDeletesForEmptyDepths) {
   OccupancyMap map;
   const st::Cloud xyz = wall();
   map.insertCloud(xyz.data(), st::pointCount(xyz), 3, st::opticalPose(Eigen::Vector3d::Zero()));
@@ -289,15 +275,13 @@ TEST(Conversions, OneCubeListPerDepthAndDeletesForEmptyDepths)
   const visualization_msgs::MarkerArrayPtr array = conv::toMarkerArray(by_depth, header);
   ASSERT_EQ(array->markers.size(), 17u);
   std::size_t cubes = 0;
-  for (std::size_t d = 0; d < array->markers.size(); ++d)
-  {
+  for (std::size_t d = 0; d < array->markers.size(); ++d) {
     const visualization_msgs::Marker& m = array->markers[d];
     EXPECT_EQ(m.id, int(d));
     EXPECT_EQ(m.ns, "occupied_cells");
     EXPECT_EQ(m.header.frame_id, "odom");
     EXPECT_EQ(m.type, visualization_msgs::Marker::CUBE_LIST);
-    if (by_depth[d].centres.empty())
-    {
+    if (by_depth[d].centres.empty()) {
       EXPECT_EQ(m.action, visualization_msgs::Marker::DELETE);
       continue;
     }
@@ -310,17 +294,13 @@ TEST(Conversions, OneCubeListPerDepthAndDeletesForEmptyDepths)
   EXPECT_EQ(cubes, map.leafCounts().occupied);
   // The wall spans z -0.5..0.5 m: its lowest cubes are blue, its highest red.
   const visualization_msgs::Marker& leaves = array->markers[16];
-  for (std::size_t k = 0; k < leaves.points.size(); ++k)
-  {
-    if (leaves.points[k].z < -0.4)
-      EXPECT_FLOAT_EQ(leaves.colors[k].b, 1.0f);
-    if (leaves.points[k].z > 0.4)
-      EXPECT_FLOAT_EQ(leaves.colors[k].r, 1.0f);
+  for (std::size_t k = 0; k < leaves.points.size(); ++k) {
+    if (leaves.points[k].z < -0.4) EXPECT_FLOAT_EQ(leaves.colors[k].b, 1.0f);
+    if (leaves.points[k].z > 0.4) EXPECT_FLOAT_EQ(leaves.colors[k].r, 1.0f);
   }
 }
 
-TEST(Conversions, FrameIdsLoseTheirLeadingSlashes)
-{
+TEST(Conversions, FrameIdsLoseTheirLeadingSlashes) {
   EXPECT_EQ(conv::normaliseFrameId("/odom"), "odom");
   EXPECT_EQ(conv::normaliseFrameId("//map"), "map");
   EXPECT_EQ(conv::normaliseFrameId("camera_rgb_optical_frame"), "camera_rgb_optical_frame");
@@ -330,10 +310,8 @@ TEST(Conversions, FrameIdsLoseTheirLeadingSlashes)
 
 // A cloud laid out and filled by sensor_msgs' own PointCloud2Modifier and iterators (x y z with a
 // padding float, and x y z rgb) is seen by the view point for point as the iterators read it.
-TEST(Conversions, ViewAgreesWithThePointCloud2Iterators)
-{
-  for (const char* layout : {"xyz", "xyzrgb"})
-  {
+TEST(Conversions, ViewAgreesWithThePointCloud2Iterators) {
+  for (const char* layout : {"xyz", "xyzrgb"}) {
     sensor_msgs::PointCloud2 cloud;
     sensor_msgs::PointCloud2Modifier modifier(cloud);
     modifier.setPointCloud2FieldsByString(std::string(layout) == "xyz" ? 1 : 2, "xyz", "rgb");
@@ -342,8 +320,7 @@ TEST(Conversions, ViewAgreesWithThePointCloud2Iterators)
     cloud.height = 5;
     cloud.row_step = cloud.width * cloud.point_step;
     float value = 0.25f;
-    for (sensor_msgs::PointCloud2Iterator<float> it(cloud, "x"); it != it.end(); ++it, value += 1.0f)
-    {
+    for (sensor_msgs::PointCloud2Iterator<float> it(cloud, "x"); it != it.end(); ++it, value += 1.0f) {
       it[0] = value;
       it[1] = -value;
       it[2] = 2.0f * value;
@@ -353,8 +330,7 @@ TEST(Conversions, ViewAgreesWithThePointCloud2Iterators)
     ASSERT_EQ(view.count, 35u);
     EXPECT_EQ(view.stride_floats, cloud.point_step / 4u);
     std::size_t i = 0;
-    for (sensor_msgs::PointCloud2ConstIterator<float> it(cloud, "x"); it != it.end(); ++it, ++i)
-    {
+    for (sensor_msgs::PointCloud2ConstIterator<float> it(cloud, "x"); it != it.end(); ++it, ++i) {
       const float* p = view.xyz + i * view.stride_floats;
       EXPECT_EQ(p[0], it[0]);
       EXPECT_EQ(p[1], it[1]);

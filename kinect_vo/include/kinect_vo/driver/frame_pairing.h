@@ -98,7 +98,7 @@ class FramePairer {
   }
 
   double maxOffset() const { return max_offset_; }
-  double offset() const { return offset_; }          ///< learned depth - colour arrival time [s]
+  double offset() const { return offset_; }           ///< learned depth - colour arrival time [s]
   std::uint64_t paired() const { return paired_; }    ///< pairs completed
   std::uint64_t dropped() const { return dropped_; }  ///< frames that never found a partner
   bool waiting(StreamKind kind) const { return kind == StreamKind::kDepth ? depth_.full : colour_.full; }
@@ -130,8 +130,8 @@ struct FrameGeometry {
 
 /// Empty when `frame` has exactly the expected size [px], `bytes_per_pixel` rows without padding, enough data
 /// and `expected_format`; otherwise why not, for a log line (a corrupt or truncated frame from the device).
-std::string checkFrameGeometry(const FrameGeometry& frame, int expected_width, int expected_height,
-                               int bytes_per_pixel, int expected_format);
+std::string checkFrameGeometry(const FrameGeometry& frame, int expected_width, int expected_height, int bytes_per_pixel,
+                               int expected_format);
 
 /// Pinhole intrinsics [px].
 struct Intrinsics {

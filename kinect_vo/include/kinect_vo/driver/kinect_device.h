@@ -32,17 +32,17 @@ struct DeviceFrame {
 /// A paired depth and colour frame and what the receiver needs to describe them.
 struct DevicePair {
   DeviceFrame depth, colour;
-  bool registered = false;                        ///< depth is in the colour camera's geometry
-  double colour_hfov = 0.0, colour_vfov = 0.0;    ///< [rad]
-  double depth_hfov = 0.0, depth_vfov = 0.0;      ///< [rad]
+  bool registered = false;                      ///< depth is in the colour camera's geometry
+  double colour_hfov = 0.0, colour_vfov = 0.0;  ///< [rad]
+  double depth_hfov = 0.0, depth_vfov = 0.0;    ///< [rad]
 };
 
 enum class LogLevel { kInfo, kWarn, kError };
 
 struct DeviceHooks {
-  std::function<bool()> wanted;                 ///< should the streams run (someone subscribes)
-  std::function<double()> host_time;            ///< the stamp for a frame read now [s]
-  std::function<void(DevicePair&)> on_pair;     ///< in the device thread; may take the buffers
+  std::function<bool()> wanted;                           ///< should the streams run (someone subscribes)
+  std::function<double()> host_time;                      ///< the stamp for a frame read now [s]
+  std::function<void(DevicePair&)> on_pair;               ///< in the device thread; may take the buffers
   std::function<void(LogLevel, const std::string&)> log;  ///< a line for people (already throttled)
 };
 

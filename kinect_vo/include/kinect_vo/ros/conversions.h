@@ -117,12 +117,10 @@ bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out);
 std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t height, const std::string& encoding,
                           sensor_msgs::Image& out);
 
-
 /// For people watching the front-end: the colour image `bgr` (CV_8UC3) with `keypoints` drawn as green circles
 /// (radius from the keypoint size) -> bgr8 Image (one copy, drawn in place in the message). Header is the
 /// caller's.
-std::string featuresImageToMsg(const cv::Mat& bgr, const std::vector<cv::KeyPoint>& keypoints,
-                               sensor_msgs::Image& out);
+std::string featuresImageToMsg(const cv::Mat& bgr, const std::vector<cv::KeyPoint>& keypoints, sensor_msgs::Image& out);
 
 }  // namespace convert
 }  // namespace kinect_vo

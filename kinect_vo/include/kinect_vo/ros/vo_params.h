@@ -5,7 +5,7 @@
 #include <string>
 
 #include <dynamic_reconfigure/Config.h>
-#include <octomap_sink/SafeFiles.h>
+#include <octomap_sink/safe_files.h>
 #include <ros/node_handle.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
@@ -18,8 +18,9 @@ namespace kinect_vo {
 /// "thesis", or the path of a YAML file in loadVoConfig's schema, read over "default" like kinect_vo_offline
 /// --config; default "default"), then every key of the schema (vo_schema.h) that is set, as `<section>/<key>`
 /// (`ransac/min_iterations`, `contrast/clahe`; the lists with units are in config/nodelets.yaml). A parameter
-/// of the wrong type, an unknown key in a section's namespace or an invalid result is an error. Returns an empty string on success, else why not (`config` is
-/// then the default configuration, what the nodelets run after logging the error).
+/// of the wrong type, an unknown key in a section's namespace or an invalid result is an error. Returns an empty string
+/// on success, else why not (`config` is then the default configuration, what the nodelets run after logging the
+/// error).
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config);
 
 /// Looks a private parameter up by its relative name; false when it is not set.
@@ -50,7 +51,7 @@ void toReconfigure(const VoConfig& config, LiveConfig& values) {
   values.__fromMessage__(message);
 }
 
-/// The default of the `output_directory` parameter, the same for every save service (octomap_sink/SafeFiles.h).
+/// The default of the `output_directory` parameter, the same for every save service (octomap_sink/safe_files.h).
 using octomap_sink::defaultOutputDirectory;
 
 /// Creates `path` and its missing parents (mode 0755); empty on success or if it is a directory already,

@@ -13,20 +13,17 @@
 #include "kobuki_bridge/payloads.h"
 #include "kobuki_bridge/ros/bridge_settings.h"
 
-namespace kobuki_bridge
-{
+namespace kobuki_bridge {
 /// The driver's estimates at one feedback, copied out under the driver's lock.
-struct BaseEstimates
-{
+struct BaseEstimates {
   Pose2D pose, encoder_pose;
   Twist2D twist, encoder_twist;
   std::optional<double> heading;  ///< gyro heading [rad], once known
   double yaw_rate = 0.0;          ///< [rad/s]
 };
 
-class BaseStatePublisher
-{
-public:
+class BaseStatePublisher {
+ public:
   /// Advertises the topics in `nh` (relative names, so namespaces and remaps work).
   BaseStatePublisher(ros::NodeHandle& nh, const BridgeSettings& settings);
 
@@ -36,7 +33,7 @@ public:
   /// The topics, for the start-up log line.
   std::string describe() const;
 
-private:
+ private:
   const BridgeSettings& settings_;
   ros::Publisher odom_pub_, encoder_odom_pub_, imu_pub_, imu_raw_pub_, sensors_pub_, battery_pub_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;

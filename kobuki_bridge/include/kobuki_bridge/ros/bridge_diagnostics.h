@@ -13,11 +13,9 @@
 #include "kobuki_bridge/kobuki_driver.h"
 #include "kobuki_bridge/packet_finder.h"
 
-namespace kobuki_bridge
-{
+namespace kobuki_bridge {
 /// What the I/O thread knows of the serial link (written by it, read by the diagnostics, under one lock).
-struct LinkState
-{
+struct LinkState {
   bool port_open = false;
   std::string error = "not opened yet";
   std::optional<std::chrono::steady_clock::time_point> last_valid_packet;
@@ -30,8 +28,7 @@ struct LinkState
   std::string last_motion_result;
 };
 
-namespace diagnostics
-{
+namespace diagnostics {
 using Status = diagnostic_updater::DiagnosticStatusWrapper;
 void link(const LinkState& link, const KobukiDriver& driver, const std::string& port, double link_timeout, Status& s);
 void battery(const LinkState& link, const convert::BatteryThresholds& thresholds, Status& s);

@@ -10,10 +10,8 @@
 #include "kobuki_bridge/ros/conversions.h"
 #include "kobuki_bridge/kobuki_driver.h"
 
-namespace kobuki_bridge
-{
-struct BridgeSettings
-{
+namespace kobuki_bridge {
+struct BridgeSettings {
   std::string port = "/dev/kobuki";
   std::string odom_frame = "odom", base_frame = "base_footprint", imu_frame = "base_link";
   bool publish_tf = true;

@@ -15,17 +15,14 @@
 #include "kobuki_bridge/odometry.h"
 #include "kobuki_bridge/packet.h"
 
-namespace kobuki_bridge
-{
-namespace convert
-{
+namespace kobuki_bridge {
+namespace convert {
 /// A frame id as tf2 wants it: without leading '/' (tf1's global prefix; tf2 ids are relative).
 /// Every frame id from a parameter goes through it. "/odom" -> "odom"; "/" -> "".
 std::string normaliseFrameId(const std::string& frame_id);
 
 /// Diagonal covariances of the published odometry and IMU.
-struct Covariances
-{
+struct Covariances {
   double pose_xy = 1e-3;        ///< [m^2]
   double pose_yaw = 1e-3;       ///< [rad^2]
   double twist_linear = 1e-3;   ///< [(m/s)^2]
@@ -35,8 +32,7 @@ struct Covariances
 };
 
 /// Battery voltage thresholds [V].
-struct BatteryThresholds
-{
+struct BatteryThresholds {
   double full = 16.5;
   double low = 14.0;
   double dangerous = 13.2;

@@ -12,11 +12,9 @@
 #include "kobuki_bridge/MotionAction.h"
 #include "kobuki_bridge/kobuki_driver.h"
 
-namespace kobuki_bridge
-{
-class MotionGoals
-{
-public:
+namespace kobuki_bridge {
+class MotionGoals {
+ public:
   using Server = actionlib::ActionServer<MotionAction>;
   using GoalHandle = Server::GoalHandle;
 
@@ -35,7 +33,7 @@ public:
   void onGoal(GoalHandle goal, KobukiDriver& driver, std::mutex& driver_mutex);
   void onCancel(GoalHandle goal, KobukiDriver& driver, std::mutex& driver_mutex);
 
-private:
+ private:
   std::optional<GoalHandle> active_;
 };
 }  // namespace kobuki_bridge

@@ -20,17 +20,14 @@
 #include "kobuki_bridge/packet_finder.h"
 #include "kobuki_bridge/velocity_command.h"
 
-namespace kobuki_bridge
-{
-namespace sim
-{
-struct SimConfig
-{
+namespace kobuki_bridge {
+namespace sim {
+struct SimConfig {
   double wheel_base = kWheelBase;                                ///< true wheel base [m]
   double wheel_radius = kWheelRadius;                            ///< [m]
   double ticks_per_wheel_revolution = kTicksPerWheelRevolution;  ///< [ticks]
-  double motor_time_constant = 0.05;  ///< wheel speed follows the command with this lag [s]
-  double max_wheel_speed = kMaxLinearSpeed;  ///< [m/s]
+  double motor_time_constant = 0.05;                             ///< wheel speed follows the command with this lag [s]
+  double max_wheel_speed = kMaxLinearSpeed;                      ///< [m/s]
 
   // Error model. Defaults calibrated so that a 3 m square driven with the motion commands ends about
   // 150 mm off with encoder heading and about 37 mm off with gyro heading (the thesis's numbers).
@@ -55,9 +52,9 @@ struct SimConfig
   double initial_gyro_angle = 3.0;  ///< firmware heading at power-on [rad]
 
   // Stream content.
-  int raw_gyro_samples = 2;           ///< raw gyro samples per packet (0 = no raw gyro sub-payload)
-  bool shuffle_subpayloads = false;   ///< send sub-payloads in random order
-  bool unknown_subpayload = false;    ///< add a sub-payload with an id the bridge does not know
+  int raw_gyro_samples = 2;          ///< raw gyro samples per packet (0 = no raw gyro sub-payload)
+  bool shuffle_subpayloads = false;  ///< send sub-payloads in random order
+  bool unknown_subpayload = false;   ///< add a sub-payload with an id the bridge does not know
 
   // Faults, each a probability per packet [0..1].
   double corrupt_probability = 0.0;   ///< flip 1-3 random bytes
@@ -65,8 +62,7 @@ struct SimConfig
   double garbage_probability = 0.0;   ///< prepend 1-16 random bytes
 };
 
-struct SimStatistics
-{
+struct SimStatistics {
   uint64_t packets_sent = 0;
   uint64_t packets_corrupted = 0;
   uint64_t packets_truncated = 0;
@@ -75,9 +71,8 @@ struct SimStatistics
   uint64_t bad_command_packets = 0;  ///< command bytes that did not frame
 };
 
-class SimulatedBase
-{
-public:
+class SimulatedBase {
+ public:
   explicit SimulatedBase(const SimConfig& config = SimConfig());
 
   /// Consumes bytes the host wrote (any chunking) and applies the commands they frame.
@@ -103,7 +98,7 @@ public:
   const SimStatistics& statistics() const { return stats_; }
   const SimConfig& config() const { return config_; }
 
-private:
+ private:
   void applyCommands(const protocol::Commands& commands);
   protocol::Feedback buildFeedback(double measured_rate);
   /// The part of a step after the motion: gyro, clocks, feedback packet, faults. Takes the step's normal
@@ -124,10 +119,10 @@ private:
   protocol::Gains gains_;
 
   double time_ = 0.0;
-  double timestamp_ms_ = 0.0;  ///< unwrapped firmware clock [ms]
-  WheelSpeeds wheel_speed_;     ///< actual wheel surface speed [m/s]
+  double timestamp_ms_ = 0.0;                    ///< unwrapped firmware clock [ms]
+  WheelSpeeds wheel_speed_;                      ///< actual wheel surface speed [m/s]
   double left_ticks_ = 0.0, right_ticks_ = 0.0;  ///< unwrapped encoder counts [ticks]
-  double gyro_angle_ = 0.0;     ///< firmware-integrated heading [rad]
+  double gyro_angle_ = 0.0;                      ///< firmware-integrated heading [rad]
   Pose2D pose_;
   Twist2D twist_;
   uint8_t raw_frame_id_ = 0;

@@ -2,7 +2,7 @@
 // The package's one place between ROS messages and octomap_sink core types. Nothing here keeps
 // state or talks to a master; the nodelet does the wiring.
 
-#include <octomap_sink/OccupancyMap.h>
+#include <octomap_sink/occupancy_map.h>
 
 #include <geometry_msgs/Pose.h>
 #include <kinect_vo_msgs/Octomap.h>
@@ -18,8 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace octomap_sink::convert
-{
+namespace octomap_sink::convert {
 /// A frame id as tf2 wants it: without leading '/' (tf1's global prefix; tf2 ids are relative).
 /// Every frame id from a parameter or a message goes through it. "/odom" -> "odom"; "/" -> "".
 std::string normaliseFrameId(const std::string& frame_id);
@@ -29,11 +28,10 @@ std::string normaliseFrameId(const std::string& frame_id);
 /// (octomap_sink_benchmark --input, CPU per frame, median of 80) the view plus insertion takes 2.5 ms,
 /// copying x y z out with sensor_msgs' PointCloud2ConstIterator first 5.5 ms, pcl::fromROSMsg into a
 /// pcl::PointCloud<PointXYZ> 11.1 ms; the map server gets 30 such clouds a second.
-struct CloudView
-{
-  const float* xyz = nullptr;    ///< x of the first point, inside the message's data (not a copy)
-  std::size_t count = 0;         ///< points [-], width x height
-  std::size_t stride_floats = 0; ///< point_step / 4 [-]
+struct CloudView {
+  const float* xyz = nullptr;     ///< x of the first point, inside the message's data (not a copy)
+  std::size_t count = 0;          ///< points [-], width x height
+  std::size_t stride_floats = 0;  ///< point_step / 4 [-]
 };
 
 /// Points `view` at the x, y, z of `cloud` without copying; valid while `cloud` lives and is not
@@ -58,14 +56,12 @@ std::string toIsometry(const geometry_msgs::Pose& msg, Eigen::Isometry3d& pose);
 /// full (log-odds, toFullBytes()), id OccupancyMap::kTreeId, the map's resolution [m]. The
 /// serialised bytes are moved into the message, not copied again. New message, for publishing
 /// without a copy.
-kinect_vo_msgs::OctomapPtr toOctomapMsg(const OccupancyMap& map, bool binary,
-                                        const std_msgs::Header& header);
+kinect_vo_msgs::OctomapPtr toOctomapMsg(const OccupancyMap& map, bool binary, const std_msgs::Header& header);
 
 /// OccupancyGrid of a projected grid: resolution [m/cell], origin at the outer corner of cell
 /// (0, 0) at height `origin_z` [m] with no rotation, cells -1 / 0 / 100 row-major, row = y. The
 /// cells are moved out of `grid` (it is left without cells). New message.
-nav_msgs::OccupancyGridPtr toOccupancyGrid(ProjectedGrid&& grid, const std_msgs::Header& header,
-                                           double origin_z = 0.0);
+nav_msgs::OccupancyGridPtr toOccupancyGrid(ProjectedGrid&& grid, const std_msgs::Header& header, double origin_z = 0.0);
 
 /// Colour of a cube at height `z` [m] on a ramp from blue at `min_z` to red at `max_z` [m]
 /// (blue, cyan, green, yellow, red); heights outside are clamped. Opaque.

@@ -13,16 +13,13 @@
 #include <std_msgs/Header.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "octomap_sink/OccupancyMap.h"
+#include "octomap_sink/occupancy_map.h"
 
-namespace octomap_sink
-{
-class MapOutputs
-{
-public:
+namespace octomap_sink {
+class MapOutputs {
+ public:
   /// What build() made for one publication.
-  struct Built
-  {
+  struct Built {
     kinect_vo_msgs::OctomapPtr binary, full;
     visualization_msgs::MarkerArrayPtr markers;
     nav_msgs::OccupancyGridPtr grid;
@@ -40,15 +37,8 @@ public:
 
   std::string topics() const;
 
-private:
-  enum Output
-  {
-    kBinary,
-    kFull,
-    kMarkers,
-    kGrid,
-    kOutputCount
-  };
+ private:
+  enum Output { kBinary, kFull, kMarkers, kGrid, kOutputCount };
   bool wanted(int output, std::uint64_t revision, std::uint64_t window) const;
 
   ros::Publisher publishers_[kOutputCount];

@@ -7,12 +7,10 @@
 
 #include <ros/node_handle.h>
 
-#include "octomap_sink/MapParams.h"
+#include "octomap_sink/map_params.h"
 
-namespace octomap_sink
-{
-struct MapServerSettings
-{
+namespace octomap_sink {
+struct MapServerSettings {
   MapParams map;
   std::string frame_id = "odom";  ///< fixed frame of the poses and the map
   std::string sensor_frame_id;    ///< frame the clouds must be in; empty: any
@@ -21,9 +19,9 @@ struct MapServerSettings
   double projected_min_z = 0.1;   ///< [m] projected_map's height window
   double projected_max_z = 2.0;   ///< [m]
   bool debug_addresses = false;
-  std::string map_file;           ///< loaded at start; empty: none ("~/" expanded)
-  std::string save_on_shutdown;   ///< .bt or .ot inside output_directory; empty: off
-  std::string output_directory;   ///< save_map and save_on_shutdown write only inside it
+  std::string map_file;          ///< loaded at start; empty: none ("~/" expanded)
+  std::string save_on_shutdown;  ///< .bt or .ot inside output_directory; empty: off
+  std::string output_directory;  ///< save_map and save_on_shutdown write only inside it
 };
 
 /// Reads every parameter. A value that is out of range falls back to its default with a line in `warnings`;

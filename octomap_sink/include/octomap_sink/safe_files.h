@@ -7,8 +7,7 @@
 #include <utility>
 #include <vector>
 
-namespace octomap_sink
-{
+namespace octomap_sink {
 /// Replaces the file at `path` by `bytes` so that readers see the old or the new content, never
 /// a part: the bytes go to a new temporary file with a unique name in the same directory (rename
 /// is atomic only within one file system), are flushed to disk, and the file is renamed over
@@ -38,8 +37,7 @@ std::string writeFilesAtomically(const std::vector<std::pair<std::string, std::s
 /// `directory` must exist. The check and a later write are two steps: whoever can replace a directory
 /// inside `directory` by a symlink in between can still redirect the write (writeFileAtomically then
 /// refuses a symlinked target, not a symlinked parent).
-std::string resolveInsideDirectory(const std::string& directory, const std::string& requested,
-                                   std::string& resolved);
+std::string resolveInsideDirectory(const std::string& directory, const std::string& requested, std::string& resolved);
 
 /// `text` without control characters, for text from outside (frame ids, dataset names) that is
 /// written into a file: a newline in a frame id must never start a new line. Removed: bytes

@@ -1,12 +1,10 @@
-#include <octomap_sink/MapParams.h>
+#include <octomap_sink/map_params.h>
 
 #include <cmath>
 #include <sstream>
 
-namespace octomap_sink
-{
-std::string MapParams::validate() const
-{
+namespace octomap_sink {
+std::string MapParams::validate() const {
   std::ostringstream why;
   // OctoMap's keys are 16 bit, so the map spans 65536 voxels per axis; below 1 mm that is a
   // 65 m cube and almost certainly a unit mistake.

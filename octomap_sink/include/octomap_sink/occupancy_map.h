@@ -1,6 +1,6 @@
 #pragma once
 
-#include <octomap_sink/MapParams.h>
+#include <octomap_sink/map_params.h>
 
 #include <Eigen/Geometry>
 #include <octomap/OcTree.h>
@@ -14,11 +14,9 @@
 #include <unordered_set>
 #include <vector>
 
-namespace octomap_sink
-{
+namespace octomap_sink {
 /// What insertCloud() did with one cloud. Counts are of points [-].
-struct InsertStats
-{
+struct InsertStats {
   std::size_t points_in = 0;          ///< points handed in
   std::size_t skipped_invalid = 0;    ///< NaN/Inf coordinate, zero depth, or outside the map's key range
   std::size_t skipped_too_close = 0;  ///< range below MapParams::min_range
@@ -28,8 +26,7 @@ struct InsertStats
 
 /// Leaf counts of the (pruned) tree. A pruned leaf stands for up to 8^k equal voxels, so these
 /// are node counts, not voxel counts.
-struct LeafCounts
-{
+struct LeafCounts {
   std::size_t occupied = 0;
   std::size_t free = 0;
   /// Full-resolution voxels the occupied leaves stand for (a leaf k levels above the bottom
@@ -38,17 +35,16 @@ struct LeafCounts
 };
 
 /// A 2D occupancy grid in the map's x-y plane, laid out as nav_msgs/OccupancyGrid expects.
-struct ProjectedGrid
-{
+struct ProjectedGrid {
   static constexpr std::int8_t kUnknown = -1;
   static constexpr std::int8_t kFree = 0;
   static constexpr std::int8_t kOccupied = 100;
 
-  double resolution = 0.0;  ///< cell edge [m/cell], equal to the map resolution
-  double origin_x = 0.0;    ///< x of the outer corner of cell (0, 0) [m], map frame
-  double origin_y = 0.0;    ///< y of the outer corner of cell (0, 0) [m], map frame
-  std::uint32_t width = 0;  ///< cells along x [cells]
-  std::uint32_t height = 0; ///< cells along y [cells]
+  double resolution = 0.0;   ///< cell edge [m/cell], equal to the map resolution
+  double origin_x = 0.0;     ///< x of the outer corner of cell (0, 0) [m], map frame
+  double origin_y = 0.0;     ///< y of the outer corner of cell (0, 0) [m], map frame
+  std::uint32_t width = 0;   ///< cells along x [cells]
+  std::uint32_t height = 0;  ///< cells along y [cells]
   /// Row-major, row = y index: cells[y * width + x]; kUnknown, kFree or kOccupied.
   std::vector<std::int8_t> cells;
   /// Why the grid is empty although voxels lie in the window (more than the cell limit); else empty.
@@ -59,20 +55,18 @@ struct ProjectedGrid
 
 /// Occupied leaves of one tree depth: all of them are cubes of the same edge, which is what one
 /// rviz CUBE_LIST marker needs.
-struct OccupiedCells
-{
-  unsigned depth = 0;                   ///< tree depth [-], 16 = full resolution
-  double size = 0.0;                    ///< cube edge [m]
-  std::vector<Eigen::Vector3f> centres; ///< cube centres [m], map frame
+struct OccupiedCells {
+  unsigned depth = 0;                    ///< tree depth [-], 16 = full resolution
+  double size = 0.0;                     ///< cube edge [m]
+  std::vector<Eigen::Vector3f> centres;  ///< cube centres [m], map frame
 };
 
 /// Probabilistic 3D occupancy map (an OctoMap OcTree) fed with depth-camera clouds.
 ///
 /// The map frame is z up (REP-103); the caller turns optical-frame poses into that frame.
 /// Not thread-safe: one writer at a time, and no reads during a write.
-class OccupancyMap
-{
-public:
+class OccupancyMap {
+ public:
   /// Identifier of the tree type, as the Octomap message's `id` field carries it.
   static constexpr const char* kTreeId = "OcTree";
 
@@ -172,7 +166,7 @@ public:
   /// The underlying OctoMap tree (read only), e.g. to iterate it in a ROS layer.
   const octomap::OcTree& tree() const { return *tree_; }
 
-  // ---- serialisation (OccupancyMapIo.cpp) -------------------------------------------------
+  // ---- serialisation (occupancy_map_io.cpp) -------------------------------------------------
   // Byte vectors are int8 so they can be moved straight into an Octomap message's data.
 
   /// Writes the payload of a binary Octomap message (OctoMap's writeBinaryData: one occupied/free
@@ -202,7 +196,7 @@ public:
   /// reason; on failure the map is unchanged.
   std::string load(const std::string& path);
 
-private:
+ private:
   /// Takes a freshly read tree, applies params_' probabilities and makes it the map.
   void adopt(std::unique_ptr<octomap::OcTree> tree);
   /// Empty tree with params_' probabilities.

@@ -9,23 +9,20 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace octomap_sink::detail
-{
+namespace octomap_sink::detail {
 constexpr int kKeyOffset = 32768;         ///< OctoMap key of the voxel at [0, res) (depth 16)
 constexpr std::size_t kVoxelBlock = 256;  ///< points per call of VoxelKeyPass::run
 /// Marks a point without a key; no packed key has the top 16 bits set.
 constexpr std::uint64_t kNoKey = ~std::uint64_t(0);
 
 /// Maps sensor-frame points to packed map voxel keys.
-struct VoxelKeyPass
-{
-  float scale[3][3];    ///< rotation sensor -> map divided by the resolution [1/m]
-  float offset[3];      ///< sensor origin in the map divided by the resolution [-]
-  float min_range_sq;   ///< points nearer than this get no key [m^2]
+struct VoxelKeyPass {
+  float scale[3][3];   ///< rotation sensor -> map divided by the resolution [1/m]
+  float offset[3];     ///< sensor origin in the map divided by the resolution [-]
+  float min_range_sq;  ///< points nearer than this get no key [m^2]
 
   /// Points without a key, by reason [-].
-  struct Rejected
-  {
+  struct Rejected {
     std::size_t invalid = 0;   ///< NaN/Inf coordinate, z == 0, or outside the tree
     std::size_t too_near = 0;  ///< nearer than min_range
   };

@@ -2,11 +2,9 @@
 
 #include <string>
 
-namespace octomap_sink
-{
+namespace octomap_sink {
 /// Settings of the probabilistic occupancy map. Plain data; check with validate() before use.
-struct MapParams
-{
+struct MapParams {
   /// Edge of a leaf voxel [m]; 0.10 is the map accuracy the method asks for. Default 0.10.
   double resolution = 0.10;
 

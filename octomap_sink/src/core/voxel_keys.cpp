@@ -1,4 +1,4 @@
-#include "VoxelKeys.h"
+#include "voxel_keys.h"
 
 #include <algorithm>
 #include <limits>
@@ -17,26 +17,22 @@
 #define OCTOMAP_SINK_ALWAYS_INLINE inline
 #endif
 
-namespace octomap_sink::detail
-{
-namespace
-{
+namespace octomap_sink::detail {
+namespace {
 /// The pass over points `stride` floats apart. Branch-free so that it vectorises: bitwise &
 /// instead of &&, selects instead of ifs, and floor() as a truncation corrected for negatives
 /// (baseline x86-64 has no vector floor; the library call was the largest cost of the scalar
 /// version). A compile-time stride lets GCC vectorise the interleaved loads too.
 template <std::size_t kStride>
-OCTOMAP_SINK_ALWAYS_INLINE void keysOf(const VoxelKeyPass& pass, const float* xyz, std::size_t stride,
-                                       std::size_t n, std::uint64_t* keys, VoxelKeyPass::Rejected& rejected)
-{
+OCTOMAP_SINK_ALWAYS_INLINE void keysOf(const VoxelKeyPass& pass, const float* xyz, std::size_t stride, std::size_t n,
+                                       std::uint64_t* keys, VoxelKeyPass::Rejected& rejected) {
   constexpr float kLimit = float(kKeyOffset);
   const std::size_t step = kStride != 0 ? kStride : stride;
   std::uint32_t kx[kVoxelBlock], ky[kVoxelBlock], kz[kVoxelBlock], bad[kVoxelBlock];
   const auto& a = pass.scale;
   const auto& b = pass.offset;
   std::int32_t invalid = 0, too_near = 0;
-  for (std::size_t j = 0; j < n; ++j)
-  {
+  for (std::size_t j = 0; j < n; ++j) {
     const float x = xyz[j * step], y = xyz[j * step + 1], z = xyz[j * step + 2];
     const float range_sq = x * x + y * y + z * z;  // NaN or Inf when a coordinate is
     const float vx = a[0][0] * x + a[0][1] * y + a[0][2] * z + b[0];
@@ -65,27 +61,23 @@ OCTOMAP_SINK_ALWAYS_INLINE void keysOf(const VoxelKeyPass& pass, const float* xy
 }
 
 OCTOMAP_SINK_VECTOR_CLONES void keysOfXyz(const VoxelKeyPass& pass, const float* xyz, std::size_t n,
-                                          std::uint64_t* keys, VoxelKeyPass::Rejected& rejected)
-{
+                                          std::uint64_t* keys, VoxelKeyPass::Rejected& rejected) {
   keysOf<3>(pass, xyz, 3, n, keys, rejected);
 }
 
 OCTOMAP_SINK_VECTOR_CLONES void keysOfXyzPad(const VoxelKeyPass& pass, const float* xyz, std::size_t n,
-                                             std::uint64_t* keys, VoxelKeyPass::Rejected& rejected)
-{
+                                             std::uint64_t* keys, VoxelKeyPass::Rejected& rejected) {
   keysOf<4>(pass, xyz, 4, n, keys, rejected);
 }
 
 OCTOMAP_SINK_VECTOR_CLONES void keysOfStrided(const VoxelKeyPass& pass, const float* xyz, std::size_t stride,
-                                              std::size_t n, std::uint64_t* keys, VoxelKeyPass::Rejected& rejected)
-{
+                                              std::size_t n, std::uint64_t* keys, VoxelKeyPass::Rejected& rejected) {
   keysOf<0>(pass, xyz, stride, n, keys, rejected);
 }
 }  // namespace
 
 void VoxelKeyPass::run(const float* xyz, std::size_t stride, std::size_t n, std::uint64_t* keys,
-                       Rejected& rejected) const
-{
+                       Rejected& rejected) const {
   n = std::min(n, kVoxelBlock);
   if (stride == 3)
     keysOfXyz(*this, xyz, n, keys, rejected);

@@ -12,8 +12,7 @@
 #include <ostream>
 #include <string>
 
-namespace octomap_sink::detail
-{
+namespace octomap_sink::detail {
 /// Writes `tree` in the full stream format as if every node at `cut_depth` were a leaf; such a
 /// node keeps its own log-odds, the maximum of its children's.
 void writeFullCut(const octomap::OcTree& tree, unsigned cut_depth, std::ostream& out);
