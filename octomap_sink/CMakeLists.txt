@@ -49,7 +49,7 @@ target_link_libraries(octomap_sink_conversions octomap_sink_core ${catkin_LIBRAR
 add_dependencies(octomap_sink_conversions ${catkin_EXPORTED_TARGETS})
 
 # The map server nodelet only wires; its parameters and outputs sit beside it in src/ros/.
-add_library(octomap_sink_nodelets src/nodelets/map_server_nodelet.cpp src/ros/map_server_settings.cpp
+add_library(octomap_sink_nodelets src/nodelets/map_server_nodelet.cpp src/nodelets/map_server_services.cpp src/ros/map_server_settings.cpp
   src/ros/map_outputs.cpp)
 target_link_libraries(octomap_sink_nodelets octomap_sink_conversions octomap_sink_core ${catkin_LIBRARIES})
 add_dependencies(octomap_sink_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})

@@ -21,8 +21,6 @@ struct DepthToColourMapping {
   double shift_v = 0.0;   ///< [px] in the colour image
   double centre_u = 0.0;  ///< zoom centre, the depth camera's principal point [px]
   double centre_v = 0.0;  ///< [px]
-
-  bool isIdentity() const { return scale == 1.0 && shift_u == 0.0 && shift_v == 0.0; }
 };
 
 /// One frame for the estimation: colour (CV_8UC3 or CV_8UC1) and depth (CV_32FC1 [m], 0 invalid), same size.
