@@ -51,6 +51,11 @@ refine:
   depth_sigma_at_1m: 0.003        # double [m]: depth noise at 1 m; it grows with the depth squared
   huber: 2.0                      # double [-]: residuals beyond this many sigmas count linearly
   inlier_sigmas: 4.0              # double [-]: after refinement, inliers have a normalised residual below this
+  estimate_scales: false          # bool: after a first pass, scale the pixel and depth sigmas by robust scales of
+                                  #   this frame's residuals (1.4826 x median absolute value, at least 20
+                                  #   observations) and refine again
+  scale_bound: 4.0                # double [-]: estimate_scales: each factor stays within [1 / this, this]
+  scaled_inlier_gate: false       # bool: estimate_scales: judge the inliers after refinement in the measured sigmas
 local_model:
   frames: 17                      # int [-]: recent poses the local model is drawn from (1: frame to frame; thesis 17)
   stride: 2                       # int [-]: every stride-th recent pose is used

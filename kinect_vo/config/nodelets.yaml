@@ -130,6 +130,12 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   # refine/depth_sigma_at_1m: 0.003 # double [m]: depth noise at 1 m; it grows with the depth squared
   # refine/huber: 2.0             # double [-]: residuals beyond this many sigmas count linearly
   # refine/inlier_sigmas: 4.0     # double [-]: after refinement, inliers have a normalised residual below this
+  # refine/estimate_scales: false # bool: after a first pass, scale the pixel and depth sigmas by robust scales of
+  #                               #   this frame's residuals (1.4826 x median absolute value, at least 20
+  #                               #   observations) and refine again
+  # refine/scale_bound: 4.0       # double [-]: estimate_scales: each factor stays within [1 / this, this]
+  # refine/scaled_inlier_gate: false # bool: estimate_scales: judge the inliers after refinement in the measured
+  #                                  #   sigmas
   # local_model/frames: 17        # int [-]: recent poses the local model is drawn from (1: frame to frame; thesis 17)
   # local_model/stride: 2         # int [-]: every stride-th recent pose is used
   # local_model/depth_weighted_fusion: true # bool: fuse repeated observations weighted by their inverse depth

@@ -20,9 +20,9 @@ VoConfig VoConfig::defaults() {
   // (docs/accuracy_and_speed.md has the figures behind each).
   VoConfig c = thesis();
   c.name = "default";
-  // 3 levels (thesis 8): finer keypoints; OpenCV's masked ORB takes 1.9x the CPU with 4 (issue 18), which
-  // measured no better on the four folds (3 levels: within 3 % on every fold and metric, better on 7 of 12).
-  c.features.orb_levels = 3;
+  // 4 levels (thesis 8): finer keypoints, half the ORB time. 3 levels cost 25 % less ORB time and stayed within
+  // 3 % on the four folds, but over the whole of fr1/rpy ATE rose 6 % (0.0254 -> 0.0269 m, 5 seeds): not taken.
+  c.features.orb_levels = 4;
   c.ransac.early_stop = RansacParams::EarlyStop::kAdaptive;  // stop when consensus is typical, not at 1000
   c.ransac.min_iterations = 20;
   c.refine.enabled = true;                     // noise-weighted reprojection + depth refinement
