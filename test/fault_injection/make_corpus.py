@@ -128,6 +128,12 @@ class KindWriter:
         self.meta["frames"].append({"source": int(source_index), "stamp": round(float(t), 6), "rgb": rgb_rel,
                                     "depth": depth_rel, "bad": bool(bad), "ros": ros or {}})
 
+    @property
+    def yaml(self):
+        """The dataset.yaml text write() left in the kind's directory (what a player publishes as camera info)."""
+        with open(os.path.join(self.dir, "dataset.yaml")) as f:
+            return f.read()
+
     def write(self):
         with open(os.path.join(self.dir, "associations.txt"), "w") as f:
             f.write(f"# fault-injection corpus, kind {self.kind}: t_rgb rgb t_depth depth\n")
