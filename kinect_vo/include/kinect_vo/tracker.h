@@ -136,6 +136,10 @@ class Tracker {
   void loadLandmarkMap(const CameraModel& camera);
   bool motionPrior(const Eigen::Isometry3d* odom_T_base, Eigen::Isometry3d& previous_camera_T_camera);
   TrackedFrame output(double stamp, const FrameResult& result);
+  // A REJECTED result holding the current pose, for input refused before or by the estimator.
+  FrameResult rejectedResult(const std::string& reason) const;
+  // The frame's result with the run's counters, and the restart flags, which it takes (they are reported once).
+  TrackedFrame frameState(double stamp, const FrameResult& result);
   void say(Severity severity, const std::string& text) const;
 
   VoConfig config_;

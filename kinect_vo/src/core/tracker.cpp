@@ -152,10 +152,18 @@ bool Tracker::motionPrior(const Eigen::Isometry3d* odom_T_base, Eigen::Isometry3
 
 TrackedFrame Tracker::reject(double stamp, const std::string& reason) {
   checkStamp(stamp);
+  return frameState(stamp, rejectedResult(reason));
+}
+
+FrameResult Tracker::rejectedResult(const std::string& reason) const {
   FrameResult result;
   result.state = TrackingState::kRejected;
   result.reason = reason;
   result.world_T_camera = estimator_->pose();
+  return result;
+}
+
+TrackedFrame Tracker::frameState(double stamp, const FrameResult& result) {
   TrackedFrame out;
   out.stamp = stamp;
   out.result = result;
@@ -186,10 +194,7 @@ TrackedFrame Tracker::track(const FrameFeatures& features, const Eigen::Isometry
     const std::string what = describeCurrentException();
     say(Severity::kError, formatted("estimator failed on the frame at %.3f: ", stamp, 0, 0) + what);
     restart(false, "estimator failure");
-    result = FrameResult();
-    result.state = TrackingState::kRejected;
-    result.reason = "estimator failed: " + what;
-    result.world_T_camera = estimator_->pose();
+    result = rejectedResult("estimator failed: " + what);
   }
   ++processed_;
   if (relocalising_) {
@@ -208,16 +213,8 @@ TrackedFrame Tracker::track(const FrameFeatures& features, const Eigen::Isometry
 }
 
 TrackedFrame Tracker::output(double stamp, const FrameResult& result) {
-  TrackedFrame out;
-  out.stamp = stamp;
-  out.result = result;
+  TrackedFrame out = frameState(stamp, result);
   out.estimated = true;
-  out.segment = segment_;
-  out.frames_processed = processed_;
-  out.landmarks = estimator_->map().landmarkCount();
-  out.started_over = started_over_;
-  out.stamps_went_back = stamps_went_back_;
-  started_over_ = stamps_went_back_ = false;
   out.fixed_T_camera = anchor_ * result.world_T_camera;
   out.fixed_T_base = out.fixed_T_camera * mount_.inverse();
   out.finite = out.fixed_T_camera.matrix().allFinite() && out.fixed_T_base.matrix().allFinite();

@@ -318,16 +318,11 @@ void FeatureFrontendNodelet::publish(Output& out) {
 
 void FeatureFrontendNodelet::reconfigure(FeatureFrontendConfig& values, uint32_t /*level*/) {
   std::lock_guard<std::mutex> lock(mutex_);
-  VoConfig next = config_;
-  const std::string refused = applyReconfigure(values, next);
-  if (!refused.empty()) {
-    NODELET_WARN("reconfigure refused (%s): keeping the current settings", refused.c_str());
-    toReconfigure(config_, values);
+  std::string refused, changes;
+  if (!applyLiveChanges(values, config_, refused, changes)) {
+    if (!refused.empty()) NODELET_WARN("reconfigure refused (%s): keeping the current settings", refused.c_str());
     return;
   }
-  const std::string changes = describeChanges(config_, next);
-  if (changes.empty()) return;
-  config_ = next;
   ++config_generation_;
   NODELET_INFO("reconfigured: %s", changes.c_str());
 }

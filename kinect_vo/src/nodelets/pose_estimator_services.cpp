@@ -161,16 +161,11 @@ bool PoseEstimatorNodelet::saveLandmarksService(kinect_vo_msgs::SaveFile::Reques
 }
 
 void PoseEstimatorNodelet::reconfigure(PoseEstimatorConfig& values, uint32_t /*level*/) {
-  VoConfig next = config_;
-  const std::string refused = applyReconfigure(values, next);
-  if (!refused.empty()) {
-    NODELET_WARN("reconfigure refused (%s): keeping the current settings", refused.c_str());
-    toReconfigure(config_, values);
+  std::string refused, changes;
+  if (!applyLiveChanges(values, config_, refused, changes)) {
+    if (!refused.empty()) NODELET_WARN("reconfigure refused (%s): keeping the current settings", refused.c_str());
     return;
   }
-  const std::string changes = describeChanges(config_, next);
-  if (changes.empty()) return;
-  config_ = next;
   NODELET_INFO("reconfigured: %s", changes.c_str());
   tracker_->reconfigure(config_);  // continues from the current pose in a new segment once the run has started
 }

@@ -51,6 +51,23 @@ void toReconfigure(const VoConfig& config, LiveConfig& values) {
   values.__fromMessage__(message);
 }
 
+/// One reconfigure request of a nodelet, through the schema: `values` applied to a copy of `config`. Refused:
+/// `values` get the running settings back, `refused` says why, false. Nothing changed: false, both strings empty.
+/// Else `config` takes the new settings, `changes` lists them ("ransac/min_iterations 20 -> 30"), true.
+template <class LiveConfig>
+bool applyLiveChanges(LiveConfig& values, VoConfig& config, std::string& refused, std::string& changes) {
+  VoConfig next = config;
+  refused = applyReconfigure(values, next);
+  if (!refused.empty()) {
+    toReconfigure(config, values);
+    return false;
+  }
+  changes = describeChanges(config, next);
+  if (changes.empty()) return false;
+  config = next;
+  return true;
+}
+
 /// The default of the `output_directory` parameter, the same for every save service (octomap_sink/safe_files.h).
 using octomap_sink::defaultOutputDirectory;
 
