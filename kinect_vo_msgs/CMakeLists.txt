@@ -9,6 +9,7 @@ add_message_files(FILES
   VoStatus.msg
   Octomap.msg
   MessageAddress.msg
+  KeyframeGraph.msg
 )
 add_service_files(FILES
   SaveFile.srv

@@ -40,3 +40,16 @@ float32 total_ms
 # (front-end input drops plus gaps in the feature frames), both cumulative over segments.
 uint32 frames_processed
 uint32 dropped_frames
+
+# The back-end (backend/enabled; all 0 when it is off): keyframes in its graph, loop candidates verified,
+# loop edges accepted, candidates rejected (by verification or by the consistency check), the corrected poses'
+# revision, and the last loop query's and optimisation's time [ms].
+bool keyframe           # this frame became a back-end keyframe
+int64 keyframe_id       # the back-end keyframe this frame's corrected pose hangs from (-1: none yet)
+uint32 backend_keyframes
+uint32 loops_found
+uint32 loops_accepted
+uint32 loops_rejected
+uint64 graph_revision
+float32 loop_query_ms
+float32 optimise_ms

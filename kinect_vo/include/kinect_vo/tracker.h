@@ -46,6 +46,9 @@ struct TrackerParams {
   /// order is the truth and a wrong stamp is only a wrong stamp (kinect_vo_offline, which reads a dataset by
   /// index and keeps time running forward across --loops).
   bool restart_when_stamps_go_back = true;
+  /// The back-end (config.backend.enabled) processes each keyframe inside track() instead of on its own
+  /// lower-priority thread: deterministic runs (kinect_vo_offline --sequential, the graph's lock-step mode).
+  bool backend_inline = false;
 };
 
 /// What one frame gave, in the fixed frame.
@@ -72,7 +75,17 @@ struct TrackedFrame {
   /// whether it was because the stamps went backwards.
   bool started_over = false;
   bool stamps_went_back = false;
+  /// The back-end (all identity / -1 / false when it is off): this frame became keyframe `keyframe_id`, or
+  /// hangs from it; map_T_fixed is the correction at this frame, map_T_camera = map_T_fixed * fixed_T_camera and
+  /// map_T_base likewise (REP-105: map -> odom carries the correction, odom stays continuous).
+  bool keyframe = false;
+  std::int64_t keyframe_id = -1;
+  Eigen::Isometry3d map_T_fixed = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d map_T_camera = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d map_T_base = Eigen::Isometry3d::Identity();
 };
+
+class Backend;
 
 class Tracker {
  public:
@@ -117,6 +130,16 @@ class Tracker {
   std::vector<TumPose> trajectoryPoses() const { return {trajectory_.begin(), trajectory_.end()}; }
   /// Oldest poses dropped from the record at trajectory_max_poses in this segment [-].
   std::uint64_t trajectoryDropped() const { return trajectory_dropped_; }
+
+  /// The back-end, or null when config.backend.enabled is false.
+  const Backend* backend() const;
+  /// Waits for the back-end's queue (before saving); nothing without one.
+  void finishBackend();
+  /// The record with every pose re-expressed relative to its keyframe at the keyframe's corrected pose
+  /// (map_T_camera); the same as trajectoryPoses() without a back-end.
+  std::vector<TumPose> correctedTrajectoryPoses() const;
+  /// correctedTrajectoryPoses() as TUM text ("... <camera frame> in map (corrected) ...").
+  std::string correctedTrajectoryText() const;
 
   const VoConfig& config() const { return config_; }
   const TrackerParams& params() const { return params_; }

@@ -7,6 +7,7 @@
 #include "kinect_vo/depth_mask.h"
 #include "kinect_vo/features.h"
 #include "kinect_vo/landmark_map.h"
+#include "kinect_vo/loop_closure.h"
 #include "kinect_vo/matching.h"
 #include "kinect_vo/pose_refiner.h"
 #include "kinect_vo/rigid_ransac.h"
@@ -24,6 +25,25 @@ struct PlanarParams {
   double camera_pitch_deg = 0.0;  ///< [deg] downward tilt of the optical axis from level, when no mount is given
 };
 
+/// The back-end (backend.h): keyframe pose graph, loop closure, optimisation. Off in `thesis` (the method as
+/// written). Keys in vo_schema.cpp under `backend:`; the helper owning the back-end tunes the values.
+struct BackendParams {
+  bool enabled = false;
+  double keyframe_distance = 0.20;   ///< [m] a tracked frame this far from the last keyframe becomes one
+  double keyframe_angle_deg = 15.0;  ///< [deg] ... or turned this far
+  std::string vocabulary_file;       ///< bag-of-words vocabulary; empty: config/loop_vocabulary.voc of the package
+  double loop_min_age_s = 5.0;       ///< [s] keyframes younger than this are never loop candidates
+  double loop_min_score = 0.3;       ///< [-] normalised appearance score a candidate needs
+  int loop_candidates = 3;           ///< [-] appearance candidates verified per keyframe
+  double loop_search_radius = 1.0;   ///< [m] keyframes within this of the corrected pose are pose candidates
+  double loop_search_angle_deg = 45.0;  ///< [deg] ... and within this angle
+  LoopVerifyParams verify;           ///< geometric verification (loop_closure.h)
+  bool local_ba = false;             ///< local bundle adjustment over the newest keyframes
+  int local_ba_window = 8;           ///< [-] keyframes in the local bundle adjustment
+  double cloud_voxel = 0.05;         ///< [m] voxel of the per-keyframe cloud kept so the map can follow
+  int cloud_max_points = 4000;       ///< [-] points per keyframe cloud at most (12 bytes each)
+};
+
 struct VoConfig {
   std::string name = "thesis";  ///< named configuration this was built from
   DepthMaskParams mask;
@@ -35,6 +55,7 @@ struct VoConfig {
   LocalModelParams local_model;
   StaticGateParams gate;
   PlanarParams planar;
+  BackendParams backend;
 
   /// The thesis's method as written (METHOD.md): CLAHE on, ORB 500, Hamming 35, RANSAC base 7 / 100 mm /
   /// 60..1000 iterations with the running-mean stop, local model of 17 poses with stride 2, static gating.
