@@ -51,7 +51,9 @@ target_link_libraries(kinect_vo_core ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES}
 # The back-end's optimisation (pose graph, Ceres) in a library of its own, so only what optimises links
 # Ceres and glog (the VO core, its tools and the fuzz targets do not).
 find_package(Ceres REQUIRED)
-add_library(kinect_vo_backend src/backend/pose_graph.cpp)
+# Back-end sources (src/backend/*.cpp) are globbed like the core's.
+file(GLOB BACKEND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/backend/*.cpp)
+add_library(kinect_vo_backend ${BACKEND_SOURCES})
 target_link_libraries(kinect_vo_backend kinect_vo_core Ceres::ceres)
 
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
