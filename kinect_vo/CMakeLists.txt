@@ -150,7 +150,8 @@ if(CATKIN_ENABLE_TESTING)
   endif()
 
   # The back-end's optimisation (Ceres).
-  catkin_add_gtest(kinect_vo_backend_tests test/core/test_main.cpp test/backend/PoseGraphTest.cpp)
+  file(GLOB BACKEND_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/backend/*.cpp)
+  catkin_add_gtest(kinect_vo_backend_tests test/core/test_main.cpp ${BACKEND_TESTS})
   if(TARGET kinect_vo_backend_tests)
     target_link_libraries(kinect_vo_backend_tests kinect_vo_backend)
   elseif(CI)
