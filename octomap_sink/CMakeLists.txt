@@ -37,6 +37,7 @@ add_library(octomap_sink_core
   src/core/tree_streams.cpp
   src/core/voxel_keys.cpp
   src/core/map_statistics.cpp
+  src/core/keyframe_clouds.cpp
 )
 # Lets GCC vectorise the per-point pass (see voxel_keys.h); results are unchanged.
 set_source_files_properties(src/core/voxel_keys.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
@@ -65,7 +66,8 @@ target_link_libraries(octomap_sink_benchmark octomap_sink_conversions octomap_si
 
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness MapStatistics)
+  foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness MapStatistics
+               KeyframeClouds)
     catkin_add_gtest(octomap_sink_${name}Test test/core/${name}Test.cpp)
     target_link_libraries(octomap_sink_${name}Test octomap_sink_core GTest::gtest_main pthread)
   endforeach()
