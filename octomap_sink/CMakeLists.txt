@@ -38,6 +38,7 @@ add_library(octomap_sink_core
   src/core/voxel_keys.cpp
   src/core/map_statistics.cpp
   src/core/keyframe_clouds.cpp
+  src/core/keyframe_map.cpp
 )
 # Lets GCC vectorise the per-point pass (see voxel_keys.h); results are unchanged.
 set_source_files_properties(src/core/voxel_keys.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
@@ -67,7 +68,7 @@ target_link_libraries(octomap_sink_benchmark octomap_sink_conversions octomap_si
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness MapStatistics
-               KeyframeClouds)
+               KeyframeClouds KeyframeMap)
     catkin_add_gtest(octomap_sink_${name}Test test/core/${name}Test.cpp)
     target_link_libraries(octomap_sink_${name}Test octomap_sink_core GTest::gtest_main pthread)
   endforeach()

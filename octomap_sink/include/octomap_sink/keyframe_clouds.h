@@ -46,10 +46,16 @@ class KeyframeClouds {
  public:
   /// Keeps (replaces) keyframe `id`'s cloud: xyz floats in its camera optical frame.
   void add(std::int64_t id, double stamp, std::vector<float> xyz);
+  /// The same, sharing points another owner keeps (a whole number of points); null is taken as empty.
+  void add(std::int64_t id, double stamp, std::shared_ptr<const std::vector<float>> xyz);
+  /// Forgets keyframe `id`'s cloud; false when there was none.
+  bool remove(std::int64_t id) { return clouds_.erase(id) != 0; }
   void clear();
   std::size_t size() const { return clouds_.size(); }
   std::size_t bytes() const;  ///< heap bytes of the kept points
   bool has(std::int64_t id) const { return clouds_.count(id) != 0; }
+  /// The kept ids, ascending.
+  std::vector<std::int64_t> ids() const;
   /// Stamp of keyframe `id`'s cloud [s]; NaN when there is none.
   double stampOf(std::int64_t id) const;
 

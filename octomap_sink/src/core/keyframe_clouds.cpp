@@ -65,7 +65,22 @@ void KeyframeClouds::add(std::int64_t id, double stamp, std::vector<float> xyz) 
   clouds_[id] = Cloud{stamp, std::make_shared<const std::vector<float>>(std::move(xyz))};
 }
 
+void KeyframeClouds::add(std::int64_t id, double stamp, std::shared_ptr<const std::vector<float>> xyz) {
+  if (xyz == nullptr || xyz->size() % 3 != 0) {
+    add(id, stamp, xyz == nullptr ? std::vector<float>() : *xyz);
+    return;
+  }
+  clouds_[id] = Cloud{stamp, std::move(xyz)};
+}
+
 void KeyframeClouds::clear() { clouds_.clear(); }
+
+std::vector<std::int64_t> KeyframeClouds::ids() const {
+  std::vector<std::int64_t> ids;
+  ids.reserve(clouds_.size());
+  for (const auto& entry : clouds_) ids.push_back(entry.first);
+  return ids;
+}
 
 std::size_t KeyframeClouds::bytes() const {
   std::size_t total = 0;
