@@ -205,6 +205,9 @@ class MapFollower {
   bool hasGraph() const;
   /// map_T_fixed of the latest graph (identity before one): where a live frame goes.
   Eigen::Isometry3d correction() const;
+  /// Where a live frame at `fixed_T_camera` goes: correction() x fixed_T_camera once a graph came, before that
+  /// `fixed_T_camera` itself (the same bits as without a back-end).
+  Eigen::Isometry3d toMap(const Eigen::Isometry3d& fixed_T_camera) const;
 
   /// The map from the keyframe clouds at the latest graph's poses, in the calling thread (deterministic: save_map
   /// and the offline runner's final map). False (and `out` reset) without a graph.

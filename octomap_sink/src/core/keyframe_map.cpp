@@ -310,6 +310,11 @@ Eigen::Isometry3d MapFollower::correction() const {
   return store_.correction();
 }
 
+Eigen::Isometry3d MapFollower::toMap(const Eigen::Isometry3d& fixed_T_camera) const {
+  std::lock_guard<std::mutex> lock(store_mutex_);
+  return store_.hasGraph() ? store_.correction() * fixed_T_camera : fixed_T_camera;
+}
+
 bool MapFollower::rebuildNow(OccupancyMap& out, RebuildStats* stats) const {
   KeyframeStore::Snapshot snapshot;
   {

@@ -9,6 +9,12 @@
 // the pair; a worker thread inserts it and, once per publish_period, publishes the outputs that
 // have subscribers and are older than the map. Readers of the map (publishing, save_map, get_map)
 // share it; writers (insertion, reset, new probabilities, loading) take it alone.
+//
+// The map follows the back-end (vo/keyframe_graph, kinect_vo_msgs/KeyframeGraph): each inserted frame's cloud is
+// kept voxel-filtered for a few seconds, those the graph names as keyframes are kept for good, and when the graph's
+// revision changes (its poses moved) a MapFollower (keyframe_map.h) rebuilds the map from the keyframe clouds at
+// the corrected poses in a thread of its own at nice 19 and swaps it in whole. Once a graph came the map is in its
+// header.frame_id and live frames go in at its correction (map_T_fixed x the pose on vo/camera_pose).
 
 #include "map_server_nodelet.h"
 
@@ -32,6 +38,7 @@ constexpr std::size_t kMaxPendingFrames = 3;
 
 MapServerNodelet::~MapServerNodelet() {
   // Inputs first, so nothing new arrives while the worker stops.
+  graph_sub_.shutdown();
   cloud_sub_.unsubscribe();
   pose_sub_.unsubscribe();
   {
@@ -42,18 +49,17 @@ MapServerNodelet::~MapServerNodelet() {
   if (worker_.joinable()) worker_.join();
 
   if (!settings_.save_on_shutdown.empty() && map_) {
-    std::string path;
+    std::string path, what;
     std::string why = resolveOutputPath(settings_.save_on_shutdown, path);
-    if (why.empty()) {
-      std::shared_lock<std::shared_mutex> read(map_mutex_);
-      why = saveTo(path);
-    }
+    if (why.empty()) why = saveCurrentMap(path, what);
     if (why.empty())
-      NODELET_INFO("saved the map to %s (save_on_shutdown)", path.c_str());
+      NODELET_INFO("saved the map to %s (save_on_shutdown; %s)", path.c_str(), what.c_str());
     else
       NODELET_ERROR("save_on_shutdown: could not save the map to %s: %s", settings_.save_on_shutdown.c_str(),
                     why.c_str());
   }
+  // Its rebuild thread swaps into *map_: it goes before the map does.
+  follower_.reset();
 }
 
 void MapServerNodelet::onInit() {
@@ -67,6 +73,12 @@ void MapServerNodelet::onInit() {
   projected_max_z_ = settings_.projected_max_z;
   setUpOutputDirectory();
   map_ = std::make_unique<OccupancyMap>(settings_.map);
+  map_frame_ = settings_.frame_id;
+  // Called with the map's write lock held, right after a rebuilt map was swapped in.
+  follower_ = std::make_unique<MapFollower>(*map_, map_mutex_, settings_.keyframes, settings_.rebuild, [this] {
+    ++map_revision_;
+    requestPublish();
+  });
   stats_.takeWindow(ros::WallTime::now().toSec());  // the first diagnostics window starts now
 
   reconfigure_server_ = std::make_unique<dynamic_reconfigure::Server<MapServerConfig>>(reconfigure_mutex_, pnh);
@@ -108,11 +120,14 @@ void MapServerNodelet::onInit() {
   sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(settings_.queue_size), cloud_sub_,
                                                                       pose_sub_);
   sync_->registerCallback(boost::bind(&MapServerNodelet::frameCallback, this, ph::_1, ph::_2));
+  // Each graph names every keyframe: one that is missed names them again, so a short queue loses nothing.
+  graph_topic_ = nh.resolveName("vo/keyframe_graph");
+  graph_sub_ = nh.subscribe("vo/keyframe_graph", 2, &MapServerNodelet::graphCallback, this, hints);
 
   NODELET_INFO(
-      "subscribes %s + %s (ExactTime, queue %d); publishes (latched, every %.2f s while subscribed) "
+      "subscribes %s + %s (ExactTime, queue %d) and %s; publishes (latched, every %.2f s while subscribed) "
       "%s; services %s, %s, %s",
-      cloud_topic_.c_str(), pose_topic_.c_str(), settings_.queue_size, settings_.publish_period,
+      cloud_topic_.c_str(), pose_topic_.c_str(), settings_.queue_size, graph_topic_.c_str(), settings_.publish_period,
       outputs_->topics().c_str(), save_srv_.getService().c_str(), reset_srv_.getService().c_str(),
       get_srv_.getService().c_str());
   NODELET_INFO("%s", describe(settings_).c_str());
@@ -148,6 +163,47 @@ void MapServerNodelet::frameCallback(const sensor_msgs::PointCloud2ConstPtr& clo
   if (dropped) acknowledge(dropped_stamp);
   std::lock_guard<std::mutex> lock(stats_mutex_);
   stats_.frameSynced(dropped);
+}
+
+void MapServerNodelet::graphCallback(const kinect_vo_msgs::KeyframeGraphConstPtr& msg) {
+  const std::string corrected_frame = convert::normaliseFrameId(msg->header.frame_id);
+  const std::string fixed_frame = convert::normaliseFrameId(msg->fixed_frame);
+  std::string problem;
+  KeyframePoses graph;
+  if (corrected_frame.empty())
+    problem = "has no header.frame_id (the corrected frame its poses are in)";
+  else if (fixed_frame != settings_.frame_id)
+    problem = "corrects fixed_frame '" + withoutControlCharacters(fixed_frame) + "', not frame_id '" +
+              settings_.frame_id + "' (the frame of " + pose_topic_ + ")";
+  else
+    problem = convert::toKeyframePoses(*msg, graph);
+  if (!problem.empty()) {
+    ++graphs_refused_;
+    // The graph's text comes from a peer; the throttle keys on it, so a flood of different ones stays throttled.
+    if (graph_throttle_.shouldReport(problem, std::chrono::steady_clock::now()))
+      NODELET_WARN("keyframe graph of revision %llu %s: ignored (the map and its keyframes are unchanged)",
+                   static_cast<unsigned long long>(msg->revision), withoutControlCharacters(problem).c_str());
+    return;
+  }
+  ++graphs_received_;
+  const KeyframeStore::GraphChange change = follower_->setGraph(std::move(graph));
+  bool frame_changed = false;
+  {
+    std::unique_lock<std::shared_mutex> write(map_mutex_);
+    if (map_frame_ != corrected_frame) {
+      map_frame_ = corrected_frame;
+      ++map_revision_;
+      frame_changed = true;
+    }
+  }
+  if (frame_changed) {
+    NODELET_INFO("keyframe graph received: the map is in %s from now on (live frames at its correction)",
+                 corrected_frame.c_str());
+    requestPublish();
+  }
+  if (change.moved && !settings_.rebuild)
+    NODELET_INFO_THROTTLE(30.0, "keyframe poses moved (revision %llu); rebuild/enabled is off: only save_map rebuilds",
+                          static_cast<unsigned long long>(msg->revision));
 }
 
 void MapServerNodelet::acknowledge(const ros::Time& stamp) {
@@ -238,7 +294,7 @@ void MapServerNodelet::insertFrame(const Frame& frame) {
   const std::string pose_frame = convert::normaliseFrameId(frame.pose->header.frame_id);
   const std::string cloud_frame = convert::normaliseFrameId(cloud.header.frame_id);
   convert::CloudView view;
-  Eigen::Isometry3d world_T_sensor;
+  Eigen::Isometry3d fixed_T_sensor, world_T_sensor;
   // Frame ids come from any peer: without control characters they cannot forge log lines.
   if (pose_frame != settings_.frame_id)
     problem = "the pose is in frame '" + withoutControlCharacters(pose_frame) + "', not in the fixed frame '" +
@@ -247,7 +303,9 @@ void MapServerNodelet::insertFrame(const Frame& frame) {
     problem = "the cloud is in frame '" + withoutControlCharacters(cloud_frame) + "', not in '" +
               settings_.sensor_frame_id + "' (sensor_frame_id)";
   else
-    problem = convert::toIsometry(frame.pose->pose, world_T_sensor);
+    problem = convert::toIsometry(frame.pose->pose, fixed_T_sensor);
+  // With a keyframe graph the map is in its corrected frame: the frame goes in at the latest correction.
+  if (problem.empty()) world_T_sensor = follower_->toMap(fixed_T_sensor);
   if (problem.empty()) {
     std::shared_lock<std::shared_mutex> read(map_mutex_);
     problem = map_->checkSensorPose(world_T_sensor);
@@ -258,6 +316,9 @@ void MapServerNodelet::insertFrame(const Frame& frame) {
     return;
   }
 
+  // Filtered before the lock: the kept cloud is what a rebuild inserts for this frame if it becomes a keyframe
+  // or arrives while a rebuild runs.
+  std::vector<float> kept = follower_->filter(view.xyz, view.count, view.stride_floats);
   InsertStats stats;
   double elapsed_ms = 0.0;
   {
@@ -266,6 +327,8 @@ void MapServerNodelet::insertFrame(const Frame& frame) {
     stats = map_->insertCloud(view.xyz, view.count, view.stride_floats, world_T_sensor);
     const auto elapsed = std::chrono::steady_clock::now() - start;
     elapsed_ms = std::chrono::duration<double, std::milli>(elapsed).count();
+    // Under the same lock: the order of the kept frames is the order they went into the map.
+    follower_->frameInserted(cloud.header.stamp.toSec(), fixed_T_sensor, std::move(kept));
     last_stamp_ = cloud.header.stamp;
     ++map_revision_;
   }
@@ -289,7 +352,7 @@ void MapServerNodelet::warnAboutFrame(const ros::Time& stamp, const std::string&
 
 std_msgs::Header MapServerNodelet::mapHeader() const {
   std_msgs::Header header;
-  header.frame_id = settings_.frame_id;
+  header.frame_id = map_frame_;
   // The map is current as of the last inserted cloud; that stamp also works when a bag is replayed.
   header.stamp = last_stamp_.isZero() ? ros::Time::now() : last_stamp_;
   return header;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <octomap_sink/MapServerConfig.h>
+#include <octomap_sink/keyframe_map.h>
 #include <octomap_sink/occupancy_map.h>
 #include <octomap_sink/safe_files.h>
 #include <octomap_sink/map_statistics.h>
@@ -15,6 +16,7 @@
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <kinect_vo_msgs/GetOctomap.h>
+#include <kinect_vo_msgs/KeyframeGraph.h>
 #include <kinect_vo_msgs/MessageAddress.h>
 #include <kinect_vo_msgs/Octomap.h>
 #include <kinect_vo_msgs/SaveFile.h>
@@ -66,6 +68,7 @@ class MapServerNodelet : public nodelet::Nodelet {
   void onInit() override;
   void countCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
   void frameCallback(const sensor_msgs::PointCloud2ConstPtr& cloud, const geometry_msgs::PoseStampedConstPtr& pose);
+  void graphCallback(const kinect_vo_msgs::KeyframeGraphConstPtr& msg);
   void workerLoop();
   void loadMapFile();
   void insertFrame(const Frame& frame);
@@ -78,7 +81,9 @@ class MapServerNodelet : public nodelet::Nodelet {
   bool saveMap(kinect_vo_msgs::SaveFile::Request& request, kinect_vo_msgs::SaveFile::Response& response);
   bool resetMap(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
   bool getMap(kinect_vo_msgs::GetOctomap::Request& request, kinect_vo_msgs::GetOctomap::Response& response);
-  std::string saveTo(const std::string& path) const;  // caller holds map_mutex_
+  // With a keyframe graph: the map rebuilt from the keyframe clouds at its poses, else the live one. `what` says which.
+  std::string saveCurrentMap(const std::string& path, std::string& what);
+  static std::string saveTo(const OccupancyMap& map, const std::string& path);
   std::string resolveOutputPath(const std::string& requested, std::string& resolved) const;
   void setUpOutputDirectory();
   void reconfigure(MapServerConfig& config, uint32_t level);
@@ -87,11 +92,12 @@ class MapServerNodelet : public nodelet::Nodelet {
 
   MapServerSettings settings_;            // parameters, fixed after onInit (the projected window is live, see below)
   std::string output_directory_problem_;  // why output_directory is unusable; empty when fine
-  std::string cloud_topic_, pose_topic_;
+  std::string cloud_topic_, pose_topic_, graph_topic_;
 
   // The map and what belongs to it, guarded by map_mutex_.
   mutable std::shared_mutex map_mutex_;
   std::unique_ptr<OccupancyMap> map_;
+  std::string map_frame_;  // settings_.frame_id, or the corrected frame of the keyframe graph once one came
   ros::Time last_stamp_;  // stamp of the last inserted cloud; zero: none since start or reset
   // False while the worker loads map_file; the services refuse until then.
   std::atomic<bool> map_ready_{false};
@@ -109,6 +115,12 @@ class MapServerNodelet : public nodelet::Nodelet {
   std::deque<Frame> pending_;
   bool stop_ = false;
   bool publish_requested_ = false;
+
+  // Keyframe clouds and the background rebuild (thread-safe itself); holds a reference to *map_ and map_mutex_, so
+  // the destructor resets it before either goes.
+  std::unique_ptr<MapFollower> follower_;
+  std::atomic<std::uint64_t> graphs_received_{0}, graphs_refused_{0};
+  ProblemThrottle graph_throttle_;  // graph callback only
 
   // Worker thread only.
   std::uint64_t counted_revision_ = 0;
@@ -128,6 +140,7 @@ class MapServerNodelet : public nodelet::Nodelet {
   std::unique_ptr<dynamic_reconfigure::Server<MapServerConfig>> reconfigure_server_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::WallTimer diagnostics_timer_, input_timer_;
+  ros::Subscriber graph_sub_;
   message_filters::Subscriber<sensor_msgs::PointCloud2> cloud_sub_;
   message_filters::Subscriber<geometry_msgs::PoseStamped> pose_sub_;
   std::unique_ptr<message_filters::Synchronizer<SyncPolicy>> sync_;

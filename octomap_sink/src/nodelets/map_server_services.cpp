@@ -9,11 +9,35 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 }
 }  // namespace
 
-std::string MapServerNodelet::saveTo(const std::string& path) const {
+std::string MapServerNodelet::saveTo(const OccupancyMap& map, const std::string& path) {
   if (path.empty()) return "no path given";
-  if (endsWith(path, ".bt")) return map_->saveBt(path);
-  if (endsWith(path, ".ot")) return map_->saveOt(path);
+  if (endsWith(path, ".bt")) return map.saveBt(path);
+  if (endsWith(path, ".ot")) return map.saveOt(path);
   return "unknown map file type (expected .bt or .ot): " + path;
+}
+
+std::string MapServerNodelet::saveCurrentMap(const std::string& path, std::string& what) {
+  if (follower_ && follower_->hasGraph()) {
+    // Not the live map: rebuilt here from the keyframe clouds at the latest graph's poses, which depends on
+    // nothing but the keyframes and their poses (not on when rebuilds ran or which live frames came between), so
+    // it is what kinect_vo_offline --backend on writes for the same frames.
+    MapParams params;
+    {
+      std::shared_lock<std::shared_mutex> read(map_mutex_);
+      params = map_->params();
+    }
+    OccupancyMap rebuilt(params);
+    RebuildStats stats;
+    follower_->rebuildNow(rebuilt, &stats);
+    const LeafCounts counts = rebuilt.leafCounts();
+    what = std::to_string(counts.occupied) + " occupied leaves, rebuilt from " +
+           std::to_string(stats.keyframes_inserted) + " keyframe clouds at the keyframe graph's revision " +
+           std::to_string(follower_->status().graph_revision);
+    return saveTo(rebuilt, path);
+  }
+  std::shared_lock<std::shared_mutex> read(map_mutex_);
+  what = std::to_string(map_->leafCounts().occupied) + " occupied leaves";
+  return saveTo(*map_, path);
 }
 
 void MapServerNodelet::setUpOutputDirectory() {
@@ -46,17 +70,12 @@ bool MapServerNodelet::saveMap(kinect_vo_msgs::SaveFile::Request& request,
   }
   // Any peer may call this service: it writes only inside output_directory (a relative path is
   // relative to it; "..", an absolute path elsewhere or a symlink that leads out are refused).
-  std::string path;
+  std::string path, what;
   std::string why = resolveOutputPath(expandHome(request.path), path);
-  if (why.empty()) {
-    std::shared_lock<std::shared_mutex> read(map_mutex_);
-    why = saveTo(path);
-  }
+  if (why.empty()) why = saveCurrentMap(path, what);
   response.success = why.empty();
   if (response.success) {
-    std::shared_lock<std::shared_mutex> read(map_mutex_);
-    const LeafCounts counts = map_->leafCounts();
-    response.message = "saved " + path + " (" + std::to_string(counts.occupied) + " occupied leaves)";
+    response.message = "saved " + path + " (" + what + ")";
     NODELET_INFO("%s", response.message.c_str());
   } else {
     response.message = withoutControlCharacters(why);
@@ -71,11 +90,15 @@ bool MapServerNodelet::resetMap(std_srvs::Trigger::Request&, std_srvs::Trigger::
     response.message = kStillLoading;
     return true;
   }
+  // The keyframe clouds go too (a rebuild would bring the old map back), and a rebuild still running is not
+  // swapped in. Before the map's lock: the follower takes it for a swap.
+  follower_->clear();
   std::size_t occupied = 0;
   {
     std::unique_lock<std::shared_mutex> write(map_mutex_);
     occupied = map_->leafCounts().occupied;
     map_->reset();
+    map_frame_ = settings_.frame_id;
     last_stamp_ = ros::Time();
     ++map_revision_;
   }
@@ -170,6 +193,31 @@ void MapServerNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& sta
   status.add("clouds without a pose",
              stats_.cloudsReceived() - std::min(stats_.cloudsReceived(), stats_.framesSynced()));
   status.add("input", cloud_topic_ + " + " + pose_topic_);
+
+  const MapFollower::Status f = follower_->status();
+  status.add("keyframe graphs received", graphs_received_.load());
+  status.add("keyframe graphs refused (bad input)", graphs_refused_.load());
+  status.add("keyframe graph revision", f.graph_revision);
+  status.add("map rebuilt at revision", f.map_revision);
+  status.add("keyframe clouds kept", f.keyframes);
+  status.add("keyframe clouds [MiB]", double(f.keyframe_bytes) / (1024.0 * 1024.0));
+  status.add("recent frame clouds kept", f.recent_frames);
+  status.add("recent frame clouds [MiB]", double(f.recent_bytes) / (1024.0 * 1024.0));
+  status.add("keyframes waiting for their cloud", f.keyframes_waiting);
+  status.add("keyframes whose cloud never came", f.keyframes_missed);
+  status.add("rebuilds done", f.rebuilds_done);
+  status.add("rebuilds cancelled", f.rebuilds_cancelled);
+  status.add("rebuilds failed", f.rebuilds_failed);
+  status.add("last rebuild time [ms]", f.last_rebuild_ms);
+  status.add("last rebuild keyframes", f.last_rebuild_keyframes);
+  status.add("frames re-inserted after rebuilds", f.frames_reinserted);
+  status.add("frames lost to rebuilds (ring full)", f.held_frames_lost);
+  status.add("rebuild thread", f.priority);
+  if (!f.last_failure.empty()) status.add("last rebuild failure", f.last_failure);
+  if (f.rebuilds_failed > 0 || f.held_frames_lost > 0)
+    status.mergeSummary(diagnostic_msgs::DiagnosticStatus::WARN, "map rebuilds failed or lost frames");
+  else if (settings_.rebuild && f.priority.rfind("nice", 0) != 0 && f.priority != "starting")
+    status.mergeSummary(diagnostic_msgs::DiagnosticStatus::WARN, "the rebuild thread's priority could not be lowered");
 }
 
 void MapServerNodelet::checkInput(const ros::WallTimerEvent&) {

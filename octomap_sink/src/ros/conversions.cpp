@@ -109,6 +109,31 @@ std::string toIsometry(const geometry_msgs::Pose& msg, Eigen::Isometry3d& pose) 
   return {};
 }
 
+std::string toKeyframePoses(const kinect_vo_msgs::KeyframeGraph& msg, KeyframePoses& graph) {
+  const std::size_t n = msg.ids.size();
+  if (msg.stamps.size() != n || msg.poses.size() != n) {
+    std::ostringstream why;
+    why << "array lengths disagree: " << n << " ids, " << msg.stamps.size() << " stamps, " << msg.poses.size()
+        << " poses";
+    return why.str();
+  }
+  KeyframePoses converted;
+  converted.revision = msg.revision;
+  converted.ids.assign(msg.ids.begin(), msg.ids.end());
+  converted.stamps.assign(msg.stamps.begin(), msg.stamps.end());
+  converted.poses.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string why = toIsometry(msg.poses[i], converted.poses[i]);
+    if (!why.empty()) return "keyframe " + std::to_string(msg.ids[i]) + ": " + why;
+  }
+  const std::string why = toIsometry(msg.correction, converted.map_T_fixed);
+  if (!why.empty()) return "the correction: " + why;
+  std::string problem = checkKeyframePoses(converted);
+  if (!problem.empty()) return problem;
+  graph = std::move(converted);
+  return {};
+}
+
 kinect_vo_msgs::OctomapPtr toOctomapMsg(const OccupancyMap& map, bool binary, const std_msgs::Header& header) {
   auto msg = boost::make_shared<kinect_vo_msgs::Octomap>();
   msg->header = header;

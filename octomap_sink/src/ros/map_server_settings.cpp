@@ -51,6 +51,19 @@ MapServerSettings loadMapServerSettings(const ros::NodeHandle& pnh, std::vector<
   else
     errors.push_back("map parameters rejected (" + why + "): using the defaults for all of them");
 
+  KeyframeStoreParams k;
+  pnh.param("keyframes/voxel", k.voxel, k.voxel);
+  int max_points = int(k.max_points);
+  pnh.param("keyframes/max_points", max_points, max_points);
+  k.max_points = max_points < 1 ? 0 : std::size_t(max_points);
+  pnh.param("keyframes/ring_seconds", k.ring_seconds, k.ring_seconds);
+  const std::string keyframes_why = k.validate();
+  if (keyframes_why.empty())
+    s.keyframes = k;
+  else
+    errors.push_back("keyframe parameters rejected (" + keyframes_why + "): using the defaults for all of them");
+  pnh.param("rebuild/enabled", s.rebuild, s.rebuild);
+
   pnh.param("frame_id", s.frame_id, s.frame_id);
   s.frame_id = convert::normaliseFrameId(s.frame_id);
   if (s.frame_id.empty()) {
@@ -106,13 +119,15 @@ std::string describe(const MapServerSettings& s) {
   std::snprintf(line, sizeof(line),
                 "resolution %.3f m, range %.2f..%.2f m, prob_hit %.2f, prob_miss %.2f, clamping %.2f..%.2f, "
                 "discretize %s, downsample %s; frame_id %s, sensor_frame_id %s; projected_map z %.2f..%.2f m; "
-                "map_file %s; save_on_shutdown %s; output_directory %s%s",
+                "map_file %s; save_on_shutdown %s; output_directory %s; keyframe clouds at %.3f m, at most %zu "
+                "points, ring %.1f s, background rebuild %s%s",
                 s.map.resolution, s.map.min_range, s.map.max_range, s.map.prob_hit, s.map.prob_miss,
                 s.map.clamping_thres_min, s.map.clamping_thres_max, s.map.discretize ? "on" : "off",
                 s.map.downsample ? "on" : "off", s.frame_id.c_str(),
                 s.sensor_frame_id.empty() ? "(any)" : s.sensor_frame_id.c_str(), s.projected_min_z, s.projected_max_z,
                 s.map_file.empty() ? "(none)" : s.map_file.c_str(),
                 s.save_on_shutdown.empty() ? "(off)" : s.save_on_shutdown.c_str(), s.output_directory.c_str(),
+                s.keyframes.voxel, s.keyframes.max_points, s.keyframes.ring_seconds, s.rebuild ? "on" : "off",
                 s.debug_addresses ? "; debug: publishing received cloud addresses" : "");
   return line;
 }

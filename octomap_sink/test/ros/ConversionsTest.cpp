@@ -339,3 +339,59 @@ TEST(Conversions, ViewAgreesWithThePointCloud2Iterators) {
     EXPECT_EQ(i, 35u);
   }
 }
+
+TEST(Conversions, KeyframeGraphBecomesKeyframePosesOrIsRefused) {
+  kinect_vo_msgs::KeyframeGraph msg;
+  msg.header.frame_id = "map";
+  msg.revision = 3;
+  msg.ids = {2, 5};
+  msg.stamps = {10.0, 10.5};
+  geometry_msgs::Pose pose;
+  pose.orientation.w = 1.0;
+  pose.position.x = 1.5;
+  msg.poses = {pose, pose};
+  msg.poses[1].orientation.w = 0.0;
+  msg.poses[1].orientation.z = 1.0;  // half a turn about z
+  msg.correction.orientation.w = 1.0;
+  msg.correction.position.y = 0.25;
+
+  octomap_sink::KeyframePoses graph;
+  ASSERT_EQ(conv::toKeyframePoses(msg, graph), "");
+  EXPECT_EQ(graph.revision, 3u);
+  ASSERT_EQ(graph.ids.size(), 2u);
+  EXPECT_EQ(graph.ids[1], 5);
+  EXPECT_EQ(graph.stamps[1], 10.5);
+  EXPECT_DOUBLE_EQ(graph.poses[0].translation().x(), 1.5);
+  EXPECT_NEAR(graph.poses[1].linear()(0, 0), -1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(graph.map_T_fixed.translation().y(), 0.25);
+  // Through toIsometry, as a vo/camera_pose: the same bits.
+  Eigen::Isometry3d direct;
+  ASSERT_EQ(conv::toIsometry(msg.poses[1], direct), "");
+  EXPECT_EQ(direct.matrix(), graph.poses[1].matrix());
+
+  const octomap_sink::KeyframePoses before = graph;
+  auto refused = [&](kinect_vo_msgs::KeyframeGraph bad, const std::string& reason) {
+    const std::string why = conv::toKeyframePoses(bad, graph);
+    EXPECT_NE(why.find(reason), std::string::npos) << why;
+    EXPECT_EQ(graph.revision, before.revision) << "untouched on failure";
+    EXPECT_EQ(graph.ids, before.ids);
+  };
+  kinect_vo_msgs::KeyframeGraph bad = msg;
+  bad.stamps.pop_back();
+  refused(bad, "lengths disagree");
+  bad = msg;
+  bad.poses.push_back(pose);
+  refused(bad, "lengths disagree");
+  bad = msg;
+  bad.revision = 4;
+  bad.poses[0].position.z = std::numeric_limits<double>::quiet_NaN();
+  refused(bad, "non-finite");
+  bad = msg;
+  bad.revision = 4;
+  bad.ids = {5, 2};
+  refused(bad, "ascending");
+  bad = msg;
+  bad.revision = 4;
+  bad.correction.orientation.w = 0.0;
+  refused(bad, "correction");
+}

@@ -2,9 +2,11 @@
 // The package's one place between ROS messages and octomap_sink core types. Nothing here keeps
 // state or talks to a master; the nodelet does the wiring.
 
+#include <octomap_sink/keyframe_map.h>
 #include <octomap_sink/occupancy_map.h>
 
 #include <geometry_msgs/Pose.h>
+#include <kinect_vo_msgs/KeyframeGraph.h>
 #include <kinect_vo_msgs/Octomap.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -51,6 +53,12 @@ constexpr double kQuaternionNormTolerance = 0.01;
 /// an empty string on success, else the reason; then `pose` is untouched. Whether the position lies
 /// inside the map is OccupancyMap::checkSensorPose's question.
 std::string toIsometry(const geometry_msgs::Pose& msg, Eigen::Isometry3d& pose);
+
+/// KeyframeGraph message -> the core's KeyframePoses: revision, ids, stamps, every pose and the correction through
+/// toIsometry() (the same conversion, and so the same bits, as a vo/camera_pose and the offline runner's
+/// kinect_vo::throughPoseMessage), then checkKeyframePoses(). Returns an empty string on success, else the reason
+/// (array lengths disagree, a pose toIsometry refuses, ids not strictly ascending, ...); then `graph` is untouched.
+std::string toKeyframePoses(const kinect_vo_msgs::KeyframeGraph& msg, KeyframePoses& graph);
 
 /// Octomap message of the map: binary (occupancy bits only, OccupancyMap::toBinaryBytes()) or
 /// full (log-odds, toFullBytes()), id OccupancyMap::kTreeId, the map's resolution [m]. The

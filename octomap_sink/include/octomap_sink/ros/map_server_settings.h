@@ -7,12 +7,17 @@
 
 #include <ros/node_handle.h>
 
+#include "octomap_sink/keyframe_map.h"
 #include "octomap_sink/map_params.h"
 
 namespace octomap_sink {
 struct MapServerSettings {
   MapParams map;
-  std::string frame_id = "odom";  ///< fixed frame of the poses and the map
+  KeyframeStoreParams keyframes;  ///< keyframes/voxel, keyframes/max_points, keyframes/ring_seconds
+  bool rebuild = true;            ///< rebuild/enabled: rebuild in the background when the keyframe graph's poses move
+  /// Fixed frame of the poses (vo/camera_pose, the keyframe graph's fixed_frame); the map's frame until a keyframe
+  /// graph arrives, then the graph's header.frame_id.
+  std::string frame_id = "odom";
   std::string sensor_frame_id;    ///< frame the clouds must be in; empty: any
   double publish_period = 1.0;    ///< [s] between publications of outdated outputs
   int queue_size = 5;             ///< [-] subscriber and ExactTime queue
