@@ -78,7 +78,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(octomap_sink_ConversionsTest octomap_sink_conversions GTest::gtest_main)
 
   find_package(rostest REQUIRED)
-  foreach(name map_server map_server_lifecycle)
+  foreach(name map_server map_server_lifecycle map_server_keyframes)
     add_rostest(test/ros/${name}.test DEPENDENCIES octomap_sink_nodelets)
   endforeach()
 endif()

@@ -15,6 +15,25 @@
 # projected_map (nav_msgs/OccupancyGrid); map_server/frame_taken (std_msgs/Header, not latched): the stamp of each
 # synchronised pair once inserted, refused or dropped (what a lock-step player waits for). Services:
 # map_server/save_map, map_server/reset, map_server/get_map.
+#
+# The map follows the back-end: vo/keyframe_graph (kinect_vo_msgs/KeyframeGraph; the pose estimator's back-end
+# publishes it when a keyframe is added or its corrected poses change). Every inserted frame's cloud is kept
+# voxel-filtered (keyframes/*) for keyframes/ring_seconds; the clouds of the frames the graph names as keyframes
+# (matched by stamp, whether the graph comes before or after the frame) are kept for good (at most
+# keyframes/max_points x 12 bytes each; the graph names every keyframe, so clouds of keyframes it drops are
+# forgotten). When the graph's revision changes (its poses moved), the map is rebuilt from the keyframe clouds at
+# the corrected poses in a background thread at nice 19, and swapped in whole; frames that went into the map while
+# it was rebuilt are re-inserted from their kept clouds at the new correction, so none is lost. A newer revision
+# cancels a rebuild still running (at most 3 times in a row, then it is let finish). A rebuilt map holds only
+# keyframe clouds, so it also replaces a map loaded from map_file. The first graph's revision is the baseline (no
+# rebuild). A graph whose arrays disagree in length, with a non-finite or non-rotation pose, ids not strictly
+# ascending, no header.frame_id, or a fixed_frame other than frame_id is ignored with a throttled warning.
+# Frames: with a keyframe graph the map, its outputs and save_map's file are in the graph's header.frame_id (the
+# corrected frame, map) and each live frame goes in at the graph's correction (map_T_fixed) x its vo/camera_pose;
+# without one, in frame_id as before. map_server/save_map (and save_on_shutdown) write, once a graph came, the map
+# rebuilt synchronously from the keyframe clouds at the latest graph's poses (deterministic: what
+# kinect_vo_offline --backend on writes for the same frames), not the live map; otherwise the live map.
+# map_server/reset forgets the keyframe clouds and the graph too.
 
 # ---- map (sensor model); checked together, on a bad value all of them fall back to the defaults ----
 resolution: 0.10          # double [m]: edge of a leaf voxel; a map_file's own resolution wins
@@ -29,11 +48,26 @@ discretize: true          # bool: snap end points to voxel centres and cast one 
 downsample: true          # bool: keep one point per map voxel before ray casting
 
 # ---- frames ----
-frame_id: odom            # string: fixed frame (z up, REP-105 odom or map); poses in another frame are skipped; outputs are in it
+frame_id: odom            # string: fixed frame (z up, REP-105 odom or map) of vo/camera_pose and of the keyframe graph's
+                          # fixed_frame; poses in another frame are skipped; outputs are in it until a keyframe graph
+                          # arrives, then in the graph's header.frame_id
 sensor_frame_id: ""       # string: if set, clouds in another frame are skipped; empty: any
 
 # ---- input ----
 queue_size: 5             # int [messages]: subscriber and ExactTime synchroniser queue
+
+# ---- keyframe clouds and the rebuild (checked together, on a bad value all three fall back to the defaults) ----
+keyframes:
+  voxel: 0.05             # double [m], >= 0.001: voxel of the kept clouds, one point (the first) per cube in the camera
+                          # frame; the back-end's backend/cloud_voxel, so kinect_vo_offline --backend on keeps the same
+  max_points: 4000        # int [points], >= 1: points per kept cloud at most, spread over the image (12 bytes each:
+                          # 48 kB, so 10,000 keyframes take ~460 MiB); the back-end's backend/cloud_max_points
+  ring_seconds: 3.0       # double [s], > 0: recent frames' clouds are kept this long by stamp, so a keyframe named
+                          # after its frame went into the map finds its cloud (and one named before waits this long
+                          # for it); 3 s at 30 Hz is ~90 clouds, ~4 MiB at most
+rebuild:
+  enabled: true           # bool: rebuild the map in the background when the keyframe graph's poses move; false: the
+                          # live map stays as inserted (keyframe clouds are still kept and save_map still rebuilds)
 
 # ---- outputs ----
 publish_period: 1.0       # double [s]: outputs are rebuilt at most this often, only while subscribed and when the map changed

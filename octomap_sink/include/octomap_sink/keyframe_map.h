@@ -64,10 +64,10 @@ struct KeyframeStoreParams {
 
 /// One frame as it went into the live map.
 struct RecentFrame {
-  std::uint64_t sequence = 0;  ///< order of insertion into the live map, from 1
-  double stamp = 0.0;          ///< [s]
+  std::uint64_t sequence = 0;                                        ///< order of insertion into the live map, from 1
+  double stamp = 0.0;                                                ///< [s]
   Eigen::Isometry3d fixed_T_camera = Eigen::Isometry3d::Identity();  ///< the pose as received (fixed frame)
-  std::shared_ptr<const std::vector<float>> xyz;                      ///< voxel-filtered, camera frame
+  std::shared_ptr<const std::vector<float>> xyz;                     ///< voxel-filtered, camera frame
 };
 
 /// The keyframe clouds and the recent frames' clouds, and the latest graph. Not thread-safe (MapFollower locks).
@@ -115,7 +115,7 @@ class KeyframeStore {
 
   const KeyframeClouds& keyframes() const { return keyframes_; }
   std::size_t recentFrames() const { return ring_.size(); }
-  std::size_t recentBytes() const;                            ///< heap bytes of the ring's points
+  std::size_t recentBytes() const;  ///< heap bytes of the ring's points
   std::size_t keyframesWaiting() const { return waiting_.size(); }
   std::uint64_t keyframesMissed() const { return missed_; }    ///< named, but their cloud never came
   std::uint64_t heldFramesLost() const { return held_lost_; }  ///< held frames the ring's cap dropped
@@ -176,11 +176,11 @@ class MapFollower {
     std::uint64_t held_frames_lost = 0;   ///< frames a rebuild could not re-insert (ring cap) [-]
     double last_rebuild_ms = 0.0;         ///< wall time of the last completed rebuild, snapshot to swap [ms]
     std::size_t last_rebuild_keyframes = 0;
-    std::uint64_t map_revision = 0;       ///< graph revision the map was last rebuilt at; 0: never
-    std::uint64_t graph_revision = 0;     ///< latest graph's revision
+    std::uint64_t map_revision = 0;    ///< graph revision the map was last rebuilt at; 0: never
+    std::uint64_t graph_revision = 0;  ///< latest graph's revision
     bool have_graph = false;
-    std::string priority;                 ///< "nice 19", or why the rebuild thread could not be lowered
-    std::string last_failure;             ///< what the last failed rebuild threw
+    std::string priority;      ///< "nice 19", or why the rebuild thread could not be lowered
+    std::string last_failure;  ///< what the last failed rebuild threw
   };
 
   /// `map` and `map_mutex` are the caller's and must outlive this object. `on_swapped` is called with the map's

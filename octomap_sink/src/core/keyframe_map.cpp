@@ -455,8 +455,7 @@ bool MapFollower::rebuildOnce() {
 
   std::lock_guard<std::mutex> lock(job_mutex_);
   status_.frames_reinserted += reinserted;
-  status_.last_rebuild_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  status_.last_rebuild_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   status_.last_rebuild_keyframes = snapshot.clouds.size();
   status_.map_revision = snapshot.graph.revision;
   return true;

@@ -171,17 +171,17 @@ void MapServerNodelet::graphCallback(const kinect_vo_msgs::KeyframeGraphConstPtr
   std::string problem;
   KeyframePoses graph;
   if (corrected_frame.empty())
-    problem = "has no header.frame_id (the corrected frame its poses are in)";
+    problem = "it has no header.frame_id (the corrected frame its poses are in)";
   else if (fixed_frame != settings_.frame_id)
-    problem = "corrects fixed_frame '" + withoutControlCharacters(fixed_frame) + "', not frame_id '" +
-              settings_.frame_id + "' (the frame of " + pose_topic_ + ")";
+    problem = "its fixed_frame '" + withoutControlCharacters(fixed_frame) + "' is not frame_id '" + settings_.frame_id +
+              "' (the frame of " + pose_topic_ + ")";
   else
     problem = convert::toKeyframePoses(*msg, graph);
   if (!problem.empty()) {
     ++graphs_refused_;
     // The graph's text comes from a peer; the throttle keys on it, so a flood of different ones stays throttled.
     if (graph_throttle_.shouldReport(problem, std::chrono::steady_clock::now()))
-      NODELET_WARN("keyframe graph of revision %llu %s: ignored (the map and its keyframes are unchanged)",
+      NODELET_WARN("keyframe graph of revision %llu ignored (the map and its keyframes are unchanged): %s",
                    static_cast<unsigned long long>(msg->revision), withoutControlCharacters(problem).c_str());
     return;
   }

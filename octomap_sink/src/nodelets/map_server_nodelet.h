@@ -98,7 +98,7 @@ class MapServerNodelet : public nodelet::Nodelet {
   mutable std::shared_mutex map_mutex_;
   std::unique_ptr<OccupancyMap> map_;
   std::string map_frame_;  // settings_.frame_id, or the corrected frame of the keyframe graph once one came
-  ros::Time last_stamp_;  // stamp of the last inserted cloud; zero: none since start or reset
+  ros::Time last_stamp_;   // stamp of the last inserted cloud; zero: none since start or reset
   // False while the worker loads map_file; the services refuse until then.
   std::atomic<bool> map_ready_{false};
 

@@ -104,11 +104,11 @@ TEST(VoxelFilterCloud, DropsNonFiniteAndNonPositiveDepth) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   const std::vector<float> cloud = {
-      nan, 0.f, 1.f,  0.f, nan, 1.f, 0.f, 0.f, nan,  // NaN anywhere
-      inf, 0.f, 1.f,  0.f, 0.f, inf,                 // infinities
-      0.f, 0.f, 0.f,  1.f, 1.f, -1.f,                // z == 0 (no return), behind the camera
-      1e30f, 0.f, 1.f,                               // finite but beyond the packed key range
-      0.1f, 0.2f, 1.5f,                              // the one good point
+      nan,   0.f,  1.f,  0.f, nan, 1.f,  0.f, 0.f, nan,  // NaN anywhere
+      inf,   0.f,  1.f,  0.f, 0.f, inf,                  // infinities
+      0.f,   0.f,  0.f,  1.f, 1.f, -1.f,                 // z == 0 (no return), behind the camera
+      1e30f, 0.f,  1.f,                                  // finite but beyond the packed key range
+      0.1f,  0.2f, 1.5f,                                 // the one good point
   };
   const std::vector<float> kept = voxelFilterCloud(cloud.data(), cloud.size() / 3, 3, kVoxel, 100);
   EXPECT_EQ(kept, (std::vector<float>{0.1f, 0.2f, 1.5f}));

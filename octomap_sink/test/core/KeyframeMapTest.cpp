@@ -101,7 +101,8 @@ TEST(KeyframePoses, CheckRefusesMalformedGraphs) {
 TEST(KeyframeStore, KeyframeNamedAfterItsFrameFindsItsCloudInTheRing) {
   KeyframeStore store;
   const st::Cloud cloud = wallAhead(cameraAt(0));
-  for (int i = 0; i < 10; ++i) store.addFrame(100.0 + 0.1 * i, cameraAt(0), store.filter(cloud.data(), st::pointCount(cloud), 3));
+  for (int i = 0; i < 10; ++i)
+    store.addFrame(100.0 + 0.1 * i, cameraAt(0), store.filter(cloud.data(), st::pointCount(cloud), 3));
   const KeyframeStore::GraphChange change = store.setGraph(graphOf(0, {4}, {100.4 + 1e-7}, {cameraAt(0)}));
   EXPECT_EQ(change.keyframes_added, 1u);
   EXPECT_EQ(change.keyframes_waiting, 0u);

@@ -142,3 +142,33 @@ def grid_cell(grid, x, y):
     if 0 <= i < info.width and 0 <= j < info.height:
         return grid.data[j * info.width + i]
     return None
+
+
+def occupied_boxes(stream, resolution):
+    """Occupied leaves of an OctoMap binary tree stream as ((x, y, z) centre [m], edge [m]) in the map frame.
+    The root covers keys 0 .. 65535 per axis (key 32768 is the voxel at [0, resolution)); child i of a node takes
+    the upper half in x when bit 0 of i is set, in y for bit 1, in z for bit 2 (OctoMap's computeChildIdx)."""
+    boxes = []
+    if not stream:
+        return boxes
+    position = [0]
+
+    def read_node(origin, size):
+        bits = stream[position[0]] | (stream[position[0] + 1] << 8)
+        position[0] += 2
+        half = size // 2
+        inner = []
+        for child in range(8):
+            code = (bits >> (2 * child)) & 3
+            child_origin = (origin[0] + (child & 1) * half, origin[1] + ((child >> 1) & 1) * half,
+                            origin[2] + ((child >> 2) & 1) * half)
+            if code == 3:
+                inner.append(child_origin)
+            elif code == 2:
+                centre = tuple((k - 32768 + half / 2.0) * resolution for k in child_origin)
+                boxes.append((centre, half * resolution))
+        for child_origin in inner:
+            read_node(child_origin, half)
+
+    read_node((0, 0, 0), 65536)
+    return boxes

@@ -18,11 +18,11 @@ struct MapServerSettings {
   /// Fixed frame of the poses (vo/camera_pose, the keyframe graph's fixed_frame); the map's frame until a keyframe
   /// graph arrives, then the graph's header.frame_id.
   std::string frame_id = "odom";
-  std::string sensor_frame_id;    ///< frame the clouds must be in; empty: any
-  double publish_period = 1.0;    ///< [s] between publications of outdated outputs
-  int queue_size = 5;             ///< [-] subscriber and ExactTime queue
-  double projected_min_z = 0.1;   ///< [m] projected_map's height window
-  double projected_max_z = 2.0;   ///< [m]
+  std::string sensor_frame_id;   ///< frame the clouds must be in; empty: any
+  double publish_period = 1.0;   ///< [s] between publications of outdated outputs
+  int queue_size = 5;            ///< [-] subscriber and ExactTime queue
+  double projected_min_z = 0.1;  ///< [m] projected_map's height window
+  double projected_max_z = 2.0;  ///< [m]
   bool debug_addresses = false;
   std::string map_file;          ///< loaded at start; empty: none ("~/" expanded)
   std::string save_on_shutdown;  ///< .bt or .ot inside output_directory; empty: off
