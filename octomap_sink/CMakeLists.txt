@@ -65,6 +65,11 @@ target_include_directories(octomap_sink_benchmark SYSTEM PRIVATE ${OpenCV_INCLUD
 target_link_libraries(octomap_sink_benchmark octomap_sink_conversions octomap_sink_core ${OpenCV_LIBS}
   ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_LIBRARIES})
 
+# The keyframe clouds: bytes per kept cloud, filtering cost per frame, rebuild time for N keyframes (no PCL, no ROS).
+add_executable(octomap_sink_keyframe_benchmark src/benchmark/keyframe_benchmark.cpp)
+target_include_directories(octomap_sink_keyframe_benchmark SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(octomap_sink_keyframe_benchmark octomap_sink_core ${OpenCV_LIBS})
+
 # ---- tests ----------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   foreach(name MapParams OccupancyMap ProjectedMap CoarserCopy MapIo SafeFiles MapRobustness MapStatistics
@@ -89,7 +94,7 @@ install(TARGETS octomap_sink_core octomap_sink_conversions octomap_sink_nodelets
   LIBRARY DESTINATION ${CATKIN_GLOBAL_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION}
 )
-install(TARGETS octomap_sink_benchmark
+install(TARGETS octomap_sink_benchmark octomap_sink_keyframe_benchmark
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 install(DIRECTORY include/${PROJECT_NAME}/

@@ -20,11 +20,12 @@ namespace octomap_sink {
 /// One point per `voxel` cube (the first one seen) of the finite, z > 0 points of an xyz cloud, at most
 /// `max_points` (spread over the cloud when there are more) [m, -].
 ///
-/// The voxels are the cubes [k voxel, (k + 1) voxel) of the cloud's own (camera) frame. The points kept keep
+/// The voxels are the cubes [k voxel, (k + 1) voxel) of the cloud's own (camera) frame, k = floor(coordinate /
+/// voxel) computed in single precision as OccupancyMap::insertCloud keys its voxels. The points kept keep
 /// their coordinates (not the voxel centre), in the order they came, packed (3 floats each). When more than
 /// `max_points` voxels are occupied, points floor(i n / max_points) for i = 0 .. max_points - 1 of the n
 /// filtered ones are kept, so the cut is spread over the whole image rather than keeping its top rows.
-/// Points more than 2^20 voxels from the camera on an axis (52 km at 0.05 m) are dropped as well.
+/// Points 32768 voxels or more from the camera on an axis (1.6 km at 0.05 m) are dropped as well.
 /// Deterministic: the same cloud gives the same bytes, whatever its stride.
 /// Throws std::invalid_argument for a voxel that is not finite and positive, or a null cloud with count > 0
 /// or a stride below 3.
