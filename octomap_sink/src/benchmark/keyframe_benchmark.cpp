@@ -173,6 +173,7 @@ int main(int argc, char** argv) {
 
   // ---- filtering: bytes per kept cloud and the cost per frame ----
   std::vector<std::vector<float>> kept;
+  std::vector<cv::Mat> depths;              // to insert the full clouds for comparison
   std::vector<Eigen::Isometry3d> relative;  // frame's motion relative to the first frame (identity without poses)
   std::vector<double> bytes, wall_ms, cpu_ms;
   const Eigen::Isometry3d* first_pose = nullptr;
@@ -207,6 +208,7 @@ int main(int argc, char** argv) {
     cpu_ms.push_back(best_cpu);
     bytes.push_back(double(filtered.capacity() * sizeof(float)));
     kept.push_back(std::move(filtered));
+    depths.push_back(depth);
     relative.push_back(motion);
   }
   if (kept.empty()) return 1;
@@ -225,8 +227,8 @@ int main(int argc, char** argv) {
               1e4 * median_bytes / (1024.0 * 1024.0), 1e4 * 12.0 * double(max_points) / (1024.0 * 1024.0));
 
   // ---- rebuilds ----
-  std::printf("%10s %10s %10s %10s %10s %10s %10s %10s %10s\n", "keyframes", "kf_MiB", "rss_MiB", "snap_ms", "wall_ms",
-              "cpu_ms", "ms/kf", "occupied", "map_MiB");
+  std::printf("%10s %10s %10s %10s %10s %10s %10s %10s %10s %10s %12s\n", "keyframes", "kf_MiB", "rss_MiB", "snap_ms",
+              "wall_ms", "cpu_ms", "cpu_ms/kf", "rays/kf", "occupied", "map_MiB", "full_cpu/kf");
   for (const std::size_t n : keyframe_counts) {
     const double rss_before = residentMiB();
     octomap_sink::KeyframeClouds clouds;
@@ -257,10 +259,23 @@ int main(int argc, char** argv) {
         nullptr, &stats);
     const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     const double cpu = threadCpuMs() - cpu_start;
-    std::printf("%10zu %10.1f %10.1f %10.2f %10.0f %10.0f %10.2f %10zu %10.1f\n", n,
-                double(clouds.bytes()) / (1024.0 * 1024.0), rss_after - rss_before, snap_ms, wall, cpu,
-                wall / double(std::max<std::size_t>(1, stats.keyframes_inserted)), map.leafCounts().occupied,
-                double(map.memoryUsage()) / (1024.0 * 1024.0));
+    const double inserted = double(std::max<std::size_t>(1, stats.keyframes_inserted));
+
+    // For scale, under the same load: the full 640x480 clouds of the first (at most 100) keyframes inserted at the
+    // same poses, as the live map took them.
+    const std::size_t compared = std::min<std::size_t>(n, 100);
+    octomap_sink::OccupancyMap full(params);
+    double full_cpu = 0.0;
+    for (std::size_t k = 0; k < compared; ++k) {
+      const std::vector<float> cloud = cloudFromDepth(depths[k % depths.size()]);
+      const double full_start = threadCpuMs();
+      full.insertCloud(cloud.data(), cloud.size() / 3, 3, poses.at(std::int64_t(k)));
+      full_cpu += threadCpuMs() - full_start;
+    }
+    std::printf("%10zu %10.1f %10.1f %10.2f %10.0f %10.0f %10.2f %10.0f %10zu %10.1f %12.2f\n", n,
+                double(clouds.bytes()) / (1024.0 * 1024.0), rss_after - rss_before, snap_ms, wall, cpu, cpu / inserted,
+                double(stats.points_inserted) / inserted, map.leafCounts().occupied,
+                double(map.memoryUsage()) / (1024.0 * 1024.0), full_cpu / double(std::max<std::size_t>(1, compared)));
   }
   return 0;
 }

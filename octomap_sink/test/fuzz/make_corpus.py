@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the committed seed corpora of octomap_sink's fuzz targets (corpus/cloud_to_map, corpus/map_file):
+"""Writes the committed seed corpora of octomap_sink's fuzz targets (corpus/cloud_to_map, corpus/map_file,
+corpus/keyframe_graph):
 small valid inputs and the known bad ones, so a short run starts from every branch of the readers.
 Run from anywhere; it rewrites the two directories."""
 import os
@@ -60,6 +61,30 @@ def clouds():
     write(d, 'empty', cloud_input([]))
 
 
+def graph_input(ids, stamps, poses, revision=8, correction=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)):
+    data = struct.pack('<QBBB', revision, len(ids), len(stamps), len(poses))
+    data += b''.join(struct.pack('<q', i) for i in ids)
+    data += b''.join(struct.pack('<d', t) for t in stamps)
+    data += b''.join(struct.pack('<7d', *p) for p in poses)
+    return data + struct.pack('<7d', *correction)
+
+
+def graphs():
+    d = os.path.join(HERE, 'corpus', 'keyframe_graph')
+    camera = (0.0, 0.0, 0.5) + OPTICAL
+    nan = float('nan')
+    write(d, 'three_keyframes', graph_input([0, 1, 3], [0.0, 1.0, 3.0], [camera] * 3))
+    write(d, 'same_revision', graph_input([0], [0.0], [camera], revision=7))
+    write(d, 'lengths_disagree', graph_input([0, 1], [0.0], [camera] * 2))
+    write(d, 'ids_descending', graph_input([3, 1], [3.0, 1.0], [camera] * 2))
+    write(d, 'nan_pose', graph_input([0, 1], [0.0, 1.0], [camera, (nan,) + camera[1:]]))
+    write(d, 'nan_stamp', graph_input([0, 1], [0.0, nan], [camera] * 2))
+    write(d, 'far_pose', graph_input([0, 2], [0.0, 2.0], [camera, (1e30, 0.0, 0.0) + OPTICAL]))
+    write(d, 'scaled_quaternion', graph_input([2], [2.0], [(0, 0, 0, -1.5, 1.5, -1.5, 1.5)]))
+    write(d, 'waiting_keyframe', graph_input([0, 9], [0.0, 9.5], [camera] * 2))
+    write(d, 'empty', graph_input([], [], []))
+
+
 # A few OctoMap trees written by OctoMap itself (a small C++ program, built here with the system compiler).
 TREE_WRITER = r"""
 #include <octomap/OcTree.h>
@@ -111,4 +136,5 @@ def tree_files():
 
 if __name__ == '__main__':
     clouds()
+    graphs()
     tree_files()
