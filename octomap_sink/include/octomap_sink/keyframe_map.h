@@ -210,8 +210,9 @@ class MapFollower {
   Eigen::Isometry3d toMap(const Eigen::Isometry3d& fixed_T_camera) const;
 
   /// The map from the keyframe clouds at the latest graph's poses, in the calling thread (deterministic: save_map
-  /// and the offline runner's final map). False (and `out` reset) without a graph.
-  bool rebuildNow(OccupancyMap& out, RebuildStats* stats = nullptr) const;
+  /// and the offline runner's final map). False (and `out` reset) without a graph. `revision`: the graph's revision
+  /// it was rebuilt at.
+  bool rebuildNow(OccupancyMap& out, RebuildStats* stats = nullptr, std::uint64_t* revision = nullptr) const;
 
   /// Cancels a rebuild and forgets every cloud and the graph; call it with the map's write lock NOT held.
   void clear();

@@ -315,7 +315,7 @@ Eigen::Isometry3d MapFollower::toMap(const Eigen::Isometry3d& fixed_T_camera) co
   return store_.hasGraph() ? store_.correction() * fixed_T_camera : fixed_T_camera;
 }
 
-bool MapFollower::rebuildNow(OccupancyMap& out, RebuildStats* stats) const {
+bool MapFollower::rebuildNow(OccupancyMap& out, RebuildStats* stats, std::uint64_t* revision) const {
   KeyframeStore::Snapshot snapshot;
   {
     std::lock_guard<std::mutex> lock(store_mutex_);
@@ -325,6 +325,7 @@ bool MapFollower::rebuildNow(OccupancyMap& out, RebuildStats* stats) const {
     }
     snapshot = store_.snapshot();
   }
+  if (revision != nullptr) *revision = snapshot.graph.revision;
   return rebuildFromSnapshot(snapshot, out, nullptr, stats);
 }
 

@@ -28,11 +28,12 @@ std::string MapServerNodelet::saveCurrentMap(const std::string& path, std::strin
     }
     OccupancyMap rebuilt(params);
     RebuildStats stats;
-    follower_->rebuildNow(rebuilt, &stats);
+    std::uint64_t revision = 0;
+    follower_->rebuildNow(rebuilt, &stats, &revision);
     const LeafCounts counts = rebuilt.leafCounts();
     what = std::to_string(counts.occupied) + " occupied leaves, rebuilt from " +
            std::to_string(stats.keyframes_inserted) + " keyframe clouds at the keyframe graph's revision " +
-           std::to_string(follower_->status().graph_revision);
+           std::to_string(revision);
     return saveTo(rebuilt, path);
   }
   std::shared_lock<std::shared_mutex> read(map_mutex_);
