@@ -169,9 +169,11 @@ class MapServerKeyframesTest(unittest.TestCase):
         wrong_frame = self.graph(1, [0, 3, 6], (0.0, 1.5, 0.0))
         wrong_frame.fixed_frame = 'base_footprint'
         self.assertTrue(good.poses)
-        # Ten of one kind at once: one warning (the throttle repeats the same problem only every 5 s).
+        # Ten of one kind within a fraction of a second: one warning (the throttle repeats the same problem only
+        # every 5 s). A little apart, so the map server's subscriber queue of 2 drops none of them.
         for _ in range(10):
             self.graph_pub.publish(lengths)
+            time.sleep(0.03)
         self.wait_for_diagnostic('keyframe graphs refused (bad input)', 10)
         # Each other kind once, more than a second apart: each gets its warning.
         refused = 10
