@@ -63,6 +63,9 @@ target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIE
 # CPU time of a pose-graph optimisation against graph size (synthetic circuits; prints a table).
 add_executable(kinect_vo_pose_graph_bench src/tools/kinect_vo_pose_graph_bench.cpp)
 target_link_libraries(kinect_vo_pose_graph_bench kinect_vo_backend)
+# Whether local bundle adjustment pays: sliding windows over the VO's keyframes of real sequences (prints tables).
+add_executable(kinect_vo_bundle_bench src/tools/kinect_vo_bundle_bench.cpp)
+target_link_libraries(kinect_vo_bundle_bench kinect_vo_backend)
 
 # The loop detector's vocabulary from TUM-format directories, and its recall, precision and query time.
 add_executable(kinect_vo_train_vocabulary src/tools/kinect_vo_train_vocabulary.cpp)
