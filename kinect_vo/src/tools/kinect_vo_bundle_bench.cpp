@@ -20,7 +20,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -31,6 +33,7 @@
 #include "kinect_vo/feature_frontend.h"
 #include "kinect_vo/landmark_map.h"
 #include "kinect_vo/local_bundle_adjuster.h"
+#include "kinect_vo/matching.h"
 #include "kinect_vo/tracker.h"
 #include "kinect_vo/tum_dataset.h"
 #include "kinect_vo/vo_config.h"
@@ -48,7 +51,12 @@ const char* const kUsage =
     "  --iterations N         Levenberg-Marquardt iterations per adjustment (default 10)\n"
     "  --min-observations N   keyframes a landmark needs to take part (default 2)\n"
     "  --max-frames N         only the first N frames\n"
-    "  --out DIR              also write DIR/<sequence>_keyframes_{vo,ba<N>}.txt (TUM format)\n";
+    "  --out DIR              also write DIR/<sequence>_keyframes_{vo,ba<N>}.txt (TUM format)\n"
+    "  --no-match             landmarks only as the VO's ids say (no guided matching of each new keyframe against\n"
+    "                         the window's landmarks)\n"
+    "  --match-radius PX      guided matching radius (default 8)\n"
+    "  --match-distance BITS  guided matching Hamming distance (default: the configuration's)\n"
+    "  --verbose              one line per adjustment on stderr\n";
 
 double threadCpuMs() {
   timespec t{};
@@ -114,6 +122,7 @@ struct Keyframe {
   Eigen::Isometry3d fixed_T_world = Eigen::Isometry3d::Identity();  // the segment's anchor
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();  // the VO's pose
   std::vector<KeyframeObservation> observations;
+  cv::Mat descriptors;  // one row per observation
 };
 
 // Every frame with a finite pose, and the keyframe it hangs from (-1 before the first).
@@ -138,8 +147,12 @@ struct Options {
   int fixed = 1;
   double keyframe_distance = 0.20, keyframe_angle_deg = 15.0;
   int iterations = 10, min_observations = 2;
+  bool match = true;           // guided matching of each new keyframe against the window's landmarks
+  double match_radius = 8.0;   // [px]
+  int match_distance = -1;     // [bits]; < 0: the configuration's matching distance
   long max_frames = -1;
   std::string out_dir;
+  bool verbose = false;
   std::vector<std::string> datasets;
 };
 
@@ -224,6 +237,21 @@ std::string runVo(const std::string& dir, const Options& opt, VoRun& run) {
           o.pixel_sigma = config.refine.pixel_sigma * std::pow(orb_scale, std::max(0, set.keypoints[f].octave));
           k.observations.push_back(o);
         }
+        k.descriptors = set.descriptors.rowRange(0, static_cast<int>(set.points.size())).clone();
+        if (opt.verbose) {
+          int fresh = 0, shared_previous = 0;
+          for (int id : pose.landmark_ids) fresh += map.landmarks()[id].observations == 1;
+          if (!run.keyframes.empty()) {
+            std::vector<std::int64_t> previous;
+            for (const KeyframeObservation& o : run.keyframes.back().observations) previous.push_back(o.landmark_key);
+            std::sort(previous.begin(), previous.end());
+            for (const KeyframeObservation& o : k.observations)
+              shared_previous += std::binary_search(previous.begin(), previous.end(), o.landmark_key);
+          }
+          std::fprintf(stderr, "frame %zu keyframe %zu: %zu features, %d new landmarks, %d inliers, %d shared with the "
+                       "previous keyframe\n", i, run.keyframes.size(), pose.landmark_ids.size(), fresh,
+                       tracked.result.inliers, shared_previous);
+        }
         run.keyframes.push_back(std::move(k));
         current_keyframe = static_cast<int>(run.keyframes.size()) - 1;
       }
@@ -238,7 +266,7 @@ struct BaRun {
   int window = 0;
   std::vector<Eigen::Isometry3d> world_T_keyframe;  // after each keyframe's last window
   std::vector<double> cpu_ms;
-  std::vector<double> landmarks, observations, iterations;
+  std::vector<double> landmarks, observations, iterations, associate_ms, matched;
   int refused = 0;
   std::string first_refusal;
 };
@@ -250,6 +278,8 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
   BaRun out;
   out.window = window;
   std::map<std::int64_t, Eigen::Vector3d> landmarks;
+  std::map<std::int64_t, std::int64_t> alias;               // VO landmark -> the window landmark it was matched to
+  std::vector<std::vector<std::int64_t>> keys(run.keyframes.size());  // per keyframe observation: its landmark
   kinect_vo::BundleParams params;
   params.depth_sigma_at_1m = opt.config.refine.depth_sigma_at_1m;
   params.huber = opt.config.refine.huber;
@@ -261,6 +291,7 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
     if (n > 0 && k.segment != run.keyframes[n - 1].segment) {
       segment_start = n;
       landmarks.clear();
+      alias.clear();
     }
     if (n == segment_start) {
       out.world_T_keyframe.push_back(k.world_T_camera);
@@ -269,29 +300,93 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
       out.world_T_keyframe.push_back(out.world_T_keyframe[n - 1] * previous.world_T_camera.inverse() *
                                      k.world_T_camera);
     }
-    for (const KeyframeObservation& o : k.observations) {
-      if (landmarks.count(o.landmark_key)) continue;
-      const Eigen::Vector3d camera((o.pixel.x() - run.camera.cx) / run.camera.fx * o.depth,
-                                   (o.pixel.y() - run.camera.cy) / run.camera.fy * o.depth, o.depth);
-      landmarks[o.landmark_key] = out.world_T_keyframe[n] * camera;
-    }
     const std::size_t first = std::max<std::size_t>(segment_start, n + 1 >= static_cast<std::size_t>(window)
                                                                         ? n + 1 - static_cast<std::size_t>(window)
                                                                         : 0);
+    // Which landmark each observation is: the VO's (through what earlier matching merged it into) ...
+    const double associate_start = threadCpuMs();
+    std::vector<std::int64_t>& keys_n = keys[n];
+    keys_n.clear();
+    std::set<std::int64_t> seen_here;
+    for (const KeyframeObservation& o : k.observations) {
+      auto a = alias.find(o.landmark_key);
+      keys_n.push_back(a == alias.end() ? o.landmark_key : a->second);
+      seen_here.insert(keys_n.back());
+    }
+    // ... or, for a feature the VO made a new landmark of, a landmark of the window it matches by descriptor near
+    // where that landmark projects (the VO's ids fragment: each frame makes new landmarks of what it did not
+    // match as an inlier, so the same corner is several landmarks a few keyframes apart).
+    int matched = 0;
+    if (opt.match && n > first) {
+      std::map<std::int64_t, std::pair<std::size_t, int>> latest;  // window landmark -> (keyframe, row)
+      for (std::size_t w = first; w < n; ++w)
+        for (std::size_t r = 0; r < keys[w].size(); ++r)
+          if (!seen_here.count(keys[w][r])) latest[keys[w][r]] = {w, static_cast<int>(r)};
+      std::vector<int> query_rows;
+      std::vector<Eigen::Vector2f> query_pixels;
+      for (std::size_t r = 0; r < keys_n.size(); ++r)
+        if (!landmarks.count(keys_n[r])) {
+          query_rows.push_back(static_cast<int>(r));
+          query_pixels.push_back(k.observations[r].pixel.cast<float>());
+        }
+      if (!query_rows.empty() && !latest.empty()) {
+        cv::Mat query(static_cast<int>(query_rows.size()), k.descriptors.cols, k.descriptors.type());
+        for (std::size_t q = 0; q < query_rows.size(); ++q) k.descriptors.row(query_rows[q]).copyTo(query.row(static_cast<int>(q)));
+        cv::Mat train(static_cast<int>(latest.size()), k.descriptors.cols, k.descriptors.type());
+        std::vector<Eigen::Vector2f> projected;
+        std::vector<std::int64_t> train_keys;
+        std::vector<double> predicted_depth;
+        const Eigen::Isometry3d camera_T_world = out.world_T_keyframe[n].inverse();
+        for (const auto& entry : latest) {
+          run.keyframes[entry.second.first].descriptors.row(entry.second.second).copyTo(train.row(static_cast<int>(train_keys.size())));
+          train_keys.push_back(entry.first);
+          const Eigen::Vector3d p = camera_T_world * landmarks[entry.first];
+          predicted_depth.push_back(p.z());
+          const float nan = std::numeric_limits<float>::quiet_NaN();
+          projected.push_back(p.z() > 0.1 ? Eigen::Vector2f(static_cast<float>(run.camera.fx * p.x() / p.z() + run.camera.cx),
+                                                            static_cast<float>(run.camera.fy * p.y() / p.z() + run.camera.cy))
+                                          : Eigen::Vector2f(nan, nan));
+        }
+        std::vector<kinect_vo::DescriptorMatch> matches;
+        const int max_distance = opt.match_distance >= 0 ? opt.match_distance : opt.config.effectiveMaxDistance();
+        kinect_vo::matchDescriptorsGuided(query, query_pixels, train, projected, opt.match_radius, max_distance, matches);
+        for (const kinect_vo::DescriptorMatch& m : matches) {
+          const int row = query_rows[m.query];
+          const double depth = k.observations[row].depth;
+          // The depth must agree too (3 sigma of the Kinect's noise and 2 cm for the pose's own error).
+          if (std::abs(predicted_depth[m.train] - depth) > 3.0 * opt.config.refine.depth_sigma_at_1m * depth * depth + 0.02)
+            continue;
+          alias[k.observations[row].landmark_key] = train_keys[m.train];
+          keys_n[row] = train_keys[m.train];
+          ++matched;
+        }
+      }
+    }
+    for (std::size_t r = 0; r < keys_n.size(); ++r) {
+      if (landmarks.count(keys_n[r])) continue;
+      const KeyframeObservation& o = k.observations[r];
+      const Eigen::Vector3d camera((o.pixel.x() - run.camera.cx) / run.camera.fx * o.depth,
+                                   (o.pixel.y() - run.camera.cy) / run.camera.fy * o.depth, o.depth);
+      landmarks[keys_n[r]] = out.world_T_keyframe[n] * camera;
+    }
+    const double associate_ms = threadCpuMs() - associate_start;
     if (n + 1 - first < 2) continue;
+    if (opt.verbose) std::fprintf(stderr, "keyframe %zu: %d observations matched to the window's landmarks\n", n, matched);
     kinect_vo::BundleProblem problem;
     problem.camera = run.camera;
     std::map<std::int64_t, int> index;
-    std::vector<std::int64_t> keys;
+    std::vector<std::int64_t> problem_keys;
     for (std::size_t w = first; w <= n; ++w) {
       problem.world_T_keyframe.push_back(out.world_T_keyframe[w]);
       problem.fixed.push_back(w - first < static_cast<std::size_t>(std::max(1, opt.fixed)));
-      for (const KeyframeObservation& o : run.keyframes[w].observations) {
-        auto it = index.find(o.landmark_key);
+      for (std::size_t r = 0; r < run.keyframes[w].observations.size(); ++r) {
+        const KeyframeObservation& o = run.keyframes[w].observations[r];
+        const std::int64_t landmark_key = keys[w][r];
+        auto it = index.find(landmark_key);
         if (it == index.end()) {
-          it = index.emplace(o.landmark_key, static_cast<int>(keys.size())).first;
-          keys.push_back(o.landmark_key);
-          problem.landmarks.push_back(landmarks[o.landmark_key]);
+          it = index.emplace(landmark_key, static_cast<int>(problem_keys.size())).first;
+          problem_keys.push_back(landmark_key);
+          problem.landmarks.push_back(landmarks[landmark_key]);
         }
         kinect_vo::BundleObservation b;
         b.keyframe = static_cast<int>(w - first);
@@ -305,16 +400,24 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
     const double cpu_start = threadCpuMs();
     const kinect_vo::BundleReport report = kinect_vo::adjustBundle(problem, params);
     const double cpu = threadCpuMs() - cpu_start;
+    if (opt.verbose)
+      std::fprintf(stderr, "keyframe %zu window %zu..%zu: %s cost/obs %.2f -> %.2f landmarks %zu obs %zu\n", n, first,
+                   n, report.usable ? "ok" : report.message.c_str(),
+                   report.initial_cost / std::max<std::size_t>(1, report.observations_used),
+                   report.final_cost / std::max<std::size_t>(1, report.observations_used), report.landmarks_used,
+                   report.observations_used);
     if (!report.usable) {
       if (out.refused++ == 0) out.first_refusal = report.message;
       continue;
     }
     out.cpu_ms.push_back(cpu);
+    out.associate_ms.push_back(associate_ms);
+    out.matched.push_back(matched);
     out.landmarks.push_back(static_cast<double>(report.landmarks_used));
     out.observations.push_back(static_cast<double>(report.observations_used));
     out.iterations.push_back(report.iterations);
     for (std::size_t w = first; w <= n; ++w) out.world_T_keyframe[w] = problem.world_T_keyframe[w - first];
-    for (std::size_t l = 0; l < keys.size(); ++l) landmarks[keys[l]] = problem.landmarks[l];
+    for (std::size_t l = 0; l < problem_keys.size(); ++l) landmarks[problem_keys[l]] = problem.landmarks[l];
   }
   return out;
 }
@@ -460,6 +563,14 @@ int main(int argc, char** argv) {
       opt.max_frames = std::atol(value().c_str());
     } else if (arg == "--out") {
       opt.out_dir = value();
+    } else if (arg == "--no-match") {
+      opt.match = false;
+    } else if (arg == "--match-radius") {
+      opt.match_radius = std::atof(value().c_str());
+    } else if (arg == "--match-distance") {
+      opt.match_distance = std::atoi(value().c_str());
+    } else if (arg == "--verbose") {
+      opt.verbose = true;
     } else if (arg == "-h" || arg == "--help") {
       std::cout << kUsage;
       return 0;
@@ -517,8 +628,9 @@ int main(int argc, char** argv) {
     std::printf(
         "| window | keyframe ATE [m] | keyframe RPE [m] | keyframe RPE [deg] | frame ATE [m] | frame RPE [m/s] | "
         "frame RPE [deg/s] | BA runs (refused) | CPU per BA median / p90 / max [ms] | landmarks / observations "
-        "(median) | iterations (median) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
-    std::printf("| VO alone | %.4f | %.4f | %.3f | %.4f | %.4f | %.3f | - | - | - | - |\n", raw_k.ate, raw_k.rpe_t,
+        "(median) | iterations (median) | matched per keyframe (median) | association CPU median / p90 [ms] |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("| VO alone | %.4f | %.4f | %.3f | %.4f | %.4f | %.3f | - | - | - | - | - | - |\n", raw_k.ate, raw_k.rpe_t,
                 raw_k.rpe_r, raw_f.ate, raw_f.rpe_t, raw_f.rpe_r);
     if (!opt.out_dir.empty()) writeTum(opt.out_dir + "/" + run.name + "_keyframes_vo.txt", keyframe_stamps, raw_keyframes);
     for (int window : opt.windows) {
@@ -528,13 +640,15 @@ int main(int argc, char** argv) {
       const Metrics f = evaluate(frame_stamps, framesCorrected(run, keyframes), gt, true);
       std::printf(
           "| %d | %.4f%s | %.4f%s | %.3f%s | %.4f%s | %.4f%s | %.3f%s | %zu (%d) | %.1f / %.1f / %.1f | %.0f / %.0f | "
-          "%.0f |\n",
+          "%.0f | %.0f | %.1f / %.1f |\n",
           window, k.ate, percent(k.ate, raw_k.ate).c_str(), k.rpe_t, percent(k.rpe_t, raw_k.rpe_t).c_str(), k.rpe_r,
           percent(k.rpe_r, raw_k.rpe_r).c_str(), f.ate, percent(f.ate, raw_f.ate).c_str(), f.rpe_t,
           percent(f.rpe_t, raw_f.rpe_t).c_str(), f.rpe_r, percent(f.rpe_r, raw_f.rpe_r).c_str(), ba.cpu_ms.size(),
           ba.refused, kinect_vo::percentile(ba.cpu_ms, 50), kinect_vo::percentile(ba.cpu_ms, 90),
           kinect_vo::percentile(ba.cpu_ms, 100), kinect_vo::percentile(ba.landmarks, 50),
-          kinect_vo::percentile(ba.observations, 50), kinect_vo::percentile(ba.iterations, 50));
+          kinect_vo::percentile(ba.observations, 50), kinect_vo::percentile(ba.iterations, 50),
+          kinect_vo::percentile(ba.matched, 50), kinect_vo::percentile(ba.associate_ms, 50),
+          kinect_vo::percentile(ba.associate_ms, 90));
       if (ba.refused > 0) std::fprintf(stderr, "window %d: first refusal: %s\n", window, ba.first_refusal.c_str());
       if (!opt.out_dir.empty())
         writeTum(opt.out_dir + "/" + run.name + "_keyframes_ba" + std::to_string(window) + ".txt", keyframe_stamps,
