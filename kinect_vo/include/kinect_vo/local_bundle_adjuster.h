@@ -20,12 +20,22 @@ struct BundleObservation {
   double pixel_sigma = 1.0;                         ///< [px]
 };
 
+/// Optional: what the VO measured of the motion between two keyframes (all the frames between them, which the
+/// keyframes' own landmarks do not hold), as a soft constraint beside the landmarks.
+struct BundlePosePrior {
+  int from = -1, to = -1;                                          ///< indices into world_T_keyframe
+  Eigen::Isometry3d from_T_to = Eigen::Isometry3d::Identity();     ///< [m]
+  double sigma_translation = 0.01;                                 ///< [m] per axis
+  double sigma_rotation = 0.01;                                    ///< [rad] per axis
+};
+
 struct BundleProblem {
   CameraModel camera;
   std::vector<Eigen::Isometry3d> world_T_keyframe;  ///< camera optical frames [m]; changed in place
   std::vector<bool> fixed;                          ///< per keyframe: held (the gauge); at least one
   std::vector<Eigen::Vector3d> landmarks;           ///< world positions [m]; changed in place
   std::vector<BundleObservation> observations;
+  std::vector<BundlePosePrior> priors;  ///< may be empty (landmarks only)
 };
 
 struct BundleParams {

@@ -61,7 +61,46 @@ class ReprojectionDepthError {
   double fx_, fy_, cx_, cy_, u_, v_, depth_, pixel_sigma_, depth_sigma_;
 };
 
+// The relative pose of keyframe b seen from a against a prior on it, in sigmas: [a_T_b.t - m.t ; 2 vec(m.q^-1 a_T_b.q)]
+// (the pose graph's edge error with a diagonal information).
+class RelativePosePrior {
+ public:
+  explicit RelativePosePrior(const BundlePosePrior& prior)
+      : t_(prior.from_T_to.translation()),
+        q_(Eigen::Quaterniond(prior.from_T_to.linear()).normalized()),
+        inverse_sigma_t_(1.0 / prior.sigma_translation),
+        inverse_sigma_r_(1.0 / prior.sigma_rotation) {}
+
+  template <typename T>
+  bool operator()(const T* t_a, const T* q_a, const T* t_b, const T* q_b, T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> pa(t_a), pb(t_b);
+    const Eigen::Map<const Eigen::Quaternion<T>> qa(q_a), qb(q_b);
+    const Eigen::Quaternion<T> qa_inverse = qa.conjugate();
+    Eigen::Quaternion<T> dq = q_.template cast<T>().conjugate() * (qa_inverse * qb);
+    if (dq.w() < T(0)) dq.coeffs() = -dq.coeffs();
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
+    r.template head<3>() = (qa_inverse * (pb - pa) - t_.template cast<T>()) * T(inverse_sigma_t_);
+    r.template tail<3>() = T(2.0) * dq.vec() * T(inverse_sigma_r_);
+    return true;
+  }
+
+  static ceres::CostFunction* create(const BundlePosePrior& prior) {
+    return new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 3, 4, 3, 4>(new RelativePosePrior(prior));
+  }
+
+ private:
+  Eigen::Vector3d t_;
+  Eigen::Quaterniond q_;
+  double inverse_sigma_t_, inverse_sigma_r_;
+};
+
 bool finite(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite(); }
+
+bool usablePrior(const BundlePosePrior& prior, int keyframes) {
+  return prior.from >= 0 && prior.to >= 0 && prior.from < keyframes && prior.to < keyframes && prior.from != prior.to &&
+         prior.from_T_to.matrix().allFinite() && prior.sigma_translation > 0.0 && prior.sigma_rotation > 0.0 &&
+         std::isfinite(prior.sigma_translation) && std::isfinite(prior.sigma_rotation);
+}
 
 // The observation's camera-frame point under the problem's current values (false when it cannot be projected).
 bool inFront(const BundleProblem& problem, const BundleObservation& o) {
@@ -157,6 +196,14 @@ BundleReport adjustBundle(BundleProblem& problem, const BundleParams& params) {
     // it (with its landmarks) could float as a whole. Free keyframes that are not are held where they are.
     Components components(static_cast<std::size_t>(keyframes + landmarks));
     for (const BundleObservation* o : used) components.join(o->keyframe, keyframes + o->landmark);
+    std::vector<const BundlePosePrior*> priors;
+    for (const BundlePosePrior& prior : problem.priors)
+      if (usablePrior(prior, keyframes)) {
+        priors.push_back(&prior);
+        components.join(prior.from, prior.to);
+      }
+    std::vector<bool> has_prior(keyframes, false);
+    for (const BundlePosePrior* prior : priors) has_prior[prior->from] = has_prior[prior->to] = true;
     std::vector<bool> anchored(keyframes + landmarks, false);
     for (int k = 0; k < keyframes; ++k)
       if (problem.fixed[k]) anchored[components.find(k)] = true;
@@ -165,8 +212,8 @@ BundleReport adjustBundle(BundleProblem& problem, const BundleParams& params) {
     std::vector<bool> adjustable(keyframes, false);
     int adjustable_count = 0, held_unanchored = 0, held_weak = 0;
     for (int k = 0; k < keyframes; ++k) {
-      if (problem.fixed[k] || free_observations[k] == 0) continue;
-      if (free_observations[k] < kMinObservationsPerKeyframe) {
+      if (problem.fixed[k] || (free_observations[k] == 0 && !has_prior[k])) continue;
+      if (free_observations[k] < kMinObservationsPerKeyframe && !has_prior[k]) {
         ++held_weak;
       } else if (anchored[components.find(k)]) {
         adjustable[k] = true;
@@ -209,6 +256,12 @@ BundleReport adjustBundle(BundleProblem& problem, const BundleParams& params) {
                                      t[o->keyframe].data(), q[o->keyframe].data(), point[o->landmark].data());
       landmark_used[o->landmark] = true;
     }
+    // A prior between two held keyframes would only add a constant.
+    for (const BundlePosePrior* prior : priors)
+      if ((adjustable[prior->from] || adjustable[prior->to]) && anchored[components.find(prior->from)]) {
+        ceres_problem.AddResidualBlock(RelativePosePrior::create(*prior), nullptr, t[prior->from].data(),
+                                       q[prior->from].data(), t[prior->to].data(), q[prior->to].data());
+      }
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     for (int k = 0; k < keyframes; ++k) {
       if (!ceres_problem.HasParameterBlock(t[k].data())) continue;

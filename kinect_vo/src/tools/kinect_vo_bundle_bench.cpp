@@ -56,6 +56,8 @@ const char* const kUsage =
     "                         the window's landmarks)\n"
     "  --match-radius PX      guided matching radius (default 8)\n"
     "  --match-distance BITS  guided matching Hamming distance (default: the configuration's)\n"
+    "  --prior M,DEG          also the VO's motion between consecutive keyframes as a prior of these sigmas\n"
+    "  --depth-sigma-factor F the adjustment's depth sigma is F times the VO's (default 1)\n"
     "  --verbose              one line per adjustment on stderr\n";
 
 double threadCpuMs() {
@@ -150,6 +152,8 @@ struct Options {
   bool match = true;           // guided matching of each new keyframe against the window's landmarks
   double match_radius = 8.0;   // [px]
   int match_distance = -1;     // [bits]; < 0: the configuration's matching distance
+  double prior_sigma_t = 0.0, prior_sigma_r_deg = 0.0;  // VO priors between consecutive keyframes (0: none)
+  double depth_sigma_factor = 1.0;                       // the adjustment's depth sigma against the VO's
   long max_frames = -1;
   std::string out_dir;
   bool verbose = false;
@@ -281,7 +285,7 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
   std::map<std::int64_t, std::int64_t> alias;               // VO landmark -> the window landmark it was matched to
   std::vector<std::vector<std::int64_t>> keys(run.keyframes.size());  // per keyframe observation: its landmark
   kinect_vo::BundleParams params;
-  params.depth_sigma_at_1m = opt.config.refine.depth_sigma_at_1m;
+  params.depth_sigma_at_1m = opt.config.refine.depth_sigma_at_1m * opt.depth_sigma_factor;
   params.huber = opt.config.refine.huber;
   params.max_iterations = opt.iterations;
   params.min_observations = opt.min_observations;
@@ -397,6 +401,16 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
         problem.observations.push_back(b);
       }
     }
+    if (opt.prior_sigma_t > 0.0 && opt.prior_sigma_r_deg > 0.0)
+      for (std::size_t w = first + 1; w <= n; ++w) {
+        kinect_vo::BundlePosePrior prior;
+        prior.from = static_cast<int>(w - 1 - first);
+        prior.to = static_cast<int>(w - first);
+        prior.from_T_to = run.keyframes[w - 1].world_T_camera.inverse() * run.keyframes[w].world_T_camera;
+        prior.sigma_translation = opt.prior_sigma_t;
+        prior.sigma_rotation = opt.prior_sigma_r_deg * M_PI / 180.0;
+        problem.priors.push_back(prior);
+      }
     const double cpu_start = threadCpuMs();
     const kinect_vo::BundleReport report = kinect_vo::adjustBundle(problem, params);
     const double cpu = threadCpuMs() - cpu_start;
@@ -569,6 +583,14 @@ int main(int argc, char** argv) {
       opt.match_radius = std::atof(value().c_str());
     } else if (arg == "--match-distance") {
       opt.match_distance = std::atoi(value().c_str());
+    } else if (arg == "--prior") {
+      const std::string text = value();
+      if (std::sscanf(text.c_str(), "%lf,%lf", &opt.prior_sigma_t, &opt.prior_sigma_r_deg) != 2) {
+        std::cerr << kUsage;
+        return 2;
+      }
+    } else if (arg == "--depth-sigma-factor") {
+      opt.depth_sigma_factor = std::atof(value().c_str());
     } else if (arg == "--verbose") {
       opt.verbose = true;
     } else if (arg == "-h" || arg == "--help") {
@@ -621,7 +643,7 @@ int main(int argc, char** argv) {
     for (const Keyframe& k : run.keyframes) observations += k.observations.size();
 
     std::printf("\n### %s: %zu frames, %zu keyframes (%.2f m / %.0f deg), %.0f features per keyframe, %d fixed, "
-                "VO %.1f ms CPU per frame\n\n",
+                "guided matching %s, VO priors %.3f m / %.2f deg, depth sigma x%.1f, VO %.1f ms CPU per frame\n\n",
                 run.name.c_str(), run.frames_total, run.keyframes.size(), opt.keyframe_distance,
                 opt.keyframe_angle_deg, run.keyframes.empty() ? 0.0 : observations / run.keyframes.size(), opt.fixed,
                 run.vo_cpu_ms_per_frame);

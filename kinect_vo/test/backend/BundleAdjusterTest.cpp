@@ -263,6 +263,39 @@ TEST(BundleAdjuster, FreeKeyframeNotTiedToAFixedOneIsHeld) {
   EXPECT_NE(report.message.find("not tied to a fixed one"), std::string::npos) << report.message;
 }
 
+TEST(BundleAdjuster, PosePriorsPlaceAKeyframeTheLandmarksCannot) {
+  Scene s = makeScene(10, 5, 150, 1);
+  // The last keyframe loses every landmark: held without a prior, placed by its prior (the true motion from
+  // keyframe 3, tight) with one.
+  const int last = 4;
+  std::vector<BundleObservation> kept;
+  for (const BundleObservation& o : s.problem.observations)
+    if (o.keyframe != last) kept.push_back(o);
+  s.problem.observations = kept;
+  s.problem.world_T_keyframe[last] =
+      perturbed(s.truth[last], Eigen::Vector3d(-0.06, 0.04, 0.05), Eigen::Vector3d(0.02, 0.03, -0.04));
+  const Eigen::Isometry3d start = s.problem.world_T_keyframe[last];
+  Scene without = s;
+  ASSERT_TRUE(adjustBundle(without.problem).usable);
+  EXPECT_TRUE(without.problem.world_T_keyframe[last].isApprox(start, 0.0));
+
+  BundlePosePrior prior;
+  prior.from = 3;
+  prior.to = last;
+  prior.from_T_to = s.truth[3].inverse() * s.truth[last];
+  prior.sigma_translation = 1e-4;
+  prior.sigma_rotation = 1e-4;
+  s.problem.priors.push_back(prior);
+  BundlePosePrior broken = prior;  // a prior to a keyframe that is not there is skipped
+  broken.to = 17;
+  s.problem.priors.push_back(broken);
+  const BundleReport report = adjustBundle(s.problem);
+  ASSERT_TRUE(report.usable) << report.message;
+  EXPECT_GT(translationError(start, s.truth[last]), 0.05);
+  EXPECT_LT(translationError(s.problem.world_T_keyframe[last], s.truth[last]), 0.01);
+  EXPECT_LT(rotationErrorDeg(s.problem.world_T_keyframe[last], s.truth[last]), 0.25);
+}
+
 void expectRefusedAndUnchanged(BundleProblem problem, const BundleParams& params, const char* what) {
   const BundleProblem before = problem;
   const BundleReport report = adjustBundle(problem, params);
