@@ -58,6 +58,8 @@ const char* const kUsage =
     "  --match-distance BITS  guided matching Hamming distance (default: the configuration's)\n"
     "  --prior M,DEG          also the VO's motion between consecutive keyframes as a prior of these sigmas\n"
     "  --depth-sigma-factor F the adjustment's depth sigma is F times the VO's (default 1)\n"
+    "  --from-truth           a diagnosis: the keyframes start at the ground truth (aligned to the VO) instead of the\n"
+    "                         VO's poses; the adjustment then shows where the measurements alone pull them\n"
     "  --verbose              one line per adjustment on stderr\n";
 
 double threadCpuMs() {
@@ -154,6 +156,7 @@ struct Options {
   int match_distance = -1;     // [bits]; < 0: the configuration's matching distance
   double prior_sigma_t = 0.0, prior_sigma_r_deg = 0.0;  // VO priors between consecutive keyframes (0: none)
   double depth_sigma_factor = 1.0;                       // the adjustment's depth sigma against the VO's
+  bool from_truth = false;  // keyframe poses replaced by the (aligned) ground truth: where the measurements pull
   long max_frames = -1;
   std::string out_dir;
   bool verbose = false;
@@ -525,7 +528,7 @@ void writeTum(const std::string& path, const std::vector<double>& stamps, const 
 }
 
 std::string percent(double after, double before) {
-  if (!(before > 0)) return "";
+  if (!(before > 1e-9)) return "";  // --from-truth: the keyframes' own error is zero
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), " (%+.1f %%)", 100.0 * (after - before) / before);
   return buffer;
@@ -591,6 +594,8 @@ int main(int argc, char** argv) {
       }
     } else if (arg == "--depth-sigma-factor") {
       opt.depth_sigma_factor = std::atof(value().c_str());
+    } else if (arg == "--from-truth") {
+      opt.from_truth = true;
     } else if (arg == "--verbose") {
       opt.verbose = true;
     } else if (arg == "-h" || arg == "--help") {
@@ -629,6 +634,50 @@ int main(int argc, char** argv) {
       std::cerr << "kinect_vo_bundle_bench: " << problem << "\n";
       return 2;
     }
+    if (opt.from_truth) {
+      // The ground truth expressed in the VO's fixed frame (Horn's alignment over the keyframes that have it).
+      std::vector<std::size_t> with_truth;
+      std::vector<Eigen::Isometry3d> truth;
+      for (std::size_t n = 0; n < run.keyframes.size(); ++n) {
+        Eigen::Isometry3d g;
+        if (!gt.at(run.keyframes[n].stamp, g)) continue;
+        with_truth.push_back(n);
+        truth.push_back(g);
+      }
+      if (with_truth.size() >= 3) {
+        Eigen::Matrix3Xd a(3, with_truth.size()), b(3, with_truth.size());
+        for (std::size_t i = 0; i < with_truth.size(); ++i) {
+          const Keyframe& k = run.keyframes[with_truth[i]];
+          a.col(static_cast<Eigen::Index>(i)) = truth[i].translation();
+          b.col(static_cast<Eigen::Index>(i)) = (k.fixed_T_world * k.world_T_camera).translation();
+        }
+        const Eigen::Isometry3d fixed_T_truth(Eigen::umeyama(a, b, false));
+        for (std::size_t i = 0; i < with_truth.size(); ++i) {
+          Keyframe& k = run.keyframes[with_truth[i]];
+          k.world_T_camera = k.fixed_T_world.inverse() * fixed_T_truth * truth[i];
+        }
+      }
+    }
+    if (opt.verbose)
+      for (std::size_t n = 1; n < run.keyframes.size(); ++n) {
+        // How well the keyframe poses explain the landmarks two consecutive keyframes share (by the VO's ids).
+        const Keyframe& a = run.keyframes[n - 1];
+        const Keyframe& b = run.keyframes[n];
+        std::map<std::int64_t, Eigen::Vector3d> in_a;
+        auto point = [&](const KeyframeObservation& o) {
+          return Eigen::Vector3d((o.pixel.x() - run.camera.cx) / run.camera.fx * o.depth,
+                                 (o.pixel.y() - run.camera.cy) / run.camera.fy * o.depth, o.depth);
+        };
+        for (const KeyframeObservation& o : a.observations) in_a[o.landmark_key] = point(o);
+        std::vector<double> distances;
+        const Eigen::Isometry3d a_T_b = a.world_T_camera.inverse() * b.world_T_camera;
+        for (const KeyframeObservation& o : b.observations) {
+          auto it = in_a.find(o.landmark_key);
+          if (it != in_a.end()) distances.push_back((a_T_b * point(o) - it->second).norm());
+        }
+        std::fprintf(stderr, "keyframes %zu-%zu: %zu shared, 3D disagreement median %.4f m p90 %.4f m\n", n - 1, n,
+                     distances.size(), kinect_vo::percentile(distances, 50), kinect_vo::percentile(distances, 90));
+      }
     std::vector<double> keyframe_stamps, frame_stamps;
     for (const Keyframe& k : run.keyframes) keyframe_stamps.push_back(k.stamp);
     for (const FrameRecord& f : run.frames) frame_stamps.push_back(f.stamp);
