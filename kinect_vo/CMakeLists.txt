@@ -68,7 +68,7 @@ target_link_libraries(kinect_vo_pose_graph_bench kinect_vo_backend)
 add_executable(kinect_vo_train_vocabulary src/tools/kinect_vo_train_vocabulary.cpp)
 target_link_libraries(kinect_vo_train_vocabulary kinect_vo_core)
 add_executable(kinect_vo_loop_index_bench src/tools/kinect_vo_loop_index_bench.cpp)
-target_link_libraries(kinect_vo_loop_index_bench kinect_vo_core)
+target_link_libraries(kinect_vo_loop_index_bench kinect_vo_backend)
 
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp src/tools/offline_options.cpp src/tools/offline_run.cpp
   src/tools/offline_outputs.cpp)

@@ -56,6 +56,11 @@ struct RefineResult {
   double final_cost = 0.0;    ///< robust cost after [-]
   std::vector<int> inliers;   ///< observations within inlier_sigmas after refinement (under `scales`)
   NoiseScales scales;         ///< what the final pass used (estimated, or 1, 1)
+  /// Gauss-Newton Hessian J^T W J at the refined pose over the given observations (Huber weights, `scales`): the
+  /// information of the twist xi (translation, then rotation [rad]) of the left perturbation
+  /// camera_T_world <- exp(xi) * camera_T_world, i.e. a perturbation in the camera frame. Zero unless converged.
+  /// poseInformationInWorld() re-expresses it for world_T_camera as a pose-graph edge world -> camera weighs it.
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 /// Refines `world_T_camera` so the observations agree best; never returns a non-finite pose (falls back to the
@@ -74,6 +79,21 @@ std::vector<int> selectInliers(const std::vector<PointObservation>& observations
 NoiseScales estimateNoiseScales(const std::vector<PointObservation>& observations, const CameraModel& camera,
                                 const Eigen::Isometry3d& world_T_camera, const RefineParams& params,
                                 const NoiseScales& scales = NoiseScales());
+
+/// The Gauss-Newton Hessian J^T W J of the observations at `world_T_camera` (Huber weights, residuals in sigmas
+/// under `scales`), in RefineResult::information's parametrisation. Observations behind the camera add nothing.
+Eigen::Matrix<double, 6, 6> refineInformation(const std::vector<PointObservation>& observations,
+                                              const CameraModel& camera, const Eigen::Isometry3d& world_T_camera,
+                                              const RefineParams& params, const NoiseScales& scales = NoiseScales());
+
+/// RefineResult::information (a left twist of camera_T_world) as the information of world_T_camera measured as a
+/// relative pose world -> camera in PoseGraphEdge's residual order: the translation error in the world frame
+/// (t - t_measured) and the rotation error on the right (R_measured^T R as a rotation vector). With
+/// camera_T_world = exp(xi) * C0, world_T_camera = C0^-1 * exp(-xi): the translation moves by -R rho and the
+/// rotation by -omega on the right, so e = J xi with J = -diag(R, I) (R = world_T_camera's rotation) and the
+/// information becomes J^-T H J^-1 = diag(R, I) H diag(R^T, I). Symmetrised.
+Eigen::Matrix<double, 6, 6> poseInformationInWorld(const Eigen::Matrix<double, 6, 6>& camera_twist_information,
+                                                   const Eigen::Isometry3d& world_T_camera);
 
 /// Below this many observations a median of residuals says more about the pose than about the noise.
 constexpr int kMinObservationsForScales = 20;

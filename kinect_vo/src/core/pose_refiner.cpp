@@ -132,7 +132,34 @@ RefineResult refinePose(const std::vector<PointObservation>& observations, const
   result.world_T_camera = refined;
   result.converged = true;
   result.inliers = selectInliers(observations, camera, refined, params, result.scales);
+  result.information = refineInformation(observations, camera, refined, params, result.scales);
   return result;
+}
+
+Eigen::Matrix<double, 6, 6> refineInformation(const std::vector<PointObservation>& observations,
+                                              const CameraModel& camera, const Eigen::Isometry3d& world_T_camera,
+                                              const RefineParams& params, const NoiseScales& scales) {
+  // The same normal equations as a Gauss-Newton step, at the solution: their matrix is the inverse covariance of
+  // the pose when the residuals are whitened by the right sigmas.
+  Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+  const Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
+  for (const PointObservation& o : observations) {
+    const Residual r = residual(o, camera, camera_T_world, params, scales);
+    if (!r.valid) continue;
+    h.noalias() += huberWeight(r.r.norm(), params.huber) * r.j.transpose() * r.j;
+  }
+  h = 0.5 * (h + h.transpose());
+  if (!h.allFinite()) h.setZero();
+  return h;
+}
+
+Eigen::Matrix<double, 6, 6> poseInformationInWorld(const Eigen::Matrix<double, 6, 6>& camera_twist_information,
+                                                   const Eigen::Isometry3d& world_T_camera) {
+  Eigen::Matrix<double, 6, 6> j = Eigen::Matrix<double, 6, 6>::Zero();  // J^-T up to its sign (which cancels)
+  j.topLeftCorner<3, 3>() = world_T_camera.linear();
+  j.bottomRightCorner<3, 3>().setIdentity();
+  Eigen::Matrix<double, 6, 6> out = j * camera_twist_information * j.transpose();
+  return 0.5 * (out + out.transpose());
 }
 
 std::vector<int> selectInliers(const std::vector<PointObservation>& observations, const CameraModel& camera,

@@ -1,5 +1,6 @@
-// Recall, precision and query time of loop detection by appearance (binary_vocabulary.h + loop_index.h) on a
-// TUM-format sequence with ground truth, and query time on large databases. Prints markdown tables.
+// Recall, precision and query time of loop detection by appearance (binary_vocabulary.h + loop_index.h) and of
+// its geometric verification (loop_closure.h) on TUM-format sequences with ground truth, and query time on large
+// databases. Prints markdown tables.
 //
 // Keyframes are every N-th frame; each is queried against the earlier ones (then added), as the back-end will.
 // A ground-truth positive is an earlier keyframe more than --min-gap seconds older whose camera lies within
@@ -8,6 +9,14 @@
 //   top-1 recall    = queries whose best candidate is a positive / queries that have a positive
 //   top-3 precision = positives among the returned candidates / returned candidates
 //   top-3 recall    = queries with a positive among their (up to 3) candidates / queries that have a positive
+// Verification (verifyLoop on each of the up to 3 candidates, LoopVerifyParams' defaults unless --verify-* say):
+//   precision = accepted candidates that are positives / accepted candidates
+//   recall    = queries with an accepted positive / queries that have a positive
+//   wrong pose = accepted pairs whose measured relative pose is more than 0.1 m or 5 deg from the ground truth's
+//   (a loop edge that would bend the graph; an accepted non-positive with the right pose is a usable edge)
+// Verification alone on every pair of keyframes more than --min-gap apart (the negatives appearance would never
+// propose included), and on every pair across two sequences (perceptual aliasing: all negatives), and a sweep of
+// the acceptance gates (min_inliers, min_inlier_ratio, min_off_plane_fraction) over those pairs.
 
 #include <algorithm>
 #include <chrono>
@@ -29,6 +38,7 @@
 
 #include "kinect_vo/binary_vocabulary.h"
 #include "kinect_vo/feature_frontend.h"
+#include "kinect_vo/loop_closure.h"
 #include "kinect_vo/loop_index.h"
 #include "kinect_vo/tum_dataset.h"
 #include "kinect_vo/vo_config.h"
@@ -38,16 +48,19 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 const char* const kUsage =
-    "usage: kinect_vo_loop_index_bench --vocabulary FILE [--dataset DIR] [options]\n"
-    "  --dataset DIR       TUM-format directory with ground truth (dataset.yaml's groundtruth); without it only\n"
-    "                      the synthetic timing runs\n"
+    "usage: kinect_vo_loop_index_bench --vocabulary FILE [--dataset DIR ...] [options]\n"
+    "  --dataset DIR       TUM-format directory with ground truth (dataset.yaml's groundtruth); repeatable (pairs\n"
+    "                      across sequences are the aliasing case); without it only the synthetic timing runs\n"
     "  --every N           a keyframe every N frames (default 5)\n"
     "  --min-gap S         ground-truth positives are more than S seconds apart (default 3); also the query's\n"
     "                      min_age_s\n"
     "  --max-distance M    ... within M metres (default 0.5)\n"
     "  --max-angle DEG     ... and DEG degrees (default 30)\n"
     "  --group-window S    also measure with grouping of this window (default 1.0; 0 = not)\n"
-    "  --sizes A,B,...     database sizes for the timing runs (default 1000,10000)\n"
+    "  --sizes A,B,...     database sizes for the timing runs (default 100,1000,10000)\n"
+    "  --no-pairs          skip verification on all pairs and the gate sweep\n"
+    "  --verify-min-inliers N, --verify-min-ratio R, --verify-ratio R, --verify-max-distance N,\n"
+    "  --verify-min-off-plane F, --verify-min-spread M   override LoopVerifyParams' defaults\n"
     "  --preset NAME       front-end configuration (default default)\n";
 
 struct GroundTruth {
@@ -110,7 +123,40 @@ struct Keyframe {
   Eigen::Isometry3d pose;
   kinect_vo::BowVector bow;
   int features;
+  kinect_vo::LoopKeyframe loop;  ///< what verification needs (the front-end's features of the frame)
 };
+
+// Whether a verified relative pose agrees with the ground truth's (0.1 m, 5 deg).
+bool poseAgrees(const Eigen::Isometry3d& measured, const Eigen::Isometry3d& truth) {
+  const Eigen::Isometry3d d = measured.inverse() * truth;
+  return d.translation().norm() <= 0.1 && Eigen::AngleAxisd(d.linear()).angle() <= 5.0 * M_PI / 180.0;
+}
+
+// One pair verified with permissive gates: what the real gates are then applied to in the sweep.
+struct PairRecord {
+  bool positive = false;   ///< within the ground-truth criterion (never across sequences)
+  bool same_sequence = true;
+  bool passed = false;     ///< accepted by the permissive verification
+  bool pose_ok = false;    ///< the measured pose agrees with the ground truth's
+  int matches = 0, inliers = 0;
+  double off_plane = 0.0, spread = 0.0;
+};
+
+struct Gates {
+  int min_inliers;
+  double min_ratio, min_off_plane;
+  bool accepts(const PairRecord& r, double min_spread) const {
+    return r.passed && r.inliers >= min_inliers && r.inliers >= min_ratio * r.matches && r.off_plane >= min_off_plane &&
+           r.spread >= min_spread;
+  }
+};
+
+std::string pct(std::size_t a, std::size_t b) {
+  if (b == 0) return "-";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << 100.0 * a / b << " %";
+  return s.str();
+}
 
 // Query time on a database of `size` keyframes made of `pool` (repeated with fresh stamps), queried with every
 // vector of `queries`. Repeating real vectors keeps their word statistics but makes every inverted list as long as
@@ -138,116 +184,11 @@ void timeDatabase(const std::vector<kinect_vo::BowVector>& pool, const std::vect
   if (returned == 0) std::cout << "(no query returned a candidate)\n";
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::string vocabulary_path, dataset_dir, preset = "default";
-  int every = 5;
-  double min_gap = 3.0, max_distance = 0.5, max_angle_deg = 30.0, group_window = 1.0;
-  std::vector<std::size_t> sizes{1000, 10000};
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool v = i + 1 < argc;
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--vocabulary" && v) {
-      vocabulary_path = argv[++i];
-    } else if (a == "--dataset" && v) {
-      dataset_dir = argv[++i];
-    } else if (a == "--every" && v) {
-      every = std::max(1, std::atoi(argv[++i]));
-    } else if (a == "--min-gap" && v) {
-      min_gap = std::atof(argv[++i]);
-    } else if (a == "--max-distance" && v) {
-      max_distance = std::atof(argv[++i]);
-    } else if (a == "--max-angle" && v) {
-      max_angle_deg = std::atof(argv[++i]);
-    } else if (a == "--group-window" && v) {
-      group_window = std::atof(argv[++i]);
-    } else if (a == "--preset" && v) {
-      preset = argv[++i];
-    } else if (a == "--sizes" && v) {
-      sizes.clear();
-      std::stringstream s(argv[++i]);
-      std::string item;
-      while (std::getline(s, item, ','))
-        sizes.push_back(static_cast<std::size_t>(std::max(1L, std::atol(item.c_str()))));
-    } else {
-      std::cerr << "kinect_vo_loop_index_bench: unknown option or missing value: " << a << "\n" << kUsage;
-      return 2;
-    }
-  }
-  if (vocabulary_path.empty()) {
-    std::cerr << kUsage;
-    return 2;
-  }
-  kinect_vo::BinaryVocabulary vocabulary;
-  std::string problem = vocabulary.load(vocabulary_path);
-  if (!problem.empty()) {
-    std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
-    return 2;
-  }
-  kinect_vo::VoConfig config;
-  if (!kinect_vo::VoConfig::byName(preset, config)) {
-    std::cerr << "kinect_vo_loop_index_bench: unknown preset " << preset << "\n";
-    return 2;
-  }
-  std::cout << "vocabulary " << vocabulary_path << ": k " << vocabulary.branching() << ", L " << vocabulary.depth()
-            << ", " << vocabulary.wordCount() << " words\n\n";
-
-  std::vector<Keyframe> keyframes;
-  std::vector<double> transform_ms;
-  if (!dataset_dir.empty()) {
-    kinect_vo::TumDataset dataset;
-    problem = dataset.open(dataset_dir);
-    GroundTruth gt;
-    if (problem.empty()) {
-      if (dataset.info().groundtruth.empty())
-        problem = dataset_dir + ": dataset.yaml names no ground truth";
-      else
-        problem = readGroundTruth(dataset_dir + "/" + dataset.info().groundtruth, gt);
-    }
-    if (!problem.empty()) {
-      std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
-      return 2;
-    }
-    kinect_vo::FeatureFrontend frontend(config);
-    for (std::size_t f = 0; f < dataset.size(); f += static_cast<std::size_t>(every)) {
-      kinect_vo::RgbdFrame frame;
-      if (!dataset.load(f, frame).empty()) continue;
-      Keyframe k;
-      k.stamp = frame.stamp;
-      if (!gt.at(frame.stamp, k.pose)) continue;
-      kinect_vo::FrameFeatures features;
-      frontend.process(frame, features);
-      if (!features.problem.empty()) continue;
-      const Clock::time_point t0 = Clock::now();
-      k.bow = vocabulary.transform(features.features.descriptors);
-      transform_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-      k.features = features.features.descriptors.rows;
-      keyframes.push_back(std::move(k));
-    }
-  }
-
-  kinect_vo::LoopQueryParams params;
-  params.min_age_s = min_gap;
-  params.max_results = 3;
-
-  if (!keyframes.empty()) {
-    // Ground truth: for every keyframe, the earlier ones that see the same place.
-    const double max_angle = max_angle_deg * M_PI / 180.0;
-    std::vector<std::set<std::size_t>> positives(keyframes.size());
-    std::size_t with_positive = 0;
-    for (std::size_t q = 0; q < keyframes.size(); ++q) {
-      for (std::size_t j = 0; j < q; ++j) {
-        if (keyframes[q].stamp - keyframes[j].stamp <= min_gap) continue;
-        const Eigen::Isometry3d rel = keyframes[j].pose.inverse() * keyframes[q].pose;
-        if (rel.translation().norm() <= max_distance && Eigen::AngleAxisd(rel.linear()).angle() <= max_angle)
-          positives[q].insert(j);
-      }
-      if (!positives[q].empty()) ++with_positive;
-    }
+// The appearance index alone (the tables this bench has always printed), for one sequence.
+void appearanceTables(const std::vector<Keyframe>& keyframes, const std::vector<std::set<std::size_t>>& positives,
+                      std::size_t with_positive, const std::vector<double>& transform_ms, const std::string& dataset_dir,
+                      int every, double min_gap, double max_distance, double max_angle_deg, double group_window,
+                      const kinect_vo::LoopQueryParams& params) {
     std::cout << "dataset " << dataset_dir << ": " << keyframes.size() << " keyframes (every " << every << " frames), "
               << with_positive << " with a ground-truth revisit (> " << min_gap << " s apart, <= " << max_distance
               << " m, <= " << max_angle_deg << " deg)\n";
@@ -316,6 +257,341 @@ int main(int argc, char** argv) {
     }
   }
 
+// Ground truth: for every keyframe, the earlier ones that see the same place.
+std::vector<std::set<std::size_t>> groundTruthPositives(const std::vector<Keyframe>& keyframes, double min_gap,
+                                                        double max_distance, double max_angle_deg,
+                                                        std::size_t& with_positive) {
+  const double max_angle = max_angle_deg * M_PI / 180.0;
+  std::vector<std::set<std::size_t>> positives(keyframes.size());
+  with_positive = 0;
+  for (std::size_t q = 0; q < keyframes.size(); ++q) {
+    for (std::size_t j = 0; j < q; ++j) {
+      if (keyframes[q].stamp - keyframes[j].stamp <= min_gap) continue;
+      const Eigen::Isometry3d rel = keyframes[j].pose.inverse() * keyframes[q].pose;
+      if (rel.translation().norm() <= max_distance && Eigen::AngleAxisd(rel.linear()).angle() <= max_angle)
+        positives[q].insert(j);
+    }
+    if (!positives[q].empty()) ++with_positive;
+  }
+  return positives;
+}
+
+std::string loadSequence(const std::string& dataset_dir, int every, const kinect_vo::BinaryVocabulary& vocabulary,
+                         const kinect_vo::VoConfig& config, std::vector<Keyframe>& keyframes,
+                         std::vector<double>& transform_ms) {
+  kinect_vo::TumDataset dataset;
+  std::string problem = dataset.open(dataset_dir);
+  GroundTruth gt;
+  if (problem.empty()) {
+    if (dataset.info().groundtruth.empty())
+      problem = dataset_dir + ": dataset.yaml names no ground truth";
+    else
+      problem = readGroundTruth(dataset_dir + "/" + dataset.info().groundtruth, gt);
+  }
+  if (!problem.empty()) return problem;
+  kinect_vo::FeatureFrontend frontend(config);
+  for (std::size_t f = 0; f < dataset.size(); f += static_cast<std::size_t>(every)) {
+    kinect_vo::RgbdFrame frame;
+    if (!dataset.load(f, frame).empty()) continue;
+    Keyframe k;
+    k.stamp = frame.stamp;
+    if (!gt.at(frame.stamp, k.pose)) continue;
+    kinect_vo::FrameFeatures features;
+    frontend.process(frame, features);
+    if (!features.problem.empty()) continue;
+    const Clock::time_point t0 = Clock::now();
+    k.bow = vocabulary.transform(features.features.descriptors);
+    transform_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    k.features = features.features.descriptors.rows;
+    k.loop.id = static_cast<std::int64_t>(keyframes.size());
+    k.loop.stamp = frame.stamp;
+    k.loop.camera = features.camera;
+    k.loop.features = features.features;
+    k.loop.world_T_camera = k.pose;
+    keyframes.push_back(std::move(k));
+  }
+  return keyframes.empty() ? dataset_dir + ": no keyframe with features and ground truth" : "";
+}
+
+// The appearance index's candidates, then verifyLoop on each: precision and recall before and after.
+void verificationTables(const std::vector<Keyframe>& keyframes, const std::vector<std::set<std::size_t>>& positives,
+                        std::size_t with_positive, const kinect_vo::LoopQueryParams& params,
+                        const kinect_vo::LoopVerifyParams& verify) {
+  std::map<double, std::size_t> id_of;
+  for (std::size_t i = 0; i < keyframes.size(); ++i) id_of[keyframes[i].stamp] = i;
+  std::cout << "appearance candidates (top 3), then verification (min_inliers " << verify.min_inliers
+            << ", min_inlier_ratio " << verify.min_inlier_ratio << ", ratio " << verify.ratio << ", max_distance "
+            << verify.max_distance << ", min_off_plane_fraction " << verify.min_off_plane_fraction << ", min_spread "
+            << verify.min_spread << " m)\n\n"
+            << "| normalised score >= | candidates | precision before | recall before | accepted | precision after "
+               "| recall after | accepted non-positive (right pose) | accepted wrong pose |\n"
+               "|---|---|---|---|---|---|---|---|---|\n";
+  std::vector<double> verify_cpu_ms;
+  for (double threshold : {0.0, 0.3, 0.6}) {
+    kinect_vo::LoopQueryParams p = params;
+    p.min_normalised_score = threshold;
+    kinect_vo::LoopIndex index;
+    std::size_t returned = 0, returned_correct = 0, hit_before = 0, accepted = 0, accepted_correct = 0, hit_after = 0,
+                non_positive_right = 0, wrong_pose = 0;
+    for (std::size_t q = 0; q < keyframes.size(); ++q) {
+      const auto candidates = index.query(keyframes[q].bow, keyframes[q].stamp, p);
+      index.add(static_cast<std::int64_t>(q), keyframes[q].stamp, keyframes[q].bow);
+      bool any_before = false, any_after = false;
+      for (const auto& c : candidates) {
+        const std::size_t j = id_of.at(c.stamp);
+        const bool ok = positives[q].count(j) > 0;
+        ++returned;
+        returned_correct += ok;
+        any_before |= ok;
+        const double cpu0 = threadCpuMs();
+        const kinect_vo::LoopVerification v = kinect_vo::verifyLoop(keyframes[q].loop, keyframes[j].loop, verify);
+        if (threshold == 0.0) verify_cpu_ms.push_back(threadCpuMs() - cpu0);
+        if (!v.accepted) continue;
+        ++accepted;
+        accepted_correct += ok;
+        any_after |= ok;
+        const bool agrees = poseAgrees(v.candidate_T_query, keyframes[j].pose.inverse() * keyframes[q].pose);
+        if (!agrees) ++wrong_pose;
+        if (!ok && agrees) ++non_positive_right;
+      }
+      hit_before += any_before;
+      hit_after += any_after;
+    }
+    std::cout << "| " << std::fixed << std::setprecision(1) << threshold << " | " << returned << " | "
+              << pct(returned_correct, returned) << " | " << pct(hit_before, with_positive) << " | " << accepted
+              << " | " << pct(accepted_correct, accepted) << " | " << pct(hit_after, with_positive) << " | "
+              << non_positive_right << " | " << wrong_pose << " |\n";
+  }
+  std::cout << "\nverification per candidate (thread CPU): median " << std::setprecision(3)
+            << percentile(verify_cpu_ms, 0.5) << " ms, p95 " << percentile(verify_cpu_ms, 0.95) << " ms, max "
+            << percentile(verify_cpu_ms, 1.0) << " ms over " << verify_cpu_ms.size() << " candidates\n\n";
+}
+
+// The permissive verification of one pair, for the sweep.
+PairRecord recordPair(const Keyframe& query, const Keyframe& candidate, bool positive, bool same_sequence,
+                      const kinect_vo::LoopVerifyParams& permissive) {
+  PairRecord r;
+  r.positive = positive;
+  r.same_sequence = same_sequence;
+  const kinect_vo::LoopVerification v = kinect_vo::verifyLoop(query.loop, candidate.loop, permissive);
+  r.passed = v.accepted;
+  r.matches = v.matches;
+  r.inliers = v.inliers;
+  r.off_plane = v.off_plane_fraction;
+  r.spread = v.inlier_extent[1];
+  r.pose_ok = same_sequence && v.accepted &&
+              poseAgrees(v.candidate_T_query, candidate.pose.inverse() * query.pose);
+  return r;
+}
+
+struct SequenceData {
+  std::string dir;
+  std::vector<Keyframe> keyframes;
+  std::vector<std::set<std::size_t>> positives;
+  std::size_t with_positive = 0;
+};
+
+// Verification with the given parameters on every pair of keyframes more than min_gap apart in one sequence:
+// the confusion counts, and the pairs that must not pass.
+void allPairsTable(const std::vector<SequenceData>& sequences, double min_gap, const kinect_vo::LoopVerifyParams& verify) {
+  std::cout << "verification alone on every pair more than " << min_gap << " s apart (LoopVerifyParams as above)\n\n"
+            << "| pairs | sequence(s) | ground-truth positives | accepted positives (recall) | accepted non-positive "
+               "(right pose) | accepted wrong pose | CPU median [ms] |\n|---|---|---|---|---|---|---|\n";
+  for (std::size_t a = 0; a < sequences.size(); ++a) {
+    for (std::size_t b = a; b < sequences.size(); ++b) {
+      const auto& qa = sequences[a].keyframes;
+      const auto& cb = sequences[b].keyframes;
+      std::size_t positives = 0, tp = 0, right_np = 0, wrong = 0;
+      std::vector<double> cpu;
+      for (std::size_t q = 0; q < qa.size(); ++q) {
+        for (std::size_t j = 0; j < cb.size(); ++j) {
+          if (a == b && (j >= q || qa[q].stamp - cb[j].stamp <= min_gap)) continue;
+          const bool positive = a == b && sequences[a].positives[q].count(j) > 0;
+          positives += positive;
+          const double cpu0 = threadCpuMs();
+          const kinect_vo::LoopVerification v = kinect_vo::verifyLoop(qa[q].loop, cb[j].loop, verify);
+          cpu.push_back(threadCpuMs() - cpu0);
+          if (!v.accepted) continue;
+          const bool agrees = a == b && poseAgrees(v.candidate_T_query, cb[j].pose.inverse() * qa[q].pose);
+          if (positive) ++tp;
+          if (!agrees) ++wrong;
+          if (!positive && agrees) ++right_np;
+        }
+      }
+      std::cout << "| " << cpu.size() << " | "
+                << (a == b ? sequences[a].dir : sequences[a].dir + " queries x " + sequences[b].dir) << " | "
+                << positives << " | " << tp << " (" << pct(tp, positives) << ") | " << right_np << " | " << wrong
+                << " | " << std::fixed << std::setprecision(3) << percentile(cpu, 0.5) << " |\n";
+    }
+  }
+  std::cout << "\n";
+}
+
+// Every pair verified once with permissive gates, then the acceptance gates swept over the records: which gates
+// accept no wrong pose anywhere, and with what recall.
+void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const kinect_vo::LoopVerifyParams& base) {
+  kinect_vo::LoopVerifyParams permissive = base;
+  permissive.min_inliers = 6;
+  permissive.min_inlier_ratio = 0.0;
+  permissive.min_off_plane_fraction = 0.0;
+  permissive.min_spread = 0.0;
+  std::vector<PairRecord> records;
+  std::size_t positives = 0;
+  for (std::size_t a = 0; a < sequences.size(); ++a)
+    for (std::size_t b = 0; b < sequences.size(); ++b) {
+      const auto& qa = sequences[a].keyframes;
+      const auto& cb = sequences[b].keyframes;
+      for (std::size_t q = 0; q < qa.size(); ++q)
+        for (std::size_t j = 0; j < cb.size(); ++j) {
+          if (a == b && (j >= q || qa[q].stamp - cb[j].stamp <= min_gap)) continue;
+          const bool positive = a == b && sequences[a].positives[q].count(j) > 0;
+          positives += positive;
+          records.push_back(recordPair(qa[q], cb[j], positive, a == b, permissive));
+        }
+    }
+  int max_wrong_inliers = 0, max_cross_inliers = 0;
+  double max_wrong_ratio = 0.0;
+  for (const PairRecord& r : records) {
+    if (!r.passed) continue;
+    if (!r.same_sequence) max_cross_inliers = std::max(max_cross_inliers, r.inliers);
+    if (!r.pose_ok) {
+      max_wrong_inliers = std::max(max_wrong_inliers, r.inliers);
+      max_wrong_ratio = std::max(max_wrong_ratio, static_cast<double>(r.inliers) / std::max(1, r.matches));
+    }
+  }
+  std::cout << "gate sweep over " << records.size() << " pairs (" << positives
+            << " ground-truth positives; cross-sequence pairs in both directions; ratio " << base.ratio
+            << ", max_distance " << base.max_distance << ", min_spread " << base.min_spread
+            << " m): the most inliers of a wrong-pose pair " << max_wrong_inliers << " (inlier ratio up to "
+            << std::setprecision(2) << max_wrong_ratio << "), of a cross-sequence pair " << max_cross_inliers
+            << "\n\n| min_inliers | min_inlier_ratio | min_off_plane_fraction | accepted positives (recall) | accepted "
+               "non-positive (right pose) | accepted wrong pose | accepted across sequences |\n"
+               "|---|---|---|---|---|---|---|\n";
+  int tested = 0;
+  for (int mi : {12, 15, 20, 25, 30, 40, 50, 60})
+    for (double mr : {0.0, 0.1, 0.2, 0.3, 0.4})
+      for (double th : {0.0, 0.05, 0.1, 0.2}) {
+        const Gates g{mi, mr, th};
+        std::size_t tp = 0, right_np = 0, wrong = 0, cross = 0;
+        for (const PairRecord& r : records) {
+          if (!g.accepts(r, base.min_spread)) continue;
+          if (r.positive) ++tp;
+          if (!r.same_sequence) ++cross;
+          else if (!r.pose_ok) ++wrong;
+          else if (!r.positive) ++right_np;
+        }
+        ++tested;
+        std::cout << "| " << mi << " | " << std::setprecision(1) << mr << " | " << std::setprecision(2) << th << " | "
+                  << tp << " (" << pct(tp, positives) << ") | " << right_np << " | " << wrong << " | " << cross
+                  << " |\n";
+      }
+  std::cout << "\n" << tested << " gate settings\n\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string vocabulary_path, preset = "default";
+  std::vector<std::string> dataset_dirs;
+  int every = 5;
+  double min_gap = 3.0, max_distance = 0.5, max_angle_deg = 30.0, group_window = 1.0;
+  std::vector<std::size_t> sizes{100, 1000, 10000};
+  bool pairs = true;
+  kinect_vo::LoopVerifyParams verify;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool v = i + 1 < argc;
+    if (a == "-h" || a == "--help") {
+      std::cout << kUsage;
+      return 0;
+    } else if (a == "--vocabulary" && v) {
+      vocabulary_path = argv[++i];
+    } else if (a == "--dataset" && v) {
+      dataset_dirs.push_back(argv[++i]);
+    } else if (a == "--every" && v) {
+      every = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--min-gap" && v) {
+      min_gap = std::atof(argv[++i]);
+    } else if (a == "--max-distance" && v) {
+      max_distance = std::atof(argv[++i]);
+    } else if (a == "--max-angle" && v) {
+      max_angle_deg = std::atof(argv[++i]);
+    } else if (a == "--group-window" && v) {
+      group_window = std::atof(argv[++i]);
+    } else if (a == "--preset" && v) {
+      preset = argv[++i];
+    } else if (a == "--no-pairs") {
+      pairs = false;
+    } else if (a == "--verify-min-inliers" && v) {
+      verify.min_inliers = std::atoi(argv[++i]);
+    } else if (a == "--verify-min-ratio" && v) {
+      verify.min_inlier_ratio = std::atof(argv[++i]);
+    } else if (a == "--verify-ratio" && v) {
+      verify.ratio = std::atof(argv[++i]);
+    } else if (a == "--verify-max-distance" && v) {
+      verify.max_distance = std::atoi(argv[++i]);
+    } else if (a == "--verify-min-off-plane" && v) {
+      verify.min_off_plane_fraction = std::atof(argv[++i]);
+    } else if (a == "--verify-min-spread" && v) {
+      verify.min_spread = std::atof(argv[++i]);
+    } else if (a == "--sizes" && v) {
+      sizes.clear();
+      std::stringstream s(argv[++i]);
+      std::string item;
+      while (std::getline(s, item, ','))
+        sizes.push_back(static_cast<std::size_t>(std::max(1L, std::atol(item.c_str()))));
+    } else {
+      std::cerr << "kinect_vo_loop_index_bench: unknown option or missing value: " << a << "\n" << kUsage;
+      return 2;
+    }
+  }
+  if (vocabulary_path.empty()) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  kinect_vo::BinaryVocabulary vocabulary;
+  std::string problem = vocabulary.load(vocabulary_path);
+  if (!problem.empty()) {
+    std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
+    return 2;
+  }
+  kinect_vo::VoConfig config;
+  if (!kinect_vo::VoConfig::byName(preset, config)) {
+    std::cerr << "kinect_vo_loop_index_bench: unknown preset " << preset << "\n";
+    return 2;
+  }
+  verify.pyramid_scale = config.features.orb_scale;
+  std::cout << "vocabulary " << vocabulary_path << ": k " << vocabulary.branching() << ", L " << vocabulary.depth()
+            << ", " << vocabulary.wordCount() << " words\n\n";
+
+  kinect_vo::LoopQueryParams params;
+  params.min_age_s = min_gap;
+  params.max_results = 3;
+
+  std::vector<SequenceData> sequences;
+  std::vector<Keyframe> all_keyframes;  // for the timing runs
+  for (const std::string& dataset_dir : dataset_dirs) {
+    SequenceData sequence;
+    sequence.dir = dataset_dir;
+    std::vector<double> transform_ms;
+    problem = loadSequence(dataset_dir, every, vocabulary, config, sequence.keyframes, transform_ms);
+    if (!problem.empty()) {
+      std::cerr << "kinect_vo_loop_index_bench: " << problem << "\n";
+      return 2;
+    }
+    sequence.positives =
+        groundTruthPositives(sequence.keyframes, min_gap, max_distance, max_angle_deg, sequence.with_positive);
+    appearanceTables(sequence.keyframes, sequence.positives, sequence.with_positive, transform_ms, dataset_dir, every,
+                     min_gap, max_distance, max_angle_deg, group_window, params);
+    verificationTables(sequence.keyframes, sequence.positives, sequence.with_positive, params, verify);
+    all_keyframes.insert(all_keyframes.end(), sequence.keyframes.begin(), sequence.keyframes.end());
+    sequences.push_back(std::move(sequence));
+  }
+  if (pairs && !sequences.empty()) {
+    allPairsTable(sequences, min_gap, verify);
+    gateSweep(sequences, min_gap, verify);
+  }
+  const std::vector<Keyframe>& keyframes = all_keyframes;
   // Timing on large databases.
   std::vector<kinect_vo::BowVector> real;
   for (const auto& k : keyframes)
