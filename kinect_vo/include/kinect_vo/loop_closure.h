@@ -37,6 +37,13 @@ struct LoopVerifyParams {
   int min_inliers = 40;          ///< [-] inliers after refinement a loop needs
   double min_inlier_ratio = 0.3;  ///< [-] inliers / matches a loop needs
   int seed = 7;                  ///< [-] RANSAC seed (runs are reproducible)
+  /// RANSAC's best hypothesis on the ratio-test matches needs this many inliers before the guided stage [-].
+  int min_ransac_inliers = 12;
+  /// Guided matching: with the first estimate, every candidate point is projected into the query image and each
+  /// query feature takes the nearest descriptor (max_distance, no ratio test) among those landing within this
+  /// radius [px]; the pose is refined again on these and the gates judge their inliers. The ratio test alone keeps
+  /// too few matches across a viewpoint change to tell a loop from chance (0: no guided stage).
+  double guided_radius = 12.0;
   /// Correspondences per RANSAC hypothesis [-]: fewer than the VO's 7 because a loop's matches hold far more
   /// outliers (an all-inlier base of 4 at 40 % inliers takes ~270 draws at 99.9 %, a base of 7 ~4,200).
   int ransac_base_size = 4;
@@ -68,7 +75,8 @@ struct LoopVerification {
   bool accepted = false;
   std::string reason;  ///< why not, when not accepted
   int matches = 0, inliers = 0;
-  int ransac_inliers = 0;  ///< RANSAC's inliers before refinement [-]
+  int ransac_inliers = 0;  ///< RANSAC's inliers among the ratio-test matches [-]
+  int guided_matches = 0;  ///< matches of the guided stage (0 without it); `inliers` are among these then [-]
   /// Standard deviations of the inliers (candidate frame) along their principal axes, largest first [m].
   Eigen::Vector3d inlier_extent = Eigen::Vector3d::Zero();
   double off_plane_fraction = 0.0;  ///< inliers off their dominant plane / inliers [-]

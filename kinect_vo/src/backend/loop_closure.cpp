@@ -15,6 +15,7 @@
 #include <Eigen/Eigenvalues>
 #include <opencv2/core/hal/hal.hpp>
 
+#include "kinect_vo/matching.h"
 #include "kinect_vo/rigid_ransac.h"
 
 namespace kinect_vo {
@@ -209,7 +210,10 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
   const std::vector<RatioMatch> matches =
       matchWithRatio(query.features.descriptors, candidate.features.descriptors, params.max_distance, params.ratio);
   out.matches = static_cast<int>(matches.size());
-  if (out.matches < min_inliers) return reject("too few matches: " + std::to_string(out.matches));
+  const bool guided = params.guided_radius > 0.0;
+  // With a guided stage the first estimate only has to be good enough to guide it.
+  const int first_inliers = guided ? std::max(3, std::min(params.min_ransac_inliers, min_inliers)) : min_inliers;
+  if (out.matches < first_inliers) return reject("too few matches: " + std::to_string(out.matches));
 
   // query point -> candidate point: RANSAC's transform is candidate_T_query.
   std::vector<Eigen::Vector3f> src, dst;
@@ -224,8 +228,8 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
   ransac_params.inlier_threshold = params.inlier_threshold;
   ransac_params.max_iterations = std::max(1, params.ransac_iterations);
   ransac_params.min_iterations = std::min(60, ransac_params.max_iterations);
-  ransac_params.min_correspondences = min_inliers;
-  ransac_params.min_inliers = min_inliers;
+  ransac_params.min_correspondences = first_inliers;
+  ransac_params.min_inliers = first_inliers;
   ransac_params.early_stop = RansacParams::EarlyStop::kAdaptive;
   ransac_params.seed = static_cast<std::uint32_t>(params.seed);
   RigidRansac ransac(ransac_params);  // a fresh engine per call: the answer depends on the pair and the seed only
@@ -236,51 +240,98 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
                   std::to_string(out.ransac_inliers) + " RANSAC inliers)");
 
   // Refinement: the candidate's points are the "world", the query's pixels and depths the measurements.
-  std::vector<PointObservation> observations;
-  observations.reserve(matches.size());
   const CameraModel& cam = query.camera;
   RefineParams refine = params.refine;
   refine.enabled = true;
-  for (const RatioMatch& m : matches) {
-    PointObservation o;
-    o.world = candidate.features.points[m.train].cast<double>();
-    // The pixel the back-projection used (undistorted when the front-end undistorts), as the refiner projects.
-    const Eigen::Vector3f& p = query.features.points[m.query];
-    o.pixel = Eigen::Vector2d(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy);
-    o.depth = p.z();
-    o.pixel_sigma = refine.pixel_sigma * std::pow(params.pyramid_scale, std::max(0, query.features.keypoints[m.query].octave));
-    observations.push_back(o);
-  }
-  auto subset = [&](const std::vector<int>& indices) {
+  std::vector<Eigen::Vector2f> query_pixels;  // the pixel the back-projection used (undistorted if it was)
+  query_pixels.reserve(query.features.size());
+  for (const Eigen::Vector3f& p : query.features.points)
+    query_pixels.emplace_back(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy);
+  auto observationsOf = [&](const std::vector<RatioMatch>& list) {
+    std::vector<PointObservation> obs;
+    obs.reserve(list.size());
+    for (const RatioMatch& m : list) {
+      PointObservation o;
+      o.world = candidate.features.points[m.train].cast<double>();
+      o.pixel = query_pixels[m.query].cast<double>();
+      o.depth = query.features.points[m.query].z();
+      o.pixel_sigma =
+          refine.pixel_sigma * std::pow(params.pyramid_scale, std::max(0, query.features.keypoints[m.query].octave));
+      obs.push_back(o);
+    }
+    return obs;
+  };
+  auto subset = [](const std::vector<PointObservation>& all, const std::vector<int>& indices) {
     std::vector<PointObservation> s;
     s.reserve(indices.size());
-    for (int i : indices) s.push_back(observations[i]);
+    for (int i : indices) s.push_back(all[i]);
     return s;
   };
   const NoiseScales unit;
-  RefineResult refined = refinePose(subset(fit.inliers), cam, fit.transform, refine);
-  if (!refined.converged) return reject("refinement failed");
   auto gate_scales = [&](const RefineResult& r) { return refine.scaled_inlier_gate ? r.scales : unit; };
-  std::vector<int> inliers = selectInliers(observations, cam, refined.world_T_camera, refine, gate_scales(refined));
-  if (static_cast<int>(inliers.size()) >= min_inliers) {
-    // Once more on every match the refined pose explains (RANSAC's 3D threshold is loose at depth).
-    const RefineResult again = refinePose(subset(inliers), cam, refined.world_T_camera, refine);
-    if (again.converged) {
-      refined = again;
-      inliers = selectInliers(observations, cam, refined.world_T_camera, refine, gate_scales(refined));
+  // Refine on `seed` (indices into `obs`) from `start`, then once more on every observation the refined pose
+  // explains (RANSAC's 3D threshold is loose at depth); `inliers` are those of the final pose.
+  auto refineOn = [&](const std::vector<PointObservation>& obs, const std::vector<int>& seed,
+                      const Eigen::Isometry3d& start, std::vector<int>& inliers) {
+    RefineResult r = refinePose(subset(obs, seed), cam, start, refine);
+    if (!r.converged) return r;
+    inliers = selectInliers(obs, cam, r.world_T_camera, refine, gate_scales(r));
+    if (inliers.size() >= 3) {
+      const RefineResult again = refinePose(subset(obs, inliers), cam, r.world_T_camera, refine);
+      if (again.converged) {
+        r = again;
+        inliers = selectInliers(obs, cam, r.world_T_camera, refine, gate_scales(r));
+      }
     }
+    return r;
+  };
+
+  std::vector<RatioMatch> final_matches = matches;
+  std::vector<PointObservation> observations = observationsOf(matches);
+  std::vector<int> inliers;
+  RefineResult refined = refineOn(observations, fit.inliers, fit.transform, inliers);
+  if (!refined.converged) return reject("refinement failed");
+  if (guided) {
+    if (static_cast<int>(inliers.size()) < first_inliers)
+      return reject("too few inliers to guide matching: " + std::to_string(inliers.size()) + " of " +
+                    std::to_string(out.matches) + " matches");
+    const Eigen::Isometry3d query_T_candidate = refined.world_T_camera.inverse();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::vector<Eigen::Vector2f> projected;
+    projected.reserve(candidate.features.size());
+    for (const Eigen::Vector3f& x : candidate.features.points) {
+      const Eigen::Vector3d p = query_T_candidate * x.cast<double>();
+      projected.push_back(p.z() > 0.1 ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
+                                      : Eigen::Vector2f(nan, nan));
+    }
+    std::vector<DescriptorMatch> guided_matches;
+    matchDescriptorsGuided(query.features.descriptors, query_pixels, candidate.features.descriptors, projected,
+                           params.guided_radius, params.max_distance, guided_matches);
+    final_matches.clear();
+    for (const DescriptorMatch& m : guided_matches) final_matches.push_back({m.query, m.train, m.distance});
+    out.guided_matches = static_cast<int>(final_matches.size());
+    if (out.guided_matches < min_inliers)
+      return reject("too few guided matches: " + std::to_string(out.guided_matches));
+    observations = observationsOf(final_matches);
+    // Every guided match is a candidate inlier already (it lies where the first estimate predicts): refine on all.
+    std::vector<int> all(observations.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    const RefineResult again = refineOn(observations, all, refined.world_T_camera, inliers);
+    if (!again.converged) return reject("refinement on the guided matches failed");
+    refined = again;
   }
   out.inliers = static_cast<int>(inliers.size());
-  const double inlier_ratio = static_cast<double>(out.inliers) / out.matches;
+  const int judged = static_cast<int>(final_matches.size());
+  const double inlier_ratio = static_cast<double>(out.inliers) / std::max(1, judged);
   if (out.inliers < min_inliers)
-    return reject("too few inliers: " + std::to_string(out.inliers) + " of " + std::to_string(out.matches) +
-                  " matches");
+    return reject("too few inliers: " + std::to_string(out.inliers) + " of " + std::to_string(judged) +
+                  (guided ? " guided matches" : " matches"));
   if (inlier_ratio < params.min_inlier_ratio)
     return reject("inlier ratio " + fmt(inlier_ratio, 2) + " below " + fmt(params.min_inlier_ratio, 2));
 
   std::vector<int> inlier_train;
   inlier_train.reserve(inliers.size());
-  for (int i : inliers) inlier_train.push_back(matches[i].train);
+  for (int i : inliers) inlier_train.push_back(final_matches[i].train);
   out.inlier_extent = principalExtent(candidate.features.points, inlier_train);
   if (!(out.inlier_extent[1] >= params.min_spread))
     return reject("inliers spread " + fmt(out.inlier_extent[1], 3) + " m across their second axis, below " +
@@ -292,7 +343,7 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
                   fmt(100.0 * params.min_off_plane_fraction, 0) + " %)");
 
   const Eigen::Matrix<double, 6, 6> twist_information =
-      refineInformation(subset(inliers), cam, refined.world_T_camera, refine, refined.scales);
+      refineInformation(subset(observations, inliers), cam, refined.world_T_camera, refine, refined.scales);
   Information6 information =
       params.information_scale * poseInformationInWorld(twist_information, refined.world_T_camera);
   const Eigen::LLT<Information6> llt(information);

@@ -140,6 +140,10 @@ struct PairRecord {
   bool pose_ok = false;    ///< the measured pose agrees with the ground truth's
   int matches = 0, inliers = 0;
   double off_plane = 0.0, spread = 0.0;
+  double error_m = 0.0, error_deg = 0.0;  ///< measured against ground-truth relative pose (same sequence)
+  std::size_t query = 0, candidate = 0;
+  double gt_distance = 0.0, gt_angle_deg = 0.0, measured_distance = 0.0;  ///< ground-truth relative pose's size (same sequence)
+  std::string reason;
 };
 
 struct Gates {
@@ -375,12 +379,24 @@ PairRecord recordPair(const Keyframe& query, const Keyframe& candidate, bool pos
   r.same_sequence = same_sequence;
   const kinect_vo::LoopVerification v = kinect_vo::verifyLoop(query.loop, candidate.loop, permissive);
   r.passed = v.accepted;
-  r.matches = v.matches;
+  r.reason = v.reason.substr(0, v.reason.find_first_of(":(0123456789"));
+  if (same_sequence) {
+    const Eigen::Isometry3d rel = candidate.pose.inverse() * query.pose;
+    r.gt_distance = rel.translation().norm();
+    r.gt_angle_deg = Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI;
+  }
+  r.matches = v.guided_matches > 0 ? v.guided_matches : v.matches;  // what the inlier ratio is taken of
   r.inliers = v.inliers;
   r.off_plane = v.off_plane_fraction;
   r.spread = v.inlier_extent[1];
   r.pose_ok = same_sequence && v.accepted &&
               poseAgrees(v.candidate_T_query, candidate.pose.inverse() * query.pose);
+  if (same_sequence && v.accepted) {
+    const Eigen::Isometry3d d = v.candidate_T_query.inverse() * (candidate.pose.inverse() * query.pose);
+    r.error_m = d.translation().norm();
+    r.measured_distance = v.candidate_T_query.translation().norm();
+    r.error_deg = Eigen::AngleAxisd(d.linear()).angle() * 180.0 / M_PI;
+  }
   return r;
 }
 
@@ -447,6 +463,8 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
           const bool positive = a == b && sequences[a].positives[q].count(j) > 0;
           positives += positive;
           records.push_back(recordPair(qa[q], cb[j], positive, a == b, permissive));
+          records.back().query = q;
+          records.back().candidate = j;
         }
     }
   int max_wrong_inliers = 0, max_cross_inliers = 0;
@@ -485,7 +503,26 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
                   << tp << " (" << pct(tp, positives) << ") | " << right_np << " | " << wrong << " | " << cross
                   << " |\n";
       }
-  std::cout << "\n" << tested << " gate settings\n\n";
+  std::cout << "\n" << tested << " gate settings\n\nwrong-pose pairs that pass the permissive gates with >= 15 inliers "
+               "(query, candidate, inliers / matches, off-plane, error against ground truth, ground-truth distance and angle):";
+  for (const PairRecord& r : records)
+    if (r.passed && r.same_sequence && !r.pose_ok && r.inliers >= 15)
+      std::cout << "\n  " << r.query << " " << r.candidate << " " << r.inliers << "/" << r.matches << " "
+                << std::setprecision(2) << r.off_plane << " " << std::setprecision(3) << r.error_m << " m "
+                << std::setprecision(1) << r.error_deg << " deg, " << std::setprecision(2) << r.gt_distance << " m "
+                << std::setprecision(0) << r.gt_angle_deg << " deg (measured " << std::setprecision(2) << r.measured_distance
+                << " m)";
+  std::map<std::string, int> reasons;
+  std::vector<double> positive_inliers;
+  for (const PairRecord& r : records)
+    if (r.positive) {
+      ++reasons[r.passed ? std::string("passed") : r.reason];
+      positive_inliers.push_back(r.passed ? r.inliers : 0);
+    }
+  std::cout << "\n\nground-truth positives under the permissive gates:";
+  for (const auto& [reason, count] : reasons) std::cout << "\n  " << count << " " << reason;
+  std::cout << "\ninliers of positives (0 if refused): median " << percentile(positive_inliers, 0.5) << ", p75 "
+            << percentile(positive_inliers, 0.75) << ", p90 " << percentile(positive_inliers, 0.9) << "\n\n";
 }
 
 }  // namespace
