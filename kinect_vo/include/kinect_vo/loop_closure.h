@@ -29,13 +29,23 @@ struct LoopKeyframe {
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();
 };
 
+// Defaults chosen with kinect_vo_loop_index_bench on every keyframe pair (every 5th frame, > 3 s apart) of
+// tum_fr1_rpy_a and 7scenes_redkitchen_a and every pair across the two (perceptual aliasing): no accepted pair whose
+// pose is more than 0.1 m / 5 deg off the ground truth, nothing accepted across the sequences, and the most
+// ground-truth revisits (<= 0.5 m, <= 30 deg) accepted of the settings tried (see the README of the back-end).
 struct LoopVerifyParams {
-  int max_distance = 50;         ///< [bits] Hamming distance a match may have at most
-  double ratio = 0.8;            ///< [-] best / second-best distance ratio a match must beat (0: off)
+  /// [bits] Hamming distance a match may have at most (first and guided stage). Wider than the VO's 35: between
+  /// views up to 30 deg and 0.5 m apart the same corner's descriptor changes more than between frames.
+  int max_distance = 64;
+  double ratio = 0.9;            ///< [-] best / second-best distance ratio a first-stage match must beat (0: off)
   double inlier_threshold = 0.05;  ///< [m] RANSAC 3D inlier distance
   int ransac_iterations = 500;   ///< [-] hypotheses at most
-  int min_inliers = 40;          ///< [-] inliers after refinement a loop needs
-  double min_inlier_ratio = 0.3;  ///< [-] inliers / matches a loop needs
+  int min_inliers = 25;          ///< [-] inliers after refinement a loop needs
+  double min_inlier_ratio = 0.3;  ///< [-] inliers / matches (guided matches with the guided stage) a loop needs
+  /// [m] A loop's measured translation may be at most this (0: no limit). Past ~0.5 m the few matches two views
+  /// share measured poses 0.1-0.3 m and 2-7 deg off the ground truth on 7scenes_redkitchen_a, with a Hessian
+  /// that claimed centimetres (chi^2 in the hundreds): a closer keyframe of the same place makes the better edge.
+  double max_translation = 0.5;
   int seed = 7;                  ///< [-] RANSAC seed (runs are reproducible)
   /// RANSAC's best hypothesis on the ratio-test matches needs this many inliers before the guided stage [-].
   int min_ransac_inliers = 12;
@@ -43,7 +53,7 @@ struct LoopVerifyParams {
   /// query feature takes the nearest descriptor (max_distance, no ratio test) among those landing within this
   /// radius [px]; the pose is refined again on these and the gates judge their inliers. The ratio test alone keeps
   /// too few matches across a viewpoint change to tell a loop from chance (0: no guided stage).
-  double guided_radius = 12.0;
+  double guided_radius = 20.0;
   /// Correspondences per RANSAC hypothesis [-]: fewer than the VO's 7 because a loop's matches hold far more
   /// outliers (an all-inlier base of 4 at 40 % inliers takes ~270 draws at 99.9 %, a base of 7 ~4,200).
   int ransac_base_size = 4;

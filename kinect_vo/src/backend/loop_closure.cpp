@@ -336,6 +336,11 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
   if (!(out.inlier_extent[1] >= params.min_spread))
     return reject("inliers spread " + fmt(out.inlier_extent[1], 3) + " m across their second axis, below " +
                   fmt(params.min_spread, 3) + " m");
+  const double translation = refined.world_T_camera.translation().norm();
+  if (params.max_translation > 0.0 && !(translation <= params.max_translation))
+    return reject("the views are " + fmt(translation, 2) + " m apart, more than " + fmt(params.max_translation, 2) +
+                  " m");
+
   out.off_plane_fraction = offPlaneFraction(candidate.features.points, inlier_train, refine.depth_sigma_at_1m,
                                             params.plane_hypotheses, static_cast<std::uint32_t>(params.seed));
   if (!(out.off_plane_fraction >= params.min_off_plane_fraction))

@@ -60,7 +60,10 @@ const char* const kUsage =
     "  --sizes A,B,...     database sizes for the timing runs (default 100,1000,10000)\n"
     "  --no-pairs          skip verification on all pairs and the gate sweep\n"
     "  --verify-min-inliers N, --verify-min-ratio R, --verify-ratio R, --verify-max-distance N,\n"
-    "  --verify-min-off-plane F, --verify-min-spread M   override LoopVerifyParams' defaults\n"
+    "  --verify-min-off-plane F, --verify-min-spread M, --verify-guided-radius PX,\n"
+    "  --verify-min-ransac-inliers N, --verify-information-scale F, --verify-estimate-scales,\n"
+    "  --verify-max-translation M\n"
+    "                      override LoopVerifyParams' defaults\n"
     "  --preset NAME       front-end configuration (default default)\n";
 
 struct GroundTruth {
@@ -142,16 +145,17 @@ struct PairRecord {
   double off_plane = 0.0, spread = 0.0;
   double error_m = 0.0, error_deg = 0.0;  ///< measured against ground-truth relative pose (same sequence)
   std::size_t query = 0, candidate = 0;
-  double gt_distance = 0.0, gt_angle_deg = 0.0, measured_distance = 0.0;  ///< ground-truth relative pose's size (same sequence)
+  double gt_distance = 0.0, gt_angle_deg = 0.0, measured_distance = 0.0;
+  double chi2 = 0.0;  ///< the error against the ground truth whitened by the verification's information [-]  ///< ground-truth relative pose's size (same sequence)
   std::string reason;
 };
 
 struct Gates {
   int min_inliers;
-  double min_ratio, min_off_plane;
+  double min_ratio, min_off_plane, max_translation;
   bool accepts(const PairRecord& r, double min_spread) const {
     return r.passed && r.inliers >= min_inliers && r.inliers >= min_ratio * r.matches && r.off_plane >= min_off_plane &&
-           r.spread >= min_spread;
+           r.spread >= min_spread && (!r.same_sequence || r.measured_distance <= max_translation);
   }
 };
 
@@ -325,7 +329,8 @@ void verificationTables(const std::vector<Keyframe>& keyframes, const std::vecto
   for (std::size_t i = 0; i < keyframes.size(); ++i) id_of[keyframes[i].stamp] = i;
   std::cout << "appearance candidates (top 3), then verification (min_inliers " << verify.min_inliers
             << ", min_inlier_ratio " << verify.min_inlier_ratio << ", ratio " << verify.ratio << ", max_distance "
-            << verify.max_distance << ", min_off_plane_fraction " << verify.min_off_plane_fraction << ", min_spread "
+            << verify.max_distance << ", max_translation " << verify.max_translation << " m, guided_radius "
+            << verify.guided_radius << " px, min_off_plane_fraction " << verify.min_off_plane_fraction << ", min_spread "
             << verify.min_spread << " m)\n\n"
             << "| normalised score >= | candidates | precision before | recall before | accepted | precision after "
                "| recall after | accepted non-positive (right pose) | accepted wrong pose |\n"
@@ -395,6 +400,12 @@ PairRecord recordPair(const Keyframe& query, const Keyframe& candidate, bool pos
     const Eigen::Isometry3d d = v.candidate_T_query.inverse() * (candidate.pose.inverse() * query.pose);
     r.error_m = d.translation().norm();
     r.measured_distance = v.candidate_T_query.translation().norm();
+    const Eigen::Isometry3d truth = candidate.pose.inverse() * query.pose;
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = truth.translation() - v.candidate_T_query.translation();
+    const Eigen::AngleAxisd a(v.candidate_T_query.linear().transpose() * truth.linear());
+    e.tail<3>() = a.angle() * a.axis();
+    r.chi2 = e.dot(v.information * e);
     r.error_deg = Eigen::AngleAxisd(d.linear()).angle() * 180.0 / M_PI;
   }
   return r;
@@ -451,6 +462,7 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
   permissive.min_inlier_ratio = 0.0;
   permissive.min_off_plane_fraction = 0.0;
   permissive.min_spread = 0.0;
+  permissive.max_translation = 0.0;
   std::vector<PairRecord> records;
   std::size_t positives = 0;
   for (std::size_t a = 0; a < sequences.size(); ++a)
@@ -482,14 +494,15 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
             << ", max_distance " << base.max_distance << ", min_spread " << base.min_spread
             << " m): the most inliers of a wrong-pose pair " << max_wrong_inliers << " (inlier ratio up to "
             << std::setprecision(2) << max_wrong_ratio << "), of a cross-sequence pair " << max_cross_inliers
-            << "\n\n| min_inliers | min_inlier_ratio | min_off_plane_fraction | accepted positives (recall) | accepted "
+            << "\n\n| min_inliers | min_inlier_ratio | min_off_plane_fraction | measured translation <= [m] | accepted positives (recall) | accepted "
                "non-positive (right pose) | accepted wrong pose | accepted across sequences |\n"
-               "|---|---|---|---|---|---|---|\n";
+               "|---|---|---|---|---|---|---|---|\n";
   int tested = 0;
-  for (int mi : {12, 15, 20, 25, 30, 40, 50, 60})
-    for (double mr : {0.0, 0.1, 0.2, 0.3, 0.4})
-      for (double th : {0.0, 0.05, 0.1, 0.2}) {
-        const Gates g{mi, mr, th};
+  for (int mi : {12, 15, 20, 25, 30, 40, 50})
+    for (double mr : {0.0, 0.5})
+      for (double th : {0.0, 0.1, 0.2})
+        for (double mt : {1e9, 1.0, 0.7, 0.5}) {
+        const Gates g{mi, mr, th, mt};
         std::size_t tp = 0, right_np = 0, wrong = 0, cross = 0;
         for (const PairRecord& r : records) {
           if (!g.accepts(r, base.min_spread)) continue;
@@ -500,7 +513,7 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
         }
         ++tested;
         std::cout << "| " << mi << " | " << std::setprecision(1) << mr << " | " << std::setprecision(2) << th << " | "
-                  << tp << " (" << pct(tp, positives) << ") | " << right_np << " | " << wrong << " | " << cross
+                  << (mt > 1e8 ? std::string("-") : std::to_string(mt).substr(0, 3)) << " | " << tp << " (" << pct(tp, positives) << ") | " << right_np << " | " << wrong << " | " << cross
                   << " |\n";
       }
   std::cout << "\n" << tested << " gate settings\n\nwrong-pose pairs that pass the permissive gates with >= 15 inliers "
@@ -511,7 +524,7 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
                 << std::setprecision(2) << r.off_plane << " " << std::setprecision(3) << r.error_m << " m "
                 << std::setprecision(1) << r.error_deg << " deg, " << std::setprecision(2) << r.gt_distance << " m "
                 << std::setprecision(0) << r.gt_angle_deg << " deg (measured " << std::setprecision(2) << r.measured_distance
-                << " m)";
+                << " m), chi2 " << std::setprecision(1) << r.chi2;
   std::map<std::string, int> reasons;
   std::vector<double> positive_inliers;
   for (const PairRecord& r : records)
@@ -521,6 +534,13 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
     }
   std::cout << "\n\nground-truth positives under the permissive gates:";
   for (const auto& [reason, count] : reasons) std::cout << "\n  " << count << " " << reason;
+  std::vector<double> chi2_right;
+  for (const PairRecord& r : records)
+    if (r.passed && r.same_sequence && r.pose_ok && r.inliers >= base.min_inliers) chi2_right.push_back(r.chi2);
+  std::cout << "\nchi2 (6 dof, expected median 5.3) of the error against ground truth under the verification's "
+               "information, pairs with the right pose and >= "
+            << base.min_inliers << " inliers (" << chi2_right.size() << "): median " << std::setprecision(1)
+            << percentile(chi2_right, 0.5) << ", p90 " << percentile(chi2_right, 0.9);
   std::cout << "\ninliers of positives (0 if refused): median " << percentile(positive_inliers, 0.5) << ", p75 "
             << percentile(positive_inliers, 0.75) << ", p90 " << percentile(positive_inliers, 0.9) << "\n\n";
 }
@@ -569,6 +589,16 @@ int main(int argc, char** argv) {
       verify.max_distance = std::atoi(argv[++i]);
     } else if (a == "--verify-min-off-plane" && v) {
       verify.min_off_plane_fraction = std::atof(argv[++i]);
+    } else if (a == "--verify-estimate-scales") {
+      verify.refine.estimate_scales = true;
+    } else if (a == "--verify-information-scale" && v) {
+      verify.information_scale = std::atof(argv[++i]);
+    } else if (a == "--verify-max-translation" && v) {
+      verify.max_translation = std::atof(argv[++i]);
+    } else if (a == "--verify-guided-radius" && v) {
+      verify.guided_radius = std::atof(argv[++i]);
+    } else if (a == "--verify-min-ransac-inliers" && v) {
+      verify.min_ransac_inliers = std::atoi(argv[++i]);
     } else if (a == "--verify-min-spread" && v) {
       verify.min_spread = std::atof(argv[++i]);
     } else if (a == "--sizes" && v) {

@@ -211,7 +211,7 @@ TEST_F(LoopClosureTest, MatchingDescriptorsWithoutAConsistentGeometryAreRefused)
   const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
   EXPECT_FALSE(v.accepted);
   EXPECT_GT(v.matches, 100);
-  EXPECT_LT(v.ransac_inliers, 40);
+  EXPECT_LT(v.ransac_inliers, 25);
   EXPECT_FALSE(v.reason.empty());
 }
 
@@ -246,13 +246,27 @@ TEST_F(LoopClosureTest, SmallPatchIsRefusedBySpread) {
   EXPECT_NE(v.reason.find("spread"), std::string::npos) << v.reason;
 }
 
+TEST_F(LoopClosureTest, ViewsFartherApartThanMaxTranslationAreRefused) {
+  const Eigen::Isometry3d far = pose(0.6, 0.0, 0.5, 10.0);  // 0.78 m away, the same room
+  const LoopKeyframe candidate = observe(room_, candidate_pose_, 100, 1);
+  const LoopKeyframe query = observe(room_, far, 100, 2);
+  const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
+  EXPECT_FALSE(v.accepted);
+  EXPECT_NE(v.reason.find("apart"), std::string::npos) << v.reason;
+  LoopVerifyParams unlimited;
+  unlimited.max_translation = 0.0;
+  const LoopVerification w = verifyLoop(query, candidate, unlimited);
+  ASSERT_TRUE(w.accepted) << w.reason;
+  EXPECT_LT(translationError(w.candidate_T_query, far), 0.03);
+}
+
 TEST_F(LoopClosureTest, TooFewMatchesAreRefused) {
-  std::vector<Landmark> few(room_.begin(), room_.begin() + 30);
+  std::vector<Landmark> few(room_.begin(), room_.begin() + 20);
   const LoopKeyframe candidate = observe(few, candidate_pose_, 200, 1);
   const LoopKeyframe query = observe(few, query_pose_, 200, 2);
   const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
   EXPECT_FALSE(v.accepted);
-  EXPECT_LT(v.matches, 40);
+  EXPECT_LT(v.matches, 25);
   EXPECT_NE(v.reason.find("too few"), std::string::npos) << v.reason;
 }
 
