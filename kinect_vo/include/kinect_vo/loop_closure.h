@@ -32,7 +32,7 @@ struct LoopKeyframe {
 // Defaults chosen with kinect_vo_loop_index_bench on every keyframe pair (every 5th frame, > 3 s apart) of
 // tum_fr1_rpy_a and 7scenes_redkitchen_a and every pair across the two (perceptual aliasing): no accepted pair whose
 // pose is more than 0.1 m / 5 deg off the ground truth, nothing accepted across the sequences, and the most
-// ground-truth revisits (<= 0.5 m, <= 30 deg) accepted of the settings tried (see the README of the back-end).
+// ground-truth revisits (<= 0.5 m, <= 30 deg) accepted of the settings tried (the bench's gate sweep prints them).
 struct LoopVerifyParams {
   /// [bits] Hamming distance a match may have at most (first and guided stage). Wider than the VO's 35: between
   /// views up to 30 deg and 0.5 m apart the same corner's descriptor changes more than between frames.
@@ -72,6 +72,12 @@ struct LoopVerifyParams {
   /// The refiner's Hessian treats the candidate's points as exact; they are measured by the same sensor as the
   /// query's pixels and depths, so the residuals' real covariance is about twice the modelled one [-].
   double information_scale = 0.5;
+  /// Errors that more matches do not average away (depth-to-colour registration, intrinsics, rolling shutter,
+  /// keypoints on depth edges): added to the covariance the Hessian gives, Sigma = (s H)^-1 + diag(t^2 I, r^2 I), so
+  /// a loop with hundreds of inliers does not claim a millimetre. Set so that the whitened error against ground truth
+  /// of the accepted loops on the development sequences has chi^2's median (kinect_vo_loop_index_bench).
+  double floor_translation_sigma = 0.01;  ///< [m] (0: none)
+  double floor_rotation_sigma = 0.005;    ///< [rad] (0: none)
 
   static RefineParams defaultRefineParams() {
     RefineParams p;

@@ -354,6 +354,19 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
   const Eigen::LLT<Information6> llt(information);
   if (!information.allFinite() || llt.info() != Eigen::Success || !(params.information_scale > 0.0))
     return reject("information not positive definite");
+  const double ft = std::max(0.0, params.floor_translation_sigma), fr = std::max(0.0, params.floor_rotation_sigma);
+  if (ft > 0.0 || fr > 0.0) {
+    Information6 covariance = llt.solve(Information6::Identity());
+    covariance.diagonal().head<3>().array() += ft * ft;
+    covariance.diagonal().tail<3>().array() += fr * fr;
+    covariance = 0.5 * (covariance + covariance.transpose());
+    const Eigen::LLT<Information6> floored(covariance);
+    if (floored.info() != Eigen::Success) return reject("covariance not positive definite");
+    information = floored.solve(Information6::Identity());
+    information = 0.5 * (information + information.transpose());
+    if (!information.allFinite() || Eigen::LLT<Information6>(information).info() != Eigen::Success)
+      return reject("information not positive definite");
+  }
   out.candidate_T_query = refined.world_T_camera;
   out.information = information;
   out.accepted = true;

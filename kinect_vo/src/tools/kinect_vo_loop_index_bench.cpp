@@ -62,7 +62,7 @@ const char* const kUsage =
     "  --verify-min-inliers N, --verify-min-ratio R, --verify-ratio R, --verify-max-distance N,\n"
     "  --verify-min-off-plane F, --verify-min-spread M, --verify-guided-radius PX,\n"
     "  --verify-min-ransac-inliers N, --verify-information-scale F, --verify-estimate-scales,\n"
-    "  --verify-max-translation M\n"
+    "  --verify-max-translation M, --verify-floor T,R (covariance floor sigmas [m],[rad])\n"
     "                      override LoopVerifyParams' defaults\n"
     "  --preset NAME       front-end configuration (default default)\n";
 
@@ -593,6 +593,10 @@ int main(int argc, char** argv) {
       verify.refine.estimate_scales = true;
     } else if (a == "--verify-information-scale" && v) {
       verify.information_scale = std::atof(argv[++i]);
+    } else if (a == "--verify-floor" && v) {  // translation [m],rotation [rad]
+      const std::string value = argv[++i];
+      verify.floor_translation_sigma = std::atof(value.c_str());
+      verify.floor_rotation_sigma = std::atof(value.substr(value.find(',') + 1).c_str());
     } else if (a == "--verify-max-translation" && v) {
       verify.max_translation = std::atof(argv[++i]);
     } else if (a == "--verify-guided-radius" && v) {

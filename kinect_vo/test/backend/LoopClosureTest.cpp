@@ -335,13 +335,16 @@ TEST_F(LoopClosureTest, InformationMatchesTheErrorsItClaims) {
   // Over many noise draws the whitened error of the verified pose against the truth (chi^2 with 6 degrees of
   // freedom) averages 6 if the Hessian, its mapping into the pose graph's residual and the factor for the
   // candidate's own noise are right. A rotation of 20 deg makes a missing frame change show.
+  // The covariance floor (for errors real sensors have and this simulation does not) is off here.
   const Eigen::Isometry3d truth = candidate_pose_.inverse() * query_pose_;
+  LoopVerifyParams params;
+  params.floor_translation_sigma = params.floor_rotation_sigma = 0.0;
   double sum = 0.0;
   int trials = 0;
   for (std::uint32_t s = 0; s < 40; ++s) {
     const LoopKeyframe candidate = observe(room_, candidate_pose_, 0, 100 + 2 * s, 0.7, 0.003);
     const LoopKeyframe query = observe(room_, query_pose_, 0, 101 + 2 * s, 0.7, 0.003);
-    const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
+    const LoopVerification v = verifyLoop(query, candidate, params);
     if (!v.accepted) continue;
     const Eigen::Matrix<double, 6, 1> e = edgeError(v.candidate_T_query, truth);
     sum += e.dot(v.information * e);
@@ -352,6 +355,24 @@ TEST_F(LoopClosureTest, InformationMatchesTheErrorsItClaims) {
   RecordProperty("mean_chi2", std::to_string(mean_chi2));
   EXPECT_GT(mean_chi2, 3.0);
   EXPECT_LT(mean_chi2, 12.0);
+}
+
+TEST_F(LoopClosureTest, CovarianceFloorBoundsTheClaimedPrecision) {
+  const LoopKeyframe candidate = observe(room_, candidate_pose_, 100, 1);
+  const LoopKeyframe query = observe(room_, query_pose_, 100, 2);
+  LoopVerifyParams none;
+  none.floor_translation_sigma = none.floor_rotation_sigma = 0.0;
+  const LoopVerification raw = verifyLoop(query, candidate, none), floored = verifyLoop(query, candidate, LoopVerifyParams());
+  ASSERT_TRUE(raw.accepted && floored.accepted);
+  EXPECT_TRUE(raw.candidate_T_query.matrix() == floored.candidate_T_query.matrix());
+  const Information6 covariance = floored.information.inverse();
+  const LoopVerifyParams defaults;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GE(covariance(i, i), 0.999 * defaults.floor_translation_sigma * defaults.floor_translation_sigma);
+    EXPECT_GE(covariance(3 + i, 3 + i), 0.999 * defaults.floor_rotation_sigma * defaults.floor_rotation_sigma);
+    EXPECT_LT(floored.information(i, i), raw.information(i, i));
+  }
+  EXPECT_TRUE(floored.information.isApprox(floored.information.transpose(), 1e-12));
 }
 
 TEST_F(LoopClosureTest, DeterministicPerSeed) {
