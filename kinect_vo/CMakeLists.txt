@@ -25,7 +25,7 @@ generate_dynamic_reconfigure_options(cfg/FeatureFrontend.cfg cfg/PoseEstimator.c
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES kinect_vo_core
+  LIBRARIES kinect_vo_core kinect_vo_backend
   CATKIN_DEPENDS kinect_vo_msgs
   DEPENDS OpenCV
 )
@@ -48,8 +48,9 @@ find_package(PCL REQUIRED COMPONENTS common io)
 target_include_directories(kinect_vo_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(kinect_vo_core ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 
-# The back-end's optimisation (pose graph, Ceres) in a library of its own, so only what optimises links
-# Ceres and glog (the VO core, its tools and the fuzz targets do not).
+# The back-end (pose graph, loop closure, bundle adjustment: Ceres) in a library of its own, so the VO core, its
+# tools and the fuzz targets stay free of Ceres and glog. The Tracker owns a Backend, so the tracker and the
+# staged pipeline that drives it live here too: whatever tracks links kinect_vo_backend.
 find_package(Ceres REQUIRED)
 # Back-end sources (src/backend/*.cpp) are globbed like the core's.
 file(GLOB BACKEND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/backend/*.cpp)
@@ -58,7 +59,7 @@ target_link_libraries(kinect_vo_backend kinect_vo_core Ceres::ceres)
 
 add_library(kinect_vo_map_stage src/tools/map_stage.cpp)
 target_include_directories(kinect_vo_map_stage SYSTEM PUBLIC ${octomap_sink_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_map_stage kinect_vo_core ${octomap_sink_LIBRARIES})
+target_link_libraries(kinect_vo_map_stage kinect_vo_backend ${octomap_sink_LIBRARIES})
 
 # CPU time of a pose-graph optimisation against graph size (synthetic circuits; prints a table).
 add_executable(kinect_vo_pose_graph_bench src/tools/kinect_vo_pose_graph_bench.cpp)
@@ -72,7 +73,9 @@ target_link_libraries(kinect_vo_loop_index_bench kinect_vo_core)
 
 add_executable(kinect_vo_offline src/tools/kinect_vo_offline.cpp src/tools/offline_options.cpp src/tools/offline_run.cpp
   src/tools/offline_outputs.cpp)
-target_link_libraries(kinect_vo_offline kinect_vo_core kinect_vo_map_stage)
+target_link_libraries(kinect_vo_offline kinect_vo_backend kinect_vo_map_stage)
+# Where the back-end's vocabulary is when the configuration names none (config/loop_vocabulary.voc).
+target_compile_definitions(kinect_vo_offline PRIVATE KINECT_VO_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 
 # OpenCV's RgbdOdometry for the real-time benchmark's speed ratio, when the contrib rgbd module is installed.
 if(TARGET opencv_rgbd)
@@ -112,7 +115,7 @@ add_library(kinect_vo_nodelets
   src/nodelets/dataset_player_nodelet.cpp
 )
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(kinect_vo_nodelets kinect_vo_conversions kinect_vo_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+target_link_libraries(kinect_vo_nodelets kinect_vo_conversions kinect_vo_backend ${catkin_LIBRARIES} ${OpenCV_LIBS})
 add_dependencies(kinect_vo_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 # The save services write through octomap_sink's SafeFiles (one atomic writer, paths kept inside a directory).
 target_include_directories(kinect_vo_nodelets SYSTEM PRIVATE ${octomap_sink_INCLUDE_DIRS})
@@ -135,7 +138,8 @@ if(CATKIN_ENABLE_TESTING)
   file(GLOB CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/*Test.cpp)
   catkin_add_gtest(kinect_vo_core_tests test/core/test_main.cpp ${CORE_TESTS})
   if(TARGET kinect_vo_core_tests)
-    target_link_libraries(kinect_vo_core_tests kinect_vo_core)
+    # TrackerTest and StagedPipelineTest: the tracker is in the back-end's library.
+    target_link_libraries(kinect_vo_core_tests kinect_vo_backend)
     # VoSchemaTest compares config/*.yaml with the schema.
     target_compile_definitions(kinect_vo_core_tests PRIVATE KINECT_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     # LandmarkIoTest reads and writes PCD files with PCL's own functions (interchange both ways).
@@ -154,6 +158,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(kinect_vo_backend_tests test/core/test_main.cpp ${BACKEND_TESTS})
   if(TARGET kinect_vo_backend_tests)
     target_link_libraries(kinect_vo_backend_tests kinect_vo_backend)
+    target_compile_definitions(kinect_vo_backend_tests PRIVATE KINECT_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   elseif(CI)
     message(FATAL_ERROR "kinect_vo: googletest not found: kinect_vo_backend_tests would not be built")
   endif()

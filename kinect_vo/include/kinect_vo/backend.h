@@ -57,6 +57,9 @@ struct BackendStatus {
   std::uint64_t revision = 0;  ///< +1 whenever the corrected poses change
   double last_query_ms = 0.0, last_optimise_ms = 0.0;
   std::size_t queued = 0;  ///< keyframes waiting for the worker [-]
+  /// Thread CPU time spent processing keyframes, in all [ms] (inline mode: inside the caller's track()).
+  double cpu_ms = 0.0;
+  double query_ms_total = 0.0, optimise_ms_total = 0.0;  ///< wall time over all keyframes [ms]
 };
 
 /// Corrected poses at one revision.
@@ -94,10 +97,15 @@ class Backend {
 
   BackendSnapshot snapshot() const;
   BackendStatus status() const;
+  /// Every candidate verified so far, in order (may wait for the keyframe being processed).
   std::vector<LoopRecord> loops() const;
+  /// map_T_fixed at keyframe `keyframe_id` (its corrected * raw^-1 at the newest revision); the newest keyframe's
+  /// correction for a keyframe not processed yet (the worker will place it there), identity before any. Cheap:
+  /// what the tracker asks on every frame.
+  Eigen::Isometry3d correctionAt(std::int64_t keyframe_id) const;
   /// The graph in g2o's text format (PoseGraph::toG2o), node i = the i-th keyframe of snapshot().
   std::string poseGraphG2o() const;
-  /// Per keyframe: "id stamp landmark_id ..." lines, the pose-to-landmark references beside the g2o file.
+  /// Per keyframe: "id stamp landmark_id ..." lines (both may wait for the keyframe being processed), the pose-to-landmark references beside the g2o file.
   std::string landmarkReferences() const;
 
  private:

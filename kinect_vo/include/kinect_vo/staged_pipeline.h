@@ -76,6 +76,8 @@ class StagedPipeline {
   /// The motion stage's tracker and its estimator (map, pose, record); read them only after finish() or in the
   /// pose callback.
   const Tracker& tracker() const { return tracker_; }
+  /// The same, to change (Tracker::finishBackend): only after finish().
+  Tracker& tracker() { return tracker_; }
   const PoseEstimator& estimator() const { return tracker_.estimator(); }
   /// Seconds on the pipeline's steady clock (same origin as PipelineItem's times).
   static double now();

@@ -49,6 +49,9 @@ struct TrackerParams {
   /// The back-end (config.backend.enabled) processes each keyframe inside track() instead of on its own
   /// lower-priority thread: deterministic runs (kinect_vo_offline --sequential, the graph's lock-step mode).
   bool backend_inline = false;
+  /// The vocabulary the back-end loads when config.backend.vocabulary_file is empty (the caller knows where the
+  /// package's config/loop_vocabulary.voc is; the core does not). Empty: loops by pose only.
+  std::string default_vocabulary_file;
 };
 
 /// What one frame gave, in the fixed frame.
@@ -95,6 +98,9 @@ class Tracker {
 
   explicit Tracker(const VoConfig& config = VoConfig::defaults(), const TrackerParams& params = TrackerParams(),
                    Log log = Log());
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+  Tracker& operator=(Tracker&&) noexcept;
 
   /// The camera mount base_T_camera [m] for camera frame `camera_frame` (kept only as a name, e.g. for the
   /// trajectory's comment). A segment that started clean is anchored at it from now on.
@@ -145,6 +151,8 @@ class Tracker {
   const TrackerParams& params() const { return params_; }
   const PoseEstimator& estimator() const { return *estimator_; }
   const LandmarkMap& map() const { return estimator_->map(); }
+  /// The keyframe each pose of trajectory() hangs from (-1: none, the back-end is off), in the same order.
+  const std::deque<std::int64_t>& trajectoryKeyframes() const { return trajectory_keyframes_; }
   /// fixed_T_world of the current segment [m].
   const Eigen::Isometry3d& anchor() const { return anchor_; }
   std::uint32_t segment() const { return segment_; }
@@ -158,12 +166,15 @@ class Tracker {
   bool checkStamp(double stamp);
   void loadLandmarkMap(const CameraModel& camera);
   bool motionPrior(const Eigen::Isometry3d* odom_T_base, Eigen::Isometry3d& previous_camera_T_camera);
-  TrackedFrame output(double stamp, const FrameResult& result);
+  TrackedFrame output(double stamp, const FrameResult& result, const FrameFeatures* features);
   // A REJECTED result holding the current pose, for input refused before or by the estimator.
   FrameResult rejectedResult(const std::string& reason) const;
   // The frame's result with the run's counters, and the restart flags, which it takes (they are reported once).
   TrackedFrame frameState(double stamp, const FrameResult& result);
   void say(Severity severity, const std::string& text) const;
+  // Hands the frame to the back-end when its rule wants a keyframe, and fills the frame's back-end fields.
+  void feedBackend(const FrameFeatures* features, TrackedFrame& out);
+  void startBackend();
 
   VoConfig config_;
   TrackerParams params_;
@@ -187,6 +198,14 @@ class Tracker {
   bool prior_announced_ = false;
   bool landmark_map_tried_ = false, relocalising_ = false;
   int relocalise_attempts_ = 0;
+  // The back-end (null when config.backend.enabled is false), the next keyframe's id, and per pose of the record
+  // the keyframe it hangs from and its pose relative to that keyframe's raw pose.
+  std::unique_ptr<Backend> backend_;
+  std::int64_t next_keyframe_id_ = 0;
+  std::int64_t current_keyframe_ = -1;
+  Eigen::Isometry3d current_keyframe_raw_ = Eigen::Isometry3d::Identity();
+  std::deque<std::int64_t> trajectory_keyframes_;
+  std::deque<Eigen::Isometry3d> trajectory_keyframe_T_camera_;
 };
 
 /// `pose` as it comes out of a geometry_msgs/Pose and back: the graph publishes fixed_T_camera with the

@@ -28,11 +28,11 @@ struct ChoiceNames<RansacParams::EarlyStop> {
   static std::vector<std::string> get() { return {"running_mean", "adaptive"}; }
 };
 
-// A key of member `Field` of section `Section` of VoConfig; type, accessors and the type's range follow the
-// member's C++ type.
-template <auto Section, auto Field>
-VoKey makeKey(const char* section, const char* name, const char* unit, const char* doc) {
-  using T = std::decay_t<decltype(std::declval<VoConfig&>().*Section.*Field)>;
+// A key whose value is `ref(config)` (a reference into VoConfig); type, accessors and the type's range follow the
+// member's C++ type. A std::string member is a free-text key: kChoice with no choices (set() takes any string).
+template <typename Ref>
+VoKey makeKeyOf(const char* section, const char* name, const char* unit, const char* doc, Ref ref) {
+  using T = std::decay_t<decltype(ref(std::declval<VoConfig&>()))>;
   VoKey k;
   k.section = section;
   k.name = name;
@@ -40,32 +40,40 @@ VoKey makeKey(const char* section, const char* name, const char* unit, const cha
   k.doc = doc;
   if constexpr (std::is_same_v<T, bool>) {
     k.type = VoType::kBool;
-    k.get = [](const VoConfig& c) { return VoValue((c.*Section).*Field); };
-    k.store = [](VoConfig& c, const VoValue& v) { (c.*Section).*Field = std::get<bool>(v); };
+    k.get = [ref](const VoConfig& c) { return VoValue(ref(c)); };
+    k.store = [ref](VoConfig& c, const VoValue& v) { ref(c) = std::get<bool>(v); };
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    k.type = VoType::kChoice;
+    k.get = [ref](const VoConfig& c) { return VoValue(ref(c)); };
+    k.store = [ref](VoConfig& c, const VoValue& v) { ref(c) = std::get<std::string>(v); };
   } else if constexpr (std::is_enum_v<T>) {
     k.type = VoType::kChoice;
     k.choices = ChoiceNames<T>::get();
-    k.get = [](const VoConfig& c) {
-      return VoValue(ChoiceNames<T>::get().at(static_cast<std::size_t>((c.*Section).*Field)));
-    };
-    k.store = [](VoConfig& c, const VoValue& v) {
+    k.get = [ref](const VoConfig& c) { return VoValue(ChoiceNames<T>::get().at(static_cast<std::size_t>(ref(c)))); };
+    k.store = [ref](VoConfig& c, const VoValue& v) {
       const std::vector<std::string> names = ChoiceNames<T>::get();
       for (std::size_t i = 0; i < names.size(); ++i)
-        if (names[i] == std::get<std::string>(v)) (c.*Section).*Field = static_cast<T>(i);
+        if (names[i] == std::get<std::string>(v)) ref(c) = static_cast<T>(i);
     };
   } else if constexpr (std::is_integral_v<T>) {
     k.type = VoType::kInt;
     k.type_min = static_cast<double>(std::numeric_limits<T>::min());
     k.type_max = static_cast<double>(std::numeric_limits<T>::max());
-    k.get = [](const VoConfig& c) { return VoValue(static_cast<std::int64_t>((c.*Section).*Field)); };
-    k.store = [](VoConfig& c, const VoValue& v) { (c.*Section).*Field = static_cast<T>(std::get<std::int64_t>(v)); };
+    k.get = [ref](const VoConfig& c) { return VoValue(static_cast<std::int64_t>(ref(c))); };
+    k.store = [ref](VoConfig& c, const VoValue& v) { ref(c) = static_cast<T>(std::get<std::int64_t>(v)); };
   } else {
-    static_assert(std::is_floating_point_v<T>, "a VoConfig key is bool, an enum, an integer or a real");
+    static_assert(std::is_floating_point_v<T>, "a VoConfig key is bool, a string, an enum, an integer or a real");
     k.type = VoType::kReal;
-    k.get = [](const VoConfig& c) { return VoValue(static_cast<double>((c.*Section).*Field)); };
-    k.store = [](VoConfig& c, const VoValue& v) { (c.*Section).*Field = static_cast<T>(std::get<double>(v)); };
+    k.get = [ref](const VoConfig& c) { return VoValue(static_cast<double>(ref(c))); };
+    k.store = [ref](VoConfig& c, const VoValue& v) { ref(c) = static_cast<T>(std::get<double>(v)); };
   }
   return k;
+}
+
+// A key of member `Field` of section `Section` of VoConfig.
+template <auto Section, auto Field>
+VoKey makeKey(const char* section, const char* name, const char* unit, const char* doc) {
+  return makeKeyOf(section, name, unit, doc, [](auto& c) -> decltype(auto) { return ((c.*Section).*Field); });
 }
 
 // One line per key. `field` is the member of the section's Params struct; the YAML / ROS name is the same
@@ -74,6 +82,9 @@ VoKey makeKey(const char* section, const char* name, const char* unit, const cha
   makeKey<&VoConfig::section, &decltype(VoConfig::section)::field>(#section, #field, unit, doc)
 #define VO_KEY_NAMED(section, field, name, unit, doc) \
   makeKey<&VoConfig::section, &decltype(VoConfig::section)::field>(#section, name, unit, doc)
+// The back-end's loop verification (BackendParams::verify, LoopVerifyParams) as backend/verify_<field>.
+#define VO_VERIFY_KEY(field, unit, doc) \
+  makeKeyOf("backend", "verify_" #field, unit, doc, [](auto& c) -> decltype(auto) { return (c.backend.verify.field); })
 
 std::vector<VoKey> buildSchema() {
   std::vector<VoKey> keys = {
@@ -226,12 +237,71 @@ std::vector<VoKey> buildSchema() {
       VO_KEY(planar, camera_pitch_deg, "deg", "downward tilt of the optical axis, used only when no mount is known")
           .inside(-90, 90)
           .stage(kEstimatorStage),
+      VO_KEY(backend, enabled, "",
+             "the back-end: keyframe pose graph, loop closure and optimisation; the corrected poses go to map")
+          .stage(kEstimatorStage),
+      VO_KEY(backend, keyframe_distance, "m", "a tracked frame this far from the last back-end keyframe becomes one")
+          .above(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, keyframe_angle_deg, "deg", "... or one turned this far from it")
+          .above(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, vocabulary_file, "",
+             "bag-of-words vocabulary for loops by appearance; empty: the package's config/loop_vocabulary.voc")
+          .stage(kEstimatorStage),
+      VO_KEY(backend, loop_min_age_s, "s", "keyframes younger than this are never loop candidates")
+          .atLeast(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, loop_min_score, "-",
+             "normalised appearance score (against the query's predecessor) a candidate needs")
+          .atLeast(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, loop_candidates, "-", "loop candidates verified per keyframe, by appearance and by pose each")
+          .atLeast(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, loop_search_radius, "m", "older keyframes within this of the corrected pose are pose candidates")
+          .atLeast(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, loop_search_angle_deg, "deg", "... and turned at most this far from it")
+          .between(0, 180)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(max_distance, "bits", "loop verification: Hamming distance a match may have at most")
+          .atLeast(0)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(ratio, "-", "loop verification: best / second-best distance ratio a match must beat (0: off)")
+          .between(0, 1)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(inlier_threshold, "m", "loop verification: RANSAC 3D inlier distance")
+          .above(0)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(ransac_iterations, "-", "loop verification: RANSAC hypotheses at most")
+          .atLeast(1)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(min_inliers, "-", "loop verification: inliers after refinement a loop needs")
+          .atLeast(3)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(min_inlier_ratio, "-", "loop verification: inliers / matches a loop needs")
+          .between(0, 1)
+          .stage(kEstimatorStage),
+      VO_VERIFY_KEY(seed, "-", "loop verification: RANSAC seed (runs are reproducible)").stage(kEstimatorStage),
+      VO_KEY(backend, local_ba, "", "local bundle adjustment over the newest keyframes and their landmarks")
+          .stage(kEstimatorStage),
+      VO_KEY(backend, local_ba_window, "-", "keyframes in the local bundle adjustment")
+          .atLeast(3)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, cloud_voxel, "m", "voxel of the per-keyframe cloud kept so that the map follows the corrections")
+          .above(0)
+          .stage(kEstimatorStage),
+      VO_KEY(backend, cloud_max_points, "-", "points per keyframe cloud at most (12 bytes each)")
+          .atLeast(1)
+          .stage(kEstimatorStage),
   };
   return keys;
 }
 
 #undef VO_KEY
 #undef VO_KEY_NAMED
+#undef VO_VERIFY_KEY
 
 std::string formatBound(double v) {
   if (std::isinf(v)) return v < 0 ? "-inf" : "inf";
@@ -324,6 +394,10 @@ std::string VoKey::set(VoConfig& config, const VoValue& value) const {
         return where + "expected one of " + unitText();
       for (const auto& a : aliases)
         if (a.first == name) name = a.second;
+      if (choices.empty()) {  // free text (a file name)
+        store(config, VoValue(name));
+        return {};
+      }
       for (const std::string& c : choices)
         if (c == name) {
           store(config, VoValue(name));

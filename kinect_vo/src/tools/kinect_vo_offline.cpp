@@ -1,6 +1,8 @@
 // kinect_vo_offline: runs the visual odometry over a TUM-format RGB-D directory without ROS and writes
 // trajectory.txt (TUM format), frames.csv (one row per frame), rss.csv (memory over time), summary.json and the
-// occupancy map map.bt (octomap_sink's core, no ROS) into the output directory. Poses and map are in the fixed
+// occupancy map map.bt (octomap_sink's core, no ROS) into the output directory; with the back-end (--backend on
+// or backend/enabled) trajectory.txt is corrected and the raw VO goes to trajectory_vo.txt, beside the pose graph
+// (pose_graph.g2o, pose_graph_landmarks.txt), loops.csv and keyframes.txt. Poses and map are in the fixed
 // frame of the graph (tracker.h): the base starts at its origin, the first camera pose is the camera mount
 // (--urdf, or a level camera at planar.camera_height without one).
 //
@@ -51,6 +53,7 @@ int main(int argc, char** argv) {
     }
   }
   if (opt.seed >= 0) config.ransac.seed = static_cast<std::uint32_t>(opt.seed);
+  if (!opt.backend.empty()) config.backend.enabled = opt.backend == "on";
 
   // The mount as the graph gets it from TF, or the same fallback the graph uses without one.
   offline::FrameNames names;
@@ -95,11 +98,16 @@ int main(int argc, char** argv) {
     octomap_sink::MapParams map_params;
     map_params.resolution = opt.map_resolution;
     map_stage = std::make_unique<MapStage>(map_params);
+    // With the back-end the map is rebuilt at the end from per-keyframe clouds at the corrected poses.
+    if (config.backend.enabled) map_stage->keepKeyframeClouds(config.backend.cloud_voxel, config.backend.cloud_max_points);
   }
 
   TrackerParams params;
   params.fixed_frame = names.fixed_frame;
   params.restart_when_stamps_go_back = false;  // the dataset's order is the truth (see TrackerParams)
+  // --sequential is deterministic: the back-end processes each keyframe inside track().
+  params.backend_inline = opt.sequential;
+  params.default_vocabulary_file = std::string(KINECT_VO_CONFIG_DIR) + "/loop_vocabulary.voc";
   // The record keeps every frame of the run (the graph's cap guards a node that runs for days).
   const std::size_t frames = dataset.size() * static_cast<std::size_t>(opt.loops);
   params.trajectory_max_poses =

@@ -19,6 +19,11 @@ const char* const kUsage =
     "  --base-frame F    the URDF's base link (default base_footprint)\n"
     "  --camera-frame F  the URDF's camera optical frame (default: its one *rgb_optical_frame link)\n"
     "  --seed N          RANSAC random seed (overrides the configuration)\n"
+    "  --backend on|off  the back-end (keyframe pose graph, loop closure), overriding backend/enabled; on:\n"
+    "                    trajectory.txt is the corrected trajectory (in map), trajectory_vo.txt the raw VO,\n"
+    "                    and pose_graph.g2o, pose_graph_landmarks.txt, loops.csv, keyframes.txt are written;\n"
+    "                    map.bt is rebuilt from the keyframes' clouds at their corrected poses. Runs inline with\n"
+    "                    --sequential (deterministic), on its own lower-priority thread otherwise\n"
     "  --frames N        process at most N frames\n"
     "  --preload         decode every frame before timing starts (measures the VO alone)\n"
     "  --loops N         play the sequence N times with time running forward (a revisit, not a reset)\n"
@@ -65,6 +70,12 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
         if (!value(o.base_frame)) return false;
       } else if (a == "--camera-frame") {
         if (!value(o.camera_frame)) return false;
+      } else if (a == "--backend") {
+        if (!value(o.backend)) return false;
+        if (o.backend != "on" && o.backend != "off") {
+          error = "--backend takes on or off";
+          return false;
+        }
       } else if (a == "--seed") {
         if (!value(v)) return false;
         o.seed = std::stol(v);

@@ -40,6 +40,12 @@ std::string jsonEscape(const std::string& s) {
   return out;
 }
 
+double mean(const std::vector<double>& v) {
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / v.size();
+}
+
 std::string csvField(const std::string& text) {
   // Reasons may quote outside text (file names, messages): no control character reaches the file.
   const std::string s = octomap_sink::withoutControlCharacters(text);
@@ -47,6 +53,56 @@ std::string csvField(const std::string& text) {
   std::string out = "\"";
   for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
   return out + "\"";
+}
+
+// "tx ty tz qx qy qz qw" of a pose.
+std::string tumPose(const Eigen::Isometry3d& pose) {
+  const Eigen::Quaterniond q = Eigen::Quaterniond(pose.linear()).normalized();
+  char text[200];
+  std::snprintf(text, sizeof(text), "%.6f %.6f %.6f %.6f %.6f %.6f %.6f", pose.translation().x(),
+                pose.translation().y(), pose.translation().z(), q.x(), q.y(), q.z(), q.w());
+  return text;
+}
+
+const char* outcomeName(LoopRecord::Outcome outcome) {
+  switch (outcome) {
+    case LoopRecord::kAccepted:
+      return "accepted";
+    case LoopRecord::kRejectedConsistency:
+      return "rejected_consistency";
+    case LoopRecord::kRejectedGeometry:
+      break;
+  }
+  return "rejected_geometry";
+}
+
+// pose_graph.g2o, pose_graph_landmarks.txt, loops.csv and keyframes.txt.
+void writeBackendFiles(const std::string& out, const RunOutcome& run) {
+  std::ofstream(out + "/pose_graph.g2o") << run.pose_graph_g2o;
+  std::ofstream(out + "/pose_graph_landmarks.txt") << run.landmark_references;
+  std::ofstream loops(out + "/loops.csv");
+  loops << "query_id,candidate_id,query_stamp,candidate_stamp,by_appearance,by_pose,score,outcome,reason,inliers,"
+           "verify_ms\n";
+  for (const LoopRecord& r : run.loops) {
+    char stamps[100];
+    std::snprintf(stamps, sizeof(stamps), "%.6f,%.6f", r.query_stamp, r.candidate_stamp);
+    char numbers[60];
+    std::snprintf(numbers, sizeof(numbers), "%.4f", r.score);
+    char ms[40];
+    std::snprintf(ms, sizeof(ms), "%.3f", r.verify_ms);
+    loops << r.query_id << "," << r.candidate_id << "," << stamps << "," << (r.by_appearance ? 1 : 0) << ","
+          << (r.by_pose ? 1 : 0) << "," << numbers << "," << outcomeName(r.outcome) << "," << csvField(r.reason)
+          << "," << r.inliers << "," << ms << "\n";
+  }
+  std::ofstream keyframes(out + "/keyframes.txt");
+  keyframes << "# kinect_vo back-end keyframes: id stamp, raw (VO, fixed frame) tx ty tz qx qy qz qw, corrected (map) "
+               "tx ty tz qx qy qz qw\n";
+  const BackendSnapshot& s = run.backend_snapshot;
+  for (std::size_t k = 0; k < s.ids.size(); ++k) {
+    char stamp[40];
+    std::snprintf(stamp, sizeof(stamp), "%.6f", s.stamps[k]);
+    keyframes << s.ids[k] << " " << stamp << " " << tumPose(s.raw[k]) << " " << tumPose(s.corrected[k]) << "\n";
+  }
 }
 
 }  // namespace
@@ -66,7 +122,7 @@ bool makeDirs(const std::string& path) {
 }
 
 int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& dataset, const FrameNames& names,
-                 const RunOutcome& run, const MapStage* map_stage) {
+                 const RunOutcome& run, MapStage* map_stage) {
   const std::size_t total = run.records.size();
   std::ofstream frames_csv(opt.out + "/frames.csv");
   frames_csv << "index,stamp,state,reason,features,model_size,matches,inliers,iterations,clahe,mask_fraction";
@@ -127,7 +183,19 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
           << names.fixed_frame << "; " << names.base_frame << " starts at its origin, mount from " << names.mount_source
           << ")";
   if (run.trajectory_dropped > 0) comment << " (the oldest " << run.trajectory_dropped << " poses dropped)";
-  std::ofstream(opt.out + "/trajectory.txt") << formatTumTrajectory(comment.str(), run.trajectory);
+  // trajectory_vo.txt is always the raw VO; trajectory.txt is the corrected trajectory when the back-end ran.
+  std::ofstream(opt.out + "/trajectory_vo.txt") << formatTumTrajectory(comment.str(), run.trajectory);
+  if (run.backend) {
+    std::ostringstream corrected;
+    corrected << "kinect_vo " << config.name << " on " << dataset.info().name
+              << ", corrected by the back-end: t tx ty tz qx qy qz qw (camera optical frame " << names.camera_frame
+              << " in map; each frame at its keyframe's corrected pose; map = " << names.fixed_frame
+              << " until the first correction)";
+    std::ofstream(opt.out + "/trajectory.txt") << formatTumTrajectory(corrected.str(), run.corrected_trajectory);
+    writeBackendFiles(opt.out, run);
+  } else {
+    std::ofstream(opt.out + "/trajectory.txt") << formatTumTrajectory(comment.str(), run.trajectory);
+  }
   written = static_cast<int>(run.trajectory.size());
 
   const int processed = static_cast<int>(vo_ms.size());
@@ -141,6 +209,10 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
 
   std::string map_error;
   octomap_sink::LeafCounts map_leaves;
+  bool map_rebuilt = false;
+  // With the back-end the map follows the corrections: rebuilt from the keyframes' clouds at their corrected
+  // poses (the per-frame map stays the VO's when no keyframe cloud was kept).
+  if (map_stage && run.backend) map_rebuilt = map_stage->rebuildAtKeyframes(run.backend_snapshot);
   if (map_stage) {
     map_error = map_stage->map().saveBt(opt.out + "/map.bt");
     if (!map_error.empty()) std::cerr << "kinect_vo_offline: cannot write map.bt: " << map_error << "\n";
@@ -189,6 +261,27 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
           << "  \"map_free_leaves\": " << map_leaves.free << ",\n"
           << "  \"map_memory_mb\": " << (map_stage ? map_stage->map().memoryUsage() / (1024.0 * 1024.0) : 0.0) << ",\n"
           << "  \"map_file\": \"" << (map_stage && map_error.empty() ? "map.bt" : "") << "\",\n"
+          << "  \"map_rebuilt_from_keyframes\": " << (map_rebuilt ? "true" : "false") << ",\n"
+          << "  \"map_rebuild_ms\": " << (map_stage ? map_stage->rebuildMs() : 0.0) << ",\n"
+          << "  \"map_keyframe_clouds_mb\": "
+          << (map_stage ? map_stage->keyframeClouds().bytes() / (1024.0 * 1024.0) : 0.0) << ",\n"
+          << "  \"backend\": " << (run.backend ? "true" : "false") << ",\n"
+          << "  \"backend_keyframes\": " << run.backend_status.keyframes << ",\n"
+          << "  \"backend_loops_found\": " << run.backend_status.loops_found << ",\n"
+          << "  \"backend_loops_accepted\": " << run.backend_status.loops_accepted << ",\n"
+          << "  \"backend_loops_rejected\": " << run.backend_status.loops_rejected << ",\n"
+          << "  \"backend_optimisations\": " << run.backend_status.optimisations << ",\n"
+          << "  \"backend_cpu_ms_total\": " << run.backend_status.cpu_ms << ",\n"
+          << "  \"backend_cpu_ms_per_keyframe\": "
+          << (run.backend_status.keyframes ? run.backend_status.cpu_ms / run.backend_status.keyframes : 0.0) << ",\n"
+          << "  \"backend_query_ms_per_keyframe\": "
+          << (run.backend_status.keyframes ? run.backend_status.query_ms_total / run.backend_status.keyframes : 0.0)
+          << ",\n"
+          << "  \"backend_optimise_ms_mean\": "
+          << (run.backend_status.optimisations ? run.backend_status.optimise_ms_total / run.backend_status.optimisations
+                                               : 0.0)
+          << ",\n"
+          << "  \"backend_finish_s\": " << run.backend_finish_s << ",\n"
           << "  \"fps\": " << (vo_total_ms > 0 ? processed * 1000.0 / vo_total_ms : 0.0) << ",\n"
           << "  \"fps_with_decoding\": " << (opt.preload ? 0.0 : (run.wall_s > 0 ? processed / run.wall_s : 0.0))
           << ",\n"
@@ -197,6 +290,12 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
           << "  \"vo_ms_p95\": " << percentile(vo_ms, 95) << ",\n"
           << "  \"vo_cpu_ms_median\": " << percentile(cpu_vo_ms, 50) << ",\n"
           << "  \"vo_cpu_ms_p95\": " << percentile(cpu_vo_ms, 95) << ",\n"
+          << "  \"vo_cpu_ms_mean\": " << mean(cpu_vo_ms) << ",\n"
+          // --sequential runs the back-end inside the tracker's thread: its CPU is in cpu_vo_ms, taken out here.
+          << "  \"vo_cpu_ms_mean_without_backend\": "
+          << (cpu_vo_ms.empty() ? 0.0
+                                : mean(cpu_vo_ms) - (opt.sequential ? run.backend_status.cpu_ms / cpu_vo_ms.size() : 0.0))
+          << ",\n"
           << "  \"load_ms_median\": " << percentile(run.load_ms, 50) << ",\n"
           << "  \"output_hz\": " << (run.wall_s > 0 ? processed / run.wall_s : 0.0) << ",\n"
           << "  \"latency_ms_median\": " << percentile(latency_ms, 50) << ",\n"

@@ -24,7 +24,7 @@ struct FrameNames {
 /// Writes every output into opt.out and prints the one-line result. Returns the exit status: 0 done, 1 map.bt
 /// not written, 3 a stage failed (the outputs hold the frames before it).
 int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& dataset, const FrameNames& names,
-                 const RunOutcome& run, const MapStage* map_stage);
+                 const RunOutcome& run, MapStage* map_stage);
 
 }  // namespace offline
 }  // namespace kinect_vo

@@ -91,6 +91,7 @@ RunOutcome run(const Options& opt, const TumDataset& dataset, Tracker tracker, M
   auto on_map = [&](std::int64_t index, const TrackedFrame& tracked, const cv::Mat& cloud) {
     if (opt.inject_stage == "map" && index == opt.inject_frame)
       throw std::runtime_error("injected failure at frame " + std::to_string(index));
+    if (map_stage && tracked.keyframe) map_stage->addKeyframeCloud(tracked.keyframe_id, tracked.stamp, cloud);
     if (!map_stage || !map_stage->add(tracked.result, tracked.fixed_T_camera, cloud)) return;
     std::lock_guard<std::mutex> lock(records_mutex);
     out.records[index].map_ms = map_stage->lastInsertMs();
@@ -181,20 +182,34 @@ RunOutcome run(const Options& opt, const TumDataset& dataset, Tracker tracker, M
   if (show_progress) std::fprintf(stderr, "\n");
   if (!out.error.empty()) std::cerr << "kinect_vo_offline: " << out.error << "\n";
   out.wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
-  const Tracker& used = pipeline ? pipeline->tracker() : tracker;
+  Tracker& used = pipeline ? pipeline->tracker() : tracker;
+  if (used.backend()) {
+    const Clock::time_point finish_start = Clock::now();
+    used.finishBackend();
+    out.backend_finish_s = std::chrono::duration<double>(Clock::now() - finish_start).count();
+    out.backend = true;
+    out.backend_snapshot = used.backend()->snapshot();
+    out.backend_status = used.backend()->status();
+    out.loops = used.backend()->loops();
+    out.pose_graph_g2o = used.backend()->poseGraphG2o();
+    out.landmark_references = used.backend()->landmarkReferences();
+  }
+  const std::vector<TumPose> corrected = used.correctedTrajectoryPoses();
   if (pipeline) out.counts = pipeline->counts();
   out.landmarks = used.map().landmarkCount();
   out.map_poses = used.map().poseCount();
   // Only frames that completed the motion stage: a stage that failed on a frame after the tracker recorded it
   // leaves that frame out, as frames.csv does. Record and records are in the same (frame) order.
-  std::size_t next = 0;
+  std::size_t next = 0, k = 0;
   for (const TumPose& pose : used.trajectory()) {
     while (next < out.records.size() &&
            !(out.records[next].kind == FrameRecord::kEstimated && out.records[next].stamp == pose.stamp))
       ++next;
     if (next == out.records.size()) break;
     out.trajectory.push_back(pose);
+    if (out.backend && k < corrected.size()) out.corrected_trajectory.push_back(corrected[k]);
     ++next;
+    ++k;
   }
   out.trajectory_dropped = used.trajectoryDropped();
   out.rss.push_back(

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "kinect_vo/backend.h"
 #include "kinect_vo/staged_pipeline.h"
 #include "kinect_vo/tracker.h"
 #include "kinect_vo/tum_dataset.h"
@@ -44,6 +45,14 @@ struct RunOutcome {
   std::size_t landmarks = 0, map_poses = 0;
   std::vector<TumPose> trajectory;  // the tracker's record (fixed_T_camera)
   std::uint64_t trajectory_dropped = 0;
+  // The back-end (when the configuration has it on), after it drained its queue.
+  bool backend = false;
+  std::vector<TumPose> corrected_trajectory;  // the record re-expressed at the corrected keyframes (map_T_camera)
+  BackendSnapshot backend_snapshot;
+  BackendStatus backend_status;
+  std::vector<LoopRecord> loops;
+  std::string pose_graph_g2o, landmark_references;
+  double backend_finish_s = 0.0;  // waiting for the back-end's queue at the end [s]
 };
 
 /// Resident memory now [MB].

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "kinect_vo/backend.h"
 #include "kinect_vo/landmark_io.h"
 
 namespace kinect_vo {
@@ -40,6 +41,26 @@ Tracker::Tracker(const VoConfig& config, const TrackerParams& params, Log log)
     params_.trajectory_max_poses = 1000000;
   }
   mount_ = anchor_ = planarMountFromParams(config_.planar);
+  if (config_.backend.enabled) startBackend();
+}
+
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+
+void Tracker::startBackend() {
+  BackendParams backend = config_.backend;
+  if (backend.vocabulary_file.empty()) backend.vocabulary_file = params_.default_vocabulary_file;
+  // The back-end logs through a copy of the log (a Tracker may be moved; the copy stays valid).
+  const Log log = log_;
+  backend_ = std::make_unique<Backend>(backend, params_.backend_inline, [log](Backend::Severity s, const std::string& t) {
+    if (log)
+      log(s == Backend::Severity::kInfo      ? Severity::kInfo
+          : s == Backend::Severity::kWarning ? Severity::kWarning
+                                             : Severity::kError,
+          t);
+  });
+  current_keyframe_ = -1;
 }
 
 void Tracker::say(Severity severity, const std::string& text) const {
@@ -62,7 +83,12 @@ void Tracker::restart(bool keep_pose, const std::string& why) {
     anchor_at_mount_ = true;
     anchor_ = mount_;
     trajectory_.clear();
+    trajectory_keyframes_.clear();
+    trajectory_keyframe_T_camera_.clear();
     trajectory_dropped_ = 0;
+    // A clean start forgets the graph too: the new segment's poses have nothing to do with the old ones.
+    if (backend_) backend_->reset();
+    current_keyframe_ = -1;
     have_previous_base_ = false;
     started_over_ = true;
   }
@@ -78,7 +104,15 @@ void Tracker::restart(bool keep_pose, const std::string& why) {
 void Tracker::reset(const std::string& why) { restart(false, why); }
 
 void Tracker::reconfigure(const VoConfig& config) {
+  const bool had_backend = config_.backend.enabled;
   config_ = config;
+  // The back-end goes on across a reconfiguration (the pose continues); switching it on or off starts or ends it.
+  if (config_.backend.enabled && !had_backend) {
+    startBackend();
+  } else if (!config_.backend.enabled && had_backend) {
+    backend_.reset();
+    current_keyframe_ = -1;
+  }
   if (!have_mount_) mount_ = planarMountFromParams(config_.planar);
   // The core has no setters: a new estimator, anchored at the current pose (this runs between two frames).
   if (estimator_->initialised())
@@ -209,10 +243,10 @@ TrackedFrame Tracker::track(const FrameFeatures& features, const Eigen::Isometry
       result.world_T_camera = estimator_->pose();
     }
   }
-  return output(stamp, result);
+  return output(stamp, result, &features);
 }
 
-TrackedFrame Tracker::output(double stamp, const FrameResult& result) {
+TrackedFrame Tracker::output(double stamp, const FrameResult& result, const FrameFeatures* features) {
   TrackedFrame out = frameState(stamp, result);
   out.estimated = true;
   out.fixed_T_camera = anchor_ * result.world_T_camera;
@@ -234,13 +268,18 @@ TrackedFrame Tracker::output(double stamp, const FrameResult& result) {
   }
   if (!out.finite) return out;
 
+  if (backend_) feedBackend(features, out);
   trajectory_.push_back(
       {stamp, out.fixed_T_camera.translation(), Eigen::Quaterniond(out.fixed_T_camera.linear()).normalized()});
+  trajectory_keyframes_.push_back(out.keyframe_id);
+  trajectory_keyframe_T_camera_.push_back(current_keyframe_raw_.inverse() * out.fixed_T_camera);
   if (static_cast<int64_t>(trajectory_.size()) > params_.trajectory_max_poses) {
     if (trajectory_dropped_ == 0)
       say(Severity::kWarning, "trajectory/max_poses " + std::to_string(params_.trajectory_max_poses) +
                                   " reached: the record keeps only the newest poses from now on");
     trajectory_.pop_front();
+    trajectory_keyframes_.pop_front();
+    trajectory_keyframe_T_camera_.pop_front();
     ++trajectory_dropped_;
   }
 
@@ -262,6 +301,78 @@ TrackedFrame Tracker::output(double stamp, const FrameResult& result) {
     previous_base_stamp_ = stamp;
   }
   return out;
+}
+
+void Tracker::feedBackend(const FrameFeatures* features, TrackedFrame& out) {
+  // Only a pose the estimator integrated into its map has landmark ids (TRACKING, RECOVERED; a STATIC frame holds
+  // the previous pose and adds nothing).
+  const FrameResult& result = out.result;
+  const bool integrated = result.state == TrackingState::kTracking || result.state == TrackingState::kRecovered;
+  const auto& poses = estimator_->map().poses();
+  if (features && integrated && !poses.empty() && poses.back().stamp == out.stamp &&
+      backend_->wantsKeyframe(out.fixed_T_camera)) {
+    KeyframeInput keyframe;
+    keyframe.frame.id = next_keyframe_id_++;
+    keyframe.frame.stamp = out.stamp;
+    keyframe.frame.camera = features->camera;
+    keyframe.frame.features = features->features;
+    keyframe.frame.features.descriptors = features->features.descriptors.clone();  // the front-end reuses its buffers
+    keyframe.frame.world_T_camera = out.fixed_T_camera;
+    keyframe.segment = segment_;
+    keyframe.landmark_ids = poses.back().landmark_ids;
+    keyframe.inliers = result.inliers;
+    current_keyframe_ = keyframe.frame.id;
+    current_keyframe_raw_ = out.fixed_T_camera;
+    backend_->addKeyframe(std::move(keyframe));
+    out.keyframe = true;
+  }
+  out.keyframe_id = current_keyframe_;
+  if (current_keyframe_ < 0) return;
+  out.map_T_fixed = backend_->correctionAt(current_keyframe_);
+  out.map_T_camera = out.map_T_fixed * out.fixed_T_camera;
+  out.map_T_base = out.map_T_fixed * out.fixed_T_base;
+}
+
+const Backend* Tracker::backend() const { return backend_.get(); }
+
+void Tracker::finishBackend() {
+  if (backend_) backend_->finish();
+}
+
+std::vector<TumPose> Tracker::correctedTrajectoryPoses() const {
+  if (!backend_) return trajectoryPoses();
+  const BackendSnapshot snapshot = backend_->snapshot();
+  std::vector<TumPose> out;
+  out.reserve(trajectory_.size());
+  for (std::size_t k = 0; k < trajectory_.size(); ++k) {
+    const TumPose& raw = trajectory_[k];
+    const std::int64_t id = trajectory_keyframes_[k];
+    const auto it = std::lower_bound(snapshot.ids.begin(), snapshot.ids.end(), id);
+    Eigen::Isometry3d map_T_camera;
+    if (id >= 0 && it != snapshot.ids.end() && *it == id) {
+      // Re-expressed relative to its keyframe, at the keyframe's corrected pose.
+      map_T_camera = snapshot.corrected[static_cast<std::size_t>(it - snapshot.ids.begin())] *
+                     trajectory_keyframe_T_camera_[k];
+    } else {
+      // Before the first keyframe, or one the back-end has not processed: the newest correction.
+      Eigen::Isometry3d fixed_T_camera = Eigen::Isometry3d::Identity();
+      fixed_T_camera.linear() = raw.orientation.toRotationMatrix();
+      fixed_T_camera.translation() = raw.position;
+      map_T_camera = (id >= 0 ? snapshot.correction : Eigen::Isometry3d::Identity()) * fixed_T_camera;
+    }
+    out.push_back({raw.stamp, map_T_camera.translation(), Eigen::Quaterniond(map_T_camera.linear()).normalized()});
+  }
+  return out;
+}
+
+std::string Tracker::correctedTrajectoryText() const {
+  std::ostringstream comment;
+  comment << "kinect_vo trajectory: " << (camera_frame_.empty() ? "camera optical frame" : camera_frame_)
+          << " in map (corrected by the back-end), segment " << segment_;
+  if (trajectory_dropped_ > 0)
+    comment << " (the oldest " << trajectory_dropped_ << " poses dropped at trajectory/max_poses)";
+  comment << ": t tx ty tz qx qy qz qw";
+  return formatTumTrajectory(comment.str(), correctedTrajectoryPoses());
 }
 
 std::string Tracker::trajectoryText() const {
