@@ -92,7 +92,21 @@ VoValue yamlValue(const YAML::Node& node, const VoKey& key) {
     case VoType::kChoice:
       break;
   }
+  // A free-text key left empty (`vocabulary_file:`) reads as YAML's null: the empty string.
+  if (key.choices.empty() && node.IsNull()) return VoValue(std::string());
   return VoValue(node.as<std::string>());
+}
+
+// A value as YAML text: free text (a file name) double-quoted, so an empty one or one with YAML's special
+// characters reads back as the same string.
+std::string yamlText(const VoKey& key, const VoValue& value) {
+  if (key.type != VoType::kChoice || !key.choices.empty()) return formatVoValue(value);
+  std::string quoted = "\"";
+  for (char ch : std::get<std::string>(value)) {
+    if (ch == '"' || ch == '\\') quoted += '\\';
+    quoted += ch;
+  }
+  return quoted + "\"";
 }
 
 std::string applySections(const YAML::Node& root, VoConfig& c) {
@@ -151,7 +165,7 @@ std::string toYaml(const VoConfig& c) {
   std::string section;
   for (const VoKey& key : voSchema()) {
     if (key.section != section) out += (section = key.section) + ":\n";
-    out += documentedLine("  " + key.name + ": " + formatVoValue(key.get(c)), key, false, "");
+    out += documentedLine("  " + key.name + ": " + yamlText(key, key.get(c)), key, false, "");
   }
   return out;
 }

@@ -406,3 +406,117 @@ TEST(Tracker, PoseThroughTheMessageIsWhatTheMapServerRebuilds) {
   got.coeffs() /= got.norm();
   EXPECT_EQ(out.linear(), got.toRotationMatrix());
 }
+
+namespace {
+
+// The back-end on, inline (deterministic), a keyframe every ~3 frames of the slow motion (16 mm a frame).
+VoConfig withBackend() {
+  VoConfig config = VoConfig::defaults();
+  config.backend.enabled = true;
+  config.backend.keyframe_distance = 0.04;
+  config.backend.vocabulary_file = std::string(KINECT_VO_SOURCE_DIR) + "/config/loop_vocabulary.voc";
+  return config;
+}
+
+TrackerParams inlineBackend() {
+  TrackerParams params;
+  params.backend_inline = true;
+  return params;
+}
+
+}  // namespace
+
+TEST(Tracker, WithoutTheBackendNothingIsCorrected) {
+  const std::vector<RgbdFrame> frames = kinect_vo::testing::slowMotionFrames(4);
+  Feeder feed;
+  VoConfig config = VoConfig::defaults();
+  config.backend.enabled = false;
+  Tracker tracker(config);
+  EXPECT_EQ(tracker.backend(), nullptr);
+  for (const RgbdFrame& frame : frames) {
+    const TrackedFrame t = tracker.track(feed(frame));
+    EXPECT_FALSE(t.keyframe);
+    EXPECT_EQ(t.keyframe_id, -1);
+    EXPECT_TRUE(t.map_T_fixed.isApprox(Eigen::Isometry3d::Identity()));
+  }
+  tracker.finishBackend();  // nothing to wait for
+  EXPECT_EQ(tracker.correctedTrajectoryPoses().size(), tracker.trajectory().size());
+  for (std::size_t k = 0; k < tracker.trajectory().size(); ++k)
+    EXPECT_EQ(tracker.correctedTrajectoryPoses()[k].position, tracker.trajectory()[k].position);
+}
+
+TEST(Tracker, KeyframesGoToTheBackendAndFramesHangFromThem) {
+  const std::vector<RgbdFrame> frames = kinect_vo::testing::slowMotionFrames(12);
+  Feeder feed;
+  Tracker tracker(withBackend(), inlineBackend());
+  tracker.setMount(someMount(), "camera");
+  ASSERT_NE(tracker.backend(), nullptr);
+  std::size_t keyframes = 0;
+  std::int64_t last_id = -1;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const TrackedFrame t = tracker.track(feed(frames[i]));
+    ASSERT_TRUE(t.result.tracked()) << i << ": " << t.result.reason;
+    if (i == 0) EXPECT_TRUE(t.keyframe);  // the first tracked frame starts the graph
+    if (t.keyframe) {
+      ++keyframes;
+      EXPECT_GT(t.keyframe_id, last_id);
+    }
+    EXPECT_GE(t.keyframe_id, last_id);
+    last_id = t.keyframe_id;
+    // map -> odom carries the correction; the camera and the base follow it.
+    EXPECT_LT(maxDifference(t.map_T_camera, t.map_T_fixed * t.fixed_T_camera), 1e-12);
+    EXPECT_LT(maxDifference(t.map_T_base, t.map_T_fixed * t.fixed_T_base), 1e-12);
+  }
+  EXPECT_GE(keyframes, 3u);
+  EXPECT_EQ(tracker.backend()->status().keyframes, keyframes);
+  ASSERT_EQ(tracker.trajectoryKeyframes().size(), tracker.trajectory().size());
+  // 0.4 s of motion: no loop candidate (loop_min_age_s), so the corrected record is the raw one.
+  const std::vector<TumPose> corrected = tracker.correctedTrajectoryPoses();
+  ASSERT_EQ(corrected.size(), tracker.trajectory().size());
+  for (std::size_t k = 0; k < corrected.size(); ++k) {
+    EXPECT_LT((corrected[k].position - tracker.trajectory()[k].position).norm(), 1e-9);
+    EXPECT_GT(std::abs(corrected[k].orientation.dot(tracker.trajectory()[k].orientation)), 1 - 1e-12);
+  }
+  EXPECT_NE(tracker.correctedTrajectoryText().find("in map (corrected"), std::string::npos);
+}
+
+TEST(Tracker, ACleanRestartResetsTheBackendAndReconfigureContinuesIt) {
+  const std::vector<RgbdFrame> frames = kinect_vo::testing::slowMotionFrames(12);
+  Feeder feed;
+  Tracker tracker(withBackend(), inlineBackend());
+  for (int i = 0; i < 6; ++i) tracker.track(feed(frames[i]));
+  const std::size_t before = tracker.backend()->status().keyframes;
+  ASSERT_GE(before, 2u);
+  // A keep-pose restart: the graph goes on.
+  VoConfig other = withBackend();
+  other.ransac.inlier_threshold *= 1.5;
+  tracker.reconfigure(other);
+  for (int i = 6; i < 9; ++i) tracker.track(feed(frames[i]));
+  EXPECT_GT(tracker.backend()->status().keyframes, before);
+  // A clean restart: the graph starts over with the new segment.
+  tracker.reset("reset requested");
+  EXPECT_EQ(tracker.backend()->status().keyframes, 0u);
+  EXPECT_TRUE(tracker.trajectoryKeyframes().empty());
+  const TrackedFrame first = tracker.track(feed(frames[9]));
+  EXPECT_TRUE(first.keyframe);
+  EXPECT_EQ(tracker.backend()->status().keyframes, 1u);
+  // Switching it off by reconfiguring ends it.
+  VoConfig off = withBackend();
+  off.backend.enabled = false;
+  tracker.reconfigure(off);
+  EXPECT_EQ(tracker.backend(), nullptr);
+}
+
+TEST(Tracker, AMovedTrackerKeepsItsBackend) {
+  const std::vector<RgbdFrame> frames = kinect_vo::testing::slowMotionFrames(8);
+  Feeder feed;
+  Messages messages;
+  Tracker original(withBackend(), TrackerParams(), messages.log());  // the back-end on its own thread
+  for (int i = 0; i < 4; ++i) original.track(feed(frames[i]));
+  Tracker moved(std::move(original));
+  for (int i = 4; i < 8; ++i) moved.track(feed(frames[i]));
+  moved.finishBackend();
+  EXPECT_EQ(moved.backend()->status().queued, 0u);
+  EXPECT_GE(moved.backend()->status().keyframes, 2u);
+  EXPECT_EQ(moved.correctedTrajectoryPoses().size(), moved.trajectory().size());
+}
