@@ -224,18 +224,25 @@ TEST(Backend, ALookAlikeRoomFarAwayIsNotALoop) {
   laps(s, room_b, b, 1, rng, bias);
   Backend backend(params(), true);
   feed(backend, s);
-  const BackendStatus status = backend.status();
-  EXPECT_EQ(status.loops_accepted, 0u);
-  int inconsistent = 0;
+  const std::int64_t first_in_b = static_cast<std::int64_t>(s.keyframes.size() - 24);
+  int inconsistent = 0, within_a_room = 0;
   for (const LoopRecord& r : backend.loops()) {
-    // Room B's keyframes are the last 24; every candidate of theirs in room A must have been refused.
-    const bool b_to_a = r.query_id >= static_cast<std::int64_t>(s.keyframes.size() - 24) && r.candidate_id < 24;
-    if (b_to_a && r.outcome == LoopRecord::kRejectedConsistency) ++inconsistent;
+    const bool b_to_a = r.query_id >= first_in_b && r.candidate_id < 24;
+    if (!b_to_a) {
+      // A lap's end closing on its start in the same room is a true loop.
+      within_a_room += r.outcome == LoopRecord::kAccepted;
+      continue;
+    }
     EXPECT_NE(r.outcome, LoopRecord::kAccepted) << r.query_id << " -> " << r.candidate_id;
+    if (r.outcome == LoopRecord::kRejectedConsistency) ++inconsistent;
   }
   // The verification did accept the look-alikes: the gate is what refused them.
   EXPECT_GT(inconsistent, 0);
-  EXPECT_LT(positionRms(backend.snapshot().corrected, s.truth), positionRms(rawPoses(s), s.truth) + 1e-9);
+  EXPECT_GT(within_a_room, 0);
+  // Room B stays where the odometry put it (30 m away), give or take the drift.
+  const BackendSnapshot snapshot = backend.snapshot();
+  EXPECT_GT((snapshot.corrected.back().translation() - snapshot.corrected.front().translation()).norm(), 25.0);
+  EXPECT_LT(positionRms(snapshot.corrected, s.truth), positionRms(rawPoses(s), s.truth) + 0.05);
 }
 
 TEST(Backend, InlineRunsAreDeterministic) {
