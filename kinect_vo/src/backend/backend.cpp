@@ -20,6 +20,8 @@
 #include <thread>
 #include <unordered_map>
 
+#include <Eigen/LU>
+
 #include "kinect_vo/binary_vocabulary.h"
 #include "kinect_vo/local_bundle_adjuster.h"
 #include "kinect_vo/loop_index.h"
@@ -62,6 +64,19 @@ constexpr double kGateChi2 = 22.46;
 // few tenths of a degree; its information matrix from the refinement is often optimistic).
 constexpr double kLoopTranslationVariance = 0.01 * 0.01;  // [m^2]
 constexpr double kLoopRotationVariance = 0.01 * 0.01;     // [rad^2]
+
+// The loop edge's information: the verification's (the refinement's Hessian, which knows only the pixel and
+// depth noise) with the unmodelled errors added as a covariance floor (calibration, depth registration, rolling
+// shutter: the same variances the gate allows), so that a loop never outweighs the odometry's local shape.
+Information6 loopInformation(const Information6& verified) {
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  const Eigen::FullPivLU<Information6> lu(verified);
+  if (lu.isInvertible()) covariance = lu.inverse();
+  covariance = 0.5 * (covariance + covariance.transpose()).eval();
+  covariance.topLeftCorner<3, 3>() += kLoopTranslationVariance * Eigen::Matrix3d::Identity();
+  covariance.bottomRightCorner<3, 3>() += kLoopRotationVariance * Eigen::Matrix3d::Identity();
+  return covariance.inverse();
+}
 
 struct EdgeSigma {
   double translation = kTranslationFloor, rotation = kRotationFloor;  // [m], [rad]
@@ -396,7 +411,7 @@ struct Backend::Impl {
       loop.from = j;
       loop.to = i;
       loop.from_T_to = v.candidate_T_query;
-      loop.information = v.information;
+      loop.information = loopInformation(v.information);
       loop.loop = true;
       const int e = graph.addEdge(loop);
       if (e < 0) {

@@ -342,6 +342,7 @@ void Tracker::finishBackend() {
 std::vector<TumPose> Tracker::correctedTrajectoryPoses() const {
   if (!backend_) return trajectoryPoses();
   const BackendSnapshot snapshot = backend_->snapshot();
+  auto correction = [&](std::size_t i) { return snapshot.corrected[i] * snapshot.raw[i].inverse(); };
   std::vector<TumPose> out;
   out.reserve(trajectory_.size());
   for (std::size_t k = 0; k < trajectory_.size(); ++k) {
@@ -350,9 +351,20 @@ std::vector<TumPose> Tracker::correctedTrajectoryPoses() const {
     const auto it = std::lower_bound(snapshot.ids.begin(), snapshot.ids.end(), id);
     Eigen::Isometry3d map_T_camera;
     if (id >= 0 && it != snapshot.ids.end() && *it == id) {
-      // Re-expressed relative to its keyframe, at the keyframe's corrected pose.
-      map_T_camera = snapshot.corrected[static_cast<std::size_t>(it - snapshot.ids.begin())] *
-                     trajectory_keyframe_T_camera_[k];
+      // Re-expressed relative to its keyframe, at the keyframe's corrected pose: corrected * keyframe_T_camera.
+      const std::size_t i = static_cast<std::size_t>(it - snapshot.ids.begin());
+      map_T_camera = snapshot.corrected[i] * trajectory_keyframe_T_camera_[k];
+      // Between two keyframes the correction is blended towards the next keyframe's by time, so the corrected
+      // trajectory does not jump where the next keyframe takes over (the jump would be RPE the VO never made).
+      // At the keyframe itself the blend is 0: its corrected pose exactly.
+      if (i + 1 < snapshot.ids.size() && snapshot.stamps[i + 1] > snapshot.stamps[i] && raw.stamp > snapshot.stamps[i]) {
+        const double alpha = std::min(1.0, (raw.stamp - snapshot.stamps[i]) / (snapshot.stamps[i + 1] - snapshot.stamps[i]));
+        const Eigen::Isometry3d a = correction(i), b = correction(i + 1);
+        Eigen::Isometry3d blended = Eigen::Isometry3d::Identity();
+        blended.linear() = Eigen::Quaterniond(a.linear()).slerp(alpha, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+        blended.translation() = (1.0 - alpha) * a.translation() + alpha * b.translation();
+        map_T_camera = blended * (snapshot.raw[i] * trajectory_keyframe_T_camera_[k]);
+      }
     } else {
       // Before the first keyframe, or one the back-end has not processed: the newest correction.
       Eigen::Isometry3d fixed_T_camera = Eigen::Isometry3d::Identity();
