@@ -80,25 +80,27 @@ planar:
                                   #   (offline runner)
   camera_pitch_deg: 0.0           # double [deg]: downward tilt of the optical axis, used only when no mount is known
 backend:
-  enabled: false                  # bool: the back-end: keyframe pose graph, loop closure and optimisation; the
+  enabled: true                   # bool: the back-end: keyframe pose graph, loop closure and optimisation; the
                                   #   corrected poses go to map
   keyframe_distance: 0.2          # double [m]: a tracked frame this far from the last back-end keyframe becomes one
-  keyframe_angle_deg: 15.0        # double [deg]: ... or one turned this far from it
+  keyframe_angle_deg: 10.0        # double [deg]: ... or one turned this far from it
   vocabulary_file: ""             # string: bag-of-words vocabulary for loops by appearance; empty: the package's
                                   #   config/loop_vocabulary.voc
-  loop_min_age_s: 5.0             # double [s]: keyframes younger than this are never loop candidates
+  loop_min_age_s: 3.0             # double [s]: keyframes younger than this are never loop candidates
   loop_min_score: 0.3             # double [-]: normalised appearance score (against the query's predecessor) a
                                   #   candidate needs
   loop_candidates: 3              # int [-]: loop candidates verified per keyframe, by appearance and by pose each
   loop_search_radius: 1.0         # double [m]: older keyframes within this of the corrected pose are pose candidates
   loop_search_angle_deg: 45.0     # double [deg]: ... and turned at most this far from it
-  verify_max_distance: 50         # int [bits]: loop verification: Hamming distance a match may have at most
-  verify_ratio: 0.8               # double [-]: loop verification: best / second-best distance ratio a match must beat
+  loop_max_baseline: 0.3          # double [m]: a verified loop between keyframes farther apart than this is refused
+                                  #   (a wide-baseline match is measured worse than the odometry between them)
+  verify_max_distance: 64         # int [bits]: loop verification: Hamming distance a match may have at most
+  verify_ratio: 0.9               # double [-]: loop verification: best / second-best distance ratio a match must beat
                                   #   (0: off)
   verify_inlier_threshold: 0.05   # double [m]: loop verification: RANSAC 3D inlier distance
   verify_ransac_iterations: 500   # int [-]: loop verification: RANSAC hypotheses at most
-  verify_min_inliers: 40          # int [-]: loop verification: inliers after refinement a loop needs
-  verify_min_inlier_ratio: 0.3    # double [-]: loop verification: inliers / matches a loop needs
+  verify_min_inliers: 20          # int [-]: loop verification: inliers after refinement a loop needs
+  verify_min_inlier_ratio: 0.2    # double [-]: loop verification: inliers / matches a loop needs
   verify_seed: 7                  # int [-]: loop verification: RANSAC seed (runs are reproducible)
   local_ba: false                 # bool: local bundle adjustment over the newest keyframes and their landmarks
   local_ba_window: 8              # int [-]: keyframes in the local bundle adjustment

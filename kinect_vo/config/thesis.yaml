@@ -92,6 +92,8 @@ backend:
   loop_candidates: 3              # int [-]: loop candidates verified per keyframe, by appearance and by pose each
   loop_search_radius: 1.0         # double [m]: older keyframes within this of the corrected pose are pose candidates
   loop_search_angle_deg: 45.0     # double [deg]: ... and turned at most this far from it
+  loop_max_baseline: 0.3          # double [m]: a verified loop between keyframes farther apart than this is refused
+                                  #   (a wide-baseline match is measured worse than the odometry between them)
   verify_max_distance: 50         # int [bits]: loop verification: Hamming distance a match may have at most
   verify_ratio: 0.8               # double [-]: loop verification: best / second-best distance ratio a match must beat
                                   #   (0: off)

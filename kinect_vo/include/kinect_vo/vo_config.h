@@ -37,6 +37,9 @@ struct BackendParams {
   int loop_candidates = 3;           ///< [-] appearance candidates verified per keyframe
   double loop_search_radius = 1.0;   ///< [m] keyframes within this of the corrected pose are pose candidates
   double loop_search_angle_deg = 45.0;  ///< [deg] ... and within this angle
+  /// [m] a verified loop whose two keyframes lie farther apart than this is refused: a wide-baseline match is
+  /// measured worse than the VO's own chain between them (measured on 7scenes_redkitchen_a), a revisit is near
+  double loop_max_baseline = 0.3;
   LoopVerifyParams verify;           ///< geometric verification (loop_closure.h)
   bool local_ba = false;             ///< local bundle adjustment over the newest keyframes
   int local_ba_window = 8;           ///< [-] keyframes in the local bundle adjustment

@@ -386,6 +386,16 @@ struct Backend::Impl {
         out.push_back(record);
         continue;
       }
+      const double baseline = v.candidate_T_query.translation().norm();
+      if (baseline > params.loop_max_baseline) {
+        record.outcome = LoopRecord::kRejectedGeometry;
+        char why[120];
+        std::snprintf(why, sizeof(why), "the keyframes are %.2f m apart, beyond loop_max_baseline %.2f m", baseline,
+                      params.loop_max_baseline);
+        record.reason = why;
+        out.push_back(record);
+        continue;
+      }
       // The consistency gate: where the loop puts the query against where the graph has it, in units of the
       // odometry's uncertainty between the two, so a perfect match of a look-alike place far away is refused.
       const Eigen::Isometry3d implied = graph.pose(j) * v.candidate_T_query;

@@ -31,6 +31,17 @@ VoConfig VoConfig::defaults() {
   c.local_model.keyframes = 6;                 // anchor the model to nearby keyframes
   c.local_model.cull_stale = true;             // the map stops growing on revisits
   c.features.undistort_keypoints = true;       // back-project through the lens model: fr1 rotation RPE -11 %
+  // The back-end (issue 15; kinect_vo/scripts/benchmark_backend.py has the figures): loops between keyframes 3 s
+  // apart or more, a keyframe every 10 deg (fr1/rpy turns ~50 deg/s), verification that takes 20 inliers with a
+  // looser match filter (ORB views of one place after a roll keep fewer strict matches), and only near revisits
+  // (loop_max_baseline: wide-baseline loops made 7scenes_redkitchen_a worse).
+  c.backend.enabled = true;
+  c.backend.loop_min_age_s = 3.0;
+  c.backend.keyframe_angle_deg = 10.0;
+  c.backend.verify.min_inliers = 20;
+  c.backend.verify.min_inlier_ratio = 0.2;
+  c.backend.verify.ratio = 0.9;
+  c.backend.verify.max_distance = 64;
   return c;
 }
 

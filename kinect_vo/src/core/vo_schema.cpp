@@ -265,6 +265,11 @@ std::vector<VoKey> buildSchema() {
       VO_KEY(backend, loop_search_angle_deg, "deg", "... and turned at most this far from it")
           .between(0, 180)
           .stage(kEstimatorStage),
+      VO_KEY(backend, loop_max_baseline, "m",
+             "a verified loop between keyframes farther apart than this is refused (a wide-baseline match is measured "
+             "worse than the odometry between them)")
+          .above(0)
+          .stage(kEstimatorStage),
       VO_VERIFY_KEY(max_distance, "bits", "loop verification: Hamming distance a match may have at most")
           .atLeast(0)
           .stage(kEstimatorStage),
