@@ -222,7 +222,10 @@ TEST(Backend, ALookAlikeRoomFarAwayIsNotALoop) {
   for (int i = 1; i < 60; ++i)
     append(s, lookingOut(a + Eigen::Vector3d(1.5 + 0.5 * i, 0, 0), 0.0), nullptr, rng, bias);
   laps(s, room_b, b, 1, rng, bias);
-  Backend backend(params(), true);
+  // One lap closes only on its neighbours 15 deg (0.39 m) apart: let the baseline pass them.
+  BackendParams p = params();
+  p.loop_max_baseline = 1.0;
+  Backend backend(p, true);
   feed(backend, s);
   const std::int64_t first_in_b = static_cast<std::int64_t>(s.keyframes.size() - 24);
   int inconsistent = 0, within_a_room = 0;

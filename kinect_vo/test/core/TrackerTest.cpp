@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "kinect_vo/backend.h"
 #include "kinect_vo/feature_frontend.h"
 #include "kinect_vo/landmark_io.h"
 #include "kinect_vo/pose_estimator.h"
