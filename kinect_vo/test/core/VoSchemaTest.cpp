@@ -54,6 +54,7 @@ bool perturb(const VoKey& key, VoConfig& config) {
     }
     case VoType::kChoice:
       for (const std::string& c : key.choices) candidates.emplace_back(c);
+      if (key.choices.empty()) candidates.emplace_back(std::string("some dir/a file.voc"));  // free text
       break;
   }
   for (const VoValue& candidate : candidates) {
@@ -86,7 +87,7 @@ TEST(VoSchema, KeysAreDocumentedOnce) {
     EXPECT_EQ(key.checkRange(VoConfig::thesis()), "");
   }
   EXPECT_EQ(voSections(), (std::vector<std::string>{"mask", "contrast", "features", "matching", "ransac", "refine",
-                                                    "local_model", "gate", "planar"}));
+                                                    "local_model", "gate", "planar", "backend"}));
 }
 
 TEST(VoSchema, ChoicesAreTheEnumsNames) {
