@@ -42,6 +42,8 @@
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
     <arg name="output_directory" value="$(arg output_directory)"/>
     <arg name="map_resolution" value="$(arg map_resolution)"/>
+    <!-- Lock-step runs the back-end inline: the same keyframes, loops and corrections as the offline runner. -->
+    <arg name="backend_inline" value="$(arg lockstep)"/>
   </include>
 
   <node pkg="nodelet" type="nodelet" name="dataset_player" output="screen"

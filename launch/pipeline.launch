@@ -13,6 +13,9 @@
   <arg name="output_directory" default=""/>         <!-- the only directory the save services write into; empty: the nodelets' default -->
   <arg name="map_resolution" default="0.10"/>       <!-- [m] voxel edge of the map server's map -->
   <arg name="debug_addresses" default="false"/>     <!-- publish message addresses (zero-copy test) -->
+  <!-- The back-end (when the configuration has it on) in the frame's callback instead of on its own thread:
+       deterministic, so a lock-step run equals the offline runner in its sequential mode. -->
+  <arg name="backend_inline" default="false"/>
   <arg name="robot_state_publisher" default="true"/>
   <arg name="fixed_frame" value="$(eval 'map' if publish_map_to_odom else 'odom')"/>
 
@@ -42,6 +45,7 @@
     <param name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
     <param name="landmark_map_file" value="$(arg landmark_map_file)"/>
     <param name="debug/publish_addresses" value="$(arg debug_addresses)"/>
+    <param name="backend/inline" value="$(arg backend_inline)"/>
     <param if="$(eval output_directory != '')" name="output_directory" value="$(arg output_directory)"/>
   </node>
 

@@ -57,12 +57,33 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   # Input: vo/feature_frame (queue 1: a frame arriving while one is processed replaces the waiting one; the gap
   #   in frame_index is counted in vo/status dropped_frames).
   # Outputs: TF (see below), vo/odometry (nav_msgs/Odometry, pose in the fixed frame, twist in base_frame,
-  #   covariance diagonal), vo/path (nav_msgs/Path of base_frame), vo/status (kinect_vo_msgs/VoStatus, every
-  #   frame), vo/landmarks (sensor_msgs/PointCloud2 in the fixed frame), vo/camera_pose
-  #   (geometry_msgs/PoseStamped of the camera optical frame in the fixed frame; only TRACKING/STATIC/RECOVERED).
+  #   covariance diagonal), vo/path (nav_msgs/Path of base_frame; with the back-end the corrected path, in
+  #   map_frame, re-expressed whenever the back-end's corrections change), vo/status (kinect_vo_msgs/VoStatus, every
+  #   frame; the back-end's fields at its end), vo/landmarks (sensor_msgs/PointCloud2 in the fixed frame),
+  #   vo/camera_pose (geometry_msgs/PoseStamped of the camera optical frame in the fixed frame; only
+  #   TRACKING/STATIC/RECOVERED).
+  #   With the back-end (config backend/enabled; on in "default", off in "thesis"): vo/keyframe_graph
+  #   (kinect_vo_msgs/KeyframeGraph, latched: the corrected keyframe poses in map_frame, the correction and the
+  #   accepted loops; on every new keyframe and every new revision) and vo/loop_markers
+  #   (visualization_msgs/MarkerArray in map_frame: "keyframes" SPHERE_LIST at the corrected keyframe positions,
+  #   "loops" LINE_LIST of the accepted loop edges; only while subscribed), diagnostics "back-end" (keyframes,
+  #   loops found / accepted / rejected, optimisations, revision, queue).
+  #   REP-105 with the back-end: odom stays continuous and map -> odom carries the correction. Handheld
+  #   (publish_map_to_odom false) the estimator publishes odom_frame -> base_frame (the raw VO) and map_frame ->
+  #   odom_frame = the correction; with a base (publish_map_to_odom true) map_frame -> odom_frame = corrected
+  #   map_T_base * (the base's odom -> base_frame)^-1, and vo/odometry, vo/camera_pose and vo/landmarks (in map,
+  #   the fixed frame) are corrected too, so every message agrees with TF.
   # Services: vo/reset (std_srvs/Trigger), vo/save_trajectory and vo/save_landmarks (kinect_vo_msgs/SaveFile).
+  #   vo/save_trajectory DIR/NAME.EXT writes the trajectory there (with the back-end the corrected one, each pose
+  #   re-expressed relative to its keyframe at the keyframe's corrected pose, in map_frame) and beside it
+  #   DIR/NAME_vo.EXT (the raw odometry in the fixed frame) and, with the back-end, the pose graph in g2o's text
+  #   format DIR/pose_graph.g2o (VERTEX_SE3:QUAT / EDGE_SE3:QUAT) and its pose-to-landmark references
+  #   DIR/pose_graph_landmarks.txt ("id stamp landmark_id ..." per keyframe); for a NAME other than "trajectory"
+  #   those two are DIR/NAME_pose_graph.g2o and DIR/NAME_pose_graph_landmarks.txt. Every file must resolve inside
+  #   output_directory; the back-end's queue is emptied first.
   odom_frame: odom                # string: odometry frame
-  map_frame: map                  # string: map frame (used with publish_map_to_odom)
+  map_frame: map                  # string: map frame: the fixed frame with publish_map_to_odom, and the corrected
+                                  #   frame of the back-end (vo/path, vo/keyframe_graph, vo/loop_markers, map -> odom)
   base_frame: base_footprint      # string: robot base; the camera mount base_frame -> camera frame comes from TF (URDF)
   publish_tf: true                # bool: publish the transform below
   publish_map_to_odom: false      # bool: false: publish odom_frame -> base_frame (no base running; fixed frame = odom);
@@ -79,6 +100,15 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   landmarks/pcd_binary: true      # bool: vo/save_landmarks writes DATA binary (false: ascii)
   path/publish_rate: 2.0          # double [Hz, stamp time]: vo/path at most this often, only while subscribed
   path/max_poses: 10000           # int [-]: vo/path keeps the newest this many poses
+  loop_markers/publish_rate: 1.0  # double [Hz, wall]: with the back-end, vo/loop_markers at most this often, only while
+                                  #   subscribed; also how often vo/keyframe_graph and vo/path catch up with what the
+                                  #   back-end's thread did between frames (<= 0: no markers,
+                                  #   the rest at 1 Hz)
+  backend/inline: false           # bool: with the back-end, process each keyframe (loop query, verification,
+                                  #   optimisation) inside the frame's callback instead of on the back-end's own
+                                  #   lower-priority thread: deterministic, for the lock-step mode (dataset.launch
+                                  #   lockstep:=true sets it), where the graph then equals kinect_vo_offline
+                                  #   --sequential; live runs keep it false so the VO never waits for the back-end
   trajectory/max_poses: 1000000   # int [-]: poses kept for vo/save_trajectory (64 B each: 64 MB, 9.3 h at 30 Hz);
                                   #   beyond it the oldest are dropped (logged, and noted in the saved header)
   # Memory that still grows with time: the landmark map keeps one pose record per frame (~160 B; keyframes keep

@@ -1,13 +1,21 @@
 // kinect_vo/PoseEstimator: vo/feature_frame -> the core tracker (pose estimator, segments, anchor, restarts,
-// relocalisation, twist and covariance, trajectory record; see kinect_vo/tracker.h) -> TF, vo/odometry, vo/path,
-// vo/status, vo/landmarks, vo/camera_pose; services to reset and to save the trajectory and the landmark map.
+// relocalisation, twist and covariance, trajectory record, the back-end; see kinect_vo/tracker.h) -> TF,
+// vo/odometry, vo/path, vo/status, vo/landmarks, vo/camera_pose and, with the back-end, vo/keyframe_graph and
+// vo/loop_markers; services to reset and to save the trajectory and the landmark map.
 // This file wires parameters, frames and messages; pose_estimator_services.cpp the TF lookups (the mount
-// base_frame -> camera frame, the base's odometry for the motion prior and for map -> odom) and the services.
+// base_frame -> camera frame, the base's odometry for the motion prior and for map -> odom), the back-end's
+// outputs and the services.
 //
 // Poses: fixed_T_camera = anchor * world_T_camera (tracker.h). A clean start anchors at the URDF's
 // base_footprint -> camera transform from TF (the mount), so the base starts at the fixed frame's origin. Without
 // that transform after mount_timeout the tracker's fallback mount is used (planarMountFromParams of the planar/
 // parameters: a level camera at planar/camera_height), the same one kinect_vo_offline uses without --urdf.
+//
+// The back-end (REP-105: map -> odom carries the correction, odom stays continuous). Handheld, the raw VO goes
+// out as odom -> base_frame as before and map -> odom is the correction map_T_fixed. With a base (publish_map_to_odom)
+// the fixed frame is map itself: map -> odom = corrected map_T_base * odom_T_base(wheels)^-1, and what is published
+// in map (vo/odometry, vo/camera_pose, vo/landmarks) is corrected too, so every message agrees with TF. vo/path is
+// the corrected path in map_frame either way.
 
 #include "pose_estimator_nodelet.h"
 
@@ -48,6 +56,9 @@ void PoseEstimatorNodelet::onInit() {
   pnh.param("landmarks/pcd_binary", pcd_binary_, pcd_binary_);
   pnh.param("path/publish_rate", path_rate, path_rate);
   pnh.param("path/max_poses", path_max_poses_, path_max_poses_);
+  path_ = CorrectedPath(static_cast<std::size_t>(std::max(1, path_max_poses_)));
+  pnh.param("loop_markers/publish_rate", loop_markers_rate_, loop_markers_rate_);
+  pnh.param("backend/inline", run.backend_inline, run.backend_inline);
   pnh.param("trajectory/max_poses", run.trajectory_max_poses, run.trajectory_max_poses);
   output_directory_ = defaultOutputDirectory();
   pnh.param("output_directory", output_directory_, output_directory_);
@@ -92,6 +103,7 @@ void PoseEstimatorNodelet::onInit() {
   status_pub_ = nh.advertise<kinect_vo_msgs::VoStatus>("vo/status", 10);
   landmarks_pub_ = nh.advertise<sensor_msgs::PointCloud2>("vo/landmarks", 1);
   camera_pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("vo/camera_pose", 5);
+  startBackendOutputs(nh);
   if (debug_addresses_) address_pub_ = nh.advertise<kinect_vo_msgs::MessageAddress>("vo/debug/received_address", 10);
   reset_srv_ = nh.advertiseService("vo/reset", &PoseEstimatorNodelet::resetService, this);
   save_trajectory_srv_ = nh.advertiseService("vo/save_trajectory", &PoseEstimatorNodelet::saveTrajectoryService, this);
@@ -111,7 +123,6 @@ void PoseEstimatorNodelet::onInit() {
     s.add("frames dropped", status.dropped_frames);
     s.add("landmarks", status.landmarks);
   });
-
   reconfigure_server_.reset(new dynamic_reconfigure::Server<PoseEstimatorConfig>(reconfigure_mutex_, pnh));
   PoseEstimatorConfig initial = PoseEstimatorConfig::__getDefault__();
   toReconfigure(config_, initial);  // the start values are the parameters', not the .cfg's defaults
@@ -222,6 +233,9 @@ void PoseEstimatorNodelet::publishStatus(const kinect_vo_msgs::FeatureFrame& msg
   if (frame.estimated) status->landmarks = static_cast<uint32_t>(frame.landmarks);
   status->frames_processed = frame.frames_processed;
   status->dropped_frames = gaps_ + upstream_dropped_;
+  status->keyframe = frame.keyframe;
+  status->keyframe_id = frame.keyframe_id;
+  if (const Backend* backend = tracker_->backend()) convert::toMsg(backend->status(), *status);
   status_pub_.publish(status);
   last_status_ = *status;
 }
@@ -229,19 +243,31 @@ void PoseEstimatorNodelet::publishStatus(const kinect_vo_msgs::FeatureFrame& msg
 void PoseEstimatorNodelet::publish(const kinect_vo_msgs::FeatureFrame& msg, const TrackedFrame& frame) {
   const ros::Time stamp = msg.header.stamp;
   publishStatus(msg, frame);
-  if (!frame.finite) {
-    NODELET_ERROR_THROTTLE(5.0, "non-finite pose at %.3f: not published", stamp.toSec());
+  const bool corrected = tracker_->backend() != nullptr;
+  const Eigen::Isometry3d map_T_fixed = corrected ? frame.map_T_fixed : Eigen::Isometry3d::Identity();
+  if (!frame.finite || !map_T_fixed.matrix().allFinite()) {
+    NODELET_ERROR_THROTTLE(5.0, "non-finite %s at %.3f: not published", frame.finite ? "correction" : "pose",
+                           stamp.toSec());
     return;
   }
+  last_stamp_ = stamp;
+  // With a base the fixed frame is map_frame: what goes out in it is corrected (see the top of the file).
+  const Eigen::Isometry3d in_fixed = corrected && publish_map_to_odom_ ? map_T_fixed : Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d fixed_T_base = in_fixed * frame.fixed_T_base;
   if (publish_tf_) {
     if (publish_map_to_odom_) {
-      publishMapToOdom(stamp, frame.fixed_T_base);
+      publishMapToOdom(stamp, fixed_T_base);
     } else {
-      geometry_msgs::TransformStamped t = tf2::eigenToTransform(frame.fixed_T_base);
-      t.header.stamp = stamp;
-      t.header.frame_id = odom_frame_;
-      t.child_frame_id = base_frame_;
-      tf_broadcaster_->sendTransform(t);
+      std::vector<geometry_msgs::TransformStamped> transforms(1, tf2::eigenToTransform(frame.fixed_T_base));
+      transforms[0].header.frame_id = odom_frame_;
+      transforms[0].child_frame_id = base_frame_;
+      if (corrected) {
+        transforms.push_back(tf2::eigenToTransform(map_T_fixed));
+        transforms[1].header.frame_id = map_frame_;
+        transforms[1].child_frame_id = odom_frame_;
+      }
+      for (auto& t : transforms) t.header.stamp = stamp;
+      tf_broadcaster_->sendTransform(transforms);
     }
   }
 
@@ -249,7 +275,7 @@ void PoseEstimatorNodelet::publish(const kinect_vo_msgs::FeatureFrame& msg, cons
   odom->header.stamp = stamp;
   odom->header.frame_id = fixed_frame_;
   odom->child_frame_id = base_frame_;
-  convert::toMsg(frame.fixed_T_base, odom->pose.pose);
+  convert::toMsg(fixed_T_base, odom->pose.pose);
   tf2::toMsg(frame.linear_velocity, odom->twist.twist.linear);  // zero without a twist
   tf2::toMsg(frame.angular_velocity, odom->twist.twist.angular);
   for (int i = 0; i < 6; ++i) {
@@ -263,30 +289,21 @@ void PoseEstimatorNodelet::publish(const kinect_vo_msgs::FeatureFrame& msg, cons
     const geometry_msgs::PoseStampedPtr camera_pose = boost::make_shared<geometry_msgs::PoseStamped>();
     camera_pose->header.stamp = stamp;
     camera_pose->header.frame_id = fixed_frame_;
-    convert::toMsg(frame.fixed_T_camera, camera_pose->pose);
+    convert::toMsg(in_fixed * frame.fixed_T_camera, camera_pose->pose);
     camera_pose_pub_.publish(camera_pose);
-
-    geometry_msgs::PoseStamped base_pose;
-    base_pose.header = camera_pose->header;
-    base_pose.pose = odom->pose.pose;
-    path_.push_back(base_pose);
-    while (static_cast<int>(path_.size()) > std::max(1, path_max_poses_)) path_.pop_front();
+    path_.add(stamp.toSec(), frame.keyframe_id, frame.fixed_T_base, map_T_fixed);
   }
+  if (corrected) updateBackendOutputs();
+  if (path_changed_) last_path_pub_ = ros::Time();  // a new correction shows at once
   if (path_pub_.getNumSubscribers() > 0 &&
-      (last_path_pub_.isZero() || (stamp - last_path_pub_).toSec() >= path_period_)) {
-    const nav_msgs::PathPtr path = boost::make_shared<nav_msgs::Path>();
-    path->header.stamp = stamp;
-    path->header.frame_id = fixed_frame_;
-    path->poses.assign(path_.begin(), path_.end());
-    path_pub_.publish(path);
-    last_path_pub_ = stamp;
-  }
+      (last_path_pub_.isZero() || (stamp - last_path_pub_).toSec() >= path_period_))
+    publishPath(stamp);
   if (landmarks_pub_.getNumSubscribers() > 0 &&
       (last_landmarks_pub_.isZero() || (stamp - last_landmarks_pub_).toSec() >= landmarks_period_)) {
     const sensor_msgs::PointCloud2Ptr cloud = boost::make_shared<sensor_msgs::PointCloud2>();
     cloud->header.stamp = stamp;
     cloud->header.frame_id = fixed_frame_;
-    convert::landmarksToMsg(tracker_->map(), tracker_->anchor(), *cloud);
+    convert::landmarksToMsg(tracker_->map(), in_fixed * tracker_->anchor(), *cloud);
     landmarks_pub_.publish(cloud);
     last_landmarks_pub_ = stamp;
   }

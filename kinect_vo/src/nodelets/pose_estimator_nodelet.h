@@ -1,14 +1,15 @@
 #pragma once
 // kinect_vo/PoseEstimator's declaration, shared by its two files: pose_estimator_nodelet.cpp (parameters, frames,
-// publishing) and pose_estimator_services.cpp (TF lookups, services, reconfiguration). See the former.
+// publishing) and pose_estimator_services.cpp (TF lookups, the back-end's outputs, services, reconfiguration). See
+// the former.
 
-#include <deque>
 #include <memory>
 
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <kinect_vo/PoseEstimatorConfig.h>
 #include <kinect_vo_msgs/FeatureFrame.h>
+#include <kinect_vo_msgs/KeyframeGraph.h>
 #include <kinect_vo_msgs/MessageAddress.h>
 #include <kinect_vo_msgs/SaveFile.h>
 #include <kinect_vo_msgs/VoStatus.h>
@@ -21,7 +22,10 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
 
+#include "kinect_vo/backend.h"
+#include "kinect_vo/corrected_path.h"
 #include "kinect_vo/ros/conversions.h"
 #include "kinect_vo/ros/stream_diagnostics.h"
 #include "kinect_vo/ros/vo_params.h"
@@ -37,6 +41,16 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   // Counts gaps in frame_index and publishes the status of `frame` (every frame has one).
   void publishStatus(const kinect_vo_msgs::FeatureFrame& msg, const TrackedFrame& frame);
   void publish(const kinect_vo_msgs::FeatureFrame& msg, const TrackedFrame& frame);
+  // vo/path (corrected with the back-end) from path_, with `stamp`.
+  void publishPath(const ros::Time& stamp);
+  // With the back-end: its topics, timer and diagnostics.
+  void startBackendOutputs(ros::NodeHandle& nh);
+  // With the back-end: a snapshot whenever its keyframes or revision changed since the last one (then vo/path
+  // follows it and vo/keyframe_graph is published). True when there was a new one.
+  bool updateBackendOutputs();
+  // The back-end's worker may change the graph between frames (and after the last one): vo/keyframe_graph and
+  // vo/path follow, and vo/loop_markers goes out at loop_markers/publish_rate.
+  void backendTimer(const ros::WallTimerEvent&);
   // Resolves `requested` inside output_directory (created if missing); the reason when it cannot.
   std::string outputPath(const std::string& requested, std::string& resolved) const;
   // target_T_source at `when` from TF. Empty on success; else why not, with `refused` set when TF has the
@@ -49,6 +63,8 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   bool resolveMount(const std::string& camera_frame, std::string& why);
   void publishMapToOdom(const ros::Time& stamp, const Eigen::Isometry3d& map_T_base);
   bool resetService(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  // Writes the trajectory files for a save_trajectory request resolved to `path`; the reason when it cannot.
+  std::string saveTrajectories(const std::string& path, std::string& written);
   bool saveTrajectoryService(kinect_vo_msgs::SaveFile::Request& req, kinect_vo_msgs::SaveFile::Response& res);
   bool saveLandmarksService(kinect_vo_msgs::SaveFile::Request& req, kinect_vo_msgs::SaveFile::Response& res);
   void reconfigure(PoseEstimatorConfig& values, uint32_t level);
@@ -62,6 +78,7 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   double landmarks_period_ = 1.0;  // [s]
   double path_period_ = 0.5;       // [s]
   int path_max_poses_ = 10000;     // [-]
+  double loop_markers_rate_ = 1.0;  // [Hz, wall]
   std::string output_directory_;   // save_trajectory / save_landmarks write only inside it
   bool pcd_binary_ = true;
   bool debug_addresses_ = false;
@@ -69,8 +86,9 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
 
   ros::Subscriber frame_sub_;
   ros::Publisher odom_pub_, path_pub_, status_pub_, landmarks_pub_, camera_pose_pub_, address_pub_;
+  ros::Publisher keyframe_graph_pub_, loop_markers_pub_;  // only with the back-end
   ros::ServiceServer reset_srv_, save_trajectory_srv_, save_landmarks_srv_;
-  ros::WallTimer input_watchdog_;
+  ros::WallTimer input_watchdog_, backend_timer_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
@@ -83,7 +101,13 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   std::unique_ptr<Tracker> tracker_;
   FrameFeatures features_;
   ros::WallTime mount_wait_start_;
-  std::deque<geometry_msgs::PoseStamped> path_;
+  CorrectedPath path_;  // base_frame in map_frame with the back-end, else in the fixed frame
+  bool path_changed_ = false;  // moved by a new revision since vo/path was last published
+  // The last snapshot taken (what vo/keyframe_graph and vo/loop_markers show) and the frame's segment then.
+  BackendSnapshot snapshot_;
+  bool have_snapshot_ = false;
+  uint32_t snapshot_segment_ = 0;
+  ros::Time last_stamp_;  // the newest frame's
   bool have_last_ = false;
   ros::Time last_landmarks_pub_, last_path_pub_;
   uint32_t last_index_ = 0;

@@ -624,6 +624,115 @@ bool toMsg(const Eigen::Isometry3d& in, geometry_msgs::Pose& out) {
   return true;
 }
 
+// ---- The back-end (keyframe graph, status counters, rviz markers) -----------------------------------------------
+
+namespace {
+
+uint32_t saturated32(std::size_t n) {
+  return static_cast<uint32_t>(std::min<std::size_t>(n, std::numeric_limits<uint32_t>::max()));
+}
+
+geometry_msgs::Point toPoint(const Eigen::Vector3d& p) {
+  geometry_msgs::Point out;
+  out.x = p.x();
+  out.y = p.y();
+  out.z = p.z();
+  return out;
+}
+
+// Index of `id` in the ascending `ids`, or -1.
+std::ptrdiff_t indexOf(const std::vector<std::int64_t>& ids, std::int64_t id) {
+  const auto it = std::lower_bound(ids.begin(), ids.end(), id);
+  return it != ids.end() && *it == id ? it - ids.begin() : -1;
+}
+
+visualization_msgs::Marker marker(const std_msgs::Header& header, const std::string& ns, int32_t type, double width,
+                                  float r, float g, float b) {
+  visualization_msgs::Marker m;
+  m.header = header;
+  m.ns = ns;
+  m.id = 0;
+  m.type = type;
+  m.action = visualization_msgs::Marker::ADD;
+  m.pose.orientation.w = 1.0;  // rviz refuses a marker whose orientation is all zero
+  m.scale.x = m.scale.y = m.scale.z = width;
+  m.color.r = r;
+  m.color.g = g;
+  m.color.b = b;
+  m.color.a = 1.0f;
+  return m;
+}
+
+}  // namespace
+
+void toMsg(const BackendStatus& in, kinect_vo_msgs::VoStatus& out) {
+  out.backend_keyframes = saturated32(in.keyframes);
+  out.loops_found = saturated32(in.loops_found);
+  out.loops_accepted = saturated32(in.loops_accepted);
+  out.loops_rejected = saturated32(in.loops_rejected);
+  out.graph_revision = in.revision;
+  out.loop_query_ms = static_cast<float>(in.last_query_ms);
+  out.optimise_ms = static_cast<float>(in.last_optimise_ms);
+}
+
+std::string toMsg(const BackendSnapshot& in, kinect_vo_msgs::KeyframeGraph& out) {
+  const std::size_t n = in.ids.size();
+  if (in.stamps.size() != n || in.corrected.size() != n)
+    return "keyframe graph: " + std::to_string(n) + " ids, " + std::to_string(in.stamps.size()) + " stamps and " +
+           std::to_string(in.corrected.size()) + " poses";
+  if (!std::is_sorted(in.ids.begin(), in.ids.end()) || std::adjacent_find(in.ids.begin(), in.ids.end()) != in.ids.end())
+    return "keyframe graph: the ids do not ascend";
+  kinect_vo_msgs::KeyframeGraph result;
+  result.poses.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(in.stamps[i]) || !toMsg(in.corrected[i], result.poses[i]))
+      return "keyframe graph: keyframe " + std::to_string(in.ids[i]) + " has a non-finite stamp or pose";
+  if (!toMsg(in.correction, result.correction)) return "keyframe graph: the correction is not finite";
+  for (const auto& loop : in.loops) {
+    if (indexOf(in.ids, loop.first) < 0 || indexOf(in.ids, loop.second) < 0)
+      return "keyframe graph: loop " + std::to_string(loop.first) + " - " + std::to_string(loop.second) +
+             " reaches a keyframe the graph does not hold";
+    result.loop_from.push_back(loop.first);
+    result.loop_to.push_back(loop.second);
+  }
+  result.revision = in.revision;
+  result.ids = in.ids;
+  result.stamps = in.stamps;
+  out.revision = result.revision;
+  out.ids.swap(result.ids);
+  out.stamps.swap(result.stamps);
+  out.poses.swap(result.poses);
+  out.correction = result.correction;
+  out.loop_from.swap(result.loop_from);
+  out.loop_to.swap(result.loop_to);
+  return {};
+}
+
+void loopMarkersToMsg(const BackendSnapshot& in, const std_msgs::Header& header, visualization_msgs::MarkerArray& out) {
+  const std::size_t n = std::min(in.ids.size(), in.corrected.size());
+  visualization_msgs::Marker keyframes =
+      marker(header, "keyframes", visualization_msgs::Marker::SPHERE_LIST, 0.04, 0.2f, 0.6f, 1.0f);
+  std::vector<bool> finite(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = in.corrected[i].translation();
+    finite[i] = in.corrected[i].matrix().allFinite();
+    if (finite[i]) keyframes.points.push_back(toPoint(p));
+  }
+  visualization_msgs::Marker loops = marker(header, "loops", visualization_msgs::Marker::LINE_LIST, 0.02, 1.0f, 0.3f, 0.0f);
+  const std::vector<std::int64_t> ids(in.ids.begin(), in.ids.begin() + static_cast<std::ptrdiff_t>(n));
+  for (const auto& loop : in.loops) {
+    const std::ptrdiff_t a = indexOf(ids, loop.first), b = indexOf(ids, loop.second);
+    if (a < 0 || b < 0 || !finite[static_cast<std::size_t>(a)] || !finite[static_cast<std::size_t>(b)]) continue;
+    loops.points.push_back(toPoint(in.corrected[static_cast<std::size_t>(a)].translation()));
+    loops.points.push_back(toPoint(in.corrected[static_cast<std::size_t>(b)].translation()));
+  }
+  out.markers.clear();
+  for (visualization_msgs::Marker* m : {&keyframes, &loops}) {
+    if (m->points.empty()) m->action = visualization_msgs::Marker::DELETE;
+    out.markers.push_back(std::move(*m));
+  }
+}
+
 // ---- Camera drivers and viewer images (the Kinect driver nodelet, the front-end's features image) ------------
 
 std::string packedToImage(std::vector<uint8_t>&& data, uint32_t width, uint32_t height, const std::string& encoding,

@@ -49,6 +49,10 @@ std::string makeDirectories(const std::string& path) {
   return {};
 }
 
+bool isNodeletParameter(const std::string& section, const std::string& key) {
+  return section == "backend" && key == "inline";
+}
+
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config) {
   return readVoConfig([&pnh](const std::string& name, XmlRpc::XmlRpcValue& value) { return pnh.getParam(name, value); },
                       config);
@@ -75,6 +79,7 @@ std::string readVoConfig(const ParameterLookup& lookup, VoConfig& config) {
     if (!lookup(section, keys)) continue;
     if (keys.getType() != XmlRpc::XmlRpcValue::TypeStruct) return "~" + section + " must be a namespace of keys";
     for (auto& entry : keys) {
+      if (isNodeletParameter(section, entry.first)) continue;
       const VoKey* key = findVoKey(section, entry.first);
       if (!key) return "unknown parameter ~" + section + "/" + entry.first;
       VoValue v;

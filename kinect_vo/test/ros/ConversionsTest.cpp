@@ -645,3 +645,120 @@ TEST(Conversions, FeaturesImageIsACopyWithTheKeypointsDrawn) {
   EXPECT_NE(convert::featuresImageToMsg(cv::Mat(), keypoints, out), "");
   EXPECT_NE(convert::featuresImageToMsg(cv::Mat(4, 4, CV_8UC1, cv::Scalar(0)), keypoints, out), "");
 }
+
+namespace {
+
+BackendSnapshot threeKeyframes() {
+  BackendSnapshot s;
+  s.revision = 5;
+  for (int i = 0; i < 3; ++i) {
+    Eigen::Isometry3d raw = Eigen::Isometry3d::Identity();
+    raw.translation() = Eigen::Vector3d(i, 0.5 * i, 0.0);
+    Eigen::Isometry3d corrected = raw;
+    corrected.translation().y() -= 0.01 * i;
+    s.ids.push_back(10 + i);
+    s.stamps.push_back(100.0 + i);
+    s.raw.push_back(raw);
+    s.corrected.push_back(corrected);
+  }
+  s.loops = {{10, 12}};
+  s.correction.translation() = Eigen::Vector3d(0.0, -0.02, 0.0);
+  return s;
+}
+
+}  // namespace
+
+TEST(Conversions, BackendStatusFillsTheStatusFields) {
+  BackendStatus in;
+  in.keyframes = 12;
+  in.loops_found = 4;
+  in.loops_accepted = 3;
+  in.loops_rejected = 1;
+  in.revision = 7;
+  in.last_query_ms = 1.5;
+  in.last_optimise_ms = 20.25;
+  kinect_vo_msgs::VoStatus out;
+  convert::toMsg(in, out);
+  EXPECT_EQ(out.backend_keyframes, 12u);
+  EXPECT_EQ(out.loops_found, 4u);
+  EXPECT_EQ(out.loops_accepted, 3u);
+  EXPECT_EQ(out.loops_rejected, 1u);
+  EXPECT_EQ(out.graph_revision, 7u);
+  EXPECT_FLOAT_EQ(out.loop_query_ms, 1.5f);
+  EXPECT_FLOAT_EQ(out.optimise_ms, 20.25f);
+  in.keyframes = static_cast<std::size_t>(std::numeric_limits<uint32_t>::max()) + 5;
+  convert::toMsg(in, out);
+  EXPECT_EQ(out.backend_keyframes, std::numeric_limits<uint32_t>::max());  // saturates, never wraps
+}
+
+TEST(Conversions, SnapshotBecomesTheKeyframeGraph) {
+  const BackendSnapshot s = threeKeyframes();
+  kinect_vo_msgs::KeyframeGraph g;
+  ASSERT_EQ(convert::toMsg(s, g), "");
+  EXPECT_EQ(g.revision, 5u);
+  EXPECT_EQ(g.ids, (std::vector<int64_t>{10, 11, 12}));
+  EXPECT_EQ(g.stamps, (std::vector<double>{100.0, 101.0, 102.0}));
+  ASSERT_EQ(g.poses.size(), 3u);
+  EXPECT_DOUBLE_EQ(g.poses[2].position.x, 2.0);
+  EXPECT_DOUBLE_EQ(g.poses[2].position.y, 0.98);  // the corrected pose, not the raw one
+  EXPECT_DOUBLE_EQ(g.poses[2].orientation.w, 1.0);
+  EXPECT_DOUBLE_EQ(g.correction.position.y, -0.02);
+  EXPECT_EQ(g.loop_from, (std::vector<int64_t>{10}));
+  EXPECT_EQ(g.loop_to, (std::vector<int64_t>{12}));
+}
+
+TEST(Conversions, BrokenSnapshotsAreRefusedAndLeaveTheMessage) {
+  kinect_vo_msgs::KeyframeGraph g;
+  g.revision = 99;
+  BackendSnapshot nan = threeKeyframes();
+  nan.corrected[1].translation().z() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(convert::toMsg(nan, g).find("non-finite"), std::string::npos);
+  BackendSnapshot short_stamps = threeKeyframes();
+  short_stamps.stamps.pop_back();
+  EXPECT_NE(convert::toMsg(short_stamps, g), "");
+  BackendSnapshot unsorted = threeKeyframes();
+  std::swap(unsorted.ids[0], unsorted.ids[1]);
+  EXPECT_NE(convert::toMsg(unsorted, g).find("ascend"), std::string::npos);
+  BackendSnapshot stray_loop = threeKeyframes();
+  stray_loop.loops.push_back({11, 42});
+  EXPECT_NE(convert::toMsg(stray_loop, g).find("42"), std::string::npos);
+  BackendSnapshot bad_correction = threeKeyframes();
+  bad_correction.correction.translation().x() = std::numeric_limits<double>::infinity();
+  EXPECT_NE(convert::toMsg(bad_correction, g), "");
+  EXPECT_EQ(g.revision, 99u);
+  EXPECT_TRUE(g.ids.empty());
+}
+
+TEST(Conversions, LoopMarkersShowKeyframesAndAcceptedLoops) {
+  std_msgs::Header header;
+  header.frame_id = "map";
+  BackendSnapshot s = threeKeyframes();
+  visualization_msgs::MarkerArray markers;
+  convert::loopMarkersToMsg(s, header, markers);
+  ASSERT_EQ(markers.markers.size(), 2u);
+  const visualization_msgs::Marker& keyframes = markers.markers[0];
+  const visualization_msgs::Marker& loops = markers.markers[1];
+  EXPECT_EQ(keyframes.type, visualization_msgs::Marker::SPHERE_LIST);
+  EXPECT_EQ(keyframes.header.frame_id, "map");
+  ASSERT_EQ(keyframes.points.size(), 3u);
+  EXPECT_DOUBLE_EQ(keyframes.points[1].y, 0.49);
+  EXPECT_EQ(loops.type, visualization_msgs::Marker::LINE_LIST);
+  EXPECT_EQ(loops.action, visualization_msgs::Marker::ADD);
+  ASSERT_EQ(loops.points.size(), 2u);
+  EXPECT_DOUBLE_EQ(loops.points[0].x, 0.0);
+  EXPECT_DOUBLE_EQ(loops.points[1].x, 2.0);
+  EXPECT_DOUBLE_EQ(loops.pose.orientation.w, 1.0);
+
+  // A keyframe without a finite pose is left out, and so is the loop that reaches it.
+  s.corrected[2].translation().x() = std::numeric_limits<double>::quiet_NaN();
+  convert::loopMarkersToMsg(s, header, markers);
+  EXPECT_EQ(markers.markers[0].points.size(), 2u);
+  EXPECT_EQ(markers.markers[1].action, visualization_msgs::Marker::DELETE);
+  for (const auto& m : markers.markers)
+    for (const auto& p : m.points) EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+
+  convert::loopMarkersToMsg(BackendSnapshot(), header, markers);  // after a reset: rviz drops both
+  ASSERT_EQ(markers.markers.size(), 2u);
+  EXPECT_EQ(markers.markers[0].action, visualization_msgs::Marker::DELETE);
+  EXPECT_EQ(markers.markers[1].action, visualization_msgs::Marker::DELETE);
+}

@@ -240,3 +240,15 @@ TEST(VoParams, EveryKeyIsAParameter) {
   ASSERT_EQ(readVoConfig(params.lookup(), config), "");
   EXPECT_EQ(describeChanges(VoConfig::thesis(), config), "");
 }
+
+TEST(VoParams, TheEstimatorsBackendInlineIsNoConfigurationKey) {
+  // backend/inline (TrackerParams::backend_inline) shares the back-end section's namespace with the schema's keys.
+  Parameters params;
+  params.set("backend/inline", true);
+  VoConfig config;
+  EXPECT_EQ(readVoConfig(params.lookup(), config), "");
+  EXPECT_TRUE(isNodeletParameter("backend", "inline"));
+  EXPECT_FALSE(isNodeletParameter("backend", "enabled"));
+  EXPECT_FALSE(isNodeletParameter("ransac", "inline"));
+  for (const VoKey& key : voSchema()) EXPECT_FALSE(isNodeletParameter(key.section, key.name)) << key.path();
+}

@@ -9,6 +9,7 @@
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Transform.h>
 #include <kinect_vo_msgs/FeatureFrame.h>
+#include <kinect_vo_msgs/KeyframeGraph.h>
 #include <kinect_vo_msgs/VoStatus.h>
 #include <nav_msgs/Odometry.h>
 #include <opencv2/core.hpp>
@@ -16,6 +17,10 @@
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/Header.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "kinect_vo/backend.h"
 
 #include "kinect_vo/feature_frontend.h"
 #include "kinect_vo/landmark_io.h"
@@ -96,6 +101,25 @@ uint8_t stateToMsg(TrackingState state);
 /// Per-frame result -> status message (state, reason, counts, stage times); header, segment, frame_index,
 /// landmarks, frames_processed and dropped_frames are the caller's.
 void toMsg(const FrameResult& in, kinect_vo_msgs::VoStatus& out);
+
+/// The back-end's counters -> the back-end fields of the status (backend_keyframes, loops_found, loops_accepted,
+/// loops_rejected, graph_revision, loop_query_ms, optimise_ms; keyframe and keyframe_id are the frame's, the
+/// caller's). Counts beyond the fields' range saturate.
+void toMsg(const BackendStatus& in, kinect_vo_msgs::VoStatus& out);
+
+/// Corrected keyframe poses -> KeyframeGraph: revision, ids, stamps, poses (the corrected camera optical frames),
+/// correction and the accepted loops as loop_from / loop_to. Header, fixed_frame and segment are the caller's.
+/// Refuses a snapshot whose arrays disagree in length, whose ids do not ascend, with a non-finite pose or
+/// correction, or with a loop between ids it does not hold (reason returned, `out` untouched): nothing publishes
+/// NaN.
+std::string toMsg(const BackendSnapshot& in, kinect_vo_msgs::KeyframeGraph& out);
+
+/// For rviz (vo/loop_markers): marker "keyframes" (SPHERE_LIST, 4 cm, at each keyframe's corrected camera
+/// position) and marker "loops" (LINE_LIST, 2 cm wide, one segment per accepted loop between the two keyframes),
+/// both with `header` (the corrected frame). A marker with nothing to show is sent as DELETE, so rviz drops what
+/// a previous message showed (after a reset). Keyframes with a non-finite pose and loops that reach one are left
+/// out.
+void loopMarkersToMsg(const BackendSnapshot& in, const std_msgs::Header& header, visualization_msgs::MarkerArray& out);
 
 /// Pose (e.g. of a PoseStamped) -> isometry. Refuses non-finite values, translations beyond 1000 km and
 /// quaternions more than 1 % from unit length (a near-unit one is normalised); `out` is untouched on error.
