@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Records a run of the visual odometry graph and saves its results when the input ends.
 
-Writes OUT/status.csv (one row per vo/status message) while the run goes on. The input has ended when
-~done_topic (std_msgs/Bool, e.g. the DatasetPlayer's player/done) says true, or, without it, when no status
-arrived for ~idle_timeout wall seconds after the first one. Then it calls vo/save_trajectory (OUT/trajectory.txt),
+Writes OUT/status.csv (one row per vo/status message, the back-end's fields last) while the run goes on. The input
+has ended when ~done_topic (std_msgs/Bool, e.g. the DatasetPlayer's player/done) says true, or, without it, when no
+status arrived for ~idle_timeout wall seconds after the first one. Then it calls vo/save_trajectory (OUT/trajectory.txt and,
+beside it, trajectory_vo.txt and with the back-end pose_graph.g2o and pose_graph_landmarks.txt),
 vo/save_landmarks (OUT/landmarks.pcd) and, with ~save_map, map_server/save_map (OUT/map.bt), writes
 OUT/summary.json and exits: launch files mark this node required, so the run ends with it.
 
@@ -27,7 +28,8 @@ from std_msgs.msg import Bool
 COLUMNS = ["stamp", "frame_index", "segment", "state", "reason", "features", "model_size", "matches", "inliers",
            "iterations", "landmarks", "mask_fraction", "clahe", "ms_mask", "ms_clahe", "ms_cloud", "ms_features",
            "ms_local_model", "ms_match", "ms_ransac", "ms_integrate", "ms_total", "frames_processed",
-           "dropped_frames"]
+           "dropped_frames", "keyframe", "keyframe_id", "backend_keyframes", "loops_found", "loops_accepted",
+           "loops_rejected", "graph_revision", "ms_loop_query", "ms_optimise"]
 STATES = ["TRACKING", "STATIC", "LOST", "RECOVERED", "REJECTED"]
 
 
@@ -52,7 +54,9 @@ class Recorder:
                                f"{s.mask_fraction:.4f}", int(s.clahe_applied), f"{s.mask_ms:.3f}",
                                f"{s.contrast_ms:.3f}", f"{s.cloud_ms:.3f}", f"{s.features_ms:.3f}",
                                f"{s.local_model_ms:.3f}", f"{s.match_ms:.3f}", f"{s.ransac_ms:.3f}",
-                               f"{s.integrate_ms:.3f}", f"{s.total_ms:.3f}", s.frames_processed, s.dropped_frames])
+                               f"{s.integrate_ms:.3f}", f"{s.total_ms:.3f}", s.frames_processed, s.dropped_frames,
+                               int(s.keyframe), s.keyframe_id, s.backend_keyframes, s.loops_found, s.loops_accepted,
+                               s.loops_rejected, s.graph_revision, f"{s.loop_query_ms:.3f}", f"{s.optimise_ms:.3f}"])
             self.count += 1
             if s.state_name in self.states:
                 self.states[s.state_name] += 1
@@ -146,6 +150,9 @@ def main():
         "dropped_frames_reported": last.dropped_frames if last else 0,
         "expected_frames": expected or None,
         "dropped_percent": round(100.0 * (expected - rec.count) / expected, 2) if expected else None,
+        # The back-end's counts at the last frame (all 0 when the configuration has it off).
+        "backend": {name: getattr(last, name) if last else 0 for name in
+                    ("backend_keyframes", "loops_found", "loops_accepted", "loops_rejected", "graph_revision")},
         "saved": results,
     }
     with open(os.path.join(out, "summary.json"), "w") as f:

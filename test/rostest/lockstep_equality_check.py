@@ -2,18 +2,24 @@
 """The graph in lock-step and kinect_vo_offline --sequential give the same run on the same frames.
 
 The .test plays the sample directory through dataset.launch with lockstep:=true (32FC1 depth, every frame waits
-for the last one's vo/status and, for a tracked frame, the map's acknowledgement). When the player is done this
-check saves the graph's trajectory and map, runs kinect_vo_offline --sequential on the same directory with the
-same configuration and map resolution (and --urdf, so both are in the shared fixed frame), and requires:
+for the last one's vo/status and, for a tracked frame, the map's acknowledgement; the back-end, when the
+configuration has it, runs inline). When the player is done this check saves the graph's trajectories and map, runs
+kinect_vo_offline --sequential on the same directory with the same configuration, --backend and map resolution (and
+--urdf, so both are in the shared fixed frame), and requires:
   - every frame has a status and none was refused, and the map server acknowledged every tracked frame
     (when it publishes map_server/frame_taken);
-  - the same stamps in both trajectories, each pose within ~max_translation [m] and ~max_rotation [rad];
-  - the same map.bt bytes.
+  - the same stamps in both trajectories, each pose within ~max_translation [m] and ~max_rotation [rad]: the
+    corrected trajectory.txt and, with the back-end, the raw trajectory_vo.txt as well;
+  - with the back-end, the same keyframes and loops (vo/status's last counts against the offline summary, when it
+    reports them) and the same pose graph (pose_graph.g2o: the same vertices and edges, numbers within the
+    tolerances);
+  - the same map.bt bytes (unless ~compare_map is false).
 An offline runner without --urdf writes its poses in the first camera's frame and its map in another one: the
 check then compares mount * offline pose (the mount from TF, as the estimator takes it), reports that figure, and
 fails on the frame convention (the map cannot be compared).
 
 Parameters: ~dataset (string), ~urdf (string), ~map_resolution (double [m]), ~config (string, a preset name),
+~backend (string, on | off | "": kinect_vo_offline's --backend, "" leaves it out), ~compare_map (bool, true),
 ~max_translation (double [m], 1e-6), ~max_rotation (double [rad], 1e-6), ~timeout (double [s, wall], 600),
 ~expected_frames (int, frames in the dataset).
 """
@@ -87,6 +93,30 @@ def compare_poses(graph, offline):
     return missing, extra, worst_t, worst_r, worst_stamp
 
 
+def compare_g2o(graph_path, offline_path, tolerance):
+    """Problems between two g2o text files: the same lines, tags and ids; numbers within `tolerance` relative to
+    their size (information entries run to 1e6)."""
+    with open(graph_path) as f:
+        graph = [line.split() for line in f if line.strip() and not line.startswith("#")]
+    with open(offline_path) as f:
+        offline = [line.split() for line in f if line.strip() and not line.startswith("#")]
+    if len(graph) != len(offline):
+        return ["pose_graph.g2o: %d lines in the graph's, %d in the offline runner's" % (len(graph), len(offline))]
+    for number, (a, b) in enumerate(zip(graph, offline), 1):
+        if len(a) != len(b) or a[0] != b[0]:
+            return ["pose_graph.g2o line %d differs: %s / %s" % (number, " ".join(a[:4]), " ".join(b[:4]))]
+        for x, y in zip(a[1:], b[1:]):
+            if x == y:
+                continue
+            try:
+                fx, fy = float(x), float(y)
+            except ValueError:
+                return ["pose_graph.g2o line %d: %s against %s" % (number, x, y)]
+            if not abs(fx - fy) <= tolerance * max(1.0, abs(fx), abs(fy)):
+                return ["pose_graph.g2o line %d (%s): %s against %s" % (number, a[0], x, y)]
+    return []
+
+
 def first_difference(a, b):
     for i, (x, y) in enumerate(zip(a, b)):
         if x != y:
@@ -149,6 +179,8 @@ class LockstepEquality(unittest.TestCase):
         max_r = float(rospy.get_param("~max_rotation", 1e-6))
         timeout = float(rospy.get_param("~timeout", 600.0))
         expected = int(rospy.get_param("~expected_frames", 0))
+        backend = rospy.get_param("~backend", "")
+        compare_map = bool(rospy.get_param("~compare_map", True))
 
         # Both before vo/status: the player starts once someone besides it listens to vo/status.
         acknowledgements = Acknowledgements()
@@ -197,34 +229,71 @@ class LockstepEquality(unittest.TestCase):
                    "--preset", preset, "--map-resolution", "%g" % resolution]
         if has_urdf:
             command += ["--urdf", urdf]
+        if backend:
+            self.assertIn("--backend", usage, "kinect_vo_offline has no --backend")
+            command += ["--backend", backend]
+        # The graph's configuration decides whether it ran the back-end; the files it saved show it.
+        with_backend = os.path.isfile(os.path.join(out_root, "pose_graph.g2o")) or backend == "on"
         run = subprocess.run(command, capture_output=True, text=True)
         rospy.loginfo("lockstep equality: %s -> %d: %s", " ".join(command), run.returncode, run.stdout.strip())
         self.assertEqual(run.returncode, 0, run.stderr)
 
-        graph = read_tum(os.path.join(out_root, "trajectory.txt"))
-        offline = read_tum(os.path.join(offline_out, "trajectory.txt"))
         problems = []
         if map_acknowledges and acknowledgements.count() < tracked:
             problems.append("the map server acknowledged %d of %d tracked frames" % (acknowledgements.count(), tracked))
+        mount_pose = None
         if not has_urdf:
             # Today's offline runner: poses in the first camera's frame. The graph's fixed frame puts that camera at
             # the mount base_footprint -> camera frame (from TF, as the estimator takes it).
             mount_pose = static_tf.pose("base_footprint", "camera_rgb_optical_frame")
             self.assertIsNotNone(mount_pose, "no base_footprint -> camera_rgb_optical_frame on /tf_static")
-            offline = {s: compose(mount_pose, p) for s, p in offline.items()}
-        missing, extra, worst_t, worst_r, worst_stamp = compare_poses(graph, offline)
-        rospy.loginfo("lockstep equality: %d graph poses, %d offline poses%s; %d missing in the graph, %d extra; "
-                      "worst difference %.3g m, %.3g rad (at %s)", len(graph), len(offline),
-                      "" if has_urdf else " (offline without --urdf: compared as mount * offline pose)",
-                      len(missing), len(extra), worst_t, worst_r,
-                      "%.6f" % (worst_stamp * 1e-6) if worst_stamp is not None else "-")
-        if missing or extra:
-            problems.append("stamps differ: %d offline poses missing in the graph (first %s), %d extra" %
-                            (len(missing), missing[:3], len(extra)))
-        if worst_t > max_t or worst_r > max_r:
-            problems.append("poses differ by up to %.3g m and %.3g rad (limits %.g m, %.g rad)" %
-                            (worst_t, worst_r, max_t, max_r))
+        # With the back-end trajectory.txt is the corrected trajectory and trajectory_vo.txt the raw one: both equal.
+        for name in ["trajectory.txt"] + (["trajectory_vo.txt"] if with_backend else []):
+            graph = read_tum(os.path.join(out_root, name))
+            offline = read_tum(os.path.join(offline_out, name))
+            if mount_pose is not None:
+                offline = {s: compose(mount_pose, p) for s, p in offline.items()}
+            missing, extra, worst_t, worst_r, worst_stamp = compare_poses(graph, offline)
+            rospy.loginfo("lockstep equality: %s: %d graph poses, %d offline poses%s; %d missing in the graph, "
+                          "%d extra; worst difference %.3g m, %.3g rad (at %s)", name, len(graph), len(offline),
+                          "" if has_urdf else " (offline without --urdf: compared as mount * offline pose)",
+                          len(missing), len(extra), worst_t, worst_r,
+                          "%.6f" % (worst_stamp * 1e-6) if worst_stamp is not None else "-")
+            if not graph:
+                problems.append("%s: no poses in the graph's" % name)
+            if missing or extra:
+                problems.append("%s: stamps differ: %d offline poses missing in the graph (first %s), %d extra" %
+                                (name, len(missing), missing[:3], len(extra)))
+            if worst_t > max_t or worst_r > max_r:
+                problems.append("%s: poses differ by up to %.3g m and %.3g rad (limits %.g m, %.g rad)" %
+                                (name, worst_t, worst_r, max_t, max_r))
+        if with_backend:
+            last = messages[-1]
+            rospy.loginfo("lockstep equality: back-end in the graph: %d keyframes, loops found %d, accepted %d, "
+                          "rejected %d, revision %d", last.backend_keyframes, last.loops_found, last.loops_accepted,
+                          last.loops_rejected, last.graph_revision)
+            if last.backend_keyframes == 0:
+                problems.append("the configuration has the back-end on but the graph made no keyframe")
+            for name in ("pose_graph.g2o", "pose_graph_landmarks.txt"):
+                for where, root in (("graph", out_root), ("offline runner", offline_out)):
+                    if not os.path.isfile(os.path.join(root, name)):
+                        problems.append("the %s wrote no %s" % (where, name))
+            if not any(p.endswith(("pose_graph.g2o", "pose_graph_landmarks.txt")) for p in problems):
+                problems += compare_g2o(os.path.join(out_root, "pose_graph.g2o"),
+                                        os.path.join(offline_out, "pose_graph.g2o"), max(max_t, max_r))
+                with open(os.path.join(out_root, "pose_graph_landmarks.txt")) as f:
+                    graph_refs = [line for line in f if not line.startswith("#")]
+                with open(os.path.join(offline_out, "pose_graph_landmarks.txt")) as f:
+                    offline_refs = [line for line in f if not line.startswith("#")]
+                if graph_refs != offline_refs:
+                    problems.append("pose_graph_landmarks.txt differs (%d against %d lines)" %
+                                    (len(graph_refs), len(offline_refs)))
 
+        if not compare_map:
+            rospy.loginfo("lockstep equality: map.bt not compared (~compare_map false)")
+            self.assertEqual(problems, [], "; ".join(problems) + " (graph outputs in %s, offline in %s)" %
+                             (out_root, offline_out))
+            return
         with open(os.path.join(out_root, "map.bt"), "rb") as f:
             graph_map = f.read()
         with open(os.path.join(offline_out, "map.bt"), "rb") as f:

@@ -1,8 +1,12 @@
 #!/usr/bin/env python3
-"""The TF tree of the graph follows REP-105: odom -> base_footprint (the estimator) -> base_link -> camera frames
-(robot_state_publisher, the URDF) all connect, every frame has exactly one parent, no frame id starts with '/',
-the first camera pose is where the URDF puts the camera (base_footprint at the origin of odom) and vo/odometry
-names odom and base_footprint."""
+"""The TF tree of the graph follows REP-105: [map -> odom (the back-end's correction) ->] odom -> base_footprint (the
+estimator) -> base_link -> camera frames (robot_state_publisher, the URDF) all connect, every frame has exactly one
+parent, no frame id starts with '/', the first camera pose is where the URDF puts the camera (base_footprint at the
+origin of odom, and of map: the back-end holds its first keyframe fixed) and vo/odometry names odom and
+base_footprint.
+
+Parameter: ~map_to_odom (bool, true): the configuration has the back-end on, so the estimator publishes map -> odom
+and map is the root."""
 import os
 import sys
 import tempfile
@@ -28,6 +32,9 @@ EXPECTED = {  # child: parent
 
 class TfTree(unittest.TestCase):
     def test_frames_connect(self):
+        with_backend = bool(rospy.get_param("~map_to_odom", True))
+        expected = dict(EXPECTED, odom="map") if with_backend else EXPECTED
+        root = "map" if with_backend else "odom"
         lock = threading.Lock()
         parents = {}   # child -> set of parents seen
         first = {}     # child -> first transform
@@ -49,12 +56,12 @@ class TfTree(unittest.TestCase):
         deadline = time.time() + 40.0
         while time.time() < deadline:
             with lock:
-                if all(c in parents for c in EXPECTED) and odom_frames:
+                if all(c in parents for c in expected) and odom_frames:
                     break
             time.sleep(0.1)
         time.sleep(1.0)
         with lock:
-            for child, parent in EXPECTED.items():
+            for child, parent in expected.items():
                 self.assertIn(child, parents, f"nobody publishes {parent} -> {child}")
                 self.assertEqual(parents[child], {parent}, f"{child} has parents {parents[child]}")
             for child, ps in parents.items():
@@ -63,13 +70,14 @@ class TfTree(unittest.TestCase):
                     self.assertFalse(frame.startswith("/"), f"frame id '{frame}' starts with '/'")
             # Every frame TF knows reaches the root through the parents TF reported (not through EXPECTED, which
             # would make this check pass whatever was published), with no cycle on the way.
+            self.assertNotIn(root, parents, f"the root {root} has a parent")
             reported = {child: next(iter(ps)) for child, ps in parents.items() if len(ps) == 1}
             for child in parents:
                 frame, path = child, [child]
                 while frame in reported and len(path) <= len(reported):
                     frame = reported[frame]
                     path.append(frame)
-                self.assertEqual(frame, "odom", f"{child} does not reach odom: {' -> '.join(path)}")
+                self.assertEqual(frame, root, f"{child} does not reach {root}: {' -> '.join(path)}")
             self.assertEqual(odom_frames, {("odom", "base_footprint")})
             mount = first["camera_rgb_frame"].transform.translation
             self.assertAlmostEqual(mount.x, -0.087, places=6)
