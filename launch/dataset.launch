@@ -1,12 +1,13 @@
 <!-- A TUM-format directory (with dataset.yaml) through the visual odometry graph, as a simulated Kinect:
        roslaunch kinect_vo_bringup dataset.launch dataset:=DIR out:=DIR [rate:=30] [loop:=true loop_count:=N]
-                 [lockstep:=true]
+                 [lockstep:=true] [backend:=true|false]
      lockstep:=true: the next frame goes out only when the graph is through with the last one (vo/status, and the
      map's acknowledgement of a tracked frame), so nothing drops; depth then travels as 32FC1 metres, lossless,
      and the graph sees exactly what the offline runner reads in its sequential mode (rate becomes a ceiling).
      Time is the dataset's (the player publishes /clock; use_sim_time:=false: wall time, frames stamped now). With out set, the run ends when the data ends and leaves
-     trajectory.txt (TUM, camera optical frame in odom), landmarks.pcd/.desc, status.csv, summary.json and, with
-     the map server, map.bt in out. -->
+     trajectory.txt (TUM, camera optical frame in odom; with the back-end corrected, in map, and beside it
+     trajectory_vo.txt, pose_graph.g2o, pose_graph_landmarks.txt), landmarks.pcd/.desc, status.csv, summary.json and,
+     with the map server, map.bt in out. -->
 <launch>
   <arg name="dataset"/>
   <arg name="out" default=""/>
@@ -22,6 +23,7 @@
   <arg name="depth_encoding" default="$(eval '32FC1' if lockstep else '16UC1')"/>   <!-- 16UC1 [mm] | 32FC1 [m] -->
   <arg name="map_resolution" default="0.10"/>    <!-- [m] voxel edge of the map (as the offline runner's map-resolution option) -->
   <arg name="config" default="default"/>
+  <arg name="backend" default=""/>               <!-- true | false: the back-end on or off over the configuration's -->
   <arg name="map" default="true"/>
   <!-- Topics that must have a listener before the first lock-step frame (vo/status: besides the player). -->
   <arg name="lockstep_ready_topics"
@@ -38,6 +40,7 @@
   <include file="$(find kinect_vo_bringup)/launch/pipeline.launch">
     <arg name="manager" value="$(arg manager)"/>
     <arg name="config" value="$(arg config)"/>
+    <arg name="backend" value="$(arg backend)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>
     <arg name="output_directory" value="$(arg output_directory)"/>

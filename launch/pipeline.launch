@@ -16,6 +16,7 @@
   <!-- The back-end (when the configuration has it on) in the frame's callback instead of on its own thread:
        deterministic, so a lock-step run equals the offline runner in its sequential mode. -->
   <arg name="backend_inline" default="false"/>
+  <arg name="backend" default=""/>                  <!-- true | false: backend/enabled over the configuration's; '': as it says -->
   <arg name="robot_state_publisher" default="true"/>
   <arg name="fixed_frame" value="$(eval 'map' if publish_map_to_odom else 'odom')"/>
 
@@ -46,6 +47,7 @@
     <param name="landmark_map_file" value="$(arg landmark_map_file)"/>
     <param name="debug/publish_addresses" value="$(arg debug_addresses)"/>
     <param name="backend/inline" value="$(arg backend_inline)"/>
+    <param if="$(eval backend != '')" name="backend/enabled" value="$(arg backend)"/>
     <param if="$(eval output_directory != '')" name="output_directory" value="$(arg output_directory)"/>
   </node>
 

@@ -3,7 +3,8 @@
      The bag holds camera/rgb/image_raw/compressed (JPEG), camera/depth_registered/image_raw/compressedDepth
      (16-bit PNG [mm]) and camera/rgb/camera_info, like bags/tum_fr1_rpy_sample.bag (image_transport:=raw for raw
      image bags). With out set, the run ends when the bag ends and leaves trajectory.txt (TUM, camera optical frame
-     in odom), landmarks.pcd/.desc, status.csv, summary.json and, with the map server, map.bt in out. -->
+     in odom; with the back-end corrected, in map, with trajectory_vo.txt and the pose graph beside it),
+     landmarks.pcd/.desc, status.csv, summary.json and, with the map server, map.bt in out. -->
 <launch>
   <arg name="bag"/>
   <arg name="out" default=""/>
@@ -13,6 +14,7 @@
   <arg name="loop" default="false"/>             <!-- rosbag play -l (time restarts: the estimator resets) -->
   <arg name="image_transport" default="compressed"/>
   <arg name="config" default="default"/>
+  <arg name="backend" default=""/>               <!-- true | false: the back-end on or off over the configuration's -->
   <arg name="map" default="true"/>
   <arg name="landmark_map_file" default=""/>     <!-- landmarks.pcd of an earlier run: localise in it at start -->
   <arg name="publish_map_to_odom" default="false"/>
@@ -25,6 +27,7 @@
   <include file="$(find kinect_vo_bringup)/launch/pipeline.launch">
     <arg name="manager" value="$(arg manager)"/>
     <arg name="config" value="$(arg config)"/>
+    <arg name="backend" value="$(arg backend)"/>
     <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="map" value="$(arg map)"/>
     <arg name="landmark_map_file" value="$(arg landmark_map_file)"/>

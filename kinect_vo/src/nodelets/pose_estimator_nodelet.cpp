@@ -24,6 +24,7 @@
 #include <boost/bind/bind.hpp>
 #include <boost/make_shared.hpp>
 #include <pluginlib/class_list_macros.hpp>
+#include <ros/package.h>
 #include <tf2_eigen/tf2_eigen.h>
 
 #include <octomap_sink/safe_files.h>
@@ -59,6 +60,9 @@ void PoseEstimatorNodelet::onInit() {
   path_ = CorrectedPath(static_cast<std::size_t>(std::max(1, path_max_poses_)));
   pnh.param("loop_markers/publish_rate", loop_markers_rate_, loop_markers_rate_);
   pnh.param("backend/inline", run.backend_inline, run.backend_inline);
+  // The shipped vocabulary, for a configuration that names none (backend/vocabulary_file "").
+  const std::string package = ros::package::getPath("kinect_vo");
+  if (!package.empty()) run.default_vocabulary_file = package + "/config/loop_vocabulary.voc";
   pnh.param("trajectory/max_poses", run.trajectory_max_poses, run.trajectory_max_poses);
   output_directory_ = defaultOutputDirectory();
   pnh.param("output_directory", output_directory_, output_directory_);
