@@ -71,8 +71,9 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   #   REP-105 with the back-end: odom stays continuous and map -> odom carries the correction. Handheld
   #   (publish_map_to_odom false) the estimator publishes odom_frame -> base_frame (the raw VO) and map_frame ->
   #   odom_frame = the correction; with a base (publish_map_to_odom true) map_frame -> odom_frame = corrected
-  #   map_T_base * (the base's odom -> base_frame)^-1, and vo/odometry, vo/camera_pose and vo/landmarks (in map,
-  #   the fixed frame) are corrected too, so every message agrees with TF.
+  #   map_T_base * (the base's odom -> base_frame)^-1, and vo/odometry and vo/landmarks (in map, the fixed frame)
+  #   are corrected too, so they agree with TF. vo/camera_pose is always the raw VO in the fixed frame (the map
+  #   server applies vo/keyframe_graph's correction).
   # Services: vo/reset (std_srvs/Trigger), vo/save_trajectory and vo/save_landmarks (kinect_vo_msgs/SaveFile).
   #   vo/save_trajectory DIR/NAME.EXT writes the trajectory there (with the back-end the corrected one, each pose
   #   re-expressed relative to its keyframe at the keyframe's corrected pose, in map_frame) and beside it

@@ -13,9 +13,10 @@
 //
 // The back-end (REP-105: map -> odom carries the correction, odom stays continuous). Handheld, the raw VO goes
 // out as odom -> base_frame as before and map -> odom is the correction map_T_fixed. With a base (publish_map_to_odom)
-// the fixed frame is map itself: map -> odom = corrected map_T_base * odom_T_base(wheels)^-1, and what is published
-// in map (vo/odometry, vo/camera_pose, vo/landmarks) is corrected too, so every message agrees with TF. vo/path is
-// the corrected path in map_frame either way.
+// the fixed frame is map itself: map -> odom = corrected map_T_base * odom_T_base(wheels)^-1, and vo/odometry and
+// vo/landmarks (in map) are corrected too, so they agree with TF. vo/path is the corrected path in map_frame either
+// way. vo/camera_pose stays the raw VO in the fixed frame: the map server inserts it through vo/keyframe_graph's
+// correction (octomap_sink/keyframe_map.h), as it rebuilds from the graph's keyframes.
 
 #include "pose_estimator_nodelet.h"
 
@@ -293,7 +294,7 @@ void PoseEstimatorNodelet::publish(const kinect_vo_msgs::FeatureFrame& msg, cons
     const geometry_msgs::PoseStampedPtr camera_pose = boost::make_shared<geometry_msgs::PoseStamped>();
     camera_pose->header.stamp = stamp;
     camera_pose->header.frame_id = fixed_frame_;
-    convert::toMsg(in_fixed * frame.fixed_T_camera, camera_pose->pose);
+    convert::toMsg(frame.fixed_T_camera, camera_pose->pose);  // raw: the map server applies the graph's correction
     camera_pose_pub_.publish(camera_pose);
     path_.add(stamp.toSec(), frame.keyframe_id, frame.fixed_T_base, map_T_fixed);
   }
