@@ -35,6 +35,15 @@ def us(nsec):
     return round(nsec / 1000.0)
 
 
+def at_stamp(poses, stamp):
+    """The pose of `stamp` [s] in {stamp [us]: pose}, allowing for the 1 us of the TUM file's 6 decimals."""
+    key = round(stamp * 1e6)
+    for k in (key, key - 1, key + 1):
+        if k in poses:
+            return poses[k]
+    return None
+
+
 class BackendMapToOdom(unittest.TestCase):
     def test_map_to_odom_is_the_correction(self):
         timeout = float(rospy.get_param("~timeout", 600.0))
@@ -65,13 +74,14 @@ class BackendMapToOdom(unittest.TestCase):
         self.assertIsNotNone(mount, "no base_footprint -> camera_rgb_optical_frame on /tf_static")
 
         # odom -> base_footprint is the raw odometry, frame by frame.
-        odom_base = {us(s): m for s, m in tf.transforms("odom", "base_footprint").items()}
+        odom_base = tf.transforms("odom", "base_footprint")
         worst = (0.0, 0.0)
         compared = 0
-        for stamp, camera in raw.items():
-            if stamp not in odom_base:
+        for stamp, transform in odom_base.items():
+            camera = at_stamp(raw, stamp * 1e-9)
+            if camera is None:
                 continue
-            d = pose_difference(odom_base[stamp] @ mount, camera)
+            d = pose_difference(transform @ mount, camera)
             worst = max(worst[0], d[0]), max(worst[1], d[1])
             compared += 1
         rospy.loginfo("backend map -> odom: odom -> base_footprint against %d raw poses: worst %.3g m, %.3g rad",
@@ -103,11 +113,13 @@ class BackendMapToOdom(unittest.TestCase):
                 before_keyframes += 1
             else:
                 keyframe = by_revision.get(status.graph_revision, {}).get(status.keyframe_id)
-                if keyframe is None or us(keyframe[0] * 1e9) not in raw:
-                    unexplained.append("%.6f: keyframe %d at revision %d" % (stamp * 1e-6, status.keyframe_id,
-                                                                             status.graph_revision))
+                keyframe_raw = None if keyframe is None else at_stamp(raw, keyframe[0])
+                if keyframe_raw is None:
+                    unexplained.append("%.6f: keyframe %d at revision %d (graphs with it: revisions %s)" % (
+                        stamp * 1e-6, status.keyframe_id, status.graph_revision,
+                        sorted(r for r, index in by_revision.items() if status.keyframe_id in index)))
                     continue
-                expected_correction = keyframe[1] @ np.linalg.inv(raw[us(keyframe[0] * 1e9)])
+                expected_correction = keyframe[1] @ np.linalg.inv(keyframe_raw)
                 d = pose_difference(correction, expected_correction)
             worst = max(worst[0], d[0]), max(worst[1], d[1])
             checked += 1

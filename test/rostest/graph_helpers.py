@@ -103,7 +103,10 @@ def read_tum_matrices(path):
 def pose_difference(a, b):
     """(translation [m], rotation [rad]) between two 4x4 poses."""
     d = np.linalg.inv(a) @ b
-    angle = np.arccos(np.clip((np.trace(d[:3, :3]) - 1.0) / 2.0, -1.0, 1.0))
+    r = d[:3, :3]
+    # atan2 of sine and cosine: arccos of the trace alone loses half the digits near 0.
+    sine = 0.5 * np.linalg.norm([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    angle = np.arctan2(sine, 0.5 * (np.trace(r) - 1.0))
     return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), float(angle)
 
 

@@ -128,8 +128,9 @@ void PoseEstimatorNodelet::startBackendOutputs(ros::NodeHandle& nh) {
     NODELET_INFO("back-end off (backend/enabled false): no loop closure; vo/path is the raw odometry");
     return;
   }
-  // Latched: a map server or rviz that starts late still gets the graph as it is.
-  keyframe_graph_pub_ = nh.advertise<kinect_vo_msgs::KeyframeGraph>("vo/keyframe_graph", 2, true);
+  // Latched: a map server or rviz that starts late still gets the graph as it is. Queue 10: in lock-step a burst
+  // of revisions must not drop one (each is a correction the map and the tests follow).
+  keyframe_graph_pub_ = nh.advertise<kinect_vo_msgs::KeyframeGraph>("vo/keyframe_graph", 10, true);
   loop_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("vo/loop_markers", 1);
   backend_timer_ = nh.createWallTimer(ros::WallDuration(loop_markers_rate_ > 0 ? 1.0 / loop_markers_rate_ : 1.0),
                                       &PoseEstimatorNodelet::backendTimer, this);
