@@ -108,7 +108,6 @@ void PoseEstimatorNodelet::onInit() {
   status_pub_ = nh.advertise<kinect_vo_msgs::VoStatus>("vo/status", 10);
   landmarks_pub_ = nh.advertise<sensor_msgs::PointCloud2>("vo/landmarks", 1);
   camera_pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("vo/camera_pose", 5);
-  startBackendOutputs(nh);
   if (debug_addresses_) address_pub_ = nh.advertise<kinect_vo_msgs::MessageAddress>("vo/debug/received_address", 10);
   reset_srv_ = nh.advertiseService("vo/reset", &PoseEstimatorNodelet::resetService, this);
   save_trajectory_srv_ = nh.advertiseService("vo/save_trajectory", &PoseEstimatorNodelet::saveTrajectoryService, this);
@@ -128,6 +127,7 @@ void PoseEstimatorNodelet::onInit() {
     s.add("frames dropped", status.dropped_frames);
     s.add("landmarks", status.landmarks);
   });
+  startBackendOutputs(nh);  // after the diagnostics' start: it adds a task of its own
   reconfigure_server_.reset(new dynamic_reconfigure::Server<PoseEstimatorConfig>(reconfigure_mutex_, pnh));
   PoseEstimatorConfig initial = PoseEstimatorConfig::__getDefault__();
   toReconfigure(config_, initial);  // the start values are the parameters', not the .cfg's defaults
