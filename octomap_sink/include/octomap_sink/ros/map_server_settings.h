@@ -7,17 +7,22 @@
 
 #include <ros/node_handle.h>
 
+#include "octomap_sink/keyframe_map.h"
 #include "octomap_sink/map_params.h"
 
 namespace octomap_sink {
 struct MapServerSettings {
   MapParams map;
-  std::string frame_id = "odom";  ///< fixed frame of the poses and the map
-  std::string sensor_frame_id;    ///< frame the clouds must be in; empty: any
-  double publish_period = 1.0;    ///< [s] between publications of outdated outputs
-  int queue_size = 5;             ///< [-] subscriber and ExactTime queue
-  double projected_min_z = 0.1;   ///< [m] projected_map's height window
-  double projected_max_z = 2.0;   ///< [m]
+  KeyframeStoreParams keyframes;  ///< keyframes/voxel, keyframes/max_points, keyframes/ring_seconds
+  bool rebuild = true;            ///< rebuild/enabled: rebuild in the background when the keyframe graph's poses move
+  /// Fixed frame of the poses (vo/camera_pose, the keyframe graph's fixed_frame); the map's frame until a keyframe
+  /// graph arrives, then the graph's header.frame_id.
+  std::string frame_id = "odom";
+  std::string sensor_frame_id;   ///< frame the clouds must be in; empty: any
+  double publish_period = 1.0;   ///< [s] between publications of outdated outputs
+  int queue_size = 5;            ///< [-] subscriber and ExactTime queue
+  double projected_min_z = 0.1;  ///< [m] projected_map's height window
+  double projected_max_z = 2.0;  ///< [m]
   bool debug_addresses = false;
   std::string map_file;          ///< loaded at start; empty: none ("~/" expanded)
   std::string save_on_shutdown;  ///< .bt or .ot inside output_directory; empty: off
