@@ -20,6 +20,7 @@ fails on the frame convention (the map cannot be compared).
 
 Parameters: ~dataset (string), ~urdf (string), ~map_resolution (double [m]), ~config (string, a preset name),
 ~backend (string, on | off | "": kinect_vo_offline's --backend, "" leaves it out), ~compare_map (bool, true),
+~loops (int, 1: passes the player plays, kinect_vo_offline's --loops; both keep time running forward),
 ~max_translation (double [m], 1e-6), ~max_rotation (double [rad], 1e-6), ~timeout (double [s, wall], 600),
 ~expected_frames (int, frames in the dataset).
 """
@@ -181,6 +182,7 @@ class LockstepEquality(unittest.TestCase):
         expected = int(rospy.get_param("~expected_frames", 0))
         backend = rospy.get_param("~backend", "")
         compare_map = bool(rospy.get_param("~compare_map", True))
+        loops = int(rospy.get_param("~loops", 1))
 
         # Both before vo/status: the player starts once someone besides it listens to vo/status.
         acknowledgements = Acknowledgements()
@@ -229,6 +231,8 @@ class LockstepEquality(unittest.TestCase):
                    "--preset", preset, "--map-resolution", "%g" % resolution]
         if has_urdf:
             command += ["--urdf", urdf]
+        if loops > 1:
+            command += ["--loops", str(loops)]
         if backend:
             self.assertIn("--backend", usage, "kinect_vo_offline has no --backend")
             command += ["--backend", backend]
