@@ -3,8 +3,9 @@
 
 Writes OUT/status.csv (one row per vo/status message, the back-end's fields last) while the run goes on. The input
 has ended when ~done_topic (std_msgs/Bool, e.g. the DatasetPlayer's player/done) says true, or, without it, when no
-status arrived for ~idle_timeout wall seconds after the first one. Then it calls vo/save_trajectory (OUT/trajectory.txt and,
-beside it, trajectory_vo.txt and with the back-end pose_graph.g2o and pose_graph_landmarks.txt),
+status arrived for ~idle_timeout wall seconds after the first one. Then it calls vo/save_trajectory
+(OUT/trajectory.txt and, beside it, trajectory_vo.txt and with the back-end pose_graph.g2o and
+pose_graph_landmarks.txt),
 vo/save_landmarks (OUT/landmarks.pcd) and, with ~save_map, map_server/save_map (OUT/map.bt), writes
 OUT/summary.json and exits: launch files mark this node required, so the run ends with it.
 

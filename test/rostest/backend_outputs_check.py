@@ -2,7 +2,8 @@
 """The back-end's outputs on the sample agree with each other.
 
 Requires, once the player is done and the back-end's thread has caught up:
-  - vo/status: keyframe_id never below -1; the frames marked keyframe carry ascending ids; loops_accepted + loops_rejected <= loops_found on every frame; backend_keyframes and
+  - vo/status: keyframe_id never below -1; the frames marked keyframe carry ascending ids; loops_accepted +
+    loops_rejected <= loops_found on every frame; backend_keyframes and
     graph_revision never decrease within a segment; some keyframes were made;
   - vo/keyframe_graph: in map, fixed frame odom, ids ascending and unique, one stamp and one finite pose with a unit
     quaternion per id, loops between ids it holds; revisions never decrease within a segment;

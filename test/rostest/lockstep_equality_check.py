@@ -21,6 +21,7 @@ fails on the frame convention (the map cannot be compared).
 Parameters: ~dataset (string), ~urdf (string), ~map_resolution (double [m]), ~config (string, a preset name),
 ~backend (string, on | off | "": kinect_vo_offline's --backend, "" leaves it out), ~compare_map (bool, true),
 ~loops (int, 1: passes the player plays, kinect_vo_offline's --loops; both keep time running forward),
+~min_loops_accepted (int, 0: loops the graph's back-end must have accepted, so that corrections are compared),
 ~max_translation (double [m], 1e-6), ~max_rotation (double [rad], 1e-6), ~timeout (double [s, wall], 600),
 ~expected_frames (int, frames in the dataset).
 """
@@ -183,6 +184,7 @@ class LockstepEquality(unittest.TestCase):
         backend = rospy.get_param("~backend", "")
         compare_map = bool(rospy.get_param("~compare_map", True))
         loops = int(rospy.get_param("~loops", 1))
+        min_loops_accepted = int(rospy.get_param("~min_loops_accepted", 0))
 
         # Both before vo/status: the player starts once someone besides it listens to vo/status.
         acknowledgements = Acknowledgements()
@@ -278,6 +280,9 @@ class LockstepEquality(unittest.TestCase):
                           last.loops_rejected, last.graph_revision)
             if last.backend_keyframes == 0:
                 problems.append("the configuration has the back-end on but the graph made no keyframe")
+            if last.loops_accepted < min_loops_accepted:
+                problems.append("%d loops accepted, fewer than %d: the corrections were not compared" %
+                                (last.loops_accepted, min_loops_accepted))
             for name in ("pose_graph.g2o", "pose_graph_landmarks.txt"):
                 for where, root in (("graph", out_root), ("offline runner", offline_out)):
                     if not os.path.isfile(os.path.join(root, name)):

@@ -73,13 +73,13 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   // Parameters (fixed after onInit).
   std::string odom_frame_ = "odom", map_frame_ = "map", base_frame_ = "base_footprint", fixed_frame_;
   bool publish_tf_ = true, publish_map_to_odom_ = false;
-  double mount_timeout_ = 5.0;     // [s] wall
-  double odom_wait_ = 0.1;         // [s] wall
-  double landmarks_period_ = 1.0;  // [s]
-  double path_period_ = 0.5;       // [s]
-  int path_max_poses_ = 10000;     // [-]
+  double mount_timeout_ = 5.0;      // [s] wall
+  double odom_wait_ = 0.1;          // [s] wall
+  double landmarks_period_ = 1.0;   // [s]
+  double path_period_ = 0.5;        // [s]
+  int path_max_poses_ = 10000;      // [-]
   double loop_markers_rate_ = 1.0;  // [Hz, wall]
-  std::string output_directory_;   // save_trajectory / save_landmarks write only inside it
+  std::string output_directory_;    // save_trajectory / save_landmarks write only inside it
   bool pcd_binary_ = true;
   bool debug_addresses_ = false;
   bool base_motion_prior_ = true;
@@ -101,7 +101,7 @@ class PoseEstimatorNodelet : public nodelet::Nodelet {
   std::unique_ptr<Tracker> tracker_;
   FrameFeatures features_;
   ros::WallTime mount_wait_start_;
-  CorrectedPath path_;  // base_frame in map_frame with the back-end, else in the fixed frame
+  CorrectedPath path_;         // base_frame in map_frame with the back-end, else in the fixed frame
   bool path_changed_ = false;  // moved by a new revision since vo/path was last published
   // The last snapshot taken (what vo/keyframe_graph and vo/loop_markers show) and the frame's segment then.
   BackendSnapshot snapshot_;

@@ -711,14 +711,15 @@ std::string toMsg(const BackendSnapshot& in, kinect_vo_msgs::KeyframeGraph& out)
 void loopMarkersToMsg(const BackendSnapshot& in, const std_msgs::Header& header, visualization_msgs::MarkerArray& out) {
   const std::size_t n = std::min(in.ids.size(), in.corrected.size());
   visualization_msgs::Marker keyframes =
-      marker(header, "keyframes", visualization_msgs::Marker::SPHERE_LIST, 0.04, 0.2f, 0.6f, 1.0f);
+      marker(header, "keyframes", visualization_msgs::Marker::SPHERE_LIST, 0.03, 0.2f, 0.6f, 1.0f);
   std::vector<bool> finite(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d p = in.corrected[i].translation();
     finite[i] = in.corrected[i].matrix().allFinite();
     if (finite[i]) keyframes.points.push_back(toPoint(p));
   }
-  visualization_msgs::Marker loops = marker(header, "loops", visualization_msgs::Marker::LINE_LIST, 0.02, 1.0f, 0.3f, 0.0f);
+  visualization_msgs::Marker loops =
+      marker(header, "loops", visualization_msgs::Marker::LINE_LIST, 0.015, 1.0f, 0.85f, 0.0f);
   const std::vector<std::int64_t> ids(in.ids.begin(), in.ids.begin() + static_cast<std::ptrdiff_t>(n));
   for (const auto& loop : in.loops) {
     const std::ptrdiff_t a = indexOf(ids, loop.first), b = indexOf(ids, loop.second);

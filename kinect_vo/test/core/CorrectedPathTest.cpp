@@ -18,7 +18,8 @@ Eigen::Isometry3d pose(double x, double y, double yaw) {
   return t;
 }
 
-void addKeyframe(BackendSnapshot& s, std::int64_t id, const Eigen::Isometry3d& raw, const Eigen::Isometry3d& corrected) {
+void addKeyframe(BackendSnapshot& s, std::int64_t id, const Eigen::Isometry3d& raw,
+                 const Eigen::Isometry3d& corrected) {
   s.ids.push_back(id);
   s.stamps.push_back(static_cast<double>(id));
   s.raw.push_back(raw);

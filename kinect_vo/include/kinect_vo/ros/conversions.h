@@ -114,10 +114,10 @@ void toMsg(const BackendStatus& in, kinect_vo_msgs::VoStatus& out);
 /// NaN.
 std::string toMsg(const BackendSnapshot& in, kinect_vo_msgs::KeyframeGraph& out);
 
-/// For rviz (vo/loop_markers): marker "keyframes" (SPHERE_LIST, 4 cm, at each keyframe's corrected camera
-/// position) and marker "loops" (LINE_LIST, 2 cm wide, one segment per accepted loop between the two keyframes),
-/// both with `header` (the corrected frame). A marker with nothing to show is sent as DELETE, so rviz drops what
-/// a previous message showed (after a reset). Keyframes with a non-finite pose and loops that reach one are left
+/// For rviz (vo/loop_markers): marker "keyframes" (SPHERE_LIST, 3 cm, blue, at each keyframe's corrected camera
+/// position) and marker "loops" (LINE_LIST, 1.5 cm wide, yellow, one segment per accepted loop between the two
+/// keyframes), both with `header` (the corrected frame). A marker with nothing to show is sent as DELETE, so rviz drops
+/// what a previous message showed (after a reset). Keyframes with a non-finite pose and loops that reach one are left
 /// out.
 void loopMarkersToMsg(const BackendSnapshot& in, const std_msgs::Header& header, visualization_msgs::MarkerArray& out);
 

@@ -24,7 +24,8 @@ namespace kinect_vo {
 std::string readVoConfig(const ros::NodeHandle& pnh, VoConfig& config);
 
 /// True for the nodelets' own parameters that sit in a schema section's namespace without being configuration keys
-/// (readVoConfig skips them): backend/inline (the pose estimator's TrackerParams::backend_inline, config/nodelets.yaml).
+/// (readVoConfig skips them): backend/inline (the pose estimator's TrackerParams::backend_inline,
+/// config/nodelets.yaml).
 bool isNodeletParameter(const std::string& section, const std::string& key);
 
 /// Looks a private parameter up by its relative name; false when it is not set.
