@@ -4,7 +4,11 @@ and its TF), the estimator run with publish_map_to_odom publishes map -> odom in
 transform), vo/odometry is in map, and map -> odom -> base_footprint agrees with vo/odometry's pose.
 
 The test writes a copy of the sample directory with an odometry.txt (the thesis's recording format) and loads the
-DatasetPlayer into the graph's manager itself."""
+DatasetPlayer into the graph's manager itself. With the back-end (~frames large enough for loops to close, and
+~min_correction > 0) vo/odometry is the corrected base: it must differ from the raw one (vo/camera_pose through the
+mount) by more than ~min_correction [m] somewhere, or the check proved nothing about the correction.
+
+Parameters: ~frames (int, 40: vo/odometry messages to collect), ~min_correction (double [m], 0)."""
 import math
 import os
 import shutil
@@ -18,6 +22,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from tf2_msgs.msg import TFMessage
 
@@ -63,13 +68,18 @@ class MapToOdom(unittest.TestCase):
         rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=200)
         rospy.Subscriber("vo/odometry", Odometry, lambda m: odometry.append(m), queue_size=100)
         rospy.Subscriber("base_odom", Odometry, lambda m: base_odom.append(m), queue_size=100)
+        camera_poses = {}
+        rospy.Subscriber("vo/camera_pose", PoseStamped,
+                         lambda m: camera_poses.__setitem__(m.header.stamp.to_nsec(), m.pose), queue_size=100)
+        frames = int(rospy.get_param("~frames", 40))
+        min_correction = float(rospy.get_param("~min_correction", 0.0))
         for key, value in (("dataset", data), ("loop", True), ("odometry/publish_tf", True), ("publish_clock", True)):
             rospy.set_param("/dataset_player/" + key, value)
         loader = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "kinect_vo/DatasetPlayer", "vo_manager",
                                    "__name:=dataset_player"])
         try:
-            deadline = time.time() + 40.0
-            while time.time() < deadline and len(odometry) < 40:
+            deadline = time.time() + 40.0 + frames / 10.0
+            while time.time() < deadline and len(odometry) < frames:
                 time.sleep(0.1)
             time.sleep(0.5)
         finally:
@@ -77,7 +87,7 @@ class MapToOdom(unittest.TestCase):
             loader.wait(timeout=10)
             shutil.rmtree(data, ignore_errors=True)
         with lock:
-            self.assertGreaterEqual(len(odometry), 40, "vo/odometry does not flow")
+            self.assertGreaterEqual(len(odometry), frames, "vo/odometry does not flow")
             self.assertTrue(base_odom, "the player did not publish odometry.txt on base_odom")
             self.assertEqual(parents.get("odom"), {"map"}, f"odom's parents: {parents.get('odom')}")
             self.assertEqual(parents.get("base_footprint"), {"odom"}, f"base_footprint: {parents.get('base_footprint')}")
@@ -96,6 +106,18 @@ class MapToOdom(unittest.TestCase):
                 checked += 1
             self.assertGreater(checked, 10, "too few stamps with both map -> odom and odom -> base_footprint")
             self.assertTrue(all(math.isfinite(o.pose.pose.position.x) for o in odometry))
+            if min_correction > 0:
+                # vo/camera_pose is the raw VO's camera. Before the first correction the corrected base and the raw
+                # camera differ by the mount alone, so the first pair gives it; later pairs show the correction.
+                pairs = [(matrix(o.pose.pose.position, o.pose.pose.orientation), camera_poses[o.header.stamp.to_nsec()])
+                         for o in odometry if o.header.stamp.to_nsec() in camera_poses]
+                self.assertTrue(pairs, "no vo/camera_pose of a vo/odometry stamp")
+                base_T_camera = np.linalg.inv(pairs[0][0]) @ matrix(pairs[0][1].position, pairs[0][1].orientation)
+                largest = max(float(np.linalg.norm((base @ base_T_camera)[:3, 3] -
+                                                   [raw.position.x, raw.position.y, raw.position.z]))
+                              for base, raw in pairs)
+                rospy.loginfo("map_to_odom: vo/odometry differs from the raw VO by up to %.4f m", largest)
+                self.assertGreater(largest, min_correction, "no correction reached vo/odometry")
 
 
 if __name__ == "__main__":
