@@ -211,7 +211,7 @@ TEST_F(LoopClosureTest, MatchingDescriptorsWithoutAConsistentGeometryAreRefused)
   const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
   EXPECT_FALSE(v.accepted);
   EXPECT_GT(v.matches, 100);
-  EXPECT_LT(v.ransac_inliers, 40);
+  EXPECT_LT(v.ransac_inliers, 25);
   EXPECT_FALSE(v.reason.empty());
 }
 
@@ -246,13 +246,27 @@ TEST_F(LoopClosureTest, SmallPatchIsRefusedBySpread) {
   EXPECT_NE(v.reason.find("spread"), std::string::npos) << v.reason;
 }
 
+TEST_F(LoopClosureTest, ViewsFartherApartThanMaxTranslationAreRefused) {
+  const Eigen::Isometry3d far = pose(0.6, 0.0, 0.5, 10.0);  // 0.78 m away, the same room
+  const LoopKeyframe candidate = observe(room_, candidate_pose_, 100, 1);
+  const LoopKeyframe query = observe(room_, far, 100, 2);
+  const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
+  EXPECT_FALSE(v.accepted);
+  EXPECT_NE(v.reason.find("apart"), std::string::npos) << v.reason;
+  LoopVerifyParams unlimited;
+  unlimited.max_translation = 0.0;
+  const LoopVerification w = verifyLoop(query, candidate, unlimited);
+  ASSERT_TRUE(w.accepted) << w.reason;
+  EXPECT_LT(translationError(w.candidate_T_query, far), 0.03);
+}
+
 TEST_F(LoopClosureTest, TooFewMatchesAreRefused) {
-  std::vector<Landmark> few(room_.begin(), room_.begin() + 30);
+  std::vector<Landmark> few(room_.begin(), room_.begin() + 20);
   const LoopKeyframe candidate = observe(few, candidate_pose_, 200, 1);
   const LoopKeyframe query = observe(few, query_pose_, 200, 2);
   const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
   EXPECT_FALSE(v.accepted);
-  EXPECT_LT(v.matches, 40);
+  EXPECT_LT(v.matches, 25);
   EXPECT_NE(v.reason.find("too few"), std::string::npos) << v.reason;
 }
 
@@ -321,13 +335,16 @@ TEST_F(LoopClosureTest, InformationMatchesTheErrorsItClaims) {
   // Over many noise draws the whitened error of the verified pose against the truth (chi^2 with 6 degrees of
   // freedom) averages 6 if the Hessian, its mapping into the pose graph's residual and the factor for the
   // candidate's own noise are right. A rotation of 20 deg makes a missing frame change show.
+  // The covariance floor (for errors real sensors have and this simulation does not) is off here.
   const Eigen::Isometry3d truth = candidate_pose_.inverse() * query_pose_;
+  LoopVerifyParams params;
+  params.floor_translation_sigma = params.floor_rotation_sigma = 0.0;
   double sum = 0.0;
   int trials = 0;
   for (std::uint32_t s = 0; s < 40; ++s) {
     const LoopKeyframe candidate = observe(room_, candidate_pose_, 0, 100 + 2 * s, 0.7, 0.003);
     const LoopKeyframe query = observe(room_, query_pose_, 0, 101 + 2 * s, 0.7, 0.003);
-    const LoopVerification v = verifyLoop(query, candidate, LoopVerifyParams());
+    const LoopVerification v = verifyLoop(query, candidate, params);
     if (!v.accepted) continue;
     const Eigen::Matrix<double, 6, 1> e = edgeError(v.candidate_T_query, truth);
     sum += e.dot(v.information * e);
@@ -338,6 +355,24 @@ TEST_F(LoopClosureTest, InformationMatchesTheErrorsItClaims) {
   RecordProperty("mean_chi2", std::to_string(mean_chi2));
   EXPECT_GT(mean_chi2, 3.0);
   EXPECT_LT(mean_chi2, 12.0);
+}
+
+TEST_F(LoopClosureTest, CovarianceFloorBoundsTheClaimedPrecision) {
+  const LoopKeyframe candidate = observe(room_, candidate_pose_, 100, 1);
+  const LoopKeyframe query = observe(room_, query_pose_, 100, 2);
+  LoopVerifyParams none;
+  none.floor_translation_sigma = none.floor_rotation_sigma = 0.0;
+  const LoopVerification raw = verifyLoop(query, candidate, none), floored = verifyLoop(query, candidate, LoopVerifyParams());
+  ASSERT_TRUE(raw.accepted && floored.accepted);
+  EXPECT_TRUE(raw.candidate_T_query.matrix() == floored.candidate_T_query.matrix());
+  const Information6 covariance = floored.information.inverse();
+  const LoopVerifyParams defaults;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GE(covariance(i, i), 0.999 * defaults.floor_translation_sigma * defaults.floor_translation_sigma);
+    EXPECT_GE(covariance(3 + i, 3 + i), 0.999 * defaults.floor_rotation_sigma * defaults.floor_rotation_sigma);
+    EXPECT_LT(floored.information(i, i), raw.information(i, i));
+  }
+  EXPECT_TRUE(floored.information.isApprox(floored.information.transpose(), 1e-12));
 }
 
 TEST_F(LoopClosureTest, DeterministicPerSeed) {
