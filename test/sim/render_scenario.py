@@ -35,10 +35,18 @@ REPO_ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file_
 sys.path.insert(0, os.path.join(REPO_ROOT, "kinect_vo", "src"))
 from kinect_vo_tools import tum  # noqa: E402  (needs the path above)
 LEAD_IN = 6.0          # [s] still at the start: roslaunch, the nodelets and the subscriptions come up meanwhile
+#: [s] still at the start of the revisit scenarios, which are long and made for kinect_vo_offline (no graph to
+#: wait for): rendering time goes into the motion.
+REVISIT_LEAD_IN = 1.0
 LEAD_OUT = 1.5         # [s] still at the end: the last motion is seen settled
 SCRIPT_RATE = 100.0    # [Hz] of base_script.txt / base_groundtruth.txt
 SIGNATURE_PIXELS = 256
-SCENARIOS = ("static", "rotation", "translation", "square", "corridor")
+SCENARIOS = ("static", "rotation", "translation", "square", "corridor", "circuit", "aliasing")
+#: Revisit scenarios (the back-end's cases): their associations.txt misses a few frames in bursts, as a loaded
+#: driver drops them, and they carry the drifting gyro odometry of the base (odometry.txt).
+REVISIT_SCENARIOS = ("circuit", "aliasing")
+DROP_FRACTION = 0.015        # [-] of the moving frames missing from associations.txt
+DROP_BURST = (2, 8)          # [frames] length of one burst of missing frames, inclusive
 #: Bump when the renderer or a scenario changes: cached directories are then rendered again.
 RENDER_VERSION = 4
 
@@ -48,11 +56,18 @@ def scenario_trajectory(name: str, short: bool) -> (sim.Scene, sim.Trajectory, d
     if name == "corridor":
         scene = sim.corridor()
         start = (1.0, 1.1, 0.0)
+    elif name == "circuit":
+        scene = sim.dim_living_room()
+        start = CIRCUIT_SHORT[0] if short else CIRCUIT[0]
+    elif name == "aliasing":
+        scene = sim.twin_rooms()
+        start = (1.2, 2.5, 0.0)
     else:
         scene = sim.living_room()
         # Clear of the furniture with the base's radius (0.18 m) on every path.
         start = (1.9, 1.6, 0.0) if name == "square" else (3.2, 2.8, 0.3)
-    b = sim.TrajectoryBuilder(start).still(LEAD_IN)
+    lead_in = REVISIT_LEAD_IN if name in REVISIT_SCENARIOS else LEAD_IN
+    b = sim.TrajectoryBuilder(start).still(lead_in)
     info = {}
     if name == "static":
         seconds = 4.0 if short else 120.0
@@ -76,15 +91,45 @@ def scenario_trajectory(name: str, short: bool) -> (sim.Scene, sim.Trajectory, d
         length = 3.0 if short else 8.0
         b.straight(length)
         info = {"length_m": length, "lights_off_at_s": 12.0}
+    elif name == "circuit":
+        # Counter-clockwise laps of a rectangle through the lit south-east and the dark north-west of the room,
+        # quicker than the control scenarios (0.5 m/s, turns at 0.6 pi rad/s, blurred by the exposure).
+        (x0, y0, _), (width, height), laps = CIRCUIT_SHORT if short else CIRCUIT
+        for _ in range(laps):
+            for side in (width, height, width, height):
+                b.straight(side, speed=CIRCUIT_SPEED).turn(0.5 * math.pi, rate=CIRCUIT_TURN_RATE, accel=4.0)
+        info = {"laps": laps, "rectangle_m": [width, height], "lap_length_m": 2.0 * (width + height),
+                "speed_m_s": CIRCUIT_SPEED, "turn_rate_rad_s": CIRCUIT_TURN_RATE}
+    elif name == "aliasing":
+        # Room A: a loop back to the start; through the door into room B; the same loop at the same place in B
+        # (every view there but the door's was seen in A); back through the door to the start in A.
+        def room_loop():
+            b.turn(-0.5 * math.pi)
+            for side in (1.3, 2.3, 2.6, 2.3, 1.3):
+                b.straight(side, speed=0.5).turn(0.5 * math.pi)
+        if short:
+            b.turn(2.0 * math.pi).straight(sim.TWIN_PITCH, speed=0.5).turn(2.0 * math.pi)
+        else:
+            room_loop()
+            b.straight(sim.TWIN_PITCH, speed=0.5)
+            room_loop()
+            b.turn(math.pi).straight(sim.TWIN_PITCH, speed=0.5).turn(math.pi)
+        info = {"room_pitch_m": sim.TWIN_PITCH, "rooms": "A then B then A" if not short else "A then B"}
     else:
         raise ValueError(f"unknown scenario '{name}' (one of {', '.join(SCENARIOS)})")
     b.still(LEAD_OUT)
     traj = b.build()
     check_clearance(scene, traj)
-    info.update({"scenario": name, "short": short, "lead_in_s": LEAD_IN, "duration_s": float(traj.times[-1]),
+    info.update({"scenario": name, "short": short, "lead_in_s": lead_in, "duration_s": float(traj.times[-1]),
                  "start_pose": list(start)})
     return scene, traj, info
 
+
+#: The circuit: start pose (x, y, theta), rectangle (x side, y side) [m], laps. 2 x (3.4 + 3.0) = 12.8 m a lap.
+CIRCUIT = ((1.5, 1.2, 0.0), (3.4, 3.0), 3)
+CIRCUIT_SHORT = ((2.5, 2.0, 0.0), (1.6, 1.2), 1)
+CIRCUIT_SPEED = 0.5                   # [m/s]
+CIRCUIT_TURN_RATE = 0.6 * math.pi     # [rad/s]
 
 BASE_RADIUS = 0.18    # [m] the Kobuki's footprint, with a little margin
 BASE_HEIGHT = 0.45    # [m] the TurtleBot with its Kinect
@@ -103,6 +148,51 @@ def check_clearance(scene, traj) -> None:
     room = scene.room
     if np.any(xy < np.array(room.lo[:2]) + BASE_RADIUS) or np.any(xy > np.array(room.hi[:2]) - BASE_RADIUS):
         raise ValueError(f"the {scene.name} trajectory leaves the room")
+
+
+def dropped_frames(poses: np.ndarray, seed: int) -> list:
+    """Indices of the frames a loaded driver drops: DROP_FRACTION of the moving frames, in bursts of DROP_BURST
+    frames at random places while the robot moves (drops in the still lead-in would cost the VO nothing)."""
+    rng = np.random.default_rng(seed + 1000)
+    moving = np.flatnonzero(np.any(np.abs(np.diff(poses, axis=0)) > 1e-9, axis=1)) + 1
+    if moving.size == 0:
+        return []
+    wanted = int(round(DROP_FRACTION * moving.size))
+    dropped = set()
+    while len(dropped) < wanted:
+        start = int(rng.choice(moving))
+        length = int(rng.integers(DROP_BURST[0], DROP_BURST[1] + 1))
+        dropped.update(range(start, min(start + length, len(poses) - 1)))
+    return sorted(dropped)
+
+
+#: The base odometry's error model, kobuki_sim's defaults (kobuki_bridge/include/kobuki_bridge/sim/simulated_base.h):
+#: the heading integrates a biased, noisy gyro; distances are the encoders' with wheel slip.
+GYRO_BIAS = 4.0e-4      # [rad/s]
+GYRO_NOISE = 0.002      # [rad/s] per 100 Hz sample
+WHEEL_SLIP = 0.003      # [-] the ground moves this much less than the wheels turn
+ODOMETRY_RATE = 100.0   # [Hz] of the integration
+
+
+def write_gyro_odometry(out: str, traj, frame_times: np.ndarray, seed: int) -> None:
+    """odometry.txt (t x y theta, the format dataset.launch's player publishes as base odometry): what the
+    Kobuki's odometry would report, from the start pose at 0, integrated at 100 Hz with a drifting gyro."""
+    rng = np.random.default_rng(seed + 2000)
+    t = np.arange(0.0, traj.times[-1] + 1e-9, 1.0 / ODOMETRY_RATE)
+    truth = traj.at(t)
+    d_theta = np.diff(truth[:, 2])
+    heading_true = truth[:-1, 2] + 0.5 * d_theta
+    ds = (np.cos(heading_true) * np.diff(truth[:, 0]) + np.sin(heading_true) * np.diff(truth[:, 1]))
+    rate = d_theta * ODOMETRY_RATE + GYRO_BIAS + GYRO_NOISE * rng.standard_normal(d_theta.size)
+    theta = np.concatenate([[0.0], np.cumsum(rate / ODOMETRY_RATE)])
+    mid = theta[:-1] + 0.5 * np.diff(theta)
+    step = ds * (1.0 - WHEEL_SLIP)
+    x = np.concatenate([[0.0], np.cumsum(step * np.cos(mid))])
+    y = np.concatenate([[0.0], np.cumsum(step * np.sin(mid))])
+    with open(os.path.join(out, "odometry.txt"), "w") as f:
+        f.write("# base odometry per frame: t x y theta [s m m rad] (simulated Kobuki: drifting gyro, wheel slip)\n")
+        for ft in frame_times:
+            f.write(f"{ft:.6f} {np.interp(ft, t, x):.6f} {np.interp(ft, t, y):.6f} {np.interp(ft, t, theta):.7f}\n")
 
 
 def signature_pixels(seed: int = 7) -> np.ndarray:
@@ -127,7 +217,7 @@ def write_colour_signatures(out: str, pixels: np.ndarray) -> None:
 def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
     scene, traj, info = scenario_trajectory(name, short)
     key = {"version": RENDER_VERSION, "scenario": name, "short": short, "seed": seed,
-           "fx": sim.FX, "lead_in": LEAD_IN, "start": list(info["start_pose"]),
+           "fx": sim.FX, "lead_in": info["lead_in_s"], "start": list(info["start_pose"]),
            "duration": round(float(traj.times[-1]), 3)}
     stamp_file = os.path.join(out, "scenario.json")
     if os.path.exists(stamp_file):
@@ -161,7 +251,9 @@ def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
             last_view = renderer.render(cam, t)
             last_pose, lamp_state = poses[i].copy(), lamps_now
         depth = kinect.depth_mm(last_view.depth)
-        rgb = kinect.rgb(last_view.linear_rgb, t)
+        around = traj.at(np.array([t - 0.005, t + 0.005]))
+        yaw_rate = float(around[1, 2] - around[0, 2]) / 0.01
+        rgb = kinect.rgb(last_view.linear_rgb, t, yaw_rate)
         stamp = f"{t:.6f}"
         cv2.imwrite(os.path.join(out, "rgb", stamp + ".jpg"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
                     [cv2.IMWRITE_JPEG_QUALITY, 95])
@@ -176,6 +268,19 @@ def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
         if i % 300 == 299:
             log(f"{name}: {i + 1}/{frames} frames, {(time.time() - started) / (i + 1) * 1e3:.0f} ms per frame")
     header = "# simulated TurtleBot 2 Kinect (test/sim/render_scenario.py), scenario " + name
+    dropped = []
+    if name in REVISIT_SCENARIOS:
+        dropped = dropped_frames(poses, seed)
+        keep = np.ones(frames, bool)
+        keep[dropped] = False
+        assoc = [row for row, k in zip(assoc, keep) if k]
+        rgb_list = [row for row, k in zip(rgb_list, keep) if k]
+        depth_list = [row for row, k in zip(depth_list, keep) if k]
+        write_gyro_odometry(out, traj, frame_times, seed)
+        info["dropped_frames"] = len(dropped)
+    with open(os.path.join(out, "dropped_frames.txt"), "w") as f:
+        f.write("# rendered frames missing from associations.txt (a driver's drops): index stamp\n")
+        f.write("".join(f"{i} {frame_times[i]:.6f}\n" for i in dropped))
     for fname, rows, head in (("associations.txt", assoc, "# t_rgb rgb_file t_depth depth_file"),
                               ("rgb.txt", rgb_list, "# timestamp filename"),
                               ("depth.txt", depth_list, "# timestamp filename"),
@@ -219,7 +324,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", choices=SCENARIOS)
     parser.add_argument("--out", required=True, help="output TUM directory (created)")
-    parser.add_argument("--short", action="store_true", help="the few-second version for the rostests")
+    parser.add_argument("--short", action="store_true",
+                        help="the few-second version for the rostests (circuit: one small lap; aliasing: a turn in "
+                             "each room)")
     parser.add_argument("--seed", type=int, default=1, help="sensor noise seed")
     args = parser.parse_args(argv)
     write_tum(args.out, args.scenario, args.short, args.seed)

@@ -139,6 +139,15 @@ class Box:
     hi: Tuple[float, float, float]
     texel: float = 0.004      # [m] per texel (one photo covers TEXTURE_SIZE * texel metres)
     tint: Tuple[float, float, float] = (1.0, 1.0, 1.0)
+    #: Texture contrast per face (0 x-low, 1 x-high, 2 y-low, 3 y-high, 4 z-low, 5 z-high): 1 the photo as it is,
+    #: 0.1 a nearly plain painted surface (the albedo pulled towards its mean). None: 1 everywhere.
+    face_contrast: Optional[Tuple[float, ...]] = None
+    #: Copy the look (texture, texture offset, texel size, tint, contrast) of another box: index into
+    #: [scene.room] + scene.boxes. Texture coordinates are world coordinates, so a copy translated by a multiple
+    #: of the texture period (2 * TEXTURE_SIZE * texel) looks exactly the same.
+    look_of: Optional[int] = None
+    #: With look_of: which face of that box each of this box's six faces copies (None: the same face).
+    look_faces: Optional[Tuple[int, int, int, int, int, int]] = None
 
 
 @dataclass
@@ -147,6 +156,9 @@ class Lamp:
     power: float              # irradiance at 1 m facing the lamp [-]
     #: (t_from, t_to, factor): the lamp's power is multiplied by factor between the two scenario times [s].
     switch: Optional[Tuple[float, float, float]] = None
+    #: (x_min, x_max): the lamp lights only surfaces in this slab [m]. The ray caster has no shadows; this stands
+    #: in for a wall between two rooms (each room's lamps light that room alone). None: everywhere.
+    x_range: Optional[Tuple[float, float]] = None
 
 
 @dataclass
@@ -161,6 +173,9 @@ class Scene:
     auto_exposure_target: float = 0.35   # mean linear brightness auto exposure aims for [-]
     auto_exposure_tau: float = 0.6       # [s] time constant of the auto exposure (lags a lighting change)
     texture_seed: int = 1
+    #: Exposure time [s] for motion blur: the colour image is smeared along the image motion of the camera's
+    #: rotation during the exposure (translation's blur is negligible at these speeds and ranges). 0: none.
+    shutter_s: float = 0.0
 
 
 def living_room() -> Scene:
@@ -196,6 +211,65 @@ def corridor() -> Scene:
     boxes.append(Box((10.0, 0.2, 0.0), (10.6, 0.6, 0.9), 0.003))          # a bin / box
     lamps = [Lamp((float(x), 1.1, 2.5), 0.9, (12.0, 1e9, 0.1) if x > 7.0 else None) for x in np.arange(1.0, 16.0, 2.5)]
     return Scene("corridor", room, boxes, lamps, ambient=0.08, exposure=1.5, auto_exposure=True, texture_seed=2)
+
+
+def dim_living_room() -> Scene:
+    """The living room for the revisit circuit, made hard for the VO: the ceiling lamp dimmed and moved to the
+    south-east, so the north-west half lies in the dark (one lamp by the dresser stays bright), the north and
+    west walls and the wardrobe plain painted surfaces with little texture, and a 12 ms exposure that blurs the
+    colour image while the robot turns."""
+    base = living_room()
+    room = Box(base.room.lo, base.room.hi, base.room.texel, face_contrast=(0.12, 1.0, 1.0, 0.12, 1.0, 1.0))
+    boxes = list(base.boxes)
+    wardrobe = boxes[4]
+    boxes[4] = Box(wardrobe.lo, wardrobe.hi, wardrobe.texel, wardrobe.tint, face_contrast=(0.2,) * 6)
+    lamps = [Lamp((6.6, 0.4, 1.8), 1.4), Lamp((5.0, 1.5, 2.5), 0.6)]
+    return Scene("dim_living_room", room, boxes, lamps, ambient=0.03, exposure=1.3, shutter_s=0.012)
+
+
+#: The twin rooms' pitch along x [m]: room B is room A moved by this. Two periods of the room's texture
+#: (2 * TEXTURE_SIZE * 0.005 m) and a whole number of periods of every furniture texel used (0.005, 0.0025,
+#: 0.002 m), so the translated copies are textured exactly alike.
+TWIN_PITCH = 5.12
+TWIN_ROOM = (4.72, 5.0, 2.6)   # [m] inside of each room (x, y, z); a 0.4 m wall between them
+TWIN_DOOR = (2.0, 3.0, 2.0)    # [m] the door in the wall: y from, y to, height
+
+
+def twin_rooms() -> Scene:
+    """Two identical furnished rooms side by side (room A x 0-4.72 m, room B x 5.12-9.84 m), joined by a door
+    in the wall between them: the same boxes with the same textures and lamps, so a camera in B sees what it
+    saw at the same place in A (perceptual aliasing); only views of the door differ (A's is in its east wall,
+    B's in its west wall). The walls between the rooms copy the outer walls' look: A's east wall (the partition's
+    west face) is the outer east wall's texture, B's west wall the outer west wall's."""
+    width, depth, height = TWIN_ROOM
+    room = Box((0.0, 0.0, 0.0), (TWIN_PITCH + width, depth, height), texel=0.005)
+    furniture_a = [
+        Box((0.0, 0.4, 0.0), (0.85, 2.0, 0.85), 0.0025, (1.0, 0.9, 0.8)),     # sofa, west wall
+        Box((0.0, 3.6, 0.0), (0.45, 4.9, 1.9), 0.002),                       # bookshelf
+        Box((1.6, 4.5, 0.0), (3.2, 5.0, 0.6), 0.0025, (0.9, 1.0, 0.9)),      # low cabinet, north wall
+        Box((2.0, 4.7, 0.9), (2.9, 5.0, 1.5), 0.002),                        # a television on the wall
+        Box((1.8, 0.0, 0.0), (2.6, 0.45, 1.3), 0.0025),                      # chest of drawers, south wall
+        Box((3.3, 0.0, 0.0), (4.5, 0.5, 0.75), 0.0025, (1.0, 1.0, 0.85)),    # desk
+        Box((3.6, 0.1, 0.75), (4.1, 0.35, 1.15), 0.002),                     # a monitor on it
+        Box((4.1, 3.8, 0.0), (4.6, 4.4, 1.2), 0.005, (0.85, 0.9, 1.0)),      # a cupboard by the wall
+    ]
+    n = len(furniture_a)
+    furniture_b = [Box((b.lo[0] + TWIN_PITCH, b.lo[1], b.lo[2]), (b.hi[0] + TWIN_PITCH, b.hi[1], b.hi[2]), b.texel,
+                       b.tint, look_of=1 + i) for i, b in enumerate(furniture_a)]
+    door_lo, door_hi, door_height = TWIN_DOOR
+    # The wall's west face (x-low, in room A) looks like the outer east wall (room face 1), its east face like
+    # the outer west wall (room face 0); its other faces continue the room's.
+    wall_faces = (1, 0, 2, 3, 4, 5)
+    wall = [Box((width, 0.0, 0.0), (TWIN_PITCH, door_lo, height), 0.005, look_of=0, look_faces=wall_faces),
+            Box((width, door_hi, 0.0), (TWIN_PITCH, depth, height), 0.005, look_of=0, look_faces=wall_faces),
+            Box((width, door_lo, door_height), (TWIN_PITCH, door_hi, height), 0.005, look_of=0,
+                look_faces=wall_faces)]
+    lamps = []
+    for shift in (0.0, TWIN_PITCH):
+        reach = (shift, shift + width)
+        lamps += [Lamp((2.4 + shift, 2.5, 2.5), 1.8, x_range=reach), Lamp((0.6 + shift, 0.6, 1.8), 0.7, x_range=reach)]
+    return Scene("twin_rooms", room, furniture_a + furniture_b + wall, lamps, ambient=0.15, exposure=1.3,
+                 texture_seed=3)
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -296,11 +370,29 @@ class Renderer:
         encoded = np.round(np.sqrt(self.textures) * 255.0).astype(np.uint32)
         self.packed = (encoded[..., 0] | (encoded[..., 1] << 8) | (encoded[..., 2] << 16)).reshape(-1)
         self.texture_to_linear = np.float32(1.0 / 255.0)
+        self.texture_means = self.textures.reshape(len(self.textures), -1, 3).mean(axis=1).astype(np.float32)
         self.face_texture = rng.integers(0, len(self.textures), faces)
         self.face_offset = rng.uniform(0, 2 * TEXTURE_SIZE, (faces, 2))
         all_boxes = [scene.room] + scene.boxes
-        self.face_texel = np.repeat([b.texel for b in all_boxes], 6)
+        self.face_texel = np.repeat([b.texel for b in all_boxes], 6).astype(np.float64)
         self.face_tint = np.repeat(np.array([b.tint for b in all_boxes]), 6, axis=0)
+        self.face_contrast = np.ones(faces, np.float32)
+        for i, b in enumerate(all_boxes):
+            if b.face_contrast is not None:
+                self.face_contrast[6 * i:6 * i + 6] = b.face_contrast
+        # Copies take their source's look after every random draw, so scenes without copies render as before.
+        for i, b in enumerate(all_boxes):
+            if b.look_of is None:
+                continue
+            source_faces = b.look_faces if b.look_faces is not None else tuple(range(6))
+            for f, g in enumerate(source_faces):
+                src, dst = 6 * b.look_of + g, 6 * i + f
+                self.face_texture[dst] = self.face_texture[src]
+                self.face_offset[dst] = self.face_offset[src]
+                self.face_texel[dst] = self.face_texel[src]
+                self.face_tint[dst] = self.face_tint[src]
+                self.face_contrast[dst] = self.face_contrast[src]
+        self.any_contrast = bool(np.any(self.face_contrast != 1.0))
 
     def render(self, camera_pose: np.ndarray, time_s: float) -> RenderedView:
         scene = self.scene
@@ -354,7 +446,13 @@ class Renderer:
         texel = self.face_texel[best_face]
         u = u_world / texel + self.face_offset[best_face, 0]
         v = v_world / texel + self.face_offset[best_face, 1]
-        albedo = self._sample(self.face_texture[best_face], u, v) * self.face_tint[best_face].astype(np.float32)
+        albedo = self._sample(self.face_texture[best_face], u, v)
+        if self.any_contrast:
+            # Towards the texture's mean albedo (a grey of the same brightness): a plain, low-texture surface.
+            contrast = self.face_contrast[best_face][:, None]
+            mean = self.texture_means[self.face_texture[best_face]]
+            albedo = mean + contrast * (albedo - mean)
+        albedo = albedo * self.face_tint[best_face].astype(np.float32)
         # Lambertian lighting from point lamps with inverse-square fall-off, plus ambient.
         irradiance = np.full(n, scene.ambient, np.float32)
         for lamp in scene.lamps:
@@ -364,7 +462,12 @@ class Renderer:
             to_lamp = [np.float32(lamp.position[a]) - points[a] for a in range(3)]
             d2 = to_lamp[0] ** 2 + to_lamp[1] ** 2 + to_lamp[2] ** 2
             cos = np.choose(face_axis, to_lamp) * sign / np.sqrt(d2)
-            irradiance += np.float32(power) * np.clip(cos, 0.0, None) / np.maximum(d2, 0.05)
+            light = np.float32(power) * np.clip(cos, 0.0, None) / np.maximum(d2, 0.05)
+            if lamp.x_range is not None:
+                # Surfaces exactly on the slab's bounds (the walls between rooms) count as inside.
+                light = np.where((points[0] >= lamp.x_range[0] - 1e-3) & (points[0] <= lamp.x_range[1] + 1e-3),
+                                 light, np.float32(0.0))
+            irradiance += light
         colour = albedo * irradiance[:, None]
         depth = best_t.astype(np.float64)
         return RenderedView(colour.reshape(HEIGHT, WIDTH, 3), depth.reshape(HEIGHT, WIDTH))
@@ -441,8 +544,11 @@ class KinectModel:
         out = np.where(valid, np.round(noisy * 1000.0), 0.0)
         return np.clip(out, 0, 65535).astype(np.uint16)
 
-    def rgb(self, linear_rgb: np.ndarray, time_s: float) -> np.ndarray:
+    def rgb(self, linear_rgb: np.ndarray, time_s: float, yaw_rate: float = 0.0) -> np.ndarray:
+        """yaw_rate [rad/s]: the base's turn rate during the exposure (motion blur when scene.shutter_s > 0)."""
         scene = self.scene
+        if scene.shutter_s > 0.0:
+            linear_rgb = motion_blur(linear_rgb, yaw_rate * scene.shutter_s)
         if scene.auto_exposure:
             # Auto exposure follows the scene brightness with a lag (a lighting change first mis-exposes).
             wanted = scene.auto_exposure_target / max(float(linear_rgb[::8, ::8].mean()), 1e-3)
@@ -459,3 +565,19 @@ class KinectModel:
         value = value + noise * np.sqrt(RGB_READ_NOISE ** 2 + RGB_SHOT_NOISE * value)
         value[exposed >= 1.0] = 255.0   # over-exposed: the pixel is full and reads its maximum, without noise
         return np.clip(np.round(value), 0, 255).astype(np.uint8)
+
+
+def motion_blur(linear_rgb: np.ndarray, yaw_angle: float) -> np.ndarray:
+    """The colour image smeared by a turn of yaw_angle [rad] about the world's vertical (the camera's -y axis)
+    during the exposure: a horizontal box filter as long as the image shift FX * angle [px] (exact at the image
+    centre, a slight underestimate towards the sides). Blurred in linear light, as the sensor integrates."""
+    length = abs(FX * yaw_angle)
+    if length < 1.0:
+        return linear_rgb
+    taps = int(math.ceil(length)) | 1
+    kernel = np.ones((1, taps), np.float32)
+    # The outer taps weigh the fraction of a pixel the shift covers beyond the whole ones.
+    edge = 0.5 * (length - (taps - 2))
+    kernel[0, 0] = kernel[0, -1] = max(edge, 0.0)
+    kernel /= kernel.sum()
+    return cv2.filter2D(linear_rgb.astype(np.float32), -1, kernel, borderType=cv2.BORDER_REPLICATE)
