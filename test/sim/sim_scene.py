@@ -216,15 +216,17 @@ def corridor() -> Scene:
 def dim_living_room() -> Scene:
     """The living room for the revisit circuit, made hard for the VO: the ceiling lamp dimmed and moved to the
     south-east, so the north-west half lies in the dark (one lamp by the dresser stays bright), the north and
-    west walls and the wardrobe plain painted surfaces with little texture, and a 12 ms exposure that blurs the
-    colour image while the robot turns."""
+    west walls and the wardrobe plain painted surfaces with little texture, a faint carpet and a plain ceiling
+    (the furniture carries most of the texture), and a 12 ms exposure that blurs the colour image while the
+    robot turns."""
     base = living_room()
-    room = Box(base.room.lo, base.room.hi, base.room.texel, face_contrast=(0.12, 1.0, 1.0, 0.12, 1.0, 1.0))
+    # Faces: west and north walls nearly plain paint, the floor a faint carpet, the ceiling plain.
+    room = Box(base.room.lo, base.room.hi, base.room.texel, face_contrast=(0.08, 1.0, 1.0, 0.08, 0.2, 0.2))
     boxes = list(base.boxes)
     wardrobe = boxes[4]
     boxes[4] = Box(wardrobe.lo, wardrobe.hi, wardrobe.texel, wardrobe.tint, face_contrast=(0.2,) * 6)
-    lamps = [Lamp((6.6, 0.4, 1.8), 1.4), Lamp((5.0, 1.5, 2.5), 0.6)]
-    return Scene("dim_living_room", room, boxes, lamps, ambient=0.03, exposure=1.3, shutter_s=0.012)
+    lamps = [Lamp((6.6, 0.4, 1.8), 1.4), Lamp((5.0, 1.5, 2.5), 0.5)]
+    return Scene("dim_living_room", room, boxes, lamps, ambient=0.02, exposure=1.3, shutter_s=0.012)
 
 
 #: The twin rooms' pitch along x [m]: room B is room A moved by this. Two periods of the room's texture
