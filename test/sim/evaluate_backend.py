@@ -74,7 +74,7 @@ def parse_case(spec: str) -> Dict:
 def loop_span_s(dataset: str) -> float:
     """The stamp shift of one loop of kinect_vo_offline --loops (offline_run.cpp: the span of the sequence's
     colour stamps times n / (n - 1))."""
-    stamps = [a.t_rgb for a in tum.read_associations(dataset, strict=True)]
+    stamps = [float(a.t_rgb) for a in tum.read_associations(dataset, strict=True)]
     n = len(stamps)
     return (stamps[-1] - stamps[0]) * n / (n - 1) if n > 1 else 1.0 / 30.0
 

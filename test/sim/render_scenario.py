@@ -21,6 +21,7 @@ import argparse
 import hashlib
 import json
 import math
+import multiprocessing
 import os
 import sys
 import time
@@ -214,37 +215,25 @@ def write_colour_signatures(out: str, pixels: np.ndarray) -> None:
     np.save(os.path.join(out, "frame_signatures_rgb.npy"), signatures)
 
 
-def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
-    scene, traj, info = scenario_trajectory(name, short)
-    key = {"version": RENDER_VERSION, "scenario": name, "short": short, "seed": seed,
-           "fx": sim.FX, "lead_in": info["lead_in_s"], "start": list(info["start_pose"]),
-           "duration": round(float(traj.times[-1]), 3)}
-    stamp_file = os.path.join(out, "scenario.json")
-    if os.path.exists(stamp_file):
-        with open(stamp_file) as f:
-            old = json.load(f)
-        if old.get("key") == key and old.get("complete"):
-            log(f"{out}: cached ({old['frames']} frames)")
-            if not os.path.exists(os.path.join(out, "frame_signatures_rgb.npy")):
-                write_colour_signatures(out, np.load(os.path.join(out, "signature_pixels.npy")))
-            return old
-    os.makedirs(os.path.join(out, "rgb"), exist_ok=True)
-    os.makedirs(os.path.join(out, "depth"), exist_ok=True)
+def render_range(name: str, short: bool, seed: int, out: str, first: int, end: int, log=print) -> np.ndarray:
+    """Renders frames [first, end) of a scenario into out/rgb and out/depth; returns their depth signatures.
+    The revisit scenarios seed the sensor noise per frame (any split of the frames renders the same); the control
+    scenarios draw it from one generator in frame order, as they always did (their caches stay valid)."""
+    scene, traj, _ = scenario_trajectory(name, short)
     renderer = sim.Renderer(scene, REPO_ROOT)
     kinect = sim.KinectModel(scene, seed)
-    frames = int(math.floor(traj.times[-1] * sim.FPS)) + 1
-    frame_times = np.arange(frames) / sim.FPS
+    frame_times = np.arange(end) / sim.FPS
     poses = traj.at(frame_times)
     pixels = signature_pixels()
-    signatures = np.zeros((frames, SIGNATURE_PIXELS), np.uint16)
-    assoc, rgb_list, depth_list, gt = [], [], [], []
+    signatures = np.zeros((end - first, SIGNATURE_PIXELS), np.uint16)
     started = time.time()
     last_view, last_pose = None, None
     lamp_state = None
-    for i in range(frames):
+    for i in range(first, end):
         t = frame_times[i]
-        x, y, th = poses[i]
-        cam = sim.base_to_camera(x, y, th)
+        cam = sim.base_to_camera(*poses[i])
+        if name in REVISIT_SCENARIOS:
+            kinect.rng = np.random.default_rng((seed, i))
         lamps_now = tuple(bool(l.switch and l.switch[0] <= t < l.switch[1]) for l in scene.lamps)
         # A still robot under unchanged lights sees the same scene: only the sensor noise differs.
         if last_view is None or not np.allclose(poses[i], last_pose, atol=1e-9) or lamps_now != lamp_state:
@@ -258,15 +247,57 @@ def write_tum(out: str, name: str, short: bool, seed: int, log=print) -> dict:
         cv2.imwrite(os.path.join(out, "rgb", stamp + ".jpg"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
                     [cv2.IMWRITE_JPEG_QUALITY, 95])
         cv2.imwrite(os.path.join(out, "depth", stamp + ".png"), depth, [cv2.IMWRITE_PNG_COMPRESSION, 1])
-        signatures[i] = depth.reshape(-1)[pixels]
+        signatures[i - first] = depth.reshape(-1)[pixels]
+        done = i + 1 - first
+        if done % 300 == 0:
+            log(f"{name}: frames {first}-{end}: {done}/{end - first}, "
+                f"{(time.time() - started) / done * 1e3:.0f} ms per frame")
+    return signatures
+
+
+def write_tum(out: str, name: str, short: bool, seed: int, log=print, jobs: int = 1) -> dict:
+    scene, traj, info = scenario_trajectory(name, short)
+    key = {"version": RENDER_VERSION, "scenario": name, "short": short, "seed": seed,
+           "fx": sim.FX, "lead_in": info["lead_in_s"], "start": list(info["start_pose"]),
+           "duration": round(float(traj.times[-1]), 3)}
+    if name in REVISIT_SCENARIOS:
+        key["noise"] = "per frame"
+    stamp_file = os.path.join(out, "scenario.json")
+    if os.path.exists(stamp_file):
+        with open(stamp_file) as f:
+            old = json.load(f)
+        if old.get("key") == key and old.get("complete"):
+            log(f"{out}: cached ({old['frames']} frames)")
+            if not os.path.exists(os.path.join(out, "frame_signatures_rgb.npy")):
+                write_colour_signatures(out, np.load(os.path.join(out, "signature_pixels.npy")))
+            return old
+    os.makedirs(os.path.join(out, "rgb"), exist_ok=True)
+    os.makedirs(os.path.join(out, "depth"), exist_ok=True)
+    frames = int(math.floor(traj.times[-1] * sim.FPS)) + 1
+    frame_times = np.arange(frames) / sim.FPS
+    poses = traj.at(frame_times)
+    pixels = signature_pixels()
+    started = time.time()
+    if jobs > 1 and name in REVISIT_SCENARIOS:
+        # Contiguous ranges in worker processes; the noise is seeded per frame, so the frames do not depend on
+        # how they were split.
+        bounds = np.linspace(0, frames, jobs + 1).astype(int)
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            parts = pool.starmap(render_range, [(name, short, seed, out, int(lo), int(hi), log)
+                                                for lo, hi in zip(bounds[:-1], bounds[1:])])
+        signatures = np.concatenate(parts)
+    else:
+        signatures = render_range(name, short, seed, out, 0, frames, log)
+    assoc, rgb_list, depth_list, gt = [], [], [], []
+    for i in range(frames):
+        stamp = f"{frame_times[i]:.6f}"
+        cam = sim.base_to_camera(*poses[i])
         assoc.append(f"{stamp} rgb/{stamp}.jpg {stamp} depth/{stamp}.png")
         rgb_list.append(f"{stamp} rgb/{stamp}.jpg")
         depth_list.append(f"{stamp} depth/{stamp}.png")
         q = sim.rotation_to_quaternion(cam[:3, :3])
         gt.append(f"{stamp} {cam[0, 3]:.6f} {cam[1, 3]:.6f} {cam[2, 3]:.6f} "
                   f"{q[0]:.7f} {q[1]:.7f} {q[2]:.7f} {q[3]:.7f}")
-        if i % 300 == 299:
-            log(f"{name}: {i + 1}/{frames} frames, {(time.time() - started) / (i + 1) * 1e3:.0f} ms per frame")
     header = "# simulated TurtleBot 2 Kinect (test/sim/render_scenario.py), scenario " + name
     dropped = []
     if name in REVISIT_SCENARIOS:
@@ -328,8 +359,10 @@ def main(argv=None) -> int:
                         help="the few-second version for the rostests (circuit: one small lap; aliasing: a turn in "
                              "each room)")
     parser.add_argument("--seed", type=int, default=1, help="sensor noise seed")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="worker processes for the revisit scenarios (the frames are the same for any count)")
     args = parser.parse_args(argv)
-    write_tum(args.out, args.scenario, args.short, args.seed)
+    write_tum(args.out, args.scenario, args.short, args.seed, jobs=args.jobs)
     return 0
 
 

@@ -258,3 +258,17 @@ def test_looped_ground_truth_follows_the_runners_stamps(tmp_path):
     second, ok = gt.at(t[:5] + span)
     assert ok.all()
     np.testing.assert_allclose(second, poses[:5], atol=1e-6)
+
+
+def test_revisit_frames_do_not_depend_on_how_the_render_is_split(tmp_path):
+    # Frame 1 rendered after frame 0 in one process, and alone in another (render_scenario --jobs).
+    for sub in ("whole", "alone"):
+        os.makedirs(tmp_path / sub / "rgb")
+        os.makedirs(tmp_path / sub / "depth")
+    whole = render_scenario.render_range("aliasing", True, 5, str(tmp_path / "whole"), 0, 2, log=lambda m: None)
+    alone = render_scenario.render_range("aliasing", True, 5, str(tmp_path / "alone"), 1, 2, log=lambda m: None)
+    np.testing.assert_array_equal(whole[1], alone[0])
+    stamp = f"{1 / sim.FPS:.6f}"
+    for name in (f"rgb/{stamp}.jpg", f"depth/{stamp}.png"):
+        assert (tmp_path / "whole" / name).read_bytes() == (tmp_path / "alone" / name).read_bytes()
+    assert not np.array_equal(whole[0], whole[1])   # still frames: the same view, new noise
