@@ -51,8 +51,11 @@ from kinect_vo_tools import tum  # noqa: E402
 ACCEPTED = {"accepted", "accept", "ok", "closed", "added"}
 
 
+RUNNER = {"path": None}
+
+
 def runner() -> str:
-    path = shutil.which("kinect_vo_offline")
+    path = RUNNER["path"] or shutil.which("kinect_vo_offline")
     if not path:
         sys.exit("kinect_vo_offline not on PATH: source .ws/devel/setup.bash first")
     return path
@@ -314,7 +317,9 @@ def main(argv=None) -> int:
     parser.add_argument("--min-gap", type=float, default=loop_labels.MIN_GAP_S,
                         help="seconds two keyframes must be apart to count as a revisit")
     parser.add_argument("--keep", action="store_true", help="keep the runners' whole output directories")
+    parser.add_argument("--runner", help="the kinect_vo_offline to run (default: the one on PATH)")
     args = parser.parse_args(argv)
+    RUNNER["path"] = args.runner
     config_args = (["--preset", args.preset] if args.preset else []) + (["--config", args.config] if args.config else [])
     if args.urdf:
         config_args += ["--urdf", args.urdf]
