@@ -313,11 +313,14 @@ TEST_F(LoopClosureTest, InformationIsSymmetricPositiveDefiniteAndInThePoseGraphs
   EXPECT_TRUE(v.information.isApprox(v.information.transpose(), 1e-12));
   const Eigen::SelfAdjointEigenSolver<Information6> eigen(v.information);
   EXPECT_GT(eigen.eigenvalues().minCoeff(), 0.0);
-  // Translation is known to millimetres (information ~1e4..1e7 / m^2), rotation to a fraction of a degree.
+  // Translation known to a few centimetres and rotation to about a degree, no better than the covariance floor.
   const double translation_trace = v.information.topLeftCorner<3, 3>().trace();
   const double rotation_trace = v.information.bottomRightCorner<3, 3>().trace();
-  EXPECT_GT(translation_trace, 1e4);
-  EXPECT_GT(rotation_trace, 1e4);
+  const LoopVerifyParams defaults;
+  EXPECT_GT(translation_trace, 1.0 / (0.05 * 0.05));
+  EXPECT_LE(translation_trace, 3.0 / std::pow(defaults.floor_translation_sigma, 2) * 1.0001);
+  EXPECT_GT(rotation_trace, 1.0 / std::pow(2.0 * M_PI / 180.0, 2));
+  EXPECT_LE(rotation_trace, 3.0 / std::pow(defaults.floor_rotation_sigma, 2) * 1.0001);
   // The pose graph takes it as it is.
   PoseGraph graph;
   graph.addNode(candidate_pose_);
