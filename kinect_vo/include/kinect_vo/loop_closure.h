@@ -76,8 +76,9 @@ struct LoopVerifyParams {
   /// keypoints on depth edges): added to the covariance the Hessian gives, Sigma = (s H)^-1 + diag(t^2 I, r^2 I), so
   /// a loop with hundreds of inliers does not claim a millimetre. The whitened error against ground truth of the
   /// accepted loops on the development sequences (kinect_vo_loop_index_bench, 423 pairs) had a median chi^2 (6 dof,
-  /// expected 5.3) of 582 without a floor, 55 with 1 cm / 0.005 rad and 18 with 2 cm / 0.01 rad; these defaults
-  /// scale the last to about the expected median (ground truth's own error included: mocap timing, KinectFusion).
+  /// expected 5.3) of 582 without a floor, 55 with 1 cm / 0.005 rad, 18 with 2 cm / 0.01 rad and 8.8 (p90 12.4,
+  /// below PoseGraphOptions::reject_chi2) with these defaults; ground truth's own error is in it (mocap timing,
+  /// KinectFusion), so they lean to caution.
   double floor_translation_sigma = 0.03;  ///< [m] (0: none)
   double floor_rotation_sigma = 0.015;    ///< [rad] (0: none)
 
