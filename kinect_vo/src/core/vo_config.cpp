@@ -34,7 +34,9 @@ VoConfig VoConfig::defaults() {
   // The back-end (issue 15; kinect_vo/scripts/benchmark_backend.py has the figures): loops between keyframes 3 s
   // apart or more, a keyframe every 10 deg (fr1/rpy turns ~50 deg/s), verification that takes 20 inliers with a
   // looser match filter (ORB views of one place after a roll keep fewer strict matches), and only near revisits
-  // (loop_max_baseline: wide-baseline loops made 7scenes_redkitchen_a worse).
+  // (loop_max_baseline: wide-baseline loops made 7scenes_redkitchen_a worse). 5 seeds, --sequential, off -> on:
+  // fr1/rpy ATE 0.0255 -> 0.0210 m, RPE 0.0424 -> 0.0393 m/s and 2.215 -> 2.124 deg/s (16 loops accepted);
+  // redkitchen unchanged at 0.0259 m / 0.0272 m/s / 1.253 deg/s (no loop accepted: no revisit there).
   c.backend.enabled = true;
   c.backend.loop_min_age_s = 3.0;
   c.backend.keyframe_angle_deg = 10.0;
