@@ -49,6 +49,8 @@ from kinect_vo_tools import trajectory_metrics as tm  # noqa: E402
 from kinect_vo_tools import tum  # noqa: E402
 
 ACCEPTED = {"accepted", "accept", "ok", "closed", "added"}
+#: [m] a false loop between keyframes this far apart cannot be a wide-baseline view of one place.
+FAR_M = 1.0
 
 
 RUNNER = {"path": None}
@@ -186,6 +188,8 @@ def loop_figures(gt: loop_labels.GroundTruth, run_dir: str, min_gap_s: float) ->
                                                            "inliers", "score", "by_appearance", "by_pose")}
                                    | {"distance_m": float(np.linalg.norm(qp[:3, 3] - cp[:3, 3])) if ok else None})
     figures["false"] = len(false_loops)
+    # Of those, the ones between places more than FAR_M apart (aliased rooms, not a wide baseline of one place).
+    figures["false_far"] = sum(1 for f in false_loops if f["distance_m"] is None or f["distance_m"] > FAR_M)
     figures["false_loops"] = false_loops[:50]
     figures["precision"] = (len(accepted) - len(false_loops)) / len(accepted) if accepted else None
     # Rejected candidates that were true places (what verification threw away) and appearance/pose sources.
@@ -273,7 +277,7 @@ def report_markdown(results: List[Dict]) -> str:
              "the truth, no alignment. Loops: candidates / accepted / false (accepted, not the same place by the "
              "ground truth: 0.5 m, 30 deg).", "",
              "| case | backend | frames (lost) | ATE [m] | RPE [m/s, deg/s] | end error [m, deg] | VO-alone trajectory "
-             "of the run: ATE, end error [m] | loops cand. / acc. / false | recall / precision | verify ms per query "
+             "of the run: ATE, end error [m] | loops cand. / acc. / false (> 1 m apart) | recall / precision | verify ms per query "
              "(median / max) | CPU ms per frame | peak RSS [MB] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
@@ -281,7 +285,8 @@ def report_markdown(results: List[Dict]) -> str:
             t = run["trajectory"] or {}
             v = run["trajectory_vo"] or {}
             lp = run["loops"] or {}
-            loops = (f"{lp.get('candidates')} / {lp.get('accepted')} / {lp.get('false')}" if lp else "-")
+            loops = (f"{lp.get('candidates')} / {lp.get('accepted')} / {lp.get('false')} ({lp.get('false_far')})"
+                     if lp else "-")
             rp = f"{fmt(lp.get('recall'), 2)} / {fmt(lp.get('precision'), 2)}" if lp else "-"
             vq = (f"{fmt(lp.get('verify_ms_per_query_median'), 2)} / {fmt(lp.get('verify_ms_per_query_max'), 2)}"
                   if lp.get("verify_ms_per_query_median") is not None else "-")
