@@ -521,6 +521,21 @@ struct Backend::Impl {
     graph = std::move(rebuilt);
   }
 
+  // True when a keyframe both snapshots hold has a different corrected pose, or `after` dropped keyframes: the
+  // corrected poses changed. A new keyframe alone does not count: it only extends the graph at the correction,
+  // and a revision makes the map server rebuild the whole OctoMap.
+  static bool posesMoved(const BackendSnapshot& before, const BackendSnapshot& after) {
+    constexpr double kTranslation = 1e-6, kRotation = 1e-6;  // [m], [rad]: below rounding in the messages
+    if (after.ids.size() < before.ids.size()) return true;
+    for (std::size_t k = 0; k < before.ids.size(); ++k) {
+      if (after.ids[k] != before.ids[k]) return true;
+      const Eigen::Isometry3d delta = before.corrected[k].inverse() * after.corrected[k];
+      if (delta.translation().norm() > kTranslation || Eigen::AngleAxisd(delta.linear()).angle() > kRotation)
+        return true;
+    }
+    return false;
+  }
+
   void publish(std::uint64_t job_generation) {
     if (job_generation != currentGeneration()) return;  // a reset came meanwhile: it publishes the empty state
     BackendSnapshot s;
@@ -539,7 +554,10 @@ struct Backend::Impl {
       }
     if (!nodes.empty()) s.correction = s.corrected.back() * s.raw.back().inverse();
     std::lock_guard<std::mutex> lock(publish_mutex);
-    s.revision = ++status.revision;
+    // Checked again under the lock: a reset between the first check and here must not be overwritten by the old
+    // graph (resetPublished takes this lock; nothing takes queue_mutex and then publish_mutex).
+    if (job_generation != currentGeneration()) return;
+    s.revision = posesMoved(published, s) ? ++status.revision : status.revision;
     status.keyframes = nodes.size();
     status.loops_found = records.size();
     status.loops_accepted = accepted;
