@@ -68,6 +68,8 @@ local_model:
   keyframe_distance: 0.15         # double [m]: the distance limit of the keyframe rule
   cull_stale: false               # bool: forget landmarks no recent pose or keyframe holds (the map then grows with
                                   #   new places, not with time)
+  recovery_radius: 0.0            # double [m]: while lost, recover only against keyframes this close to the held pose
+                                  #   (0: every keyframe)
 gate:
   enabled: true                   # bool: static gating: motion below both limits keeps the held pose
   translation: 0.005              # double [m]: static gate translation limit
@@ -94,12 +96,12 @@ backend:
   loop_search_angle_deg: 45.0     # double [deg]: ... and turned at most this far from it
   loop_max_baseline: 0.3          # double [m]: a verified loop between keyframes farther apart than this is refused
                                   #   (a wide-baseline match is measured worse than the odometry between them)
-  verify_max_distance: 50         # int [bits]: loop verification: Hamming distance a match may have at most
-  verify_ratio: 0.8               # double [-]: loop verification: best / second-best distance ratio a match must beat
+  verify_max_distance: 64         # int [bits]: loop verification: Hamming distance a match may have at most
+  verify_ratio: 0.9               # double [-]: loop verification: best / second-best distance ratio a match must beat
                                   #   (0: off)
   verify_inlier_threshold: 0.05   # double [m]: loop verification: RANSAC 3D inlier distance
   verify_ransac_iterations: 500   # int [-]: loop verification: RANSAC hypotheses at most
-  verify_min_inliers: 40          # int [-]: loop verification: inliers after refinement a loop needs
+  verify_min_inliers: 25          # int [-]: loop verification: inliers after refinement a loop needs
   verify_min_inlier_ratio: 0.3    # double [-]: loop verification: inliers / matches a loop needs
   verify_seed: 7                  # int [-]: loop verification: RANSAC seed (runs are reproducible)
   local_ba: false                 # bool: local bundle adjustment over the newest keyframes and their landmarks

@@ -3,6 +3,7 @@
 // vector with per-pose landmark references; plus extraction of the local model that frames are matched to.
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -60,6 +61,10 @@ struct LocalModelParams {
   /// local model can offer them again. Without this the map grows by every unmatched feature of every
   /// frame, even while the camera revisits the same place; with it, it grows with the keyframes (new places).
   bool cull_stale = false;
+  /// While the camera is lost, only keyframes within this distance of the held (or motion-prior-moved) pose
+  /// join the recovery's model [m] (0: every keyframe). A short dropout leaves the camera near where it was;
+  /// searching the whole map lets an identical place elsewhere (perceptual aliasing) capture the recovery.
+  double recovery_radius = 0.0;
 };
 
 /// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.
@@ -76,9 +81,11 @@ class LandmarkMap {
 
   /// Builds the local model from the last `params.frames` poses taken every `params.stride`-th; each
   /// landmark appears once however many of those poses observed it. Counts `seen` for each.
-  /// `predicted` (the camera pose expected for the frame to match) ranks keyframes when params.keyframes > 0.
+  /// `predicted` (the camera pose expected for the frame to match) ranks keyframes when params.keyframes > 0;
+  /// keyframes farther than `keyframe_radius` [m] from it are left out (the recent poses never are).
   void extractLocalModel(const LocalModelParams& params, LocalModel& model,
-                         const Eigen::Isometry3d& predicted = Eigen::Isometry3d::Identity());
+                         const Eigen::Isometry3d& predicted = Eigen::Isometry3d::Identity(),
+                         double keyframe_radius = std::numeric_limits<double>::infinity());
 
   /// Marks pose `index` as a keyframe if it is far enough from all keyframes (see LocalModelParams).
   /// Returns true when it became one.

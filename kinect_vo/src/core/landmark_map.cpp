@@ -163,7 +163,7 @@ bool LandmarkMap::considerKeyframe(int index, const LocalModelParams& params) {
 }
 
 void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& model,
-                                    const Eigen::Isometry3d& predicted) {
+                                    const Eigen::Isometry3d& predicted, double keyframe_radius) {
   model.landmark_ids.clear();
   model.points.clear();
   model.frames_used = 0;
@@ -189,8 +189,9 @@ void LandmarkMap::extractLocalModel(const LocalModelParams& params, LocalModel& 
     for (int k : keyframes_) {
       if (k >= oldest_recent) continue;  // already among the recent poses
       const Eigen::Isometry3d& pose = poses_[k].world_T_camera;
-      const double cost =
-          angleBetween(pose, predicted) * 180.0 / M_PI + 10.0 * (pose.translation() - predicted.translation()).norm();
+      const double distance = (pose.translation() - predicted.translation()).norm();
+      if (!(distance <= keyframe_radius)) continue;
+      const double cost = angleBetween(pose, predicted) * 180.0 / M_PI + 10.0 * distance;
       ranked.emplace_back(cost, k);
     }
     const std::size_t count = std::min<std::size_t>(params.keyframes, ranked.size());

@@ -149,10 +149,14 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
 
   watch.lap();
   if (lost_) {
-    // Relocalisation: while lost, the camera may be anywhere it has been, so every keyframe joins the model.
-    LocalModelParams everywhere = config_.local_model;
-    everywhere.keyframes = static_cast<int>(map_.keyframes().size());
-    map_.extractLocalModel(everywhere, model_, pose_);
+    // Recovery: every keyframe near the held pose joins the model (recovery_radius > 0), or, unbounded, every
+    // keyframe at all: the camera may then be anywhere it has been, and an identical place elsewhere in the map
+    // may capture it.
+    LocalModelParams recovery = config_.local_model;
+    recovery.keyframes = static_cast<int>(map_.keyframes().size());
+    const double radius = config_.local_model.recovery_radius > 0.0 ? config_.local_model.recovery_radius
+                                                                    : std::numeric_limits<double>::infinity();
+    map_.extractLocalModel(recovery, model_, pose_, radius);
   } else {
     map_.extractLocalModel(config_.local_model, model_, pose_ * velocity_);
   }

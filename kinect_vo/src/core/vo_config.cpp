@@ -30,7 +30,10 @@ VoConfig VoConfig::defaults() {
   c.local_model.depth_weighted_fusion = true;  // near observations weigh more
   c.local_model.keyframes = 6;                 // anchor the model to nearby keyframes
   c.local_model.cull_stale = true;             // the map stops growing on revisits
-  c.features.undistort_keypoints = true;       // back-project through the lens model: fr1 rotation RPE -11 %
+  // Recover from a dropout near the held pose only: matched against the whole map, the simulated aliasing case
+  // (two identical rooms 5.12 m apart, test/sim) recovered in the wrong room after one lost frame.
+  c.local_model.recovery_radius = 1.0;
+  c.features.undistort_keypoints = true;  // back-project through the lens model: fr1 rotation RPE -11 %
   // The back-end (issue 15; kinect_vo/scripts/benchmark_backend.py has the figures): loops between keyframes 3 s
   // apart or more, a keyframe every 10 deg (fr1/rpy turns ~50 deg/s), verification that takes 20 inliers with a
   // looser match filter (ORB views of one place after a roll keep fewer strict matches), and only near revisits

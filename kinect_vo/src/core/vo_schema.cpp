@@ -215,6 +215,10 @@ std::vector<VoKey> buildSchema() {
              "forget landmarks no recent pose or keyframe holds (the map then grows "
              "with new places, not with time)")
           .stage(kEstimatorStage),
+      VO_KEY(local_model, recovery_radius, "m",
+             "while lost, recover only against keyframes this close to the held pose (0: every keyframe)")
+          .atLeast(0)
+          .stage(kEstimatorStage),
       VO_KEY(gate, enabled, "", "static gating: motion below both limits keeps the held pose")
           .liveAs("gate_enabled")
           .stage(kEstimatorStage),

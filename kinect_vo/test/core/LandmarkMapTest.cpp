@@ -111,3 +111,35 @@ TEST(LandmarkMap, KeyframesKeepTheirLandmarks) {
   EXPECT_TRUE(map.landmarks()[1].alive());  // the keyframe's singleton stays
   EXPECT_EQ(map.keyframes().size(), 1u);
 }
+
+TEST(LandmarkMap, KeyframeRadiusLeavesOutAnAliasedPlaceFarAway) {
+  // Two places 5.12 m apart (the simulated aliasing case's rooms) seen with identical descriptors: a recovery
+  // bounded to keyframes near the held pose must offer only the near place's landmarks.
+  LandmarkMap map;
+  LocalModelParams params;
+  params.frames = 1;
+  params.keyframes = 10;
+  Eigen::Isometry3d room_a = Eigen::Isometry3d::Identity(), room_b = Eigen::Isometry3d::Identity();
+  room_b.translation().x() = 5.12;
+  map.addPose(0.0, room_a, {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {-1, -1});
+  ASSERT_TRUE(map.considerKeyframe(0, params));
+  map.addPose(1.0, room_b, {{0, 0, 1}, {1, 0, 1}}, descriptorsOf(2, 0), {-1, -1});
+  ASSERT_TRUE(map.considerKeyframe(1, params));
+  Eigen::Isometry3d beside_b = room_b;
+  beside_b.translation().y() = 0.5;
+  map.addPose(2.0, beside_b, {{0, 0, 2}}, descriptorsOf(1, 9), {-1});  // the newest pose, always in the model
+  ASSERT_TRUE(map.considerKeyframe(2, params));
+
+  LocalModel everywhere;
+  map.extractLocalModel(params, everywhere, beside_b);
+  EXPECT_EQ(everywhere.landmark_ids, (std::vector<int>{0, 1, 2, 3, 4}));
+
+  LocalModel near;
+  map.extractLocalModel(params, near, beside_b, 1.0);
+  EXPECT_EQ(near.landmark_ids, (std::vector<int>{2, 3, 4}));  // room B's and the newest pose's
+  EXPECT_EQ(near.frames_used, 2);
+
+  LocalModel too_tight;  // the recent poses stay even when no keyframe is near enough
+  map.extractLocalModel(params, too_tight, beside_b, 0.1);
+  EXPECT_EQ(too_tight.landmark_ids, (std::vector<int>{4}));
+}
