@@ -178,8 +178,8 @@ pose_estimator:                   # kinect_vo/PoseEstimator
   # local_model/keyframe_distance: 0.15 # double [m]: the distance limit of the keyframe rule
   # local_model/cull_stale: true  # bool: forget landmarks no recent pose or keyframe holds (the map then grows with
   #                               #   new places, not with time)
-  # local_model/recovery_radius: 1.0 # double [m]: while lost, recover only against keyframes this close to the held
-  #                                  #   pose (0: every keyframe)
+  # local_model/keyframe_radius: 2.0 # double [m]: only keyframes this close to the predicted (while lost: the held)
+  #                                  #   pose join the model (0: no limit)
   # gate/enabled: true            # bool: static gating: motion below both limits keeps the held pose (live:
   #                               #   gate_enabled)
   # gate/translation: 0.005       # double [m]: static gate translation limit (live: gate_translation)

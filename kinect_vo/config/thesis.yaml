@@ -68,8 +68,8 @@ local_model:
   keyframe_distance: 0.15         # double [m]: the distance limit of the keyframe rule
   cull_stale: false               # bool: forget landmarks no recent pose or keyframe holds (the map then grows with
                                   #   new places, not with time)
-  recovery_radius: 0.0            # double [m]: while lost, recover only against keyframes this close to the held pose
-                                  #   (0: every keyframe)
+  keyframe_radius: 0.0            # double [m]: only keyframes this close to the predicted (while lost: the held) pose
+                                  #   join the model (0: no limit)
 gate:
   enabled: true                   # bool: static gating: motion below both limits keeps the held pose
   translation: 0.005              # double [m]: static gate translation limit

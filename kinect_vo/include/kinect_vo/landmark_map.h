@@ -61,10 +61,11 @@ struct LocalModelParams {
   /// local model can offer them again. Without this the map grows by every unmatched feature of every
   /// frame, even while the camera revisits the same place; with it, it grows with the keyframes (new places).
   bool cull_stale = false;
-  /// While the camera is lost, only keyframes within this distance of the held (or motion-prior-moved) pose
-  /// join the recovery's model [m] (0: every keyframe). A short dropout leaves the camera near where it was;
-  /// searching the whole map lets an identical place elsewhere (perceptual aliasing) capture the recovery.
-  double recovery_radius = 0.0;
+  /// Only keyframes within this distance of the predicted pose (while lost: the held, or motion-prior-moved,
+  /// pose) join the local model [m] (0: no limit; while lost then every keyframe). A dropout leaves the camera
+  /// near where it was; a model from the whole map lets an identical place elsewhere (perceptual aliasing)
+  /// capture the unguided matching after a gap or the recovery after a lost frame.
+  double keyframe_radius = 0.0;
 };
 
 /// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.

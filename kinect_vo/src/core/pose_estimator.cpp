@@ -148,17 +148,17 @@ FrameResult PoseEstimator::estimate(const FrameFeatures& frame, const Eigen::Iso
   }
 
   watch.lap();
+  const double radius = config_.local_model.keyframe_radius > 0.0 ? config_.local_model.keyframe_radius
+                                                                  : std::numeric_limits<double>::infinity();
   if (lost_) {
-    // Recovery: every keyframe near the held pose joins the model (recovery_radius > 0), or, unbounded, every
+    // Recovery: every keyframe near the held pose joins the model (keyframe_radius > 0), or, unbounded, every
     // keyframe at all: the camera may then be anywhere it has been, and an identical place elsewhere in the map
     // may capture it.
     LocalModelParams recovery = config_.local_model;
     recovery.keyframes = static_cast<int>(map_.keyframes().size());
-    const double radius = config_.local_model.recovery_radius > 0.0 ? config_.local_model.recovery_radius
-                                                                    : std::numeric_limits<double>::infinity();
     map_.extractLocalModel(recovery, model_, pose_, radius);
   } else {
-    map_.extractLocalModel(config_.local_model, model_, pose_ * velocity_);
+    map_.extractLocalModel(config_.local_model, model_, pose_ * velocity_, radius);
   }
   result.model_size = static_cast<int>(model_.size());
   result.stage_ms[kStageLocalModel] = watch.lap();

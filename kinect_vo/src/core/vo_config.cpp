@@ -30,9 +30,9 @@ VoConfig VoConfig::defaults() {
   c.local_model.depth_weighted_fusion = true;  // near observations weigh more
   c.local_model.keyframes = 6;                 // anchor the model to nearby keyframes
   c.local_model.cull_stale = true;             // the map stops growing on revisits
-  // Recover from a dropout near the held pose only: matched against the whole map, the simulated aliasing case
-  // (two identical rooms 5.12 m apart, test/sim) recovered in the wrong room after one lost frame.
-  c.local_model.recovery_radius = 1.0;
+  // Keyframes near the predicted pose only: with keyframes from anywhere, the simulated aliasing case (two
+  // identical rooms 5.12 m apart, test/sim) matched the other room after a dropout and jumped into it.
+  c.local_model.keyframe_radius = 2.0;
   c.features.undistort_keypoints = true;  // back-project through the lens model: fr1 rotation RPE -11 %
   // The back-end (issue 15; kinect_vo/scripts/benchmark_backend.py has the figures): loops between keyframes 3 s
   // apart or more, a keyframe every 10 deg (fr1/rpy turns ~50 deg/s), verification that takes 20 inliers with a

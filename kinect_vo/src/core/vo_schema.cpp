@@ -215,8 +215,8 @@ std::vector<VoKey> buildSchema() {
              "forget landmarks no recent pose or keyframe holds (the map then grows "
              "with new places, not with time)")
           .stage(kEstimatorStage),
-      VO_KEY(local_model, recovery_radius, "m",
-             "while lost, recover only against keyframes this close to the held pose (0: every keyframe)")
+      VO_KEY(local_model, keyframe_radius, "m",
+             "only keyframes this close to the predicted (while lost: the held) pose join the model (0: no limit)")
           .atLeast(0)
           .stage(kEstimatorStage),
       VO_KEY(gate, enabled, "", "static gating: motion below both limits keeps the held pose")
