@@ -113,8 +113,8 @@ TEST(LandmarkMap, KeyframesKeepTheirLandmarks) {
 }
 
 TEST(LandmarkMap, KeyframeRadiusLeavesOutAnAliasedPlaceFarAway) {
-  // Two places 5.12 m apart (the simulated aliasing case's rooms) seen with identical descriptors: a recovery
-  // bounded to keyframes near the held pose must offer only the near place's landmarks.
+  // Two places 5.12 m apart (the simulated aliasing case's rooms) seen with identical descriptors: a local model
+  // bounded to keyframes near the predicted pose must offer only the near place's landmarks.
   LandmarkMap map;
   LocalModelParams params;
   params.frames = 1;
