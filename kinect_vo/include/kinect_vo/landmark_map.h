@@ -3,6 +3,7 @@
 // vector with per-pose landmark references; plus extraction of the local model that frames are matched to.
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -60,6 +61,11 @@ struct LocalModelParams {
   /// local model can offer them again. Without this the map grows by every unmatched feature of every
   /// frame, even while the camera revisits the same place; with it, it grows with the keyframes (new places).
   bool cull_stale = false;
+  /// Only keyframes within this distance of the predicted pose (while lost: the held, or motion-prior-moved,
+  /// pose) join the local model [m] (0: no limit; while lost then every keyframe). A dropout leaves the camera
+  /// near where it was; a model from the whole map lets an identical place elsewhere (perceptual aliasing)
+  /// capture the unguided matching after a gap or the recovery after a lost frame.
+  double keyframe_radius = 0.0;
 };
 
 /// Landmark cloud (positions, latest descriptors, repeatability counts) and the pose vector.
@@ -76,9 +82,11 @@ class LandmarkMap {
 
   /// Builds the local model from the last `params.frames` poses taken every `params.stride`-th; each
   /// landmark appears once however many of those poses observed it. Counts `seen` for each.
-  /// `predicted` (the camera pose expected for the frame to match) ranks keyframes when params.keyframes > 0.
+  /// `predicted` (the camera pose expected for the frame to match) ranks keyframes when params.keyframes > 0;
+  /// keyframes farther than `keyframe_radius` [m] from it are left out (the recent poses never are).
   void extractLocalModel(const LocalModelParams& params, LocalModel& model,
-                         const Eigen::Isometry3d& predicted = Eigen::Isometry3d::Identity());
+                         const Eigen::Isometry3d& predicted = Eigen::Isometry3d::Identity(),
+                         double keyframe_radius = std::numeric_limits<double>::infinity());
 
   /// Marks pose `index` as a keyframe if it is far enough from all keyframes (see LocalModelParams).
   /// Returns true when it became one.
