@@ -105,7 +105,8 @@ class Backend {
   Eigen::Isometry3d correctionAt(std::int64_t keyframe_id) const;
   /// The graph in g2o's text format (PoseGraph::toG2o), node i = the i-th keyframe of snapshot().
   std::string poseGraphG2o() const;
-  /// Per keyframe: "id stamp landmark_id ..." lines (both may wait for the keyframe being processed), the pose-to-landmark references beside the g2o file.
+  /// Per keyframe: "id stamp landmark_id ..." lines (both may wait for the keyframe being processed), the
+  /// pose-to-landmark references beside the g2o file.
   std::string landmarkReferences() const;
 
  private:

@@ -13,8 +13,8 @@
 namespace kinect_vo {
 
 struct BundleObservation {
-  int keyframe = -1;  ///< index into BundleProblem::world_T_keyframe
-  int landmark = -1;  ///< index into BundleProblem::landmarks
+  int keyframe = -1;                                ///< index into BundleProblem::world_T_keyframe
+  int landmark = -1;                                ///< index into BundleProblem::landmarks
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  ///< [px], the plain pinhole model (as the refiner's)
   double depth = 0.0;                               ///< [m]
   double pixel_sigma = 1.0;                         ///< [px]
@@ -23,10 +23,10 @@ struct BundleObservation {
 /// Optional: what the VO measured of the motion between two keyframes (all the frames between them, which the
 /// keyframes' own landmarks do not hold), as a soft constraint beside the landmarks.
 struct BundlePosePrior {
-  int from = -1, to = -1;                                          ///< indices into world_T_keyframe
-  Eigen::Isometry3d from_T_to = Eigen::Isometry3d::Identity();     ///< [m]
-  double sigma_translation = 0.01;                                 ///< [m] per axis
-  double sigma_rotation = 0.01;                                    ///< [rad] per axis
+  int from = -1, to = -1;                                       ///< indices into world_T_keyframe
+  Eigen::Isometry3d from_T_to = Eigen::Isometry3d::Identity();  ///< [m]
+  double sigma_translation = 0.01;                              ///< [m] per axis
+  double sigma_rotation = 0.01;                                 ///< [rad] per axis
 };
 
 struct BundleProblem {

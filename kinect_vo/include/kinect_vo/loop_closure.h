@@ -37,16 +37,16 @@ struct LoopVerifyParams {
   /// [bits] Hamming distance a match may have at most (first and guided stage). Wider than the VO's 35: between
   /// views up to 30 deg and 0.5 m apart the same corner's descriptor changes more than between frames.
   int max_distance = 64;
-  double ratio = 0.9;            ///< [-] best / second-best distance ratio a first-stage match must beat (0: off)
+  double ratio = 0.9;              ///< [-] best / second-best distance ratio a first-stage match must beat (0: off)
   double inlier_threshold = 0.05;  ///< [m] RANSAC 3D inlier distance
-  int ransac_iterations = 500;   ///< [-] hypotheses at most
-  int min_inliers = 25;          ///< [-] inliers after refinement a loop needs
-  double min_inlier_ratio = 0.3;  ///< [-] inliers / matches (guided matches with the guided stage) a loop needs
+  int ransac_iterations = 500;     ///< [-] hypotheses at most
+  int min_inliers = 25;            ///< [-] inliers after refinement a loop needs
+  double min_inlier_ratio = 0.3;   ///< [-] inliers / matches (guided matches with the guided stage) a loop needs
   /// [m] A loop's measured translation may be at most this (0: no limit). Past ~0.5 m the few matches two views
   /// share measured poses 0.1-0.3 m and 2-7 deg off the ground truth on 7scenes_redkitchen_a, with a Hessian
   /// that claimed centimetres (chi^2 in the hundreds): a closer keyframe of the same place makes the better edge.
   double max_translation = 0.5;
-  int seed = 7;                  ///< [-] RANSAC seed (runs are reproducible)
+  int seed = 7;  ///< [-] RANSAC seed (runs are reproducible)
   /// RANSAC's best hypothesis on the ratio-test matches needs this many inliers before the guided stage [-].
   int min_ransac_inliers = 12;
   /// Guided matching: with the first estimate, every candidate point is projected into the query image and each

@@ -29,22 +29,22 @@ struct PlanarParams {
 /// written). Keys in vo_schema.cpp under `backend:`; the helper owning the back-end tunes the values.
 struct BackendParams {
   bool enabled = false;
-  double keyframe_distance = 0.20;   ///< [m] a tracked frame this far from the last keyframe becomes one
-  double keyframe_angle_deg = 15.0;  ///< [deg] ... or turned this far
-  std::string vocabulary_file;       ///< bag-of-words vocabulary; empty: config/loop_vocabulary.voc of the package
-  double loop_min_age_s = 5.0;       ///< [s] keyframes younger than this are never loop candidates
-  double loop_min_score = 0.3;       ///< [-] normalised appearance score a candidate needs
-  int loop_candidates = 3;           ///< [-] appearance candidates verified per keyframe
-  double loop_search_radius = 1.0;   ///< [m] keyframes within this of the corrected pose are pose candidates
+  double keyframe_distance = 0.20;      ///< [m] a tracked frame this far from the last keyframe becomes one
+  double keyframe_angle_deg = 15.0;     ///< [deg] ... or turned this far
+  std::string vocabulary_file;          ///< bag-of-words vocabulary; empty: config/loop_vocabulary.voc of the package
+  double loop_min_age_s = 5.0;          ///< [s] keyframes younger than this are never loop candidates
+  double loop_min_score = 0.3;          ///< [-] normalised appearance score a candidate needs
+  int loop_candidates = 3;              ///< [-] appearance candidates verified per keyframe
+  double loop_search_radius = 1.0;      ///< [m] keyframes within this of the corrected pose are pose candidates
   double loop_search_angle_deg = 45.0;  ///< [deg] ... and within this angle
   /// [m] a verified loop whose two keyframes lie farther apart than this is refused: a wide-baseline match is
   /// measured worse than the VO's own chain between them (measured on 7scenes_redkitchen_a), a revisit is near
   double loop_max_baseline = 0.3;
-  LoopVerifyParams verify;           ///< geometric verification (loop_closure.h)
-  bool local_ba = false;             ///< local bundle adjustment over the newest keyframes
-  int local_ba_window = 8;           ///< [-] keyframes in the local bundle adjustment
-  double cloud_voxel = 0.05;         ///< [m] voxel of the per-keyframe cloud kept so the map can follow
-  int cloud_max_points = 4000;       ///< [-] points per keyframe cloud at most (12 bytes each)
+  LoopVerifyParams verify;      ///< geometric verification (loop_closure.h)
+  bool local_ba = false;        ///< local bundle adjustment over the newest keyframes
+  int local_ba_window = 8;      ///< [-] keyframes in the local bundle adjustment
+  double cloud_voxel = 0.05;    ///< [m] voxel of the per-keyframe cloud kept so the map can follow
+  int cloud_max_points = 4000;  ///< [-] points per keyframe cloud at most (12 bytes each)
 };
 
 struct VoConfig {

@@ -52,12 +52,12 @@ double rotationAngle(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).ang
 // ground truth). Two equations per kind give the four slopes below (a rotation error moves the translation
 // through the lever arm of the scene, so rotation dominates both on fr1/rpy). The floors keep a keyframe pair
 // that barely moved from claiming millimetre certainty (the depth noise alone is ~3 mm at 1 m).
-constexpr double kTranslationPerMetre = 0.10;  // [m/m]
+constexpr double kTranslationPerMetre = 0.10;   // [m/m]
 constexpr double kTranslationPerRadian = 0.04;  // [m/rad]
-constexpr double kRotationPerRadian = 0.04;    // [rad/rad]
-constexpr double kRotationPerMetre = 0.065;    // [rad/m]
-constexpr double kTranslationFloor = 0.003;    // [m]
-constexpr double kRotationFloor = 0.002;       // [rad]
+constexpr double kRotationPerRadian = 0.04;     // [rad/rad]
+constexpr double kRotationPerMetre = 0.065;     // [rad/m]
+constexpr double kTranslationFloor = 0.003;     // [m]
+constexpr double kRotationFloor = 0.002;        // [rad]
 // The consistency gate: chi^2 with 6 degrees of freedom at 99.9 % (the same as the optimiser's rejection).
 constexpr double kGateChi2 = 22.46;
 // Added to the gate's variances: the loop measurement's own noise (a verified loop is good to a few mm and a
@@ -196,8 +196,8 @@ struct Backend::Impl {
     errno = 0;
     const int now = ::getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
     if (errno != 0 || now < wanted)
-      say(Severity::kWarning, "back-end: the worker thread's nice value is " + std::to_string(now) + ", not " +
-                                  std::to_string(wanted));
+      say(Severity::kWarning,
+          "back-end: the worker thread's nice value is " + std::to_string(now) + ", not " + std::to_string(wanted));
   }
 
   void workerLoop() {
@@ -507,8 +507,8 @@ struct Backend::Impl {
     for (std::size_t e = 0; e < edges.size(); ++e) {
       PoseGraphEdge& edge = edges[e];
       if (edge.loop || edge.from < first || edge.to != edge.from + 1) continue;
-      const Eigen::Isometry3d refined = problem.world_T_keyframe[edge.from - first].inverse() *
-                                        problem.world_T_keyframe[edge.to - first];
+      const Eigen::Isometry3d refined =
+          problem.world_T_keyframe[edge.from - first].inverse() * problem.world_T_keyframe[edge.to - first];
       if (!refined.matrix().allFinite()) continue;
       edge.from_T_to = refined;
       changed = true;

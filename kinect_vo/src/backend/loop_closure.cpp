@@ -172,8 +172,7 @@ double offPlaneFraction(const std::vector<Eigen::Vector3f>& points, const std::v
     covariance.noalias() += d * d.transpose();
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-  if (solver.info() == Eigen::Success)
-    best = std::max(best, support(solver.eigenvectors().col(0), mean, nullptr));
+  if (solver.info() == Eigen::Success) best = std::max(best, support(solver.eigenvectors().col(0), mean, nullptr));
   return 1.0 - static_cast<double>(best) / n;
 }
 
@@ -204,8 +203,7 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
       static_cast<int>(candidate.features.size()) < min_inliers)
     return reject("too few features (" + std::to_string(query.features.size()) + " and " +
                   std::to_string(candidate.features.size()) + ")");
-  if (query.features.descriptors.cols != candidate.features.descriptors.cols)
-    return reject("descriptor widths differ");
+  if (query.features.descriptors.cols != candidate.features.descriptors.cols) return reject("descriptor widths differ");
 
   const std::vector<RatioMatch> matches =
       matchWithRatio(query.features.descriptors, candidate.features.descriptors, params.max_distance, params.ratio);
@@ -301,8 +299,9 @@ LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& candidate
     projected.reserve(candidate.features.size());
     for (const Eigen::Vector3f& x : candidate.features.points) {
       const Eigen::Vector3d p = query_T_candidate * x.cast<double>();
-      projected.push_back(p.z() > 0.1 ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
-                                      : Eigen::Vector2f(nan, nan));
+      projected.push_back(p.z() > 0.1
+                              ? Eigen::Vector2f(cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy)
+                              : Eigen::Vector2f(nan, nan));
     }
     std::vector<DescriptorMatch> guided_matches;
     matchDescriptorsGuided(query.features.descriptors, query_pixels, candidate.features.descriptors, projected,

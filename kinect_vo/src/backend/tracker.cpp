@@ -53,13 +53,14 @@ void Tracker::startBackend() {
   if (backend.vocabulary_file.empty()) backend.vocabulary_file = params_.default_vocabulary_file;
   // The back-end logs through a copy of the log (a Tracker may be moved; the copy stays valid).
   const Log log = log_;
-  backend_ = std::make_unique<Backend>(backend, params_.backend_inline, [log](Backend::Severity s, const std::string& t) {
-    if (log)
-      log(s == Backend::Severity::kInfo      ? Severity::kInfo
-          : s == Backend::Severity::kWarning ? Severity::kWarning
-                                             : Severity::kError,
-          t);
-  });
+  backend_ =
+      std::make_unique<Backend>(backend, params_.backend_inline, [log](Backend::Severity s, const std::string& t) {
+        if (log)
+          log(s == Backend::Severity::kInfo      ? Severity::kInfo
+              : s == Backend::Severity::kWarning ? Severity::kWarning
+                                                 : Severity::kError,
+              t);
+      });
   current_keyframe_ = -1;
 }
 
@@ -357,11 +358,14 @@ std::vector<TumPose> Tracker::correctedTrajectoryPoses() const {
       // Between two keyframes the correction is blended towards the next keyframe's by time, so the corrected
       // trajectory does not jump where the next keyframe takes over (the jump would be RPE the VO never made).
       // At the keyframe itself the blend is 0: its corrected pose exactly.
-      if (i + 1 < snapshot.ids.size() && snapshot.stamps[i + 1] > snapshot.stamps[i] && raw.stamp > snapshot.stamps[i]) {
-        const double alpha = std::min(1.0, (raw.stamp - snapshot.stamps[i]) / (snapshot.stamps[i + 1] - snapshot.stamps[i]));
+      if (i + 1 < snapshot.ids.size() && snapshot.stamps[i + 1] > snapshot.stamps[i] &&
+          raw.stamp > snapshot.stamps[i]) {
+        const double alpha =
+            std::min(1.0, (raw.stamp - snapshot.stamps[i]) / (snapshot.stamps[i + 1] - snapshot.stamps[i]));
         const Eigen::Isometry3d a = correction(i), b = correction(i + 1);
         Eigen::Isometry3d blended = Eigen::Isometry3d::Identity();
-        blended.linear() = Eigen::Quaterniond(a.linear()).slerp(alpha, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+        blended.linear() =
+            Eigen::Quaterniond(a.linear()).slerp(alpha, Eigen::Quaterniond(b.linear())).toRotationMatrix();
         blended.translation() = (1.0 - alpha) * a.translation() + alpha * b.translation();
         map_T_camera = blended * (snapshot.raw[i] * trajectory_keyframe_T_camera_[k]);
       }

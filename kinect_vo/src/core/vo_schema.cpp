@@ -247,9 +247,7 @@ std::vector<VoKey> buildSchema() {
       VO_KEY(backend, keyframe_distance, "m", "a tracked frame this far from the last back-end keyframe becomes one")
           .above(0)
           .stage(kEstimatorStage),
-      VO_KEY(backend, keyframe_angle_deg, "deg", "... or one turned this far from it")
-          .above(0)
-          .stage(kEstimatorStage),
+      VO_KEY(backend, keyframe_angle_deg, "deg", "... or one turned this far from it").above(0).stage(kEstimatorStage),
       VO_KEY(backend, vocabulary_file, "",
              "bag-of-words vocabulary for loops by appearance; empty: the package's config/loop_vocabulary.voc")
           .stage(kEstimatorStage),

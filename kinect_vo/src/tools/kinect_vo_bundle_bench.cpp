@@ -123,7 +123,7 @@ struct KeyframeObservation {
 struct Keyframe {
   double stamp = 0.0;
   std::uint32_t segment = 0;
-  Eigen::Isometry3d fixed_T_world = Eigen::Isometry3d::Identity();  // the segment's anchor
+  Eigen::Isometry3d fixed_T_world = Eigen::Isometry3d::Identity();   // the segment's anchor
   Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();  // the VO's pose
   std::vector<KeyframeObservation> observations;
   cv::Mat descriptors;  // one row per observation
@@ -151,11 +151,11 @@ struct Options {
   int fixed = 1;
   double keyframe_distance = 0.20, keyframe_angle_deg = 15.0;
   int iterations = 10, min_observations = 2;
-  bool match = true;           // guided matching of each new keyframe against the window's landmarks
-  double match_radius = 8.0;   // [px]
-  int match_distance = -1;     // [bits]; < 0: the configuration's matching distance
+  bool match = true;          // guided matching of each new keyframe against the window's landmarks
+  double match_radius = 8.0;  // [px]
+  int match_distance = -1;    // [bits]; < 0: the configuration's matching distance
   double prior_sigma_t = 0.0, prior_sigma_r_deg = 0.0;  // VO priors between consecutive keyframes (0: none)
-  double depth_sigma_factor = 1.0;                       // the adjustment's depth sigma against the VO's
+  double depth_sigma_factor = 1.0;                      // the adjustment's depth sigma against the VO's
   bool from_truth = false;  // keyframe poses replaced by the (aligned) ground truth: where the measurements pull
   long max_frames = -1;
   std::string out_dir;
@@ -204,9 +204,9 @@ std::string runVo(const std::string& dir, const Options& opt, VoRun& run) {
       last_pose_count = 0;
       current_keyframe = -1;
     }
-    const bool integrated = map.poseCount() > last_pose_count &&
-                            (tracked.result.state == kinect_vo::TrackingState::kTracking ||
-                             tracked.result.state == kinect_vo::TrackingState::kRecovered);
+    const bool integrated =
+        map.poseCount() > last_pose_count && (tracked.result.state == kinect_vo::TrackingState::kTracking ||
+                                              tracked.result.state == kinect_vo::TrackingState::kRecovered);
     if (map.poseCount() > last_pose_count) {
       // New landmarks of this pose (one observation, made by it) may sit in a reused slot: a new generation.
       const int index = static_cast<int>(map.poseCount()) - 1;
@@ -224,8 +224,8 @@ std::string runVo(const std::string& dir, const Options& opt, VoRun& run) {
       if (!new_keyframe) {
         const Keyframe& last = run.keyframes[current_keyframe];
         const Eigen::Isometry3d delta = last.world_T_camera.inverse() * pose.world_T_camera;
-        new_keyframe = delta.translation().norm() > opt.keyframe_distance ||
-                       Eigen::AngleAxisd(delta.linear()).angle() > max_angle;
+        new_keyframe =
+            delta.translation().norm() > opt.keyframe_distance || Eigen::AngleAxisd(delta.linear()).angle() > max_angle;
       }
       if (new_keyframe && pose.landmark_ids.size() == features.features.points.size()) {
         Keyframe k;
@@ -255,9 +255,11 @@ std::string runVo(const std::string& dir, const Options& opt, VoRun& run) {
             for (const KeyframeObservation& o : k.observations)
               shared_previous += std::binary_search(previous.begin(), previous.end(), o.landmark_key);
           }
-          std::fprintf(stderr, "frame %zu keyframe %zu: %zu features, %d new landmarks, %d inliers, %d shared with the "
-                       "previous keyframe\n", i, run.keyframes.size(), pose.landmark_ids.size(), fresh,
-                       tracked.result.inliers, shared_previous);
+          std::fprintf(stderr,
+                       "frame %zu keyframe %zu: %zu features, %d new landmarks, %d inliers, %d shared with the "
+                       "previous keyframe\n",
+                       i, run.keyframes.size(), pose.landmark_ids.size(), fresh, tracked.result.inliers,
+                       shared_previous);
         }
         run.keyframes.push_back(std::move(k));
         current_keyframe = static_cast<int>(run.keyframes.size()) - 1;
@@ -285,7 +287,7 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
   BaRun out;
   out.window = window;
   std::map<std::int64_t, Eigen::Vector3d> landmarks;
-  std::map<std::int64_t, std::int64_t> alias;               // VO landmark -> the window landmark it was matched to
+  std::map<std::int64_t, std::int64_t> alias;  // VO landmark -> the window landmark it was matched to
   std::vector<std::vector<std::int64_t>> keys(run.keyframes.size());  // per keyframe observation: its landmark
   kinect_vo::BundleParams params;
   params.depth_sigma_at_1m = opt.config.refine.depth_sigma_at_1m * opt.depth_sigma_factor;
@@ -307,9 +309,8 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
       out.world_T_keyframe.push_back(out.world_T_keyframe[n - 1] * previous.world_T_camera.inverse() *
                                      k.world_T_camera);
     }
-    const std::size_t first = std::max<std::size_t>(segment_start, n + 1 >= static_cast<std::size_t>(window)
-                                                                        ? n + 1 - static_cast<std::size_t>(window)
-                                                                        : 0);
+    const std::size_t first = std::max<std::size_t>(
+        segment_start, n + 1 >= static_cast<std::size_t>(window) ? n + 1 - static_cast<std::size_t>(window) : 0);
     // Which landmark each observation is: the VO's (through what earlier matching merged it into) ...
     const double associate_start = threadCpuMs();
     std::vector<std::int64_t>& keys_n = keys[n];
@@ -338,30 +339,36 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
         }
       if (!query_rows.empty() && !latest.empty()) {
         cv::Mat query(static_cast<int>(query_rows.size()), k.descriptors.cols, k.descriptors.type());
-        for (std::size_t q = 0; q < query_rows.size(); ++q) k.descriptors.row(query_rows[q]).copyTo(query.row(static_cast<int>(q)));
+        for (std::size_t q = 0; q < query_rows.size(); ++q)
+          k.descriptors.row(query_rows[q]).copyTo(query.row(static_cast<int>(q)));
         cv::Mat train(static_cast<int>(latest.size()), k.descriptors.cols, k.descriptors.type());
         std::vector<Eigen::Vector2f> projected;
         std::vector<std::int64_t> train_keys;
         std::vector<double> predicted_depth;
         const Eigen::Isometry3d camera_T_world = out.world_T_keyframe[n].inverse();
         for (const auto& entry : latest) {
-          run.keyframes[entry.second.first].descriptors.row(entry.second.second).copyTo(train.row(static_cast<int>(train_keys.size())));
+          run.keyframes[entry.second.first]
+              .descriptors.row(entry.second.second)
+              .copyTo(train.row(static_cast<int>(train_keys.size())));
           train_keys.push_back(entry.first);
           const Eigen::Vector3d p = camera_T_world * landmarks[entry.first];
           predicted_depth.push_back(p.z());
           const float nan = std::numeric_limits<float>::quiet_NaN();
-          projected.push_back(p.z() > 0.1 ? Eigen::Vector2f(static_cast<float>(run.camera.fx * p.x() / p.z() + run.camera.cx),
-                                                            static_cast<float>(run.camera.fy * p.y() / p.z() + run.camera.cy))
-                                          : Eigen::Vector2f(nan, nan));
+          projected.push_back(p.z() > 0.1
+                                  ? Eigen::Vector2f(static_cast<float>(run.camera.fx * p.x() / p.z() + run.camera.cx),
+                                                    static_cast<float>(run.camera.fy * p.y() / p.z() + run.camera.cy))
+                                  : Eigen::Vector2f(nan, nan));
         }
         std::vector<kinect_vo::DescriptorMatch> matches;
         const int max_distance = opt.match_distance >= 0 ? opt.match_distance : opt.config.effectiveMaxDistance();
-        kinect_vo::matchDescriptorsGuided(query, query_pixels, train, projected, opt.match_radius, max_distance, matches);
+        kinect_vo::matchDescriptorsGuided(query, query_pixels, train, projected, opt.match_radius, max_distance,
+                                          matches);
         for (const kinect_vo::DescriptorMatch& m : matches) {
           const int row = query_rows[m.query];
           const double depth = k.observations[row].depth;
           // The depth must agree too (3 sigma of the Kinect's noise and 2 cm for the pose's own error).
-          if (std::abs(predicted_depth[m.train] - depth) > 3.0 * opt.config.refine.depth_sigma_at_1m * depth * depth + 0.02)
+          if (std::abs(predicted_depth[m.train] - depth) >
+              3.0 * opt.config.refine.depth_sigma_at_1m * depth * depth + 0.02)
             continue;
           alias[k.observations[row].landmark_key] = train_keys[m.train];
           keys_n[row] = train_keys[m.train];
@@ -378,7 +385,8 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
     }
     const double associate_ms = threadCpuMs() - associate_start;
     if (n + 1 - first < 2) continue;
-    if (opt.verbose) std::fprintf(stderr, "keyframe %zu: %d observations matched to the window's landmarks\n", n, matched);
+    if (opt.verbose)
+      std::fprintf(stderr, "keyframe %zu: %d observations matched to the window's landmarks\n", n, matched);
     kinect_vo::BundleProblem problem;
     problem.camera = run.camera;
     std::map<std::int64_t, int> index;
@@ -440,10 +448,10 @@ BaRun slidingBundle(const VoRun& run, int window, const Options& opt) {
 }
 
 struct Metrics {
-  double ate = 0.0;             // [m] RMSE after rigid alignment
-  double rpe_t = 0.0;           // [m] RMSE (keyframes: per consecutive pair; frames: per second, i.e. m/s)
-  double rpe_r = 0.0;           // [deg] RMSE (likewise)
-  std::size_t matched = 0;      // poses with ground truth
+  double ate = 0.0;         // [m] RMSE after rigid alignment
+  double rpe_t = 0.0;       // [m] RMSE (keyframes: per consecutive pair; frames: per second, i.e. m/s)
+  double rpe_r = 0.0;       // [deg] RMSE (likewise)
+  std::size_t matched = 0;  // poses with ground truth
 };
 
 // ATE after Horn's alignment (no scale) and the RPE over the pairs `pairs` of the matched poses.
@@ -501,7 +509,8 @@ std::vector<Eigen::Isometry3d> keyframesInFixed(const VoRun& run, const std::vec
 }
 
 // Each frame at its keyframe's adjusted pose times the VO's motion from the keyframe (the corrected trajectory).
-std::vector<Eigen::Isometry3d> framesCorrected(const VoRun& run, const std::vector<Eigen::Isometry3d>& keyframes_fixed) {
+std::vector<Eigen::Isometry3d> framesCorrected(const VoRun& run,
+                                               const std::vector<Eigen::Isometry3d>& keyframes_fixed) {
   std::vector<Eigen::Isometry3d> out;
   for (const FrameRecord& f : run.frames) {
     if (f.keyframe < 0) {
@@ -691,19 +700,20 @@ int main(int argc, char** argv) {
     double observations = 0.0;
     for (const Keyframe& k : run.keyframes) observations += k.observations.size();
 
-    std::printf("\n### %s: %zu frames, %zu keyframes (%.2f m / %.0f deg), %.0f features per keyframe, %d fixed, "
-                "guided matching %s, VO priors %.3f m / %.2f deg, depth sigma x%.1f, VO %.1f ms CPU per frame\n\n",
-                run.name.c_str(), run.frames_total, run.keyframes.size(), opt.keyframe_distance,
-                opt.keyframe_angle_deg, run.keyframes.empty() ? 0.0 : observations / run.keyframes.size(), opt.fixed,
-                run.vo_cpu_ms_per_frame);
+    std::printf(
+        "\n### %s: %zu frames, %zu keyframes (%.2f m / %.0f deg), %.0f features per keyframe, %d fixed, "
+        "guided matching %s, VO priors %.3f m / %.2f deg, depth sigma x%.1f, VO %.1f ms CPU per frame\n\n",
+        run.name.c_str(), run.frames_total, run.keyframes.size(), opt.keyframe_distance, opt.keyframe_angle_deg,
+        run.keyframes.empty() ? 0.0 : observations / run.keyframes.size(), opt.fixed, run.vo_cpu_ms_per_frame);
     std::printf(
         "| window | keyframe ATE [m] | keyframe RPE [m] | keyframe RPE [deg] | frame ATE [m] | frame RPE [m/s] | "
         "frame RPE [deg/s] | BA runs (refused) | CPU per BA median / p90 / max [ms] | landmarks / observations "
         "(median) | iterations (median) | matched per keyframe (median) | association CPU median / p90 [ms] |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    std::printf("| VO alone | %.4f | %.4f | %.3f | %.4f | %.4f | %.3f | - | - | - | - | - | - |\n", raw_k.ate, raw_k.rpe_t,
-                raw_k.rpe_r, raw_f.ate, raw_f.rpe_t, raw_f.rpe_r);
-    if (!opt.out_dir.empty()) writeTum(opt.out_dir + "/" + run.name + "_keyframes_vo.txt", keyframe_stamps, raw_keyframes);
+    std::printf("| VO alone | %.4f | %.4f | %.3f | %.4f | %.4f | %.3f | - | - | - | - | - | - |\n", raw_k.ate,
+                raw_k.rpe_t, raw_k.rpe_r, raw_f.ate, raw_f.rpe_t, raw_f.rpe_r);
+    if (!opt.out_dir.empty())
+      writeTum(opt.out_dir + "/" + run.name + "_keyframes_vo.txt", keyframe_stamps, raw_keyframes);
     for (int window : opt.windows) {
       const BaRun ba = slidingBundle(run, window, opt);
       const std::vector<Eigen::Isometry3d> keyframes = keyframesInFixed(run, ba.world_T_keyframe);

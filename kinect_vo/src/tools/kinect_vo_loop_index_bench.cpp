@@ -137,16 +137,17 @@ bool poseAgrees(const Eigen::Isometry3d& measured, const Eigen::Isometry3d& trut
 
 // One pair verified with permissive gates: what the real gates are then applied to in the sweep.
 struct PairRecord {
-  bool positive = false;   ///< within the ground-truth criterion (never across sequences)
+  bool positive = false;  ///< within the ground-truth criterion (never across sequences)
   bool same_sequence = true;
-  bool passed = false;     ///< accepted by the permissive verification
-  bool pose_ok = false;    ///< the measured pose agrees with the ground truth's
+  bool passed = false;   ///< accepted by the permissive verification
+  bool pose_ok = false;  ///< the measured pose agrees with the ground truth's
   int matches = 0, inliers = 0;
   double off_plane = 0.0, spread = 0.0;
   double error_m = 0.0, error_deg = 0.0;  ///< measured against ground-truth relative pose (same sequence)
   std::size_t query = 0, candidate = 0;
   double gt_distance = 0.0, gt_angle_deg = 0.0, measured_distance = 0.0;
-  double chi2 = 0.0;  ///< the error against the ground truth whitened by the verification's information [-]  ///< ground-truth relative pose's size (same sequence)
+  double chi2 = 0.0;  ///< the error against the ground truth whitened by the verification's information [-]  ///<
+                      ///< ground-truth relative pose's size (same sequence)
   std::string reason;
 };
 
@@ -194,76 +195,73 @@ void timeDatabase(const std::vector<kinect_vo::BowVector>& pool, const std::vect
 
 // The appearance index alone (the tables this bench has always printed), for one sequence.
 void appearanceTables(const std::vector<Keyframe>& keyframes, const std::vector<std::set<std::size_t>>& positives,
-                      std::size_t with_positive, const std::vector<double>& transform_ms, const std::string& dataset_dir,
-                      int every, double min_gap, double max_distance, double max_angle_deg, double group_window,
-                      const kinect_vo::LoopQueryParams& params) {
-    std::cout << "dataset " << dataset_dir << ": " << keyframes.size() << " keyframes (every " << every << " frames), "
-              << with_positive << " with a ground-truth revisit (> " << min_gap << " s apart, <= " << max_distance
-              << " m, <= " << max_angle_deg << " deg)\n";
-    std::cout << "BoW transform per keyframe: median " << std::fixed << std::setprecision(3)
-              << percentile(transform_ms, 0.5) << " ms, max " << percentile(transform_ms, 1.0) << " ms\n\n";
+                      std::size_t with_positive, const std::vector<double>& transform_ms,
+                      const std::string& dataset_dir, int every, double min_gap, double max_distance,
+                      double max_angle_deg, double group_window, const kinect_vo::LoopQueryParams& params) {
+  std::cout << "dataset " << dataset_dir << ": " << keyframes.size() << " keyframes (every " << every << " frames), "
+            << with_positive << " with a ground-truth revisit (> " << min_gap << " s apart, <= " << max_distance
+            << " m, <= " << max_angle_deg << " deg)\n";
+  std::cout << "BoW transform per keyframe: median " << std::fixed << std::setprecision(3)
+            << percentile(transform_ms, 0.5) << " ms, max " << percentile(transform_ms, 1.0) << " ms\n\n";
 
-    std::map<double, std::size_t> id_of;  // stamp -> keyframe index
-    for (std::size_t i = 0; i < keyframes.size(); ++i) id_of[keyframes[i].stamp] = i;
-    const std::vector<double> thresholds{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2};
-    for (int grouping = 0; grouping < 2; ++grouping) {
-      kinect_vo::LoopQueryParams p = params;
-      p.group_window_s = grouping ? group_window : 0.0;
-      if (grouping && group_window <= 0.0) continue;
-      std::cout << (grouping ? "with grouping (window " + std::to_string(group_window) + " s)" : "without grouping")
-                << "\n\n| normalised score >= | queries answered | top-1 precision | top-1 recall | top-3 precision | "
-                   "top-3 recall | false top-1 on queries without revisit |\n|---|---|---|---|---|---|---|\n";
-      std::vector<double> query_ms;
-      std::ostringstream wrong_top1;
-      wrong_top1 << std::fixed;
-      for (double threshold : thresholds) {
-        p.min_normalised_score = threshold;
-        kinect_vo::LoopIndex index;
-        std::size_t answered = 0, top1_correct = 0, returned = 0, returned_correct = 0, top3_hit = 0,
-                    false_no_revisit = 0;
-        for (std::size_t q = 0; q < keyframes.size(); ++q) {
-          const Clock::time_point t0 = Clock::now();
-          const auto candidates = index.query(keyframes[q].bow, keyframes[q].stamp, p);
-          if (threshold == 0.0)
-            query_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-          index.add(static_cast<std::int64_t>(q), keyframes[q].stamp, keyframes[q].bow);
-          if (candidates.empty()) continue;
-          ++answered;
-          if (threshold == 0.0 && grouping == 0 && positives[q].count(id_of.at(candidates[0].stamp)) == 0) {
-            // How far off a wrong best candidate is: a near miss of the 0.5 m / 30 deg criterion, or another place.
-            const Eigen::Isometry3d rel = keyframes[id_of.at(candidates[0].stamp)].pose.inverse() * keyframes[q].pose;
-            wrong_top1 << " " << std::setprecision(2) << rel.translation().norm() << " m/" << std::setprecision(0)
-                       << Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI << " deg";
-          }
-          bool any = false;
-          for (std::size_t c = 0; c < candidates.size(); ++c) {
-            const bool ok = positives[q].count(id_of.at(candidates[c].stamp)) > 0;
-            if (c == 0 && ok) ++top1_correct;
-            if (c == 0 && positives[q].empty()) ++false_no_revisit;
-            returned++;
-            if (ok) {
-              returned_correct++;
-              any = true;
-            }
-          }
-          if (any) ++top3_hit;
+  std::map<double, std::size_t> id_of;  // stamp -> keyframe index
+  for (std::size_t i = 0; i < keyframes.size(); ++i) id_of[keyframes[i].stamp] = i;
+  const std::vector<double> thresholds{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2};
+  for (int grouping = 0; grouping < 2; ++grouping) {
+    kinect_vo::LoopQueryParams p = params;
+    p.group_window_s = grouping ? group_window : 0.0;
+    if (grouping && group_window <= 0.0) continue;
+    std::cout << (grouping ? "with grouping (window " + std::to_string(group_window) + " s)" : "without grouping")
+              << "\n\n| normalised score >= | queries answered | top-1 precision | top-1 recall | top-3 precision | "
+                 "top-3 recall | false top-1 on queries without revisit |\n|---|---|---|---|---|---|---|\n";
+    std::vector<double> query_ms;
+    std::ostringstream wrong_top1;
+    wrong_top1 << std::fixed;
+    for (double threshold : thresholds) {
+      p.min_normalised_score = threshold;
+      kinect_vo::LoopIndex index;
+      std::size_t answered = 0, top1_correct = 0, returned = 0, returned_correct = 0, top3_hit = 0,
+                  false_no_revisit = 0;
+      for (std::size_t q = 0; q < keyframes.size(); ++q) {
+        const Clock::time_point t0 = Clock::now();
+        const auto candidates = index.query(keyframes[q].bow, keyframes[q].stamp, p);
+        if (threshold == 0.0) query_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        index.add(static_cast<std::int64_t>(q), keyframes[q].stamp, keyframes[q].bow);
+        if (candidates.empty()) continue;
+        ++answered;
+        if (threshold == 0.0 && grouping == 0 && positives[q].count(id_of.at(candidates[0].stamp)) == 0) {
+          // How far off a wrong best candidate is: a near miss of the 0.5 m / 30 deg criterion, or another place.
+          const Eigen::Isometry3d rel = keyframes[id_of.at(candidates[0].stamp)].pose.inverse() * keyframes[q].pose;
+          wrong_top1 << " " << std::setprecision(2) << rel.translation().norm() << " m/" << std::setprecision(0)
+                     << Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI << " deg";
         }
-        const auto ratio = [](std::size_t a, std::size_t b) {
-          return b == 0 ? std::string("-") : std::to_string(100.0 * a / b).substr(0, 5) + " %";
-        };
-        std::cout << "| " << std::setprecision(1) << threshold << " | " << answered << " | "
-                  << ratio(top1_correct, answered) << " | " << ratio(top1_correct, with_positive) << " | "
-                  << ratio(returned_correct, returned) << " | " << ratio(top3_hit, with_positive) << " | "
-                  << false_no_revisit << " |\n";
+        bool any = false;
+        for (std::size_t c = 0; c < candidates.size(); ++c) {
+          const bool ok = positives[q].count(id_of.at(candidates[c].stamp)) > 0;
+          if (c == 0 && ok) ++top1_correct;
+          if (c == 0 && positives[q].empty()) ++false_no_revisit;
+          returned++;
+          if (ok) {
+            returned_correct++;
+            any = true;
+          }
+        }
+        if (any) ++top3_hit;
       }
-      if (grouping == 0)
-        std::cout << "\nwrong best candidates at threshold 0 (distance/angle to the query):" << wrong_top1.str()
-                  << "\n";
-      std::cout << "\nquery per keyframe (database of up to " << keyframes.size() << "): median "
-                << std::setprecision(3) << percentile(query_ms, 0.5) << " ms, max " << percentile(query_ms, 1.0)
-                << " ms\n\n";
+      const auto ratio = [](std::size_t a, std::size_t b) {
+        return b == 0 ? std::string("-") : std::to_string(100.0 * a / b).substr(0, 5) + " %";
+      };
+      std::cout << "| " << std::setprecision(1) << threshold << " | " << answered << " | "
+                << ratio(top1_correct, answered) << " | " << ratio(top1_correct, with_positive) << " | "
+                << ratio(returned_correct, returned) << " | " << ratio(top3_hit, with_positive) << " | "
+                << false_no_revisit << " |\n";
     }
+    if (grouping == 0)
+      std::cout << "\nwrong best candidates at threshold 0 (distance/angle to the query):" << wrong_top1.str() << "\n";
+    std::cout << "\nquery per keyframe (database of up to " << keyframes.size() << "): median " << std::setprecision(3)
+              << percentile(query_ms, 0.5) << " ms, max " << percentile(query_ms, 1.0) << " ms\n\n";
   }
+}
 
 // Ground truth: for every keyframe, the earlier ones that see the same place.
 std::vector<std::set<std::size_t>> groundTruthPositives(const std::vector<Keyframe>& keyframes, double min_gap,
@@ -330,8 +328,8 @@ void verificationTables(const std::vector<Keyframe>& keyframes, const std::vecto
   std::cout << "appearance candidates (top 3), then verification (min_inliers " << verify.min_inliers
             << ", min_inlier_ratio " << verify.min_inlier_ratio << ", ratio " << verify.ratio << ", max_distance "
             << verify.max_distance << ", max_translation " << verify.max_translation << " m, guided_radius "
-            << verify.guided_radius << " px, min_off_plane_fraction " << verify.min_off_plane_fraction << ", min_spread "
-            << verify.min_spread << " m)\n\n"
+            << verify.guided_radius << " px, min_off_plane_fraction " << verify.min_off_plane_fraction
+            << ", min_spread " << verify.min_spread << " m)\n\n"
             << "| normalised score >= | candidates | precision before | recall before | accepted | precision after "
                "| recall after | accepted non-positive (right pose) | accepted wrong pose |\n"
                "|---|---|---|---|---|---|---|---|---|\n";
@@ -394,8 +392,7 @@ PairRecord recordPair(const Keyframe& query, const Keyframe& candidate, bool pos
   r.inliers = v.inliers;
   r.off_plane = v.off_plane_fraction;
   r.spread = v.inlier_extent[1];
-  r.pose_ok = same_sequence && v.accepted &&
-              poseAgrees(v.candidate_T_query, candidate.pose.inverse() * query.pose);
+  r.pose_ok = same_sequence && v.accepted && poseAgrees(v.candidate_T_query, candidate.pose.inverse() * query.pose);
   if (same_sequence && v.accepted) {
     const Eigen::Isometry3d d = v.candidate_T_query.inverse() * (candidate.pose.inverse() * query.pose);
     r.error_m = d.translation().norm();
@@ -420,7 +417,8 @@ struct SequenceData {
 
 // Verification with the given parameters on every pair of keyframes more than min_gap apart in one sequence:
 // the confusion counts, and the pairs that must not pass.
-void allPairsTable(const std::vector<SequenceData>& sequences, double min_gap, const kinect_vo::LoopVerifyParams& verify) {
+void allPairsTable(const std::vector<SequenceData>& sequences, double min_gap,
+                   const kinect_vo::LoopVerifyParams& verify) {
   std::cout << "verification alone on every pair more than " << min_gap << " s apart (LoopVerifyParams as above)\n\n"
             << "| pairs | sequence(s) | ground-truth positives | accepted positives (recall) | accepted non-positive "
                "(right pose) | accepted wrong pose | CPU median [ms] |\n|---|---|---|---|---|---|---|\n";
@@ -494,7 +492,8 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
             << ", max_distance " << base.max_distance << ", min_spread " << base.min_spread
             << " m): the most inliers of a wrong-pose pair " << max_wrong_inliers << " (inlier ratio up to "
             << std::setprecision(2) << max_wrong_ratio << "), of a cross-sequence pair " << max_cross_inliers
-            << "\n\n| min_inliers | min_inlier_ratio | min_off_plane_fraction | measured translation <= [m] | accepted positives (recall) | accepted "
+            << "\n\n| min_inliers | min_inlier_ratio | min_off_plane_fraction | measured translation <= [m] | accepted "
+               "positives (recall) | accepted "
                "non-positive (right pose) | accepted wrong pose | accepted across sequences |\n"
                "|---|---|---|---|---|---|---|---|\n";
   int tested = 0;
@@ -502,29 +501,35 @@ void gateSweep(const std::vector<SequenceData>& sequences, double min_gap, const
     for (double mr : {0.0, 0.5})
       for (double th : {0.0, 0.1, 0.2})
         for (double mt : {1e9, 1.0, 0.7, 0.5}) {
-        const Gates g{mi, mr, th, mt};
-        std::size_t tp = 0, right_np = 0, wrong = 0, cross = 0;
-        for (const PairRecord& r : records) {
-          if (!g.accepts(r, base.min_spread)) continue;
-          if (r.positive) ++tp;
-          if (!r.same_sequence) ++cross;
-          else if (!r.pose_ok) ++wrong;
-          else if (!r.positive) ++right_np;
+          const Gates g{mi, mr, th, mt};
+          std::size_t tp = 0, right_np = 0, wrong = 0, cross = 0;
+          for (const PairRecord& r : records) {
+            if (!g.accepts(r, base.min_spread)) continue;
+            if (r.positive) ++tp;
+            if (!r.same_sequence)
+              ++cross;
+            else if (!r.pose_ok)
+              ++wrong;
+            else if (!r.positive)
+              ++right_np;
+          }
+          ++tested;
+          std::cout << "| " << mi << " | " << std::setprecision(1) << mr << " | " << std::setprecision(2) << th << " | "
+                    << (mt > 1e8 ? std::string("-") : std::to_string(mt).substr(0, 3)) << " | " << tp << " ("
+                    << pct(tp, positives) << ") | " << right_np << " | " << wrong << " | " << cross << " |\n";
         }
-        ++tested;
-        std::cout << "| " << mi << " | " << std::setprecision(1) << mr << " | " << std::setprecision(2) << th << " | "
-                  << (mt > 1e8 ? std::string("-") : std::to_string(mt).substr(0, 3)) << " | " << tp << " (" << pct(tp, positives) << ") | " << right_np << " | " << wrong << " | " << cross
-                  << " |\n";
-      }
-  std::cout << "\n" << tested << " gate settings\n\nwrong-pose pairs that pass the permissive gates with >= 15 inliers "
-               "(query, candidate, inliers / matches, off-plane, error against ground truth, ground-truth distance and angle):";
+  std::cout << "\n"
+            << tested
+            << " gate settings\n\nwrong-pose pairs that pass the permissive gates with >= 15 inliers "
+               "(query, candidate, inliers / matches, off-plane, error against ground truth, ground-truth distance and "
+               "angle):";
   for (const PairRecord& r : records)
     if (r.passed && r.same_sequence && !r.pose_ok && r.inliers >= 15)
       std::cout << "\n  " << r.query << " " << r.candidate << " " << r.inliers << "/" << r.matches << " "
                 << std::setprecision(2) << r.off_plane << " " << std::setprecision(3) << r.error_m << " m "
                 << std::setprecision(1) << r.error_deg << " deg, " << std::setprecision(2) << r.gt_distance << " m "
-                << std::setprecision(0) << r.gt_angle_deg << " deg (measured " << std::setprecision(2) << r.measured_distance
-                << " m), chi2 " << std::setprecision(1) << r.chi2;
+                << std::setprecision(0) << r.gt_angle_deg << " deg (measured " << std::setprecision(2)
+                << r.measured_distance << " m), chi2 " << std::setprecision(1) << r.chi2;
   std::map<std::string, int> reasons;
   std::vector<double> positive_inliers;
   for (const PairRecord& r : records)

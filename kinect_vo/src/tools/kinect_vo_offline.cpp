@@ -99,7 +99,8 @@ int main(int argc, char** argv) {
     map_params.resolution = opt.map_resolution;
     map_stage = std::make_unique<MapStage>(map_params);
     // With the back-end the map is rebuilt at the end from per-keyframe clouds at the corrected poses.
-    if (config.backend.enabled) map_stage->keepKeyframeClouds(config.backend.cloud_voxel, config.backend.cloud_max_points);
+    if (config.backend.enabled)
+      map_stage->keepKeyframeClouds(config.backend.cloud_voxel, config.backend.cloud_max_points);
   }
 
   TrackerParams params;

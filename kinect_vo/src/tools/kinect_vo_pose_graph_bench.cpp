@@ -73,7 +73,8 @@ int main(int argc, char** argv) {
   information.diagonal() << 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t),
       1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r);
   std::printf(
-      "| keyframes | edges | loops | RMS error before [m] | after [m] | wrong loops rejected | rounds | iterations | thread CPU "
+      "| keyframes | edges | loops | RMS error before [m] | after [m] | wrong loops rejected | rounds | iterations | "
+      "thread CPU "
       "median [ms] | min - max [ms] | process CPU median [ms] | wall median [ms] | repeats |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int n : sizes) {
@@ -136,8 +137,8 @@ int main(int argc, char** argv) {
       iterations = report.iterations;
       rounds = report.rounds;
     }
-    std::printf("| %d | %zu | %d | %.4f | %.4f | %d | %d | %d | %.1f | %.1f - %.1f | %.1f | %.1f | %d |\n", n, edges, loops,
-                before, after, rejected, rounds, iterations, median(thread_ms),
+    std::printf("| %d | %zu | %d | %.4f | %.4f | %d | %d | %d | %.1f | %.1f - %.1f | %.1f | %.1f | %d |\n", n, edges,
+                loops, before, after, rejected, rounds, iterations, median(thread_ms),
                 *std::min_element(thread_ms.begin(), thread_ms.end()),
                 *std::max_element(thread_ms.begin(), thread_ms.end()), median(process_ms), median(wall_ms), repeats);
   }

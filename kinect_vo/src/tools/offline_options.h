@@ -25,7 +25,7 @@ struct Options {
   std::string urdf;  // URDF file for the camera mount; empty: planarMountFromParams
   std::string base_frame = "base_footprint";
   std::string camera_frame;  // empty: the URDF's *rgb_optical_frame link
-  std::string backend;  // "on" / "off": overrides the configuration's backend/enabled; empty: as configured
+  std::string backend;       // "on" / "off": overrides the configuration's backend/enabled; empty: as configured
   std::string inject_stage;  // "motion" or "map": that stage throws at frame inject_frame (tests only)
   long inject_frame = -1;
 };

@@ -91,8 +91,8 @@ void writeBackendFiles(const std::string& out, const RunOutcome& run) {
     char ms[40];
     std::snprintf(ms, sizeof(ms), "%.3f", r.verify_ms);
     loops << r.query_id << "," << r.candidate_id << "," << stamps << "," << (r.by_appearance ? 1 : 0) << ","
-          << (r.by_pose ? 1 : 0) << "," << numbers << "," << outcomeName(r.outcome) << "," << csvField(r.reason)
-          << "," << r.inliers << "," << ms << "\n";
+          << (r.by_pose ? 1 : 0) << "," << numbers << "," << outcomeName(r.outcome) << "," << csvField(r.reason) << ","
+          << r.inliers << "," << ms << "\n";
   }
   std::ofstream keyframes(out + "/keyframes.txt");
   keyframes << "# kinect_vo back-end keyframes: id stamp, raw (VO, fixed frame) tx ty tz qx qy qz qw, corrected (map) "
@@ -290,11 +290,13 @@ int writeOutputs(const Options& opt, const VoConfig& config, const TumDataset& d
           << "  \"vo_ms_p95\": " << percentile(vo_ms, 95) << ",\n"
           << "  \"vo_cpu_ms_median\": " << percentile(cpu_vo_ms, 50) << ",\n"
           << "  \"vo_cpu_ms_p95\": " << percentile(cpu_vo_ms, 95) << ",\n"
-          << "  \"vo_cpu_ms_mean\": " << mean(cpu_vo_ms) << ",\n"
+          << "  \"vo_cpu_ms_mean\": " << mean(cpu_vo_ms)
+          << ",\n"
           // --sequential runs the back-end inside the tracker's thread: its CPU is in cpu_vo_ms, taken out here.
           << "  \"vo_cpu_ms_mean_without_backend\": "
-          << (cpu_vo_ms.empty() ? 0.0
-                                : mean(cpu_vo_ms) - (opt.sequential ? run.backend_status.cpu_ms / cpu_vo_ms.size() : 0.0))
+          << (cpu_vo_ms.empty()
+                  ? 0.0
+                  : mean(cpu_vo_ms) - (opt.sequential ? run.backend_status.cpu_ms / cpu_vo_ms.size() : 0.0))
           << ",\n"
           << "  \"load_ms_median\": " << percentile(run.load_ms, 50) << ",\n"
           << "  \"output_hz\": " << (run.wall_s > 0 ? processed / run.wall_s : 0.0) << ",\n"

@@ -73,9 +73,8 @@ FeatureSet observe(const Room& room, const Eigen::Isometry3d& world_T_camera, st
     if (p.z() < 0.5 || p.z() > 5.0) continue;
     const double u = camera.fx * p.x() / p.z() + camera.cx, v = camera.fy * p.y() / p.z() + camera.cy;
     if (u < 0 || v < 0 || u >= camera.width || v >= camera.height) continue;
-    out.keypoints.emplace_back(cv::Point2f(static_cast<float>(u + 0.3 * noise(rng)),
-                                           static_cast<float>(v + 0.3 * noise(rng))),
-                               31.0f);
+    out.keypoints.emplace_back(
+        cv::Point2f(static_cast<float>(u + 0.3 * noise(rng)), static_cast<float>(v + 0.3 * noise(rng))), 31.0f);
     const double z = p.z() + 0.003 * p.z() * p.z() * noise(rng);
     out.points.push_back((p * (z / p.z())).cast<float>());
     std::array<std::uint8_t, 32> d = room.descriptors[i];
@@ -86,7 +85,8 @@ FeatureSet observe(const Room& room, const Eigen::Isometry3d& world_T_camera, st
     rows.push_back(d);
   }
   out.descriptors.create(static_cast<int>(rows.size()), 32, CV_8UC1);
-  for (std::size_t r = 0; r < rows.size(); ++r) std::copy(rows[r].begin(), rows[r].end(), out.descriptors.ptr(static_cast<int>(r)));
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    std::copy(rows[r].begin(), rows[r].end(), out.descriptors.ptr(static_cast<int>(r)));
   out.detected = static_cast<int>(out.size());
   return out;
 }
@@ -105,7 +105,8 @@ Eigen::Isometry3d drift(double yaw_deg, double forward_m) {
   return d;
 }
 
-void append(Sequence& s, const Eigen::Isometry3d& truth, const Room* room, std::mt19937& rng, const Eigen::Isometry3d& bias) {
+void append(Sequence& s, const Eigen::Isometry3d& truth, const Room* room, std::mt19937& rng,
+            const Eigen::Isometry3d& bias) {
   KeyframeInput k;
   k.frame.id = static_cast<std::int64_t>(s.keyframes.size());
   k.frame.stamp = 1.0 * static_cast<double>(s.keyframes.size());  // one keyframe a second
@@ -192,8 +193,10 @@ TEST(Backend, LoopsOnACircuitReduceTheDrift) {
   for (const LoopRecord& r : backend.loops()) {
     EXPECT_TRUE(r.by_appearance || r.by_pose);
     EXPECT_GT(r.query_id, r.candidate_id);
-    if (r.outcome == LoopRecord::kAccepted) ++accepted;
-    else EXPECT_FALSE(r.reason.empty());
+    if (r.outcome == LoopRecord::kAccepted)
+      ++accepted;
+    else
+      EXPECT_FALSE(r.reason.empty());
   }
   EXPECT_EQ(accepted, status.loops_accepted);
 }
@@ -207,7 +210,8 @@ TEST(Backend, WithoutLoopsTheCorrectedPosesAreTheRawOnes) {
   feed(backend, s);
   const BackendSnapshot snapshot = backend.snapshot();
   EXPECT_EQ(backend.status().loops_found, 0u);
-  for (std::size_t k = 0; k < snapshot.ids.size(); ++k) EXPECT_TRUE(snapshot.corrected[k].isApprox(snapshot.raw[k], 1e-9));
+  for (std::size_t k = 0; k < snapshot.ids.size(); ++k)
+    EXPECT_TRUE(snapshot.corrected[k].isApprox(snapshot.raw[k], 1e-9));
 }
 
 TEST(Backend, ALookAlikeRoomFarAwayIsNotALoop) {
@@ -219,8 +223,7 @@ TEST(Backend, ALookAlikeRoomFarAwayIsNotALoop) {
   const Room room_a = makeRoom(a, 11), room_b = makeRoom(b, 11);
   const Eigen::Isometry3d bias = drift(0.2, 0.005);
   laps(s, room_a, a, 1, rng, bias);
-  for (int i = 1; i < 60; ++i)
-    append(s, lookingOut(a + Eigen::Vector3d(1.5 + 0.5 * i, 0, 0), 0.0), nullptr, rng, bias);
+  for (int i = 1; i < 60; ++i) append(s, lookingOut(a + Eigen::Vector3d(1.5 + 0.5 * i, 0, 0), 0.0), nullptr, rng, bias);
   laps(s, room_b, b, 1, rng, bias);
   // One lap closes only on its neighbours 15 deg (0.39 m) apart: let the baseline pass them.
   BackendParams p = params();

@@ -23,8 +23,9 @@ CameraModel kinect() {
 Eigen::Isometry3d poseAt(const Eigen::Vector3d& position, double yaw, double pitch) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   // Optical frame: z forward, y down; yaw turns about y, pitch about x.
-  pose.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
-                      .toRotationMatrix();
+  pose.linear() =
+      (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   pose.translation() = position;
   return pose;
 }
@@ -70,8 +71,8 @@ Scene makeScene(unsigned seed, int keyframes, int landmarks, int fixed_count, do
   s.problem.fixed.assign(keyframes, false);
   for (int k = 0; k < fixed_count; ++k) s.problem.fixed[k] = true;
   for (int k = fixed_count; k < keyframes; ++k)
-    s.problem.world_T_keyframe[k] =
-        perturbed(s.truth[k], Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02, Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01);
+    s.problem.world_T_keyframe[k] = perturbed(s.truth[k], Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.02,
+                                              Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01);
   // One keyframe far off, as after a poor VO step.
   if (keyframes > fixed_count + 1)
     s.problem.world_T_keyframe[keyframes - 2] =
@@ -177,7 +178,8 @@ TEST(BundleAdjuster, ConvergesToTheTruthWithinTheNoise) {
 TEST(BundleAdjuster, FixedKeyframesStayPut) {
   Scene s = makeScene(4, 6, 200, 2);
   // Fixed keyframes off the truth: the adjuster must not pull them back, the others follow them.
-  s.problem.world_T_keyframe[1] = perturbed(s.truth[1], Eigen::Vector3d(0.01, 0.0, -0.01), Eigen::Vector3d(0.0, 0.01, 0.0));
+  s.problem.world_T_keyframe[1] =
+      perturbed(s.truth[1], Eigen::Vector3d(0.01, 0.0, -0.01), Eigen::Vector3d(0.0, 0.01, 0.0));
   const std::vector<Eigen::Isometry3d> before = s.problem.world_T_keyframe;
   const BundleReport report = adjustBundle(s.problem);
   ASSERT_TRUE(report.usable) << report.message;
@@ -208,7 +210,8 @@ TEST(BundleAdjuster, OutliersAreDownWeighted) {
     if (!robust.outlier[i]) continue;
     ++outliers;
     const BundleObservation& o = robust.problem.observations[i];
-    const Eigen::Vector3d p = robust.problem.world_T_keyframe[o.keyframe].inverse() * robust.problem.landmarks[o.landmark];
+    const Eigen::Vector3d p =
+        robust.problem.world_T_keyframe[o.keyframe].inverse() * robust.problem.landmarks[o.landmark];
     const Eigen::Vector2d pixel(camera.fx * p.x() / p.z() + camera.cx, camera.fy * p.y() / p.z() + camera.cy);
     if ((pixel - o.pixel).norm() > 20.0) ++large;
   }

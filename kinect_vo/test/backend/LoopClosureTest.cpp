@@ -59,10 +59,18 @@ std::vector<Landmark> roomLandmarks(int count, std::mt19937& rng) {
   for (int i = 0; i < count; ++i) {
     Eigen::Vector3d p;
     switch (i % 4) {
-      case 0: p = {-2.0 + 4.0 * u(rng), -1.2 + 2.0 * u(rng), 4.0}; break;    // back wall
-      case 1: p = {-2.0 + 4.0 * u(rng), 0.8, 1.0 + 3.0 * u(rng)}; break;     // floor
-      case 2: p = {-1.6, -1.2 + 2.0 * u(rng), 1.0 + 3.0 * u(rng)}; break;    // left wall
-      default: p = {-1.0 + 2.0 * u(rng), -0.5 + 1.3 * u(rng), 2.0 + 1.5 * u(rng)}; break;  // objects
+      case 0:
+        p = {-2.0 + 4.0 * u(rng), -1.2 + 2.0 * u(rng), 4.0};
+        break;  // back wall
+      case 1:
+        p = {-2.0 + 4.0 * u(rng), 0.8, 1.0 + 3.0 * u(rng)};
+        break;  // floor
+      case 2:
+        p = {-1.6, -1.2 + 2.0 * u(rng), 1.0 + 3.0 * u(rng)};
+        break;  // left wall
+      default:
+        p = {-1.0 + 2.0 * u(rng), -0.5 + 1.3 * u(rng), 2.0 + 1.5 * u(rng)};
+        break;  // objects
     }
     out.push_back({p, randomDescriptor(rng)});
   }
@@ -72,7 +80,8 @@ std::vector<Landmark> roomLandmarks(int count, std::mt19937& rng) {
 std::vector<Landmark> planeLandmarks(int count, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Landmark> out;
-  for (int i = 0; i < count; ++i) out.push_back({{-1.5 + 3.0 * u(rng), -1.0 + 2.0 * u(rng), 3.0}, randomDescriptor(rng)});
+  for (int i = 0; i < count; ++i)
+    out.push_back({{-1.5 + 3.0 * u(rng), -1.0 + 2.0 * u(rng), 3.0}, randomDescriptor(rng)});
   return out;
 }
 
@@ -365,7 +374,8 @@ TEST_F(LoopClosureTest, CovarianceFloorBoundsTheClaimedPrecision) {
   const LoopKeyframe query = observe(room_, query_pose_, 100, 2);
   LoopVerifyParams none;
   none.floor_translation_sigma = none.floor_rotation_sigma = 0.0;
-  const LoopVerification raw = verifyLoop(query, candidate, none), floored = verifyLoop(query, candidate, LoopVerifyParams());
+  const LoopVerification raw = verifyLoop(query, candidate, none),
+                         floored = verifyLoop(query, candidate, LoopVerifyParams());
   ASSERT_TRUE(raw.accepted && floored.accepted);
   EXPECT_TRUE(raw.candidate_T_query.matrix() == floored.candidate_T_query.matrix());
   const Information6 covariance = floored.information.inverse();
