@@ -62,7 +62,9 @@ def replay(scenario, out, pairs):
         os.symlink(os.path.join(scenario, name), os.path.join(data, name))
     tum.write_associations(data, [rows[colour][:2] + rows[depth][2:] for colour, depth in pairs], header="")
     result = os.path.join(out, "result")
-    proc = subprocess.run([runner(), "--dataset", data, "--out", result, "--quiet"], capture_output=True,
+    # The VO alone: the pairing is the VO's input, and the back-end's loops would hide a heading error it causes.
+    proc = subprocess.run([runner(), "--dataset", data, "--out", result, "--quiet", "--backend", "off"],
+                          capture_output=True,
                           text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-2000:]
     with open(os.path.join(result, "frames.csv")) as f:
