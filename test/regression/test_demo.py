@@ -14,8 +14,8 @@ import pytest
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 DEMO = os.path.join(REPO, "test", "run_demo.sh")
 BAG_FRAMES = 120  # colour/depth pairs in bags/tum_fr1_rpy_sample.bag
-# Measured from a clean clone (README): 119 poses (the synchroniser never releases the bag's last pair), ATE
-# 0.0249 m, 5,959 occupied leaves. Limits: a busy machine may still drop a few frames (10 %), and the ATE of 120
+# Measured with the back-end (README): 116 poses at load 2-3 (the synchroniser never releases the bag's last pair),
+# ATE 0.0224 m, 3,947 occupied leaves in the map rebuilt from 21 keyframe clouds. Limits: a busy machine may still drop a few frames (10 %), and the ATE of 120
 # frames of fr1/rpy may move by a few millimetres with them (limit 0.035 m, the issue-3 target on the 200 frames);
 # a map of a room seen from 120 frames has thousands of occupied 0.10 m cells, not a handful.
 MIN_POSES = int(0.9 * BAG_FRAMES)
